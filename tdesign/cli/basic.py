@@ -1,0 +1,62 @@
+"""``tdesign designs`` and ``tdesign pose``."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+import typer
+
+from tdesign.cli._common import DesignArg, JsonOpt, SetOpt, cli_errors, resolve_design
+
+__all__ = ["register"]
+
+
+def designs() -> None:
+    """List the built-in designs as a table (lengths m, mass kg, tensions N, stiffness N/m)."""
+    from tdesign.design import BUILTIN_DESIGNS, DESIGN_FIELDS
+
+    rows = [d.to_dict() for d in BUILTIN_DESIGNS.values()]
+    widths = {f: max(len(f), *(len(f"{r[f]:g}" if f != "name" else r[f]) for r in rows)) for f in DESIGN_FIELDS}
+    typer.echo("  ".join(f.ljust(widths[f]) for f in DESIGN_FIELDS))
+    for r in rows:
+        cells = [(f"{r[f]:g}" if f != "name" else str(r[f])).ljust(widths[f]) for f in DESIGN_FIELDS]
+        typer.echo("  ".join(cells).rstrip())
+
+
+def pose(
+    design: DesignArg,
+    theta: Annotated[float, typer.Option("--theta", help="Platform orientation [rad].")],
+    phi: Annotated[float, typer.Option("--phi", help="Central cable angle [rad].")],
+    sets: SetOpt = None,
+    json_path: JsonOpt = None,
+) -> None:
+    """Statics of one pose: P, attachment points, det W, tensions, feasibility, region."""
+    with cli_errors():
+        from tdesign.errors import InputError
+        from tdesign.workspace import pose_report
+
+        if not (abs(theta) < 1e6 and abs(phi) < 1e6):
+            raise InputError("--theta/--phi", "must be finite angles in rad")
+        d = resolve_design(design, sets)
+        report: dict[str, Any] = pose_report(d, theta, phi)
+        t = report["tensions"]
+        typer.echo(f"design {d.name}  theta = {theta:.6g} rad  phi = {phi:.6g} rad")
+        typer.echo(f"P = ({report['P'][0]:.6g}, {report['P'][1]:.6g}) m")
+        for key in ("C1", "A1", "B1"):
+            typer.echo(f"{key} = ({report[key][0]:.6g}, {report[key][1]:.6g}) m")
+        typer.echo(f"det W = {report['det_w']:.6g} m   singular: {report['singular']}")
+        typer.echo(
+            f"tensions [N] ({report['tension_source']}): central {t['t_central']:.6g}, "
+            f"left {t['t_left']:.6g}, right {t['t_right']:.6g}"
+        )
+        typer.echo(f"feasible: {report['feasible']}   region: {report['region']}")
+        if json_path is not None:
+            from tdesign.io import provenance, write_json
+
+            write_json(json_path, {**report, **provenance(d, report["tension_source"])})
+
+
+def register(app: typer.Typer) -> None:
+    """Add the commands of this module to ``app``."""
+    app.command()(designs)
+    app.command()(pose)

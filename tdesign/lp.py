@@ -1,0 +1,176 @@
+"""Static feasibility of poses decided by a linear program solved with Clarabel.
+
+For every pose the LP asks whether tensions ``t_min <= t_i <= t_max`` exist with
+``W t + w_p = 0``. It is written in an always-feasible form so that many poses can be
+stacked into one block-diagonal problem: with one slack ``s >= 0`` per pose,
+
+    minimise  sum_k s_k
+    subject to  |W_k t_k + w_p| <= s_k  (component-wise),
+                t_min - s_k <= t_k <= t_max + s_k.
+
+A pose is feasible exactly when its optimal slack is zero; the optimal ``t_k`` is then
+a witness. The slack is the infinity-norm distance to feasibility, so it is also the
+natural measure of *how* infeasible a pose is. This is exact at singular poses, where
+the closed form ``t = N / det W`` fails.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import clarabel
+import numpy as np
+import numpy.typing as npt
+import scipy.sparse as sp
+
+from tdesign.design import Design
+from tdesign.geometry import FloatArray
+from tdesign.statics import gravity_wrench, wrench_matrix
+
+__all__ = ["FeasibilityResult", "feasibility", "feasibility_from_wrench", "slack_tolerance"]
+
+_ROWS_PER_POSE = 13
+_VARS_PER_POSE = 4  # t_central, t_left, t_right, slack
+DEFAULT_BATCH = 100
+
+
+@dataclass(frozen=True)
+class FeasibilityResult:
+    """Outcome of :func:`feasibility` for a batch of poses of shape ``(...)``.
+
+    Attributes
+    ----------
+    feasible : ndarray of bool, shape (...)
+        True where bounded tensions balance the platform.
+    witness : ndarray, shape (..., 3)
+        The LP's tensions (central, left, right) [N]; a balancing, admissible vector
+        where ``feasible``, the least-violating one elsewhere.
+    slack : ndarray, shape (...)
+        Optimal slack: the smallest bound or balance violation of any tension vector [N].
+    status : ndarray of str, shape (...)
+        ``"feasible"``, ``"infeasible"``, or the Clarabel status when the solve failed.
+    """
+
+    feasible: npt.NDArray[np.bool_]
+    witness: FloatArray
+    slack: FloatArray
+    status: npt.NDArray[np.str_]
+
+
+def slack_tolerance(design: Design) -> float:
+    """Slack below which a pose counts as feasible [N]: 1e-8 of the design's force scale."""
+    return 1e-8 * max(1.0, abs(design.t_max), design.weight)
+
+
+def _settings() -> clarabel.DefaultSettings:
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.tol_gap_abs = 1e-11
+    settings.tol_gap_rel = 1e-11
+    settings.tol_feas = 1e-11
+    settings.presolve_enable = False
+    return settings
+
+
+def _block_problem(
+    wrench: FloatArray, w_p: FloatArray, t_min: float, t_max: float
+) -> tuple[sp.csc_matrix, FloatArray, FloatArray]:
+    """Stack the LPs of ``n`` poses, ``wrench`` of shape ``(n, 3, 3)``, into ``A x + s = b``."""
+    n = wrench.shape[0]
+    ones3 = np.ones(3)
+    eye3 = np.eye(3)
+    # Dense per-pose block of G in G x <= h, shape (13, 4).
+    block = np.zeros((n, _ROWS_PER_POSE, _VARS_PER_POSE))
+    block[:, 0:3, 0:3] = wrench
+    block[:, 0:3, 3] = -1.0
+    block[:, 3:6, 0:3] = -wrench
+    block[:, 3:6, 3] = -1.0
+    block[:, 6:9, 0:3] = eye3
+    block[:, 6:9, 3] = -1.0
+    block[:, 9:12, 0:3] = -eye3
+    block[:, 9:12, 3] = -1.0
+    block[:, 12, 3] = -1.0
+    rows = (np.arange(n)[:, None, None] * _ROWS_PER_POSE + np.arange(_ROWS_PER_POSE)[None, :, None])
+    cols = (np.arange(n)[:, None, None] * _VARS_PER_POSE + np.arange(_VARS_PER_POSE)[None, None, :])
+    rows_b, cols_b = np.broadcast_arrays(rows, cols)
+    keep = block != 0.0
+    a = sp.csc_matrix(
+        (block[keep], (rows_b[keep], cols_b[keep])),
+        shape=(n * _ROWS_PER_POSE, n * _VARS_PER_POSE),
+    )
+    h_block = np.concatenate([-w_p, w_p, t_max * ones3, -t_min * ones3, [0.0]])
+    b = np.tile(h_block, n)
+    q = np.tile(np.array([0.0, 0.0, 0.0, 1.0]), n)
+    return a, b, q
+
+
+def feasibility_from_wrench(
+    wrench: FloatArray,
+    w_p: FloatArray,
+    t_min: float,
+    t_max: float,
+    tolerance: float,
+    batch: int = DEFAULT_BATCH,
+) -> FeasibilityResult:
+    """Decide feasibility for wrench matrices of shape ``(..., 3, 3)``.
+
+    Poses are solved ``batch`` at a time as one block-diagonal Clarabel problem.
+    ``batch=1`` is the plain per-pose loop.
+    """
+    w = np.asarray(wrench, dtype=float)
+    shape = w.shape[:-2]
+    flat = w.reshape(-1, 3, 3)
+    n = flat.shape[0]
+    witness = np.zeros((n, 3))
+    slack = np.full(n, np.inf)
+    status = np.empty(n, dtype="<U24")
+    settings = _settings()
+    for start in range(0, n, max(1, batch)):
+        chunk = flat[start : start + batch]
+        m = chunk.shape[0]
+        a, b, q = _block_problem(chunk, np.asarray(w_p, dtype=float), t_min, t_max)
+        p = sp.csc_matrix((m * _VARS_PER_POSE, m * _VARS_PER_POSE))
+        cones = [clarabel.NonnegativeConeT(m * _ROWS_PER_POSE)]
+        solution = clarabel.DefaultSolver(p, q, a, b, cones, settings).solve()
+        ok = solution.status in (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
+        sl = slice(start, start + m)
+        if ok:
+            x = np.asarray(solution.x).reshape(m, _VARS_PER_POSE)
+            witness[sl] = x[:, :3]
+            slack[sl] = np.maximum(x[:, 3], 0.0)
+            status[sl] = np.where(slack[sl] <= tolerance, "feasible", "infeasible")
+        else:
+            status[sl] = str(solution.status)
+    feasible = status == "feasible"
+    return FeasibilityResult(
+        feasible=feasible.reshape(shape),
+        witness=witness.reshape((*shape, 3)),
+        slack=slack.reshape(shape),
+        status=status.reshape(shape),
+    )
+
+
+def feasibility(
+    design: Design,
+    theta: npt.ArrayLike,
+    phi: npt.ArrayLike,
+    batch: int = DEFAULT_BATCH,
+) -> FeasibilityResult:
+    """Decide, with Clarabel, whether bounded tensions balance each pose.
+
+    Parameters
+    ----------
+    design : Design
+    theta, phi : array_like
+        Poses [rad], broadcast together to shape ``(...)``.
+    batch : int
+        Poses per block-diagonal solve; 1 gives one Clarabel problem per pose.
+
+    Returns
+    -------
+    FeasibilityResult
+    """
+    w = wrench_matrix(design, theta, phi)
+    return feasibility_from_wrench(
+        w, gravity_wrench(design), design.t_min, design.t_max, slack_tolerance(design), batch
+    )
