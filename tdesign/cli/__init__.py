@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import typer
 
-from tdesign.cli import basic
+from tdesign.cli import basic, stiffness
 
 app = typer.Typer(
     name="tdesign",
@@ -19,7 +19,7 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
-for _module in (basic,):
+for _module in (basic, stiffness):
     _module.register(app)
 
 
