@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import typer
 
-from tdesign.cli import basic, stiffness
+from tdesign.cli import basic, stiffness, curves
 
 app = typer.Typer(
     name="tdesign",
@@ -19,7 +19,7 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
-for _module in (basic, stiffness):
+for _module in (basic, stiffness, curves):
     _module.register(app)
 
 
