@@ -20,6 +20,7 @@ __all__ = [
     "fixed_points",
     "forward",
     "inverse",
+    "inverse_trig",
     "is_antagonistic",
     "wrap_angle",
 ]
@@ -97,53 +98,66 @@ def cable_vectors(
     return v, r
 
 
-def inverse(design: Design, x: ArrayLike, y: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Both assembly branches of the inverse of Eq 1.
+def inverse_trig(
+    design: Design, x: ArrayLike, y: ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, npt.NDArray[np.bool_]]:
+    """Both assembly branches of the inverse of Eq 1, as cosines and sines.
 
     C1 lies on the circle of radius ``l0`` about C0 and on the circle of radius
-    ``h1`` about P. Branch ``k`` (0 or 1) takes the intersection on the left (0) or
-    right (1) of the direction C0->P.
+    ``h1`` about P. Branch 0 takes the intersection on the left of the direction
+    C0->P, branch 1 the one on the right. No trigonometric function is evaluated.
 
     Parameters
     ----------
     x, y : array_like
-        Coordinates of the output point P [m].
+        Coordinates of the output point P [m], broadcast together to shape ``(...)``.
 
     Returns
     -------
-    theta, phi : ndarray, shape (..., 2)
-        Joint angles of each branch, wrapped to ``[-pi, pi)`` [rad]; NaN where the
-        branch does not exist.
+    cos_theta, sin_theta, cos_phi, sin_phi : ndarray, shape (..., 2)
+        Per branch; NaN where P is outside the annulus.
     valid : ndarray of bool, shape (..., 2)
         True where P lies in the annulus ``|l0 - h1| <= |P - C0| <= l0 + h1``.
     """
     px, py = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
-    dx = px
-    dy = py - design.h0
+    dx = px[..., None]
+    dy = (py - design.h0)[..., None]
     d2 = dx * dx + dy * dy
     d = np.sqrt(d2)
     l0, h1 = design.l0, design.h1
+    sign = np.array([1.0, -1.0])
     with np.errstate(divide="ignore", invalid="ignore"):
-        a = (l0 * l0 - h1 * h1 + d2) / (2.0 * d)
-        hh = l0 * l0 - a * a
         ok = (d >= abs(l0 - h1) * (1 - 1e-12)) & (d <= (l0 + h1) * (1 + 1e-12)) & (d > 0)
-        hh = np.where(ok, np.maximum(hh, 0.0), np.nan)
-        hgt = np.sqrt(hh)
+        a = (l0 * l0 - h1 * h1 + d2) / (2.0 * d)
+        hgt = np.sqrt(np.where(ok, np.maximum(l0 * l0 - a * a, 0.0), np.nan))
         ex, ey = dx / d, dy / d
-        thetas = []
-        phis = []
-        for sign in (1.0, -1.0):
-            c1x = a * ex - sign * hgt * ey
-            c1y = a * ey + sign * hgt * ex
-            phi = np.arctan2(c1y, c1x)
-            # P - C1 = h1 (-sin theta, cos theta)
-            theta = np.arctan2(-(dx - c1x), dy - c1y)
-            thetas.append(wrap_angle(theta))
-            phis.append(wrap_angle(phi))
-    valid = np.stack([ok, ok], axis=-1)
-    theta_b = np.where(valid, np.stack(thetas, axis=-1), np.nan)
-    phi_b = np.where(valid, np.stack(phis, axis=-1), np.nan)
-    return theta_b, phi_b, valid
+        c1x = a * ex - sign * hgt * ey
+        c1y = a * ey + sign * hgt * ex
+        cos_phi = c1x / l0
+        sin_phi = c1y / l0
+        # P - C1 = h1 (-sin theta, cos theta)
+        sin_theta = -(dx - c1x) / h1
+        cos_theta = (dy - c1y) / h1
+    valid = np.broadcast_to(ok, cos_phi.shape)
+    return cos_theta, sin_theta, cos_phi, sin_phi, np.asarray(valid)
+
+
+def inverse(design: Design, x: ArrayLike, y: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Both assembly branches of the inverse of Eq 1, as angles.
+
+    See :func:`inverse_trig` for the branches.
+
+    Returns
+    -------
+    theta, phi : ndarray, shape (..., 2)
+        Joint angles of each branch in ``[-pi, pi)`` [rad]; NaN where the branch does
+        not exist.
+    valid : ndarray of bool, shape (..., 2)
+    """
+    ct, st, cp, sp, valid = inverse_trig(design, x, y)
+    theta = np.where(valid, wrap_angle(np.arctan2(st, ct)), np.nan)
+    phi = np.where(valid, wrap_angle(np.arctan2(sp, cp)), np.nan)
+    return theta, phi, valid
 
 
 def is_antagonistic(design: Design, theta: ArrayLike, phi: ArrayLike) -> npt.NDArray[np.bool_]:

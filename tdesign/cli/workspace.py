@@ -1,0 +1,80 @@
+"""``tdesign workspace``."""
+
+from __future__ import annotations
+
+import time
+from typing import Annotated
+
+import typer
+
+from tdesign.cli._common import CsvOpt, DesignArg, JsonOpt, PlotOpt, SetOpt, cli_errors, resolve_design
+
+__all__ = ["register"]
+
+
+def workspace(
+    design: DesignArg,
+    grid: Annotated[int, typer.Option("--grid", help="Cells per axis of the torus grid.", min=2, max=20000)] = 400,
+    method: Annotated[str, typer.Option("--method", help="auto | closed-form | lp")] = "auto",
+    sets: SetOpt = None,
+    json_path: JsonOpt = None,
+    csv_path: CsvOpt = None,
+    plot_path: PlotOpt = None,
+) -> None:
+    """Static workspace on an N x N grid of the torus and in (x, y): areas, components, regions."""
+    with cli_errors():
+        start = time.perf_counter()
+        from tdesign.io import provenance, write_json
+        from tdesign.workspace import summarize
+
+        d = resolve_design(design, sets)
+        summary = summarize(d, grid, method)
+        data = summary.to_dict()
+        data["seconds"] = time.perf_counter() - start
+        typer.echo(
+            f"{d.name}: grid {grid}x{grid} ({method}), joint fraction {data['joint_fraction']:.5f} "
+            f"(narrow {data['narrow_joint_fraction']:.5f}), {data['n_components']} components, "
+            f"Cartesian area {data['cartesian_area_m2']:.4e} m^2 "
+            f"(narrow {data['narrow_cartesian_area_m2']:.4e} m^2), "
+            f"classified in {data['classify_seconds']:.3f} s"
+        )
+        for comp in data["components"][:8]:
+            typer.echo(
+                f"  component {comp['region']:9s} area {comp['area_rad2']:.4f} rad^2  "
+                f"theta [{comp['theta_range'][0]:+.3f}, {comp['theta_range'][1]:+.3f}]  "
+                f"phi [{comp['phi_range'][0]:+.3f}, {comp['phi_range'][1]:+.3f}]"
+            )
+        if csv_path is not None:
+            import numpy as np
+            import pandas as pd
+
+            from tdesign.geometry import forward
+            from tdesign.io import write_csv
+            from tdesign.workspace import grid_tensions, region_labels
+
+            g = summary.grid
+            th, ph = np.meshgrid(g.theta, g.phi, indexing="ij")
+            p = forward(d, th, ph)
+            t = grid_tensions(d, g)
+            frame = pd.DataFrame({
+                "theta": th.ravel(), "phi": ph.ravel(), "x": p[..., 0].ravel(),
+                "y": p[..., 1].ravel(), "t_central": t[..., 0].ravel(),
+                "t_left": t[..., 1].ravel(), "t_right": t[..., 2].ravel(),
+                "feasible": g.feasible.ravel(),
+                "region": region_labels(g.feasible, g.antagonistic).ravel(),
+            })
+            write_csv(csv_path, frame, provenance(d, method, grid=grid))
+        if plot_path is not None:
+            from tdesign.io import write_figure
+            from tdesign.plots.workspace import plot_workspace
+
+            fig = plot_workspace(d, summary.grid, summary.cartesian)
+            write_figure(plot_path, fig, provenance(d, method, grid=grid))
+        if json_path is not None:
+            data["seconds"] = time.perf_counter() - start
+            write_json(json_path, {**provenance(d, method), **data})
+
+
+def register(app: typer.Typer) -> None:
+    """Add ``workspace`` to ``app``."""
+    app.command()(workspace)

@@ -1,0 +1,651 @@
+"""Static workspace: which poses admit bounded tensions (paper §4, Fig 3-5).
+
+Three methods decide a pose:
+
+``closed-form``
+    Cramer's rule ``t = N / det W`` (exact away from parallel singularities, wrong at them).
+``lp``
+    The Clarabel feasibility LP of :mod:`tdesign.lp` at every pose (the arbiter).
+``auto``
+    The closed form where ``W`` is well conditioned, the LP elsewhere (the default).
+
+The closed-form kernel works on cosines and sines only, so on a grid the trigonometry
+is done once per row and per column, and the kernel runs in cache-sized chunks on a
+thread pool (numpy releases the GIL). Components of the workspace are joined across
+both seams of the torus; each is labelled narrow, suspended or mixed (MODEL.md).
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from tdesign.design import Design
+from tdesign.geometry import FloatArray, attachment_points, forward, inverse_trig
+from tdesign.lp import feasibility
+from tdesign.statics import det_w, hadamard_ratio, tensions
+
+__all__ = [
+    "METHODS",
+    "CartesianWorkspace",
+    "Component",
+    "GridClassification",
+    "Method",
+    "WorkspaceSummary",
+    "cartesian_workspace",
+    "classify_grid",
+    "classify_poses",
+    "components",
+    "grid_axis",
+    "pose_report",
+    "region_labels",
+    "summarize",
+]
+
+Method = Literal["auto", "closed-form", "lp"]
+METHODS: tuple[str, ...] = ("auto", "closed-form", "lp")
+
+#: Below this conditioning proxy ``|det W| / (1 + arm^2)^(3/2)`` (a lower bound of the
+#: Hadamard ratio of ``W``) the closed form is not trusted and the LP decides.
+CONDITION_THRESHOLD = 1e-7
+_CHUNK_ELEMENTS = 1 << 15
+
+
+def _threads() -> int:
+    return max(1, min(4, os.cpu_count() or 1))
+
+
+def grid_axis(n: int) -> FloatArray:
+    """Cell centres of ``n`` equal cells on ``[-pi, pi)`` [rad]."""
+    return np.asarray(-np.pi + (np.arange(n) + 0.5) * (2.0 * np.pi / n), dtype=float)
+
+
+def _condition_scale(design: Design) -> float:
+    arm = max(design.h1, design.b1 / 2.0)
+    return float(CONDITION_THRESHOLD * (1.0 + arm * arm) ** 1.5)
+
+
+def _closed_form_kernel(
+    design: Design, ct: FloatArray, st: FloatArray, cp: FloatArray, sp: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, npt.NDArray[np.bool_]]:
+    """Tensions by Cramer's rule from ``cos/sin`` of theta and phi (broadcast together).
+
+    Works on unnormalised cable vectors ``v_i = fixed_i - moving_i``: with
+    ``s_i = t_i / L_i`` the balance is ``[v_i; r_i x v_i] s = (0, m g, 0)``, solved with
+    the 2x2 minors of the force-x and moment rows. Returns ``(t0, t1, t2, well)``
+    where ``well`` marks poses whose ``W`` is well conditioned.
+    """
+    b0h, b1h = design.b0 / 2.0, design.b1 / 2.0
+    h0, h1, l0, mg = design.h0, design.h1, design.l0, design.weight
+    # phi-only terms (one per row of a grid) and theta-only terms (one per column).
+    v0x = -l0 * cp
+    v0y = -l0 * sp
+    vy_phi = -h0 - l0 * sp
+    v1x = (-b0h - l0 * cp) + (h1 * st + b1h * ct)
+    v2x = (b0h - l0 * cp) + (h1 * st - b1h * ct)
+    v1y = vy_phi + (b1h * st - h1 * ct)
+    v2y = vy_phi - (b1h * st + h1 * ct)
+    bc, bs = b1h * ct, b1h * st
+    m1 = bs * v1x - bc * v1y
+    m2 = bc * v2y - bs * v2x
+    m0 = (-h1 * l0) * (ct * cp + st * sp)
+    minor0 = v1x * m2 - v2x * m1
+    minor1 = v0x * m2 - v2x * m0
+    minor2 = v0x * m1 - v1x * m0
+    det = v1y * minor1 - v0y * minor0 - v2y * minor2
+    len1 = np.sqrt(v1x * v1x + v1y * v1y)
+    len2 = np.sqrt(v2x * v2x + v2y * v2y)
+    well = np.abs(det) > _condition_scale(design) * l0 * (len1 * len2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = mg / det
+        t0 = (-l0 * inv) * minor0
+        t1 = (len1 * inv) * minor1
+        t2 = -(len2 * inv) * minor2
+    return t0, t1, t2, well
+
+
+def _within(t: FloatArray, lo: float, hi: float) -> npt.NDArray[np.bool_]:
+    return (t >= lo) & (t <= hi)
+
+
+def _kernel_feasible(
+    design: Design, ct: FloatArray, st: FloatArray, cp: FloatArray, sp: FloatArray
+) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+    t0, t1, t2, well = _closed_form_kernel(design, ct, st, cp, sp)
+    lo, hi = design.t_min, design.t_max
+    ok = _within(t0, lo, hi)
+    ok &= _within(t1, lo, hi)
+    ok &= _within(t2, lo, hi)
+    return ok, well
+
+
+_scratch = threading.local()
+
+
+def _buffers(shape: tuple[int, int]) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
+    """Per-thread scratch arrays, reused across chunks (no allocation in the hot loop)."""
+    size = shape[0] * shape[1]
+    have = getattr(_scratch, "floats", None)
+    if have is None or have.shape[1] < size:
+        _scratch.floats = np.empty((9, size))
+        _scratch.bools = np.empty(size, dtype=bool)
+    floats = _scratch.floats[:, :size].reshape(9, *shape)
+    return floats, _scratch.bools[:size].reshape(shape)
+
+
+def _grid_kernel_into(
+    design: Design,
+    ct: FloatArray,
+    st: FloatArray,
+    cp: FloatArray,
+    sp: FloatArray,
+    ok: npt.NDArray[np.bool_],
+    well: npt.NDArray[np.bool_],
+) -> None:
+    """:func:`_closed_form_kernel` for a grid block, written into ``ok`` and ``well``.
+
+    ``ct, st`` have shape ``(m, 1)`` (theta rows), ``cp, sp`` shape ``(1, n)`` (phi
+    columns); every per-pose operation writes into scratch buffers.
+    """
+    b0h, b1h = design.b0 / 2.0, design.b1 / 2.0
+    h0, h1, l0, mg = design.h0, design.h1, design.l0, design.weight
+    lo, hi = design.t_min, design.t_max
+    v0x, v0y = -l0 * cp, -l0 * sp
+    vy_phi = -h0 - l0 * sp
+    bc, bs = b1h * ct, b1h * st
+    buf, flag = _buffers(ok.shape)
+    v1x, v1y, v2x, v2y, m1, m2, m0, w1, w2 = buf
+    np.add(-b0h - l0 * cp, h1 * st + bc, out=v1x)
+    np.add(b0h - l0 * cp, h1 * st - bc, out=v2x)
+    np.add(vy_phi, bs - h1 * ct, out=v1y)
+    np.subtract(vy_phi, bs + h1 * ct, out=v2y)
+    np.multiply(bs, v1x, out=m1)
+    np.multiply(bc, v1y, out=w1)
+    np.subtract(m1, w1, out=m1)
+    np.multiply(bc, v2y, out=m2)
+    np.multiply(bs, v2x, out=w1)
+    np.subtract(m2, w1, out=m2)
+    np.multiply((-h1 * l0) * ct, cp, out=m0)
+    np.multiply((-h1 * l0) * st, sp, out=w1)
+    np.add(m0, w1, out=m0)
+    # minor0 -> w1, minor1 -> m2, minor2 -> m1 (order matters: each input used before reuse)
+    np.multiply(v1x, m2, out=w1)
+    np.multiply(v2x, m1, out=w2)
+    np.subtract(w1, w2, out=w1)
+    np.multiply(v0x, m2, out=m2)
+    np.multiply(v2x, m0, out=w2)
+    np.subtract(m2, w2, out=m2)
+    np.multiply(v0x, m1, out=m1)
+    np.multiply(v1x, m0, out=w2)
+    np.subtract(m1, w2, out=m1)
+    # det -> m0
+    np.multiply(v1y, m2, out=m0)
+    np.multiply(v0y, w1, out=w2)
+    np.subtract(m0, w2, out=m0)
+    np.multiply(v2y, m1, out=w2)
+    np.subtract(m0, w2, out=m0)
+    # cable lengths -> v1x, v2x
+    for vx, vy in ((v1x, v1y), (v2x, v2y)):
+        np.multiply(vx, vx, out=vx)
+        np.multiply(vy, vy, out=vy)
+        np.add(vx, vy, out=vx)
+        np.sqrt(vx, out=vx)
+    np.multiply(v1x, v2x, out=w2)
+    np.multiply(w2, _condition_scale(design) * l0, out=w2)
+    np.abs(m0, out=v1y)
+    np.greater(v1y, w2, out=well)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        np.divide(mg, m0, out=m0)
+        np.multiply(w1, m0, out=w1)
+        np.multiply(w1, -l0, out=w1)  # t0
+        np.multiply(m2, m0, out=m2)
+        np.multiply(m2, v1x, out=m2)  # t1
+        np.multiply(m1, m0, out=m1)
+        np.multiply(m1, v2x, out=m1)
+        np.negative(m1, out=m1)  # t2
+    np.greater_equal(w1, lo, out=ok)
+    for t, bound, cmp in ((w1, hi, np.less_equal), (m2, lo, np.greater_equal),
+                          (m2, hi, np.less_equal), (m1, lo, np.greater_equal),
+                          (m1, hi, np.less_equal)):
+        cmp(t, bound, out=flag)
+        np.logical_and(ok, flag, out=ok)
+
+
+@dataclass(frozen=True)
+class GridClassification:
+    """Feasibility of every pose of an ``n x n`` cell-centred grid of the torus.
+
+    Arrays are indexed ``[i, j]`` for ``(theta[i], phi[j])``.
+
+    Attributes
+    ----------
+    theta, phi : ndarray, shape (n,)
+        Cell centres [rad].
+    feasible : ndarray of bool, shape (n, n)
+    antagonistic : ndarray of bool, shape (n, n)
+        Both lateral moving attachments above the base line (narrow-region poses).
+    lp_poses : int
+        Poses decided by the LP.
+    method : str
+    seconds : float
+        Wall time of the classification [s].
+    """
+
+    theta: FloatArray
+    phi: FloatArray
+    feasible: npt.NDArray[np.bool_]
+    antagonistic: npt.NDArray[np.bool_]
+    lp_poses: int
+    method: str
+    seconds: float
+
+    @property
+    def n(self) -> int:
+        """Cells per axis."""
+        return int(self.theta.size)
+
+    @property
+    def cell_area(self) -> float:
+        """Area of one cell [rad^2]."""
+        return float((2.0 * np.pi / self.n) ** 2)
+
+
+def _check_method(method: str) -> None:
+    if method not in METHODS:
+        from tdesign.errors import InputError
+
+        raise InputError("method", f"unknown method {method!r} (choose {', '.join(METHODS)})")
+
+
+def classify_grid(design: Design, n: int, method: Method | str = "auto") -> GridClassification:
+    """Classify the ``n x n`` cell-centred grid of ``[-pi, pi)^2``.
+
+    Parameters
+    ----------
+    design : Design
+    n : int
+        Cells per axis.
+    method : {"auto", "closed-form", "lp"}
+
+    Returns
+    -------
+    GridClassification
+    """
+    _check_method(method)
+    if n < 2:
+        from tdesign.errors import InputError
+
+        raise InputError("grid", f"must be at least 2, got {n}")
+    start = time.perf_counter()
+    axis = grid_axis(n)
+    ct, st = np.cos(axis)[:, None], np.sin(axis)[:, None]
+    cp, sp = np.cos(axis)[None, :], np.sin(axis)[None, :]
+    feasible = np.empty((n, n), dtype=bool)
+    antagonistic = np.empty((n, n), dtype=bool)
+    lp_needed = np.zeros((n, n), dtype=bool)
+    py_phi = design.h0 + design.l0 * sp
+    b1h = design.b1 / 2.0
+    # Mirror symmetry x -> -x of every design: (theta, phi) -> (-theta, pi - phi) with
+    # the lateral cables swapped maps feasible poses to feasible poses. On an even grid
+    # it maps cell (i, j) to (n-1-i, n/2-1-j mod n), so half the rows suffice.
+    mirror = n % 2 == 0
+    first_row = n // 2 if mirror else 0
+
+    def block(rows: slice) -> None:
+        c, s = ct[rows], st[rows]
+        antagonistic[rows] = (py_phi + design.h1 * c) > b1h * np.abs(s)
+        if method == "lp":
+            lp_needed[rows] = True
+            return
+        _grid_kernel_into(design, c, s, cp, sp, feasible[rows], lp_needed[rows])
+        if method == "auto":
+            np.logical_not(lp_needed[rows], out=lp_needed[rows])
+        else:
+            lp_needed[rows] = False
+
+    rows_per_chunk = max(1, _CHUNK_ELEMENTS // n)
+    chunks = [slice(i, min(n, i + rows_per_chunk)) for i in range(first_row, n, rows_per_chunk)]
+    with ThreadPoolExecutor(_threads()) as pool:
+        list(pool.map(block, chunks))
+    if mirror:
+        half = n // 2
+        cols = (half - 1 - np.arange(n)) % n
+        for arr in (feasible, antagonistic, lp_needed):
+            arr[:half] = arr[half:][::-1][:, cols]
+    idx = np.nonzero(lp_needed)
+    if idx[0].size:
+        result = feasibility(design, axis[idx[0]], axis[idx[1]])
+        feasible[idx] = result.feasible
+    seconds = time.perf_counter() - start
+    return GridClassification(
+        theta=axis,
+        phi=axis.copy(),
+        feasible=feasible,
+        antagonistic=antagonistic,
+        lp_poses=int(idx[0].size),
+        method=str(method),
+        seconds=seconds,
+    )
+
+
+def _classify_trig(
+    design: Design,
+    ct: FloatArray,
+    st: FloatArray,
+    cp: FloatArray,
+    sp: FloatArray,
+    method: str,
+) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+    """Feasibility and LP use of poses given by their cosines and sines (same shape)."""
+    _check_method(method)
+    shape = np.broadcast_shapes(ct.shape, cp.shape)
+    flat = [np.broadcast_to(a, shape).ravel() for a in (ct, st, cp, sp)]
+    size = flat[0].size
+    feasible = np.zeros(size, dtype=bool)
+    finite = np.isfinite(flat[0]) & np.isfinite(flat[2])
+    lp_needed = finite.copy() if method == "lp" else np.zeros(size, dtype=bool)
+    if method != "lp":
+
+        def block(part: slice) -> None:
+            ok, well = _kernel_feasible(design, *(a[part] for a in flat))
+            feasible[part] = ok
+            if method == "auto":
+                lp_needed[part] = ~well & np.isfinite(flat[0][part]) & np.isfinite(flat[2][part])
+
+        parts = [slice(i, i + _CHUNK_ELEMENTS) for i in range(0, size, _CHUNK_ELEMENTS)]
+        with ThreadPoolExecutor(_threads()) as pool:
+            list(pool.map(block, parts))
+    idx = np.nonzero(lp_needed)[0]
+    if idx.size:
+        theta = np.arctan2(flat[1][idx], flat[0][idx])
+        phi = np.arctan2(flat[3][idx], flat[2][idx])
+        feasible[idx] = feasibility(design, theta, phi).feasible
+    return feasible.reshape(shape), lp_needed.reshape(shape)
+
+
+def classify_poses(
+    design: Design, theta: npt.ArrayLike, phi: npt.ArrayLike, method: Method | str = "auto"
+) -> npt.NDArray[np.bool_]:
+    """Static feasibility of arbitrary poses ``(theta, phi)`` [rad] of any shape ``(...)``."""
+    th = np.asarray(theta, dtype=float)
+    ph = np.asarray(phi, dtype=float)
+    th, ph = np.broadcast_arrays(th, ph)
+    ok, _ = _classify_trig(design, np.cos(th), np.sin(th), np.cos(ph), np.sin(ph), method)
+    return ok
+
+
+def region_labels(
+    feasible: npt.NDArray[np.bool_], antagonistic: npt.NDArray[np.bool_]
+) -> npt.NDArray[np.str_]:
+    """``"narrow"``, ``"suspended"`` or ``"none"`` (infeasible) per pose."""
+    return np.where(feasible, np.where(antagonistic, "narrow", "suspended"), "none")
+
+
+@dataclass(frozen=True)
+class Component:
+    """A connected component of the static workspace on the torus.
+
+    ``theta_range`` and ``phi_range`` are the shortest arcs ``[lo, hi]`` covering the
+    component [rad]; ``hi`` exceeds ``pi`` when the arc wraps across the seam.
+    """
+
+    area_rad2: float
+    cells: int
+    region: str
+    narrow_share: float
+    theta_range: tuple[float, float]
+    phi_range: tuple[float, float]
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-Python view for JSON."""
+        return {
+            "area_rad2": self.area_rad2,
+            "cells": self.cells,
+            "region": self.region,
+            "narrow_share": self.narrow_share,
+            "theta_range": list(self.theta_range),
+            "phi_range": list(self.phi_range),
+            "theta_span": self.theta_range[1] - self.theta_range[0],
+            "phi_span": self.phi_range[1] - self.phi_range[0],
+        }
+
+
+def _circular_range(occupied: npt.NDArray[np.bool_], axis: FloatArray) -> tuple[float, float]:
+    """Shortest arc of cell edges covering the occupied cells of a periodic axis."""
+    n = occupied.size
+    step = 2.0 * np.pi / n
+    if occupied.all():
+        return (-np.pi, np.pi)
+    empty = ~occupied
+    # Longest run of empty cells, circularly: the arc is its complement.
+    doubled = np.concatenate([empty, empty])
+    best_len, best_end, run = 0, 0, 0
+    for i, e in enumerate(doubled):
+        run = run + 1 if e else 0
+        if run > best_len:
+            best_len, best_end = min(run, n), i
+    first_occ = (best_end + 1) % n
+    lo = float(axis[first_occ] - step / 2.0)
+    hi = lo + (n - best_len) * step
+    return (lo, float(hi))
+
+
+def components(
+    grid: GridClassification, mask: npt.NDArray[np.bool_] | None = None
+) -> list[Component]:
+    """Connected components (4-neighbour) of the feasible set, joined across both seams.
+
+    Sorted by decreasing area; ties by their first cell, so the order is reproducible.
+    """
+    from scipy import ndimage
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    feasible = grid.feasible if mask is None else mask
+    labels, count = ndimage.label(feasible)
+    if count == 0:
+        return []
+    pairs = []
+    for a, b in ((labels[0, :], labels[-1, :]), (labels[:, 0], labels[:, -1])):
+        both = (a > 0) & (b > 0)
+        pairs.append(np.stack([a[both], b[both]], axis=1))
+    edges = np.concatenate(pairs, axis=0) - 1
+    graph = coo_matrix(
+        (np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(count, count)
+    )
+    _, merged = connected_components(graph, directed=False)
+    comp = np.where(labels > 0, merged[np.maximum(labels - 1, 0)] + 1, 0)
+    n_comp = int(merged.max()) + 1
+    flat = comp.ravel()
+    cells = np.bincount(flat, minlength=n_comp + 1)[1:]
+    narrow = np.bincount(flat, weights=grid.antagonistic.ravel(), minlength=n_comp + 1)[1:]
+    first = np.full(n_comp + 1, flat.size)
+    np.minimum.at(first, flat, np.arange(flat.size))
+    order = sorted(range(n_comp), key=lambda k: (-cells[k], first[k + 1]))
+    out = []
+    for k in order:
+        member = comp == k + 1
+        share = float(narrow[k] / cells[k])
+        region = "narrow" if share == 1.0 else "suspended" if share == 0.0 else "mixed"
+        out.append(
+            Component(
+                area_rad2=float(cells[k] * grid.cell_area),
+                cells=int(cells[k]),
+                region=region,
+                narrow_share=share,
+                theta_range=_circular_range(member.any(axis=1), grid.theta),
+                phi_range=_circular_range(member.any(axis=0), grid.phi),
+            )
+        )
+    return out
+
+
+@dataclass(frozen=True)
+class CartesianWorkspace:
+    """Static workspace in the plane of P, on an ``n x n`` grid of the annulus' box.
+
+    A point belongs when either assembly branch is feasible; it is narrow when a
+    feasible branch is antagonistic, suspended otherwise.
+
+    Attributes
+    ----------
+    x, y : ndarray, shape (n,)
+        Cell centres [m].
+    feasible, narrow, reachable : ndarray of bool, shape (n, n), indexed ``[i_x, j_y]``
+    cell_area : float
+        [m^2]
+    """
+
+    x: FloatArray
+    y: FloatArray
+    feasible: npt.NDArray[np.bool_]
+    narrow: npt.NDArray[np.bool_]
+    reachable: npt.NDArray[np.bool_]
+    cell_area: float
+
+    @property
+    def area(self) -> float:
+        """Static workspace area [m^2]."""
+        return float(self.feasible.sum() * self.cell_area)
+
+    @property
+    def narrow_area(self) -> float:
+        """Narrow-region area [m^2]."""
+        return float(self.narrow.sum() * self.cell_area)
+
+
+def cartesian_workspace(design: Design, n: int, method: Method | str = "auto") -> CartesianWorkspace:
+    """Map the static workspace to (x, y) through both branches of the inverse of Eq 1."""
+    radius = design.l0 + design.h1
+    step = 2.0 * radius / n
+    x = -radius + (np.arange(n) + 0.5) * step
+    y = design.h0 - radius + (np.arange(n) + 0.5) * step
+    ct, st, cp, sp, valid = inverse_trig(design, x[:, None], y[None, :])
+    ok, _ = _classify_trig(design, ct, st, cp, sp, method)
+    ok &= valid
+    py = y[None, :, None]
+    antag = py > (design.b1 / 2.0) * np.abs(st)
+    feasible = ok.any(axis=-1)
+    narrow = (ok & antag).any(axis=-1)
+    return CartesianWorkspace(
+        x=x, y=y, feasible=feasible, narrow=narrow, reachable=valid.any(axis=-1),
+        cell_area=step * step,
+    )
+
+
+@dataclass(frozen=True)
+class WorkspaceSummary:
+    """Figures of a static workspace (joint and Cartesian), see :func:`summarize`.
+
+    ``components`` are those of the whole workspace (region ``mixed`` when one holds
+    narrow and suspended poses); ``narrow_components`` those of the narrow region alone.
+    """
+
+    grid: GridClassification
+    components: list[Component]
+    narrow_components: list[Component]
+    cartesian: CartesianWorkspace
+    seconds: float
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON summary of ``tdesign workspace``."""
+        g = self.grid
+        total = g.n * g.n
+        narrow = g.feasible & g.antagonistic
+        return {
+            "grid": g.n,
+            "method": g.method,
+            "joint_fraction": float(g.feasible.sum() / total),
+            "joint_area_rad2": float(g.feasible.sum() * g.cell_area),
+            "narrow_joint_fraction": float(narrow.sum() / total),
+            "narrow_joint_area_rad2": float(narrow.sum() * g.cell_area),
+            "suspended_joint_area_rad2": float((g.feasible & ~g.antagonistic).sum() * g.cell_area),
+            "cartesian_area_m2": self.cartesian.area,
+            "narrow_cartesian_area_m2": self.cartesian.narrow_area,
+            "suspended_cartesian_area_m2": self.cartesian.area - self.cartesian.narrow_area,
+            "n_components": len(self.components),
+            "components": [c.to_dict() for c in self.components],
+            "n_narrow_components": len(self.narrow_components),
+            "narrow_components": [c.to_dict() for c in self.narrow_components],
+            "lp_poses": g.lp_poses,
+            "classify_seconds": g.seconds,
+            "seconds": self.seconds,
+            **self.extra,
+        }
+
+
+def summarize(design: Design, n: int, method: Method | str = "auto") -> WorkspaceSummary:
+    """Classify the joint grid, find its components and map it to (x, y).
+
+    Parameters
+    ----------
+    design : Design
+    n : int
+        Cells per axis, in joint space and in the Cartesian box.
+    method : {"auto", "closed-form", "lp"}
+    """
+    start = time.perf_counter()
+    grid = classify_grid(design, n, method)
+    comps = components(grid)
+    narrow = components(grid, grid.feasible & grid.antagonistic)
+    cart = cartesian_workspace(design, n, method)
+    return WorkspaceSummary(grid, comps, narrow, cart, time.perf_counter() - start)
+
+
+def grid_tensions(design: Design, grid: GridClassification) -> FloatArray:
+    """Tensions at every grid pose, shape ``(n, n, 3)`` [N]; LP witness where ill-conditioned."""
+    th, ph = np.meshgrid(grid.theta, grid.phi, indexing="ij")
+    t = tensions(design, th, ph)
+    bad = ~np.isfinite(t).all(axis=-1) | (hadamard_ratio(design, th, ph) < CONDITION_THRESHOLD)
+    if bad.any():
+        t[bad] = feasibility(design, th[bad], ph[bad]).witness
+    return t
+
+
+def pose_report(design: Design, theta: float, phi: float) -> dict[str, Any]:
+    """Everything about one pose: points, ``det W``, tensions, feasibility, region.
+
+    At an ill-conditioned pose the tensions are the LP witness, and ``tension_source``
+    says ``"lp"``; elsewhere they are Cramer's (``"closed-form"``).
+    """
+    th, ph = np.asarray(float(theta)), np.asarray(float(phi))
+    pts = attachment_points(design, th, ph)
+    p = forward(design, th, ph)
+    det = float(det_w(design, th, ph))
+    ratio = float(hadamard_ratio(design, th, ph))
+    singular = ratio < CONDITION_THRESHOLD
+    lp = feasibility(design, th[None], ph[None])
+    if singular:
+        t = lp.witness[0]
+        source = "lp"
+    else:
+        t = tensions(design, th, ph)
+        source = "closed-form"
+    feasible = bool(lp.feasible[0])
+    antag = bool(pts[1, 1] > 0.0 and pts[2, 1] > 0.0)
+    region = ("narrow" if antag else "suspended") if feasible else "none"
+    return {
+        "theta": float(theta),
+        "phi": float(phi),
+        "P": p.tolist(),
+        "C1": pts[0].tolist(),
+        "A1": pts[1].tolist(),
+        "B1": pts[2].tolist(),
+        "det_w": det,
+        "hadamard_ratio": ratio,
+        "singular": bool(singular),
+        "feasible": feasible,
+        "antagonistic": antag,
+        "region": region,
+        "tension_source": source,
+        "lp_slack": float(lp.slack[0]),
+        "tensions": {"t_central": float(t[0]), "t_left": float(t[1]), "t_right": float(t[2])},
+    }
