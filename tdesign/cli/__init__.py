@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import typer
 
-from tdesign.cli import basic, workspace, stiffness, curves
+from tdesign.cli import basic, workspace, stiffness, curves, sweep
 
 app = typer.Typer(
     name="tdesign",
@@ -19,7 +19,7 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
-for _module in (basic, workspace, stiffness, curves):
+for _module in (basic, workspace, stiffness, curves, sweep):
     _module.register(app)
 
 

@@ -1,0 +1,3 @@
+from tdesign.cli import main
+
+main()
