@@ -1,0 +1,360 @@
+"""Sweep specifications: parse, validate and expand into a list of designs (pure).
+
+A sweep is a TOML table::
+
+    base = "fig5"                 # a built-in design name or a design file
+    grid = 300                    # workspace cells per axis
+    metrics = ["workspace", "modulation"]
+    congruent = true              # optional: b1 = b0 and h1 = h0 in every design
+    samples = 50                  # optional: seeded Latin hypercube instead of a full grid
+    seed = 1
+    ratio = 2.0                   # optional: modulation force ratio [1]
+    delta = 1e-3                  # optional: modulation drift allowance [m]
+
+    [params]
+    l0 = {min = 0.005, max = 0.03, num = 6}   # a range: num points from min to max
+    h1 = [0.04, 0.06]                        # a list of values
+
+Without ``samples`` the designs are the full grid of every parameter's values, the
+first parameter varying slowest. With ``samples = N`` they are ``N`` points of
+:class:`scipy.stats.qmc.LatinHypercube` (seeded by ``seed``, default 0): a range
+parameter takes the continuous value ``min + u (max - min)`` (``num`` is ignored), a
+list parameter the element ``floor(u * len)``.
+
+On the command line ``--param l0=0.005:0.03:6`` (min:max:num) and ``--param
+h1=0.04,0.06`` (a list; one value is a list of one) add to or replace the spec's
+parameters. Every mistake raises :class:`~tdesign.errors.InputError` naming the key.
+
+Nothing here reads files: :func:`parse_spec` takes the TOML text, and resolving
+``base`` to a :class:`~tdesign.design.Design` is the caller's job.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import tomllib
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from tdesign import __version__
+from tdesign.design import DESIGN_FIELDS, Design
+from tdesign.errors import InputError
+from tdesign.metrics import check_metrics
+
+__all__ = [
+    "SWEEPABLE",
+    "Param",
+    "SweepPlan",
+    "SweepSpec",
+    "apply_cli_params",
+    "parse_param",
+    "parse_spec",
+    "plan",
+]
+
+#: Design fields a sweep may vary (every numeric field).
+SWEEPABLE: tuple[str, ...] = tuple(f for f in DESIGN_FIELDS if f != "name")
+
+_TOP_KEYS = ("base", "grid", "metrics", "params", "congruent", "samples", "seed", "ratio", "delta")
+_TIED = {"b1": "b0", "h1": "h0"}
+
+
+@dataclass(frozen=True)
+class Param:
+    """One swept parameter: a list of ``values`` or a range ``[low, high]`` of ``num`` points."""
+
+    name: str
+    values: tuple[float, ...] | None = None
+    low: float = 0.0
+    high: float = 0.0
+    num: int | None = None
+
+    @property
+    def is_range(self) -> bool:
+        """True for a ``{min, max, num}`` range, False for a list."""
+        return self.values is None
+
+    def grid_values(self) -> tuple[float, ...]:
+        """The values of a full-grid sweep (``num`` evenly spaced points for a range)."""
+        if self.values is not None:
+            return self.values
+        if self.num is None:
+            raise InputError(f"params.{self.name}", "a range needs num for a full grid")
+        if self.num == 1:
+            return (self.low,)
+        width, last = self.high - self.low, self.num - 1
+        pts = [self.low + width * i / last for i in range(self.num)]
+        pts[-1] = self.high
+        return tuple(pts)
+
+    def from_unit(self, u: float) -> float:
+        """The value at a Latin-hypercube coordinate ``u`` in ``[0, 1)``."""
+        if self.values is not None:
+            return self.values[min(len(self.values) - 1, int(u * len(self.values)))]
+        return self.low + u * (self.high - self.low)
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A validated sweep specification (see the module docstring)."""
+
+    base: str = "fig5"
+    params: tuple[Param, ...] = ()
+    grid: int = 300
+    metrics: tuple[str, ...] = ("workspace", "modulation")
+    congruent: bool = False
+    samples: int | None = None
+    seed: int = 0
+    ratio: float = 2.0
+    delta: float = 1e-3
+
+    def param_names(self) -> tuple[str, ...]:
+        """Names of the swept parameters, in spec order."""
+        return tuple(p.name for p in self.params)
+
+
+def _number(key: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise InputError(key, f"must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise InputError(key, f"must be finite, got {value!r}")
+    return float(value)
+
+
+def _integer(key: str, value: Any, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise InputError(key, f"must be an integer, got {value!r}")
+    if value < minimum:
+        raise InputError(key, f"must be at least {minimum}, got {value}")
+    return int(value)
+
+
+def _param(name: str, value: Any) -> Param:
+    key = f"params.{name}"
+    if name not in SWEEPABLE:
+        raise InputError(key, f"unknown parameter (sweepable: {', '.join(SWEEPABLE)})")
+    if isinstance(value, list):
+        if not value:
+            raise InputError(key, "empty list of values")
+        return Param(name, values=tuple(_number(f"{key}[{i}]", v) for i, v in enumerate(value)))
+    if isinstance(value, Mapping):
+        unknown = sorted(set(value) - {"min", "max", "num"})
+        if unknown:
+            raise InputError(f"{key}.{unknown[0]}", "unknown range key (use min, max, num)")
+        for need in ("min", "max"):
+            if need not in value:
+                raise InputError(key, f"a range needs {need}")
+        low, high = _number(f"{key}.min", value["min"]), _number(f"{key}.max", value["max"])
+        num = _integer(f"{key}.num", value["num"], 1) if "num" in value else None
+        if low > high:
+            raise InputError(key, f"empty range: min = {low!r} exceeds max = {high!r}")
+        if low == high and num is not None and num > 1:
+            raise InputError(key, f"empty range: min = max = {low!r} with num = {num}")
+        return Param(name, low=low, high=high, num=num)
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return Param(name, values=(_number(key, value),))
+    raise InputError(key, f"expected a list or a {{min, max, num}} table, got {value!r}")
+
+
+def _check(spec: SweepSpec) -> SweepSpec:
+    if not spec.params:
+        raise InputError("params", "no parameter to sweep")
+    names = spec.param_names()
+    if spec.congruent:
+        tied = [n for n in names if n in _TIED]
+        if tied:
+            raise InputError(
+                f"params.{tied[0]}", f"congruent = true ties it to {_TIED[tied[0]]}; sweep that"
+            )
+    if spec.samples is None:
+        for p in spec.params:
+            p.grid_values()
+    return spec
+
+
+def parse_spec(text: str, source: str = "spec") -> SweepSpec:
+    """Parse and validate the TOML text of a sweep specification.
+
+    Raises
+    ------
+    InputError
+        Bad TOML, an unknown top-level key or parameter, an empty range or list,
+        ``min > max``, ``num < 1``, a bad value type; the message names the key.
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(source, f"bad TOML: {exc}") from None
+    return spec_from_mapping(data)
+
+
+def spec_from_mapping(data: Mapping[str, Any]) -> SweepSpec:
+    """Validate a parsed specification table (see :func:`parse_spec`)."""
+    unknown = [k for k in data if k not in _TOP_KEYS]
+    if unknown:
+        raise InputError(unknown[0], f"unknown key (known: {', '.join(_TOP_KEYS)})")
+    kw: dict[str, Any] = {}
+    if "base" in data:
+        if not isinstance(data["base"], str) or not data["base"]:
+            raise InputError("base", "must be a design name or file")
+        kw["base"] = data["base"]
+    if "grid" in data:
+        kw["grid"] = _integer("grid", data["grid"], 2)
+    if "metrics" in data:
+        m = data["metrics"]
+        if not isinstance(m, list) or not all(isinstance(x, str) for x in m):
+            raise InputError("metrics", f"must be a list of names, got {m!r}")
+        kw["metrics"] = check_metrics(m)
+    if "congruent" in data:
+        if not isinstance(data["congruent"], bool):
+            raise InputError("congruent", "must be true or false")
+        kw["congruent"] = data["congruent"]
+    if "samples" in data:
+        kw["samples"] = _integer("samples", data["samples"], 1)
+    if "seed" in data:
+        kw["seed"] = _integer("seed", data["seed"], 0)
+    for key in ("ratio", "delta"):
+        if key in data:
+            kw[key] = _number(key, data[key])
+            if kw[key] <= 0.0:
+                raise InputError(key, f"must be positive, got {kw[key]!r}")
+    params = data.get("params", {})
+    if not isinstance(params, Mapping):
+        raise InputError("params", "must be a table of parameters")
+    kw["params"] = tuple(_param(str(k), v) for k, v in params.items())
+    spec = SweepSpec(**kw)
+    return _check(spec) if spec.params else spec
+
+
+def parse_param(item: str) -> Param:
+    """Parse a CLI ``NAME=MIN:MAX:NUM`` (range) or ``NAME=V1,V2,...`` (list)."""
+    name, sep, raw = item.partition("=")
+    name, raw = name.strip(), raw.strip()
+    if not sep or not name or not raw:
+        raise InputError(f"--param {item}", "expected NAME=MIN:MAX:NUM or NAME=V1,V2,...")
+    key = f"--param {name}"
+    try:
+        if ":" in raw:
+            parts = raw.split(":")
+            if len(parts) != 3:
+                raise InputError(key, f"a range is MIN:MAX:NUM, got {raw!r}")
+            low, high = float(parts[0]), float(parts[1])
+            num_f = float(parts[2])
+            if num_f != int(num_f):
+                raise InputError(key, f"num must be an integer, got {parts[2]!r}")
+            value: Any = {"min": low, "max": high, "num": int(num_f)}
+        else:
+            value = [float(v) for v in raw.split(",")]
+    except ValueError:
+        raise InputError(key, f"expected numbers, got {raw!r}") from None
+    try:
+        return _param(name, value)
+    except InputError as exc:
+        raise InputError(key, str(exc).split(": ", 1)[1]) from None
+
+
+def apply_cli_params(spec: SweepSpec, items: Iterable[str], **overrides: Any) -> SweepSpec:
+    """The spec with CLI ``--param`` items (replacing same-named ones) and other overrides.
+
+    ``overrides`` are spec fields (``base``, ``grid``, ``samples``, ``seed``,
+    ``metrics``, ``congruent``); ``None`` values are ignored.
+    """
+    params = list(spec.params)
+    for item in items:
+        p = parse_param(item)
+        at = [i for i, q in enumerate(params) if q.name == p.name]
+        if at:
+            params[at[0]] = p
+        else:
+            params.append(p)
+    changes = {k: v for k, v in overrides.items() if v is not None}
+    if "metrics" in changes:
+        changes["metrics"] = check_metrics(changes["metrics"])
+    if "grid" in changes:
+        changes["grid"] = _integer("grid", changes["grid"], 2)
+    if "samples" in changes:
+        changes["samples"] = _integer("samples", changes["samples"], 1)
+    return _check(replace(spec, params=tuple(params), **changes))
+
+
+@dataclass(frozen=True)
+class SweepPlan:
+    """A spec expanded against its resolved base design: what a runner executes.
+
+    ``points[i]`` holds the design fields of design ``i`` that differ from ``base``
+    (the swept parameters and, for congruent sweeps, the tied ``b1`` and ``h1``).
+    """
+
+    spec: SweepSpec
+    base: Design
+    columns: tuple[str, ...]
+    points: tuple[dict[str, float], ...] = field(repr=False)
+
+    @property
+    def n(self) -> int:
+        """Number of designs."""
+        return len(self.points)
+
+    def design(self, index: int) -> Design:
+        """Design ``index`` (raises :class:`~tdesign.design.DesignError` when invalid)."""
+        return self.base.replace(name=f"{self.base.name}-{index}", **self.points[index])
+
+    def canonical(self) -> dict[str, Any]:
+        """What determines every output row: designs, metrics, grid, options and version."""
+        return {
+            "tdesign_version": __version__,
+            "base": self.base.to_dict(),
+            "columns": list(self.columns),
+            "points": [[p[c] for c in self.columns] for p in self.points],
+            "metrics": list(self.spec.metrics),
+            "grid": self.spec.grid,
+            "ratio": self.spec.ratio,
+            "delta": self.spec.delta,
+        }
+
+    def digest(self) -> str:
+        """sha256 of :meth:`canonical` as compact JSON (floats as exact reprs)."""
+        text = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def _unit_samples(n_dims: int, samples: int, seed: int) -> Sequence[Sequence[float]]:
+    from scipy.stats import qmc
+
+    sampler = qmc.LatinHypercube(d=n_dims, seed=seed)
+    return [[float(v) for v in row] for row in sampler.random(samples)]
+
+
+def plan(spec: SweepSpec, base: Design) -> SweepPlan:
+    """Expand ``spec`` into the designs of the sweep, in index order.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+    base : Design
+        The resolved ``spec.base``; every design is ``base`` with the point's fields.
+    """
+    if not spec.params:
+        raise InputError("params", "no parameter to sweep")
+    names = spec.param_names()
+    rows: list[dict[str, float]]
+    if spec.samples is None:
+        grids = [p.grid_values() for p in spec.params]
+        rows = [dict(zip(names, combo, strict=True)) for combo in itertools.product(*grids)]
+    else:
+        units = _unit_samples(len(names), spec.samples, spec.seed)
+        rows = [
+            {p.name: p.from_unit(u) for p, u in zip(spec.params, row, strict=True)}
+            for row in units
+        ]
+    columns = names
+    if spec.congruent:
+        columns = names + tuple(t for t in _TIED if t not in names)
+        for row in rows:
+            for tied, source in _TIED.items():
+                row[tied] = row.get(source, float(getattr(base, source)))
+    return SweepPlan(spec=spec, base=base, columns=columns, points=tuple(rows))
