@@ -1,0 +1,116 @@
+"""Stiffness modulation along a force ratio (MODEL.md, "Stiffness modulation")."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from tdesign.design import Design
+from tdesign.kinetostatics import equilibria
+from tdesign.modulation import ModulationResult, modulation
+
+
+@pytest.fixture(scope="module")
+def fig5_result() -> ModulationResult:
+    from tdesign.design import BUILTIN_DESIGNS
+
+    return modulation(BUILTIN_DESIGNS["fig5"])
+
+
+def test_fig5_has_a_modulation_range(fig5_result: ModulationResult) -> None:
+    r = fig5_result
+    assert r.status == "ok"
+    assert 0.0 < r.f_lo < r.f_max
+    assert r.modulation_range > 1.0
+    assert r.modulation_range == pytest.approx(r.k2_max / r.k2_lo, rel=1e-12)
+    assert r.f_lo_limit == "drift"
+    assert r.drift == pytest.approx(1e-3, rel=1e-9, abs=0)
+
+
+def test_fig5_f_max_puts_the_central_tension_at_its_bound(
+    fig5: Design, fig5_result: ModulationResult
+) -> None:
+    r = fig5_result
+    assert r.f_max_limit == "t_central"
+    at_max = [e for e in equilibria(fig5, r.f_max, r.f_max / 2.0) if e.narrow and e.stable]
+    assert len(at_max) == 1
+    assert at_max[0].t_central == pytest.approx(fig5.t_max, rel=1e-9)
+    np.testing.assert_allclose([at_max[0].x, at_max[0].y], r.p_max, rtol=0, atol=1e-10)
+    # the paper's (100, 50) point lies inside the modulation range
+    assert r.f_lo < 100.0 < r.f_max
+
+
+def test_fig5_curve_is_sampled_over_the_admissible_levels(fig5_result: ModulationResult) -> None:
+    r = fig5_result
+    assert len(r.curve_f) >= 20
+    assert (np.diff(r.curve_f) > 0).all()
+    assert r.curve_f[-1] == pytest.approx(r.f_max, rel=1e-12)
+    assert r.curve_drift[-1] == pytest.approx(0.0, abs=1e-12)
+    assert (np.diff(r.curve_k2) > 0).all()  # stiffer with more force
+    for arr in (r.curve_x, r.curve_y, r.curve_k2, r.curve_drift, r.curve_t_central):
+        assert arr.shape == r.curve_f.shape
+        assert np.isfinite(arr).all()
+    k2_at_lo = np.interp(r.f_lo, r.curve_f, r.curve_k2)
+    assert k2_at_lo == pytest.approx(r.k2_lo, rel=1e-2)
+
+
+def test_to_dict_is_plain_json(fig5_result: ModulationResult) -> None:
+    d = fig5_result.to_dict(curve=True)
+    text = json.dumps(d, allow_nan=False)
+    assert json.loads(text)["modulation_range"] == pytest.approx(
+        fig5_result.modulation_range, rel=1e-15
+    )
+    assert all(isinstance(v, float | int | str | dict) for v in d.values())
+
+
+def test_a_tighter_drift_narrows_the_range(fig5: Design, fig5_result: ModulationResult) -> None:
+    tight = modulation(fig5, delta=2e-4)
+    assert tight.ok
+    assert tight.f_max == pytest.approx(fig5_result.f_max, rel=1e-12)
+    assert tight.f_lo > fig5_result.f_lo
+    assert tight.modulation_range < fig5_result.modulation_range
+    assert tight.drift == pytest.approx(2e-4, rel=1e-9, abs=0)
+
+
+def test_fig1a_is_analysed(fig1a: Design) -> None:
+    r = modulation(fig1a)
+    assert r.ok
+    assert r.n_branches >= 1
+    assert 0.0 < r.f_lo < r.f_max <= fig1a.t_max
+    assert r.modulation_range > 1.0
+
+
+def test_a_design_without_narrow_region_reports_it(fig1a: Design) -> None:
+    # a central cable longer than the fixed triangle's height: no stable taut
+    # antagonistic pose is left
+    r = modulation(fig1a.replace(name="long", l0=0.1))
+    assert r.status == "no_narrow_equilibrium"
+    assert r.reason
+    assert math.isnan(r.modulation_range)
+    assert json.loads(json.dumps(r.to_dict()).replace("NaN", "null"))["status"] == r.status
+
+
+def test_a_heavy_platform_has_no_admissible_narrow_level(fig1a: Design) -> None:
+    r = modulation(fig1a.replace(mass=50.0))
+    assert r.status == "no_admissible_narrow_level"
+    assert math.isnan(r.f_lo)
+
+
+def test_bounds_that_exclude_every_level(fig5: Design) -> None:
+    r = modulation(fig5.replace(t_min=60.0, t_max=100.0), ratio=2.0)
+    assert r.status == "no_admissible_level"
+
+
+def test_bad_arguments_raise(fig5: Design) -> None:
+    with pytest.raises(ValueError, match="ratio"):
+        modulation(fig5, ratio=0.0)
+    with pytest.raises(ValueError, match="delta"):
+        modulation(fig5, delta=float("nan"))
+
+
+def test_modulation_is_deterministic(fig5: Design, fig5_result: ModulationResult) -> None:
+    again = modulation(fig5)
+    assert again.to_dict() == fig5_result.to_dict()
