@@ -5,12 +5,13 @@ For every pose the LP asks whether tensions ``t_min <= t_i <= t_max`` exist with
 stacked into one block-diagonal problem: with one slack ``s >= 0`` per pose,
 
     minimise  sum_k s_k
-    subject to  |W_k t_k + w_p| <= s_k  (component-wise),
+    subject to  |W_k t_k + w_p| <= rho s_k  (component-wise),
                 t_min - s_k <= t_k <= t_max + s_k.
 
 A pose is feasible exactly when its optimal slack is zero; the optimal ``t_k`` is then
-a witness. The slack is the infinity-norm distance to feasibility, so it is also the
-natural measure of *how* infeasible a pose is. This is exact at singular poses, where
+a witness. The small weight ``rho`` makes a balance violation far dearer than a bound
+violation, so the slack is (nearly) the largest bound violation of the best balancing
+tensions [N]: a natural measure of *how* infeasible a pose is. This is exact at singular poses, where
 the closed form ``t = N / det W`` fails.
 """
 
@@ -30,6 +31,8 @@ from tdesign.statics import gravity_wrench, wrench_matrix
 __all__ = ["FeasibilityResult", "feasibility", "feasibility_from_wrench", "slack_tolerance"]
 
 _ROWS_PER_POSE = 13
+_RHO = 1e-3  # balance residual allowed per unit of slack
+_AMBIGUOUS = 1e6  # slacks below this many tolerances are re-solved alone
 _VARS_PER_POSE = 4  # t_central, t_left, t_right, slack
 DEFAULT_BATCH = 100
 
@@ -58,8 +61,8 @@ class FeasibilityResult:
 
 
 def slack_tolerance(design: Design) -> float:
-    """Slack below which a pose counts as feasible [N]: 1e-8 of the design's force scale."""
-    return 1e-8 * max(1.0, abs(design.t_max), design.weight)
+    """Slack below which a pose counts as feasible [N]: 1e-10 of the design's force scale."""
+    return 1e-10 * max(1.0, abs(design.t_max), design.weight)
 
 
 def _settings() -> clarabel.DefaultSettings:
@@ -82,9 +85,9 @@ def _block_problem(
     # Dense per-pose block of G in G x <= h, shape (13, 4).
     block = np.zeros((n, _ROWS_PER_POSE, _VARS_PER_POSE))
     block[:, 0:3, 0:3] = wrench
-    block[:, 0:3, 3] = -1.0
+    block[:, 0:3, 3] = -_RHO
     block[:, 3:6, 0:3] = -wrench
-    block[:, 3:6, 3] = -1.0
+    block[:, 3:6, 3] = -_RHO
     block[:, 6:9, 0:3] = eye3
     block[:, 6:9, 3] = -1.0
     block[:, 9:12, 0:3] = -eye3
@@ -125,22 +128,32 @@ def feasibility_from_wrench(
     slack = np.full(n, np.inf)
     status = np.empty(n, dtype="<U24")
     settings = _settings()
-    for start in range(0, n, max(1, batch)):
-        chunk = flat[start : start + batch]
-        m = chunk.shape[0]
-        a, b, q = _block_problem(chunk, np.asarray(w_p, dtype=float), t_min, t_max)
+    w_p = np.asarray(w_p, dtype=float)
+
+    def solve(index: npt.NDArray[np.intp]) -> None:
+        m = index.size
+        a, b, q = _block_problem(flat[index], w_p, t_min, t_max)
         p = sp.csc_matrix((m * _VARS_PER_POSE, m * _VARS_PER_POSE))
         cones = [clarabel.NonnegativeConeT(m * _ROWS_PER_POSE)]
         solution = clarabel.DefaultSolver(p, q, a, b, cones, settings).solve()
-        ok = solution.status in (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
-        sl = slice(start, start + m)
-        if ok:
+        if solution.status in (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved):
             x = np.asarray(solution.x).reshape(m, _VARS_PER_POSE)
-            witness[sl] = x[:, :3]
-            slack[sl] = np.maximum(x[:, 3], 0.0)
-            status[sl] = np.where(slack[sl] <= tolerance, "feasible", "infeasible")
+            witness[index] = x[:, :3]
+            slack[index] = np.maximum(x[:, 3], 0.0)
+            status[index] = np.where(slack[index] <= tolerance, "feasible", "infeasible")
         else:
-            status[sl] = str(solution.status)
+            status[index] = str(solution.status)
+
+    everything = np.arange(n)
+    step = max(1, batch)
+    for start in range(0, n, step):
+        solve(everything[start : start + step])
+    if step > 1:
+        # In a block the solver's accuracy is relative to the whole objective, so a pose
+        # whose slack is small but above the tolerance is decided again on its own.
+        ambiguous = np.nonzero((slack > tolerance) & (slack < _AMBIGUOUS * tolerance))[0]
+        for k in ambiguous:
+            solve(np.array([k]))
     feasible = status == "feasible"
     return FeasibilityResult(
         feasible=feasible.reshape(shape),

@@ -335,50 +335,71 @@ def classify_grid(design: Design, n: int, method: Method | str = "auto") -> Grid
     )
 
 
-def _classify_trig(
+def _classify_chunks(
     design: Design,
-    ct: FloatArray,
-    st: FloatArray,
-    cp: FloatArray,
-    sp: FloatArray,
+    size: int,
+    trig: Any,
     method: str,
 ) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
-    """Feasibility and LP use of poses given by their cosines and sines (same shape)."""
+    """Feasibility of ``size`` poses whose cosines and sines ``trig(part)`` yields per chunk.
+
+    Returns ``(feasible, lp_used)``, flat. The closed form runs chunk by chunk on the
+    thread pool; the LP then decides the ill-conditioned poses (``auto``) or all (``lp``).
+    """
     _check_method(method)
-    shape = np.broadcast_shapes(ct.shape, cp.shape)
-    flat = [np.broadcast_to(a, shape).ravel() for a in (ct, st, cp, sp)]
-    size = flat[0].size
     feasible = np.zeros(size, dtype=bool)
-    finite = np.isfinite(flat[0]) & np.isfinite(flat[2])
-    lp_needed = finite.copy() if method == "lp" else np.zeros(size, dtype=bool)
-    if method != "lp":
+    lp_needed = np.zeros(size, dtype=bool)
+    finite = np.ones(size, dtype=bool)
 
-        def block(part: slice) -> None:
-            ok, well = _kernel_feasible(design, *(a[part] for a in flat))
-            feasible[part] = ok
-            if method == "auto":
-                lp_needed[part] = ~well & np.isfinite(flat[0][part]) & np.isfinite(flat[2][part])
+    def block(part: slice) -> None:
+        ct, st, cp, sp = (a[None, :] for a in trig(part))
+        finite[part] = np.isfinite(ct[0]) & np.isfinite(cp[0])
+        if method == "lp":
+            return
+        well = np.empty(ct.shape, dtype=bool)
+        _grid_kernel_into(design, ct, st, cp, sp, feasible[None, part], well)
+        if method == "auto":
+            lp_needed[part] = ~well[0] & finite[part]
 
-        parts = [slice(i, i + _CHUNK_ELEMENTS) for i in range(0, size, _CHUNK_ELEMENTS)]
-        with ThreadPoolExecutor(_threads()) as pool:
-            list(pool.map(block, parts))
+    parts = [slice(i, min(size, i + _CHUNK_ELEMENTS)) for i in range(0, size, _CHUNK_ELEMENTS)]
+    with ThreadPoolExecutor(_threads()) as pool:
+        list(pool.map(block, parts))
+    feasible &= finite
+    if method == "lp":
+        lp_needed = finite
     idx = np.nonzero(lp_needed)[0]
     if idx.size:
-        theta = np.arctan2(flat[1][idx], flat[0][idx])
-        phi = np.arctan2(flat[3][idx], flat[2][idx])
-        feasible[idx] = feasibility(design, theta, phi).feasible
-    return feasible.reshape(shape), lp_needed.reshape(shape)
+        ct, st, cp, sp = (np.asarray(a) for a in trig(idx))
+        feasible[idx] = feasibility(design, np.arctan2(st, ct), np.arctan2(sp, cp)).feasible
+    return feasible, lp_needed
 
 
 def classify_poses(
     design: Design, theta: npt.ArrayLike, phi: npt.ArrayLike, method: Method | str = "auto"
 ) -> npt.NDArray[np.bool_]:
-    """Static feasibility of arbitrary poses ``(theta, phi)`` [rad] of any shape ``(...)``."""
-    th = np.asarray(theta, dtype=float)
-    ph = np.asarray(phi, dtype=float)
-    th, ph = np.broadcast_arrays(th, ph)
-    ok, _ = _classify_trig(design, np.cos(th), np.sin(th), np.cos(ph), np.sin(ph), method)
-    return ok
+    """Static feasibility of arbitrary poses ``(theta, phi)`` [rad] of any shape ``(...)``.
+
+    Parameters
+    ----------
+    design : Design
+    theta, phi : array_like
+        Poses [rad], broadcast together.
+    method : {"auto", "closed-form", "lp"}
+
+    Returns
+    -------
+    ndarray of bool, shape (...)
+    """
+    th, ph = np.broadcast_arrays(np.asarray(theta, dtype=float), np.asarray(phi, dtype=float))
+    shape = th.shape
+    th_flat, ph_flat = th.ravel(), ph.ravel()
+
+    def trig(part: Any) -> tuple[FloatArray, ...]:
+        t, p = th_flat[part], ph_flat[part]
+        return np.cos(t), np.sin(t), np.cos(p), np.sin(p)
+
+    ok, _ = _classify_chunks(design, th_flat.size, trig, method)
+    return ok.reshape(shape)
 
 
 def region_labels(
@@ -528,8 +549,9 @@ def cartesian_workspace(design: Design, n: int, method: Method | str = "auto") -
     x = -radius + (np.arange(n) + 0.5) * step
     y = design.h0 - radius + (np.arange(n) + 0.5) * step
     ct, st, cp, sp, valid = inverse_trig(design, x[:, None], y[None, :])
-    ok, _ = _classify_trig(design, ct, st, cp, sp, method)
-    ok &= valid
+    flat = [a.ravel() for a in (ct, st, cp, sp)]
+    ok_flat, _ = _classify_chunks(design, flat[0].size, lambda part: [a[part] for a in flat], method)
+    ok = ok_flat.reshape(ct.shape) & valid
     py = y[None, :, None]
     antag = py > (design.b1 / 2.0) * np.abs(st)
     feasible = ok.any(axis=-1)

@@ -1,0 +1,53 @@
+"""The Clarabel feasibility LP: agrees with the closed form, exact at singular poses."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+
+from tdesign.design import Design
+from tdesign.lp import feasibility
+from tdesign.statics import gravity_wrench, hadamard_ratio, tensions, wrench_matrix
+
+
+def test_singular_pose_is_feasible_with_a_model_witness(fig5: Design) -> None:
+    result = feasibility(fig5, np.array([0.0]), np.array([-np.pi / 2]))
+    assert result.feasible[0]
+    assert result.status[0] == "feasible"
+    t = result.witness[0]
+    np.testing.assert_allclose(t[1], t[2], rtol=0, atol=1e-7)
+    np.testing.assert_allclose(t[1], (t[0] - fig5.weight) / 2, rtol=0, atol=1e-7)
+    assert np.all(t >= fig5.t_min - 1e-7) and np.all(t <= fig5.t_max + 1e-7)
+    residual = wrench_matrix(fig5, 0.0, -np.pi / 2) @ t + gravity_wrench(fig5)
+    np.testing.assert_allclose(residual, 0.0, rtol=0, atol=1e-7)
+
+
+def test_singular_pose_is_infeasible_when_bounds_forbid_the_witness(fig5: Design) -> None:
+    # t_left = t_right = (t_central - m g)/2 needs t_central >= m g; forbid it.
+    tight = fig5.replace(t_max=0.4)
+    assert not feasibility(tight, np.array([0.0]), np.array([-np.pi / 2])).feasible[0]
+
+
+@given(st.integers(0, 2**31 - 1))
+def test_lp_agrees_with_closed_form_away_from_singularities(seed: int) -> None:
+    design = Design()
+    rng = np.random.default_rng(seed)
+    th, ph = rng.uniform(-np.pi, np.pi, (2, 64))
+    t = tensions(design, th, ph)
+    closed = np.all((t >= design.t_min) & (t <= design.t_max), axis=-1)
+    margin = np.min(np.minimum(np.abs(t - design.t_min), np.abs(t - design.t_max)), axis=-1)
+    keep = (hadamard_ratio(design, th, ph) > 1e-6) & (margin > 1e-6)
+    result = feasibility(design, th, ph)
+    np.testing.assert_array_equal(result.feasible[keep], closed[keep])
+    feas = result.feasible & keep
+    np.testing.assert_allclose(result.witness[feas], t[feas], rtol=1e-6, atol=1e-6)
+
+
+def test_batched_and_per_pose_solves_agree(fig5: Design) -> None:
+    rng = np.random.default_rng(3)
+    th, ph = rng.uniform(-np.pi, np.pi, (2, 150))
+    a = feasibility(fig5, th, ph, batch=1)
+    b = feasibility(fig5, th, ph)
+    np.testing.assert_array_equal(a.feasible, b.feasible)
+    np.testing.assert_allclose(a.slack, b.slack, rtol=1e-5, atol=1e-7)

@@ -1,0 +1,119 @@
+"""Static workspace: the three methods agree; components wrap; monotone in the bounds."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from tdesign.design import BUILTIN_DESIGNS, Design
+from tdesign.errors import InputError
+from tdesign.lp import feasibility
+from tdesign.statics import tensions
+from tdesign.workspace import (
+    cartesian_workspace,
+    classify_grid,
+    classify_poses,
+    components,
+    grid_axis,
+    summarize,
+)
+
+
+@pytest.mark.parametrize("name", ["fig1a", "fig5"])
+def test_three_methods_agree_on_a_400_grid(name: str) -> None:
+    design = BUILTIN_DESIGNS[name]
+    n = 400
+    auto = classify_grid(design, n, "auto")
+    closed = classify_grid(design, n, "closed-form")
+    lp = classify_grid(design, n, "lp")
+    assert lp.lp_poses == n * n
+    th, ph = np.meshgrid(grid_axis(n), grid_axis(n), indexing="ij")
+    t = tensions(design, th, ph)
+    with np.errstate(invalid="ignore"):
+        near = np.any(
+            (np.abs(t - design.t_min) < 1e-9) | (np.abs(t - design.t_max) < 1e-9), axis=-1
+        )
+    for other in (closed, lp):
+        disagree = (auto.feasible != other.feasible) & ~near
+        assert not disagree.any(), f"{other.method}: {int(disagree.sum())} poses disagree"
+    assert 0.05 < auto.feasible.mean() < 0.3
+
+
+def test_auto_is_right_at_exactly_singular_poses(fig5: Design) -> None:
+    # The congruent design's singular pose (feasible) and points on det W = 0.
+    from scipy.optimize import brentq
+
+    from tdesign.statics import det_w
+
+    thetas, phis = [0.0], [-np.pi / 2]
+    for theta in np.linspace(-2.5, 2.5, 11):
+        grid = np.linspace(-np.pi, np.pi, 361)
+        d = det_w(fig5, theta, grid)
+        for k in np.nonzero(np.sign(d[:-1]) != np.sign(d[1:]))[0]:
+            root = brentq(lambda p, th=theta: float(det_w(fig5, th, p)), grid[k], grid[k + 1], xtol=1e-15)
+            thetas.append(theta)
+            phis.append(root)
+    th, ph = np.array(thetas), np.array(phis)
+    auto = classify_poses(fig5, th, ph, "auto")
+    lp = feasibility(fig5, th, ph).feasible
+    np.testing.assert_array_equal(auto, lp)
+    assert auto[0]
+
+
+@settings(max_examples=15)
+@given(st.floats(0.0, 5.0), st.floats(20.0, 200.0), st.floats(0.0, 5.0), st.floats(0.0, 50.0))
+def test_tighter_bounds_never_enlarge_the_workspace(
+    t_min: float, t_max: float, raise_min: float, lower_max: float
+) -> None:
+    loose = Design(t_min=t_min, t_max=t_max)
+    tight = loose.replace(t_min=t_min + raise_min, t_max=max(t_min + raise_min, t_max - lower_max))
+    a = classify_grid(loose, 120).feasible
+    b = classify_grid(tight, 120).feasible
+    assert not (b & ~a).any()
+
+
+def test_components_join_across_both_seams(fig1a: Design) -> None:
+    grid = classify_grid(fig1a, 300)
+    comps = components(grid)
+    big = comps[0]
+    # fig1a's large region touches theta = +-pi: one component, its arc wraps past pi.
+    assert grid.feasible[0].any() and grid.feasible[-1].any()
+    assert big.theta_range[1] > np.pi
+    assert big.area_rad2 > 0.9 * grid.feasible.sum() * grid.cell_area - sum(
+        c.area_rad2 for c in comps[1:]
+    )
+    # Cutting the seams apart would split it: labels without wrapping give more pieces.
+    from scipy import ndimage
+
+    _, plain = ndimage.label(grid.feasible)
+    assert plain > len(comps)
+
+
+def test_fig5_splits_into_two_narrow_components_and_a_large_suspended_one(fig5: Design) -> None:
+    summary = summarize(fig5, 400)
+    comps = summary.components
+    assert comps[0].region == "suspended"
+    assert comps[1].region == comps[2].region == "narrow"
+    # The two narrow components are mirror images and meet at theta = 0.
+    np.testing.assert_allclose(comps[1].area_rad2, comps[2].area_rad2, rtol=1e-12)
+    assert min(abs(comps[1].theta_range[1]), abs(comps[2].theta_range[0])) < 0.05
+    data = summary.to_dict()
+    assert data["narrow_joint_fraction"] > 0
+    assert data["narrow_cartesian_area_m2"] < data["cartesian_area_m2"]
+
+
+def test_cartesian_area_is_consistent_with_the_annulus(fig1a: Design) -> None:
+    cart = cartesian_workspace(fig1a, 300)
+    annulus = np.pi * ((fig1a.l0 + fig1a.h1) ** 2 - (fig1a.l0 - fig1a.h1) ** 2)
+    np.testing.assert_allclose(cart.reachable.sum() * cart.cell_area, annulus, rtol=0.02)
+    assert 0 < cart.area < annulus
+    assert not (cart.feasible & ~cart.reachable).any()
+
+
+def test_bad_method_and_grid_are_refused(fig1a: Design) -> None:
+    with pytest.raises(InputError, match="method"):
+        classify_grid(fig1a, 10, "fast")
+    with pytest.raises(InputError, match="grid"):
+        classify_grid(fig1a, 1)
