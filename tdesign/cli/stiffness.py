@@ -2,10 +2,171 @@
 
 from __future__ import annotations
 
+import math
+from typing import Annotated, Any
+
 import typer
 
-__all__ = ["register"]
+from tdesign.cli._common import (
+    CsvOpt,
+    DesignArg,
+    JsonOpt,
+    PlotOpt,
+    SetOpt,
+    cli_errors,
+    resolve_design,
+)
+from tdesign.errors import InputError
+
+__all__ = ["parse_forces", "register"]
+
+ForcesOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--forces",
+        help="Lateral forces LEFT,RIGHT [N] (repeatable), e.g. --forces 20,10.",
+        metavar="LEFT,RIGHT",
+    ),
+]
+
+_COLUMNS = (
+    "t_left", "t_right", "region", "stable", "x", "y", "theta", "phi", "t_central",
+    "k1", "k2", "k3",
+)
+
+
+def parse_forces(items: list[str] | None) -> list[tuple[float, float]]:
+    """Parse ``LEFT,RIGHT`` strings into pairs of finite forces [N]."""
+    if not items:
+        raise InputError("--forces", "give at least one LEFT,RIGHT pair, e.g. --forces 20,10")
+    out = []
+    for item in items:
+        parts = item.split(",")
+        if len(parts) != 2:
+            raise InputError("--forces", f"expected LEFT,RIGHT in N, got {item!r}")
+        try:
+            left, right = float(parts[0]), float(parts[1])
+        except ValueError:
+            raise InputError("--forces", f"expected two numbers LEFT,RIGHT, got {item!r}") from None
+        if not (math.isfinite(left) and math.isfinite(right)):
+            raise InputError("--forces", f"forces must be finite, got {item!r}")
+        out.append((left, right))
+    return out
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
+def stiffness(
+    design: DesignArg,
+    forces: ForcesOpt = None,
+    rigid: Annotated[
+        bool, typer.Option("--rigid", help="Rigid central cable (paper §4) instead of a spring.")
+    ] = False,
+    sets: SetOpt = None,
+    csv_path: CsvOpt = None,
+) -> None:
+    """Every equilibrium under given lateral forces, with its stiffness eigenvalues.
+
+    One row per force pair and equilibrium: pose x, y [m], theta, phi [rad], central
+    tension [N], region, stability and k1 >= k2 >= k3 (N/m; the rotational one in N m)
+    with eigenvectors in (x, y, theta). With --rigid, K is the same formula with the
+    design's k_central at the rigid equilibrium.
+    """
+    with cli_errors():
+        pairs = parse_forces(forces)
+        d = resolve_design(design, sets)
+        from tdesign.kinetostatics import equilibria
+
+        rows: list[dict[str, Any]] = []
+        for left, right in pairs:
+            for e in equilibria(d, left, right, rigid=rigid):
+                rows.append({**e.to_dict(), "admissible": e.admissible(d)})
+        model = "rigid central cable" if rigid else "elastic central cable"
+        typer.echo(
+            f"design {d.name}, {model}: {len(rows)} equilibria for {len(pairs)} force pair(s)"
+        )
+        cols = (*_COLUMNS, "admissible")
+        cells = [[_fmt(r[c]) for c in cols] for r in rows]
+        widths = [max([len(c)] + [len(row[j]) for row in cells]) for j, c in enumerate(cols)]
+        typer.echo("  ".join(c.rjust(w) for c, w in zip(cols, widths, strict=True)))
+        for row in cells:
+            typer.echo("  ".join(v.rjust(w) for v, w in zip(row, widths, strict=True)))
+        if csv_path is not None:
+            import pandas as pd
+
+            from tdesign.io import provenance, write_csv
+
+            frame = pd.DataFrame(rows)
+            method = "multi-start Newton; rigid" if rigid else "multi-start Newton; elastic"
+            write_csv(csv_path, frame, meta=provenance(d, method, forces=pairs))
+            typer.echo(f"wrote {csv_path}")
+
+
+def modulation(
+    design: DesignArg,
+    ratio: Annotated[
+        float, typer.Option("--ratio", help="Force ratio t_left / t_right [1].")
+    ] = 2.0,
+    delta: Annotated[
+        float, typer.Option("--delta", help="Allowed drift of P from its place at F_max [m].")
+    ] = 1e-3,
+    sets: SetOpt = None,
+    json_path: JsonOpt = None,
+    plot_path: PlotOpt = None,
+) -> None:
+    """Stiffness modulation range: F_lo, F_max, drift, k2 at both ends and M = k2_max / k2_lo."""
+    with cli_errors():
+        if not (math.isfinite(ratio) and ratio > 0):
+            raise InputError("--ratio", f"must be a positive number, got {ratio!r}")
+        if not (math.isfinite(delta) and delta > 0):
+            raise InputError("--delta", f"must be a positive length in m, got {delta!r}")
+        d = resolve_design(design, sets)
+        from tdesign.modulation import modulation as analyse
+
+        result = analyse(d, ratio=ratio, delta=delta)
+        typer.echo(f"design {d.name}  ratio {ratio:g}  delta {delta:g} m  status: {result.status}")
+        if result.ok:
+            typer.echo(
+                f"F_lo  = {result.f_lo:.6g} N  (limit: {result.f_lo_limit})  "
+                f"k2 = {result.k2_lo:.6g} N/m  "
+                f"P = ({result.p_lo[0]:.6g}, {result.p_lo[1]:.6g}) m"
+            )
+            typer.echo(
+                f"F_max = {result.f_max:.6g} N  (limit: {result.f_max_limit})  "
+                f"k2 = {result.k2_max:.6g} N/m  "
+                f"P = ({result.p_max[0]:.6g}, {result.p_max[1]:.6g}) m"
+            )
+            typer.echo(f"drift = {result.drift:.6g} m   M = {result.modulation_range:.6g}")
+        else:
+            typer.echo(result.reason)
+        meta = {"design": d.name, "ratio": ratio, "delta": delta}
+        if json_path is not None:
+            from tdesign.io import provenance, write_json
+
+            summary = {
+                k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                for k, v in result.to_dict(curve=result.ok).items()
+            }
+            write_json(json_path, {**summary, **provenance(d, "continuation + brentq")})
+            typer.echo(f"wrote {json_path}")
+        if plot_path is not None:
+            if not result.ok:
+                raise InputError("--plot", f"nothing to plot: status {result.status}")
+            from tdesign.io import provenance, write_figure
+            from tdesign.plots.stiffness import modulation_figure
+
+            fig = modulation_figure(result, title=f"{d.name}: stiffness modulation")
+            write_figure(plot_path, fig, meta={**meta, **provenance(method="modulation")})
+            typer.echo(f"wrote {plot_path}")
 
 
 def register(app: typer.Typer) -> None:
     """Add the commands of this module to ``app``."""
+    app.command()(stiffness)
+    app.command()(modulation)
