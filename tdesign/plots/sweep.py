@@ -1,0 +1,146 @@
+"""Summary figure of a sweep: every metric over the swept parameters.
+
+One parameter: a line per metric. Two: a heat map per metric on a full grid (a
+coloured scatter for sampled designs). More: a matrix of scatter plots, one row per
+metric and one column per parameter. Failed designs are left out; metrics that do
+not vary over the sweep are listed in the title instead of plotted.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from tdesign.plots.style import COLORS
+
+__all__ = ["DEFAULT_METRICS", "plot_sweep"]
+
+#: Metrics drawn by default, when present and varying.
+DEFAULT_METRICS: tuple[str, ...] = (
+    "joint_fraction",
+    "narrow_joint_fraction",
+    "cartesian_area_m2",
+    "narrow_cartesian_area_m2",
+    "n_components",
+    "n_narrow_components",
+    "narrow_theta_span",
+    "narrow_mean_width",
+    "modulation_range",
+    "f_lo",
+    "f_max",
+    "k2_max",
+)
+
+
+def _varying(frame: Any, names: Sequence[str]) -> tuple[list[str], list[str]]:
+    varying, constant = [], []
+    for name in names:
+        if name not in frame.columns:
+            continue
+        col = frame[name].astype(float)
+        if col.notna().sum() == 0:
+            continue
+        (varying if col.nunique(dropna=True) > 1 else constant).append(name)
+    return varying, constant
+
+
+def plot_sweep(
+    frame: Any, params: Sequence[str], metrics: Sequence[str] | None = None
+) -> Any:
+    """Draw ``metrics`` of a sweep table over its swept ``params``.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The sweep CSV (``index``, parameters, metrics, ``error``).
+    params : sequence of str
+        Swept parameter columns (design field names).
+    metrics : sequence of str, optional
+        Metric columns; default :data:`DEFAULT_METRICS` that vary.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ok = frame[frame["error"].fillna("").astype(str) == ""] if "error" in frame else frame
+    names, constant = _varying(ok, metrics if metrics is not None else DEFAULT_METRICS)
+    params = list(params)
+    if not names:
+        names = constant[:1]
+    n_par = len(params)
+    if n_par <= 2:
+        ncols = min(3, max(1, len(names)))
+        nrows = max(1, math.ceil(len(names) / ncols))
+        fig, axes = plt.subplots(
+            nrows, ncols, figsize=(4.2 * ncols, 3.4 * nrows), squeeze=False, layout="constrained"
+        )
+        flat = list(axes.ravel())
+        for ax in flat[len(names):]:
+            ax.set_visible(False)
+        for ax, name in zip(flat, names, strict=False):
+            if n_par == 1:
+                _line(ax, ok, params[0], name)
+            else:
+                _heat(fig, ax, ok, params[0], params[1], name)
+    else:
+        fig, axes = plt.subplots(
+            len(names), n_par, figsize=(2.6 * n_par, 2.2 * len(names)), squeeze=False,
+            layout="constrained", sharex="col",
+        )
+        for r, name in enumerate(names):
+            for c, par in enumerate(params):
+                ax = axes[r, c]
+                ax.scatter(ok[par], ok[name], s=8, color=COLORS["workspace_edge"], alpha=0.7)
+                if c == 0:
+                    ax.set_ylabel(name, fontsize=8)
+                if r == len(names) - 1:
+                    ax.set_xlabel(par)
+                ax.tick_params(labelsize=7)
+    failed = len(frame) - len(ok)
+    title = f"sweep of {len(frame)} designs over {', '.join(params)}"
+    if failed:
+        title += f" ({failed} failed)"
+    if constant:
+        title += "\nconstant: " + ", ".join(
+            f"{c} = {float(ok[c].iloc[0]):.4g}" for c in constant if c not in names
+        )
+    fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def _line(ax: Any, frame: Any, par: str, name: str) -> None:
+    data = frame[[par, name]].astype(float).sort_values(par)
+    ax.plot(data[par], data[name], "o-", color=COLORS["workspace_edge"], markersize=3)
+    ax.set_xlabel(par)
+    ax.set_ylabel(name)
+    ax.grid(alpha=0.3)
+
+
+def _heat(fig: Any, ax: Any, frame: Any, px: str, py: str, name: str) -> None:
+    xs = np.unique(frame[px].astype(float))
+    ys = np.unique(frame[py].astype(float))
+    if len(xs) * len(ys) == len(frame) and len(xs) > 1 and len(ys) > 1:
+        table = frame.pivot_table(index=py, columns=px, values=name, aggfunc="first")
+        z = table.reindex(index=ys, columns=xs).to_numpy(dtype=float)
+        mesh = ax.pcolormesh(_edges(xs), _edges(ys), np.ma.masked_invalid(z), cmap="viridis")
+    else:
+        mesh = ax.scatter(frame[px], frame[py], c=frame[name].astype(float), cmap="viridis", s=18)
+    fig.colorbar(mesh, ax=ax)
+    ax.set_xlabel(px)
+    ax.set_ylabel(py)
+    ax.set_title(name, fontsize=9)
+
+
+def _edges(centres: np.ndarray[Any, np.dtype[np.float64]]) -> np.ndarray[Any, np.dtype[np.float64]]:
+    mid = (centres[1:] + centres[:-1]) / 2.0
+    first = centres[0] - (mid[0] - centres[0])
+    last = centres[-1] + (centres[-1] - mid[-1])
+    return np.concatenate([[first], mid, [last]])
