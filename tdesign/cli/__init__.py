@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import typer
 
-from tdesign.cli import basic, workspace, stiffness, curves, sweep
+from tdesign.cli import basic, workspace, stiffness, curves, sweep, optimise
 
 app = typer.Typer(
     name="tdesign",
@@ -19,7 +19,7 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
-for _module in (basic, workspace, stiffness, curves, sweep):
+for _module in (basic, workspace, stiffness, curves, sweep, optimise):
     _module.register(app)
 
 
