@@ -1,0 +1,129 @@
+"""Benchmark of the feasibility paths, measured side by side in one run.
+
+Writes ``reports/bench.csv``: poses per second of a naive per-pose cvxpy loop, a
+parametrised cvxpy problem, a direct Clarabel loop, the batched LP, the closed form
+and ``auto`` on the same random poses; ``auto`` on a 2000 x 2000 grid; the agreement
+of each path with the batched LP; and the closed form's time over the sin/cos floor.
+
+Usage: ``python pipelines/bench.py [--out reports/bench.csv] [--poses N]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from tdesign.design import BUILTIN_DESIGNS, Design
+from tdesign.io import provenance, write_csv
+from tdesign.lp import feasibility
+from tdesign.statics import gravity_wrench, wrench_matrix
+from tdesign.workspace import classify_grid, classify_poses
+
+
+def best_time(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
+    """Smallest wall time of ``repeat`` calls [s], and the last result."""
+    best, out = np.inf, None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - start)
+    return best, out
+
+
+def cvxpy_naive(design: Design, theta: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """What a cvxpy user writes: a new problem for every pose."""
+    import cvxpy as cp
+
+    w_all = wrench_matrix(design, theta, phi)
+    out = np.zeros(theta.size, dtype=bool)
+    for k in range(theta.size):
+        t = cp.Variable(3)
+        cons = [w_all[k] @ t + gravity_wrench(design) == 0, t >= design.t_min, t <= design.t_max]
+        prob = cp.Problem(cp.Minimize(0), cons)
+        prob.solve(solver=cp.CLARABEL)
+        out[k] = prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
+    return out
+
+
+def cvxpy_parametrised(design: Design, theta: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """One parametrised cvxpy problem, re-solved per pose."""
+    import cvxpy as cp
+
+    w_all = wrench_matrix(design, theta, phi)
+    w = cp.Parameter((3, 3))
+    t = cp.Variable(3)
+    cons = [w @ t + gravity_wrench(design) == 0, t >= design.t_min, t <= design.t_max]
+    prob = cp.Problem(cp.Minimize(0), cons)
+    out = np.zeros(theta.size, dtype=bool)
+    for k in range(theta.size):
+        w.value = w_all[k]
+        prob.solve(solver=cp.CLARABEL)
+        out[k] = prob.status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE)
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("reports/bench.csv"))
+    parser.add_argument("--poses", type=int, default=2000, help="random poses for the LP paths")
+    parser.add_argument("--fast-poses", type=int, default=4_000_000, help="poses for closed form")
+    parser.add_argument("--grid", type=int, default=2000)
+    args = parser.parse_args()
+
+    design = BUILTIN_DESIGNS["fig1a"]
+    rng = np.random.default_rng(20261211)
+    theta, phi = rng.uniform(-np.pi, np.pi, (2, args.fast_poses))
+    n_lp = args.poses
+    th_lp, ph_lp = theta[:n_lp], phi[:n_lp]
+    n_cvx = max(50, n_lp // 10)
+
+    reference = feasibility(design, th_lp, ph_lp).feasible
+    rows: list[dict[str, Any]] = []
+
+    def record(case: str, poses: int, seconds: float, agree: float | None, note: str) -> None:
+        rows.append({
+            "case": case, "poses": poses, "seconds": seconds,
+            "poses_per_second": poses / seconds,
+            "agreement_with_lp": "" if agree is None else f"{agree:.6f}", "note": note,
+        })
+        print(f"{case:28s} {poses / seconds:14.0f} poses/s  ({seconds:.4f} s)")
+
+    sec, out = best_time(lambda: cvxpy_naive(design, th_lp[:n_cvx], ph_lp[:n_cvx]), 1)
+    record("cvxpy_naive_loop", n_cvx, sec, float(np.mean(out == reference[:n_cvx])), "new cvxpy problem per pose")
+    sec, out = best_time(lambda: cvxpy_parametrised(design, th_lp[:n_cvx], ph_lp[:n_cvx]), 1)
+    record("cvxpy_parametrised_loop", n_cvx, sec, float(np.mean(out == reference[:n_cvx])), "cp.Parameter re-solved per pose")
+    sec, res = best_time(lambda: feasibility(design, th_lp, ph_lp, batch=1), 1)
+    record("clarabel_loop", n_lp, sec, float(np.mean(res.feasible == reference)), "one Clarabel problem per pose")
+    loop_rate = n_lp / sec
+    sec, res = best_time(lambda: feasibility(design, th_lp, ph_lp), 3)
+    record("lp_batched", n_lp, sec, 1.0, "block-diagonal Clarabel problems (tdesign.lp.feasibility)")
+    batched_rate = n_lp / sec
+
+    n_fast = theta.size
+    sec_floor, _ = best_time(lambda: (np.sin(theta), np.cos(theta), np.sin(phi), np.cos(phi)), 5)
+    record("sincos_floor", n_fast, sec_floor, None, "np.sin and np.cos of both angles only")
+    sec_cf, out = best_time(lambda: classify_poses(design, theta, phi, "closed-form"), 5)
+    record("closed_form", n_fast, sec_cf, float(np.mean(out[:n_lp] == reference)), "random poses")
+    sec, out = best_time(lambda: classify_poses(design, theta, phi, "auto"), 5)
+    record("auto", n_fast, sec, float(np.mean(out[:n_lp] == reference)), "random poses")
+    sec, grid = best_time(lambda: classify_grid(design, args.grid, "auto"), 5)
+    record(f"auto_grid_{args.grid}", args.grid**2, grid.seconds, None, "classify_seconds of a grid")
+
+    rows.append({"case": "ratio_closed_form_over_floor", "poses": n_fast, "seconds": sec_cf / sec_floor,
+                 "poses_per_second": 0.0, "agreement_with_lp": "", "note": "target <= 2.5"})
+    rows.append({"case": "ratio_lp_batched_over_clarabel_loop", "poses": n_lp,
+                 "seconds": batched_rate / loop_rate, "poses_per_second": 0.0,
+                 "agreement_with_lp": "", "note": "speed-up, target >= 3"})
+    frame = pd.DataFrame(rows)
+    write_csv(args.out, frame, provenance(design, "bench", machine_cores=2))
+    print(f"closed form / floor = {sec_cf / sec_floor:.2f}; batched LP / Clarabel loop = {batched_rate / loop_rate:.1f}x")
+
+
+if __name__ == "__main__":
+    main()
