@@ -354,7 +354,12 @@ def _pose_from_angles(design: Design, z: FloatArray) -> tuple[FloatArray, FloatA
 
 
 def _newton(
-    design: Design, z0: FloatArray, t_left: FloatArray, t_right: FloatArray, rigid: bool
+    design: Design,
+    z0: FloatArray,
+    t_left: FloatArray,
+    t_right: FloatArray,
+    rigid: bool,
+    max_iter: int = _MAX_ITER,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Damped Newton on a batch of starts.
 
@@ -398,7 +403,7 @@ def _newton(
     norm = np.abs(res).max(axis=-1)
     active = np.ones(len(z), dtype=bool)
     history = [norm.copy()]
-    for it in range(_MAX_ITER):
+    for it in range(max_iter):
         active &= norm > _RES_TOL
         if it >= 10:
             # drop starts that stopped converging (Newton near a root gains far more)
@@ -600,7 +605,9 @@ def refine_equilibrium(
     tl, tr = _check_forces(t_left, t_right)
     third = start.t_central if rigid else start.central_length
     z0 = np.array([[start.theta, start.phi, third]])
-    z, res, t = _newton(design, z0, np.array([tl]), np.array([tr]), rigid=rigid)
+    # from a nearby equilibrium Newton converges in a few steps; failing fast keeps
+    # continuation cheap near folds
+    z, res, t = _newton(design, z0, np.array([tl]), np.array([tr]), rigid=rigid, max_iter=15)
     if not (np.abs(res[0]).max() <= tol) or (not rigid and z[0, 2] <= 0.0):
         return None
     # stay on the same branch: a jump in the angles means Newton left it

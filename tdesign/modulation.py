@@ -49,6 +49,7 @@ _N_LEVELS = 48
 _N_CURVE = 60
 _LOW_FRACTION = 1e-3  # lowest level searched, as a fraction of the highest [1]
 _XTOL = 1e-12  # brentq absolute tolerance on F, relative to the level scale
+_FOLD_RTOL = 1e-9  # bisection tolerance on the end (fold) of a branch, relative
 
 
 @dataclass(frozen=True)
@@ -229,7 +230,7 @@ class _Branch:
         """Last level of the branch between ``e_ok.t_left`` and ``f_bad`` (bisection)."""
         f_ok = e_ok.t_left
         for _ in range(60):
-            if abs(f_bad - f_ok) <= _XTOL * max(1.0, abs(f_ok)):
+            if abs(f_bad - f_ok) <= _FOLD_RTOL * max(1.0, abs(f_ok)):
                 break
             mid = 0.5 * (f_ok + f_bad)
             e = self.step(e_ok, mid, depth=2)
