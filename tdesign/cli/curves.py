@@ -2,10 +2,147 @@
 
 from __future__ import annotations
 
+from typing import Annotated, Any
+
 import typer
 
+from tdesign.cli._common import (
+    CsvOpt,
+    DesignArg,
+    JsonOpt,
+    PlotOpt,
+    SetOpt,
+    cli_errors,
+    resolve_design,
+)
+
 __all__ = ["register"]
+
+_SPACES = ("joint", "cartesian")
+
+
+def _joint_workspace(design: Any, n: int) -> tuple[Any, str]:
+    """Feasibility grid for the green fill: workspace.classify_grid if present, else closed form."""
+    import numpy as np
+
+    try:
+        from tdesign.workspace import classify_grid
+    except ImportError:
+        classify_grid = None
+    if classify_grid is not None:
+        grid = classify_grid(design, n, method="auto")
+        axis = -np.pi + (np.arange(n) + 0.5) * 2.0 * np.pi / n
+        return (axis, axis, np.asarray(grid.feasible, dtype=bool)), "workspace.classify_grid (auto)"
+    from tdesign.curves import joint_feasible_grid
+
+    axis, feasible = joint_feasible_grid(design, n)
+    return (axis, axis, feasible), "closed form t = N / det W"
+
+
+def curves(
+    design: DesignArg,
+    space: Annotated[
+        str, typer.Option("--space", help="Plot axes: joint (theta, phi) or cartesian (x, y).")
+    ] = "joint",
+    resolution: Annotated[
+        int, typer.Option("--resolution", help="Grid nodes per angle for the tracing.", min=16)
+    ] = 720,
+    sets: SetOpt = None,
+    csv_path: CsvOpt = None,
+    plot_path: PlotOpt = None,
+) -> None:
+    """Trace the parallel and serial singularities and the six tension boundaries.
+
+    The CSV has one row per point: kind, curve (polyline id), bounds_workspace, point,
+    theta, phi [rad], x, y [m].
+    """
+    with cli_errors():
+        from tdesign.errors import InputError
+
+        if space not in _SPACES:
+            raise InputError("--space", f"must be one of {', '.join(_SPACES)}, got {space!r}")
+        from tdesign.curves import KINDS, cartesian_feasible_grid, trace_curves
+
+        d = resolve_design(design, sets)
+        result = trace_curves(d, resolution)
+        typer.echo(
+            f"design {d.name}: {len(result.polylines)} polylines traced in "
+            f"{result.seconds:.2f} s (grid {resolution} x {resolution})"
+        )
+        for kind in KINDS:
+            pieces = result.by_kind(kind)
+            bounding = sum(p.bounds_workspace for p in pieces)
+            points = sum(len(p) for p in pieces)
+            typer.echo(
+                f"  {kind:<14} {len(pieces):3d} pieces, {points:6d} points, {bounding:3d} bounding"
+            )
+        if csv_path is None and plot_path is None:
+            return
+        from tdesign.io import provenance
+
+        meta = provenance(d, "contourpy marching squares + Newton", resolution=resolution)
+        if csv_path is not None:
+            from tdesign.io import write_csv
+
+            write_csv(csv_path, result.to_frame(), meta)
+            typer.echo(f"wrote {csv_path}")
+        if plot_path is not None:
+            from tdesign.io import write_figure
+            from tdesign.plots.curves import plot_curves
+
+            n_fill = 360
+            if space == "joint":
+                fill, how = _joint_workspace(d, n_fill)
+            else:
+                fill, how = cartesian_feasible_grid(d, n_fill)[:3], "closed form, both branches"
+                fill = (fill[0], fill[1], fill[2])
+            fig = plot_curves(result, space, fill, workspace_label=f"static workspace ({how})")
+            write_figure(plot_path, fig, {**meta, "space": space, "workspace_fill": how})
+            typer.echo(f"wrote {plot_path}")
+
+
+def polynomial(
+    design: DesignArg,
+    curve: Annotated[
+        str,
+        typer.Option(
+            "--curve",
+            help="parallel, or t_<central|left|right>_<min|max> (tension at a bound).",
+        ),
+    ] = "parallel",
+    sets: SetOpt = None,
+    json_path: JsonOpt = None,
+) -> None:
+    """Exact implicit polynomial in (x, y) of a curve, by half-angle elimination, factored."""
+    with cli_errors():
+        from tdesign.algebra import CURVE_KINDS, implicit_polynomial
+        from tdesign.errors import InputError
+
+        if curve not in CURVE_KINDS:
+            raise InputError("--curve", f"must be one of {', '.join(CURVE_KINDS)}, got {curve!r}")
+        d = resolve_design(design, sets)
+        result = implicit_polynomial(d, curve)
+        typer.echo(
+            f"design {d.name}, curve {curve}: {len(result.factors)} factor(s), total degree "
+            f"{result.degree}, elimination {result.seconds:.2f} s"
+            + (" (a cable length was squared away)" if result.squared else "")
+        )
+        for f in result.factors:
+            typer.echo(
+                f"  degree {f.degree}, multiplicity {f.multiplicity}, {len(f.poly.terms())} terms"
+            )
+        if json_path is not None:
+            from tdesign.io import provenance, write_json
+
+            out: dict[str, Any] = {
+                **result.to_dict(),
+                **provenance(d, "half-angle resultant (sympy), exact rationals"),
+            }
+            write_json(json_path, out)
+            typer.echo(f"wrote {json_path}")
 
 
 def register(app: typer.Typer) -> None:
     """Add the commands of this module to ``app``."""
+    app.command()(curves)
+    app.command()(polynomial)
