@@ -95,9 +95,11 @@ def main() -> None:
         print(f"{case:28s} {poses / seconds:14.0f} poses/s  ({seconds:.4f} s)")
 
     sec, out = best_time(lambda: cvxpy_naive(design, th_lp[:n_cvx], ph_lp[:n_cvx]), 1)
-    record("cvxpy_naive_loop", n_cvx, sec, float(np.mean(out == reference[:n_cvx])), "new cvxpy problem per pose")
+    agree = float(np.mean(out == reference[:n_cvx]))
+    record("cvxpy_naive_loop", n_cvx, sec, agree, "new cvxpy problem per pose")
     sec, out = best_time(lambda: cvxpy_parametrised(design, th_lp[:n_cvx], ph_lp[:n_cvx]), 1)
-    record("cvxpy_parametrised_loop", n_cvx, sec, float(np.mean(out == reference[:n_cvx])), "cp.Parameter re-solved per pose")
+    agree = float(np.mean(out == reference[:n_cvx]))
+    record("cvxpy_parametrised_loop", n_cvx, sec, agree, "cp.Parameter re-solved per pose")
     sec, res = best_time(lambda: feasibility(design, th_lp, ph_lp, batch=1), 1)
     record("clarabel_loop", n_lp, sec, float(np.mean(res.feasible == reference)), "one Clarabel problem per pose")
     loop_rate = n_lp / sec
@@ -122,7 +124,8 @@ def main() -> None:
                  "agreement_with_lp": "", "note": "speed-up, target >= 3"})
     frame = pd.DataFrame(rows)
     write_csv(args.out, frame, provenance(design, "bench", machine_cores=2))
-    print(f"closed form / floor = {sec_cf / sec_floor:.2f}; batched LP / Clarabel loop = {batched_rate / loop_rate:.1f}x")
+    print(f"closed form / floor = {sec_cf / sec_floor:.2f}; "
+          f"batched LP / Clarabel loop = {batched_rate / loop_rate:.1f}x")
 
 
 if __name__ == "__main__":

@@ -142,7 +142,9 @@ def inverse_trig(
     return cos_theta, sin_theta, cos_phi, sin_phi, np.asarray(valid)
 
 
-def inverse(design: Design, x: ArrayLike, y: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+def inverse(
+    design: Design, x: ArrayLike, y: ArrayLike
+) -> tuple[FloatArray, FloatArray, npt.NDArray[np.bool_]]:
     """Both assembly branches of the inverse of Eq 1, as angles.
 
     See :func:`inverse_trig` for the branches.

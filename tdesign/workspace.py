@@ -546,18 +546,18 @@ def cartesian_workspace(design: Design, n: int, method: Method | str = "auto") -
     """Map the static workspace to (x, y) through both branches of the inverse of Eq 1."""
     radius = design.l0 + design.h1
     step = 2.0 * radius / n
-    x = -radius + (np.arange(n) + 0.5) * step
-    y = design.h0 - radius + (np.arange(n) + 0.5) * step
+    x = np.asarray(-radius + (np.arange(n) + 0.5) * step, dtype=float)
+    y = np.asarray(design.h0 - radius + (np.arange(n) + 0.5) * step, dtype=float)
     ct, st, cp, sp, valid = inverse_trig(design, x[:, None], y[None, :])
     flat = [a.ravel() for a in (ct, st, cp, sp)]
     ok_flat, _ = _classify_chunks(design, flat[0].size, lambda part: [a[part] for a in flat], method)
     ok = ok_flat.reshape(ct.shape) & valid
     py = y[None, :, None]
     antag = py > (design.b1 / 2.0) * np.abs(st)
-    feasible = ok.any(axis=-1)
-    narrow = (ok & antag).any(axis=-1)
+    feasible = np.asarray(ok.any(axis=-1))
+    narrow = np.asarray((ok & antag).any(axis=-1))
     return CartesianWorkspace(
-        x=x, y=y, feasible=feasible, narrow=narrow, reachable=valid.any(axis=-1),
+        x=x, y=y, feasible=feasible, narrow=narrow, reachable=np.asarray(valid.any(axis=-1)),
         cell_area=step * step,
     )
 

@@ -18,7 +18,8 @@ runner = CliRunner()
 def test_designs_lists_both_builtins() -> None:
     result = runner.invoke(app, ["designs"])
     assert result.exit_code == 0
-    assert "fig1a" in result.output and "fig5" in result.output
+    assert "fig1a" in result.output
+    assert "fig5" in result.output
 
 
 def test_pose_at_the_singular_pose_reports_the_lp_witness(tmp_path: Path) -> None:
@@ -28,7 +29,8 @@ def test_pose_at_the_singular_pose_reports_the_lp_witness(tmp_path: Path) -> Non
     )
     assert result.exit_code == 0, result.output
     data = json.loads(out.read_text())
-    assert data["feasible"] is True and data["singular"] is True
+    assert data["feasible"] is True
+    assert data["singular"] is True
     assert data["region"] == "narrow"
     t = data["tensions"]
     np.testing.assert_allclose(t["t_left"], t["t_right"], rtol=0, atol=1e-6)
@@ -47,7 +49,8 @@ def test_workspace_json_csv_and_plot(tmp_path: Path) -> None:
                 "narrow_joint_fraction", "cartesian_area_m2", "narrow_cartesian_area_m2",
                 "components", "classify_seconds", "seconds"):
         assert key in data
-    assert data["design"]["b0"] == 0.078 and data["grid"] == 80
+    assert data["design"]["b0"] == 0.078
+    assert data["grid"] == 80
     comp = data["components"][0]
     assert {"area_rad2", "region", "theta_range", "phi_range"} <= set(comp)
     frame = pd.read_csv(csv, comment="#")
@@ -74,7 +77,8 @@ def test_bad_input_is_one_line_and_exit_2(args: list[str], field: str) -> None:
     result = runner.invoke(app, args)
     assert result.exit_code == 2
     lines = [line for line in result.output.splitlines() if line.strip()]
-    assert len(lines) == 1 and field in lines[0]
+    assert len(lines) == 1
+    assert field in lines[0]
     assert "Traceback" not in result.output
 
 

@@ -18,7 +18,8 @@ def test_singular_pose_is_feasible_with_a_model_witness(fig5: Design) -> None:
     t = result.witness[0]
     np.testing.assert_allclose(t[1], t[2], rtol=0, atol=1e-7)
     np.testing.assert_allclose(t[1], (t[0] - fig5.weight) / 2, rtol=0, atol=1e-7)
-    assert np.all(t >= fig5.t_min - 1e-7) and np.all(t <= fig5.t_max + 1e-7)
+    assert np.all(t >= fig5.t_min - 1e-7)
+    assert np.all(t <= fig5.t_max + 1e-7)
     residual = wrench_matrix(fig5, 0.0, -np.pi / 2) @ t + gravity_wrench(fig5)
     np.testing.assert_allclose(residual, 0.0, rtol=0, atol=1e-7)
 

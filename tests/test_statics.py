@@ -80,7 +80,8 @@ def test_inverse_map_inverts_eq1_on_both_branches(design: Design, theta: float, 
 def test_inverse_map_outside_annulus_is_invalid(fig1a: Design) -> None:
     th_b, ph_b, valid = inverse(fig1a, [0.0, 0.0], [fig1a.h0 + 0.06, fig1a.h0 + 0.001])
     assert not valid.any()
-    assert np.isnan(th_b).all() and np.isnan(ph_b).all()
+    assert np.isnan(th_b).all()
+    assert np.isnan(ph_b).all()
 
 
 def test_singular_pose_of_congruent_design(fig5: Design) -> None:

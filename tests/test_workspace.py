@@ -79,7 +79,8 @@ def test_components_join_across_both_seams(fig1a: Design) -> None:
     comps = components(grid)
     big = comps[0]
     # fig1a's large region touches theta = +-pi: one component, its arc wraps past pi.
-    assert grid.feasible[0].any() and grid.feasible[-1].any()
+    assert grid.feasible[0].any()
+    assert grid.feasible[-1].any()
     assert big.theta_range[1] > np.pi
     assert big.area_rad2 > 0.9 * grid.feasible.sum() * grid.cell_area - sum(
         c.area_rad2 for c in comps[1:]

@@ -15,12 +15,14 @@ def designs() -> None:
     """List the built-in designs as a table (lengths m, mass kg, tensions N, stiffness N/m)."""
     from tdesign.design import BUILTIN_DESIGNS, DESIGN_FIELDS
 
-    rows = [d.to_dict() for d in BUILTIN_DESIGNS.values()]
-    widths = {f: max(len(f), *(len(f"{r[f]:g}" if f != "name" else r[f]) for r in rows)) for f in DESIGN_FIELDS}
-    typer.echo("  ".join(f.ljust(widths[f]) for f in DESIGN_FIELDS))
-    for r in rows:
-        cells = [(f"{r[f]:g}" if f != "name" else str(r[f])).ljust(widths[f]) for f in DESIGN_FIELDS]
-        typer.echo("  ".join(cells).rstrip())
+    cells = [
+        [str(v) if isinstance(v, str) else f"{v:g}" for v in d.to_dict().values()]
+        for d in BUILTIN_DESIGNS.values()
+    ]
+    widths = [max(len(f), *(len(row[i]) for row in cells)) for i, f in enumerate(DESIGN_FIELDS)]
+    typer.echo("  ".join(f.ljust(w) for f, w in zip(DESIGN_FIELDS, widths, strict=True)))
+    for row in cells:
+        typer.echo("  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)).rstrip())
 
 
 def pose(
