@@ -13,7 +13,7 @@ import typer
 from tdesign.design import Design, load_design
 from tdesign.errors import InputError
 
-__all__ = ["DesignArg", "JsonOpt", "PlotOpt", "CsvOpt", "SetOpt", "cli_errors", "resolve_design"]
+__all__ = ["CsvOpt", "DesignArg", "JsonOpt", "PlotOpt", "SetOpt", "cli_errors", "resolve_design"]
 
 DesignArg = Annotated[
     str, typer.Argument(help="A built-in design name (see `tdesign designs`) or a TOML design file.")
@@ -56,7 +56,7 @@ def cli_errors() -> Iterator[None]:
     except KeyboardInterrupt:
         typer.echo("interrupted", err=True)
         raise typer.Exit(130) from None
-    except Exception as exc:  # noqa: BLE001 - the CLI edge: one line, never a traceback
+    except Exception as exc:
         if "--traceback" in sys.argv:
             raise
         raise fail(f"internal error: {type(exc).__name__}: {exc}", code=1) from None

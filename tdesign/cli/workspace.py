@@ -7,7 +7,15 @@ from typing import Annotated
 
 import typer
 
-from tdesign.cli._common import CsvOpt, DesignArg, JsonOpt, PlotOpt, SetOpt, cli_errors, resolve_design
+from tdesign.cli._common import (
+    CsvOpt,
+    DesignArg,
+    JsonOpt,
+    PlotOpt,
+    SetOpt,
+    cli_errors,
+    resolve_design,
+)
 
 __all__ = ["register"]
 
