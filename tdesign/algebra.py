@@ -53,7 +53,7 @@ __all__ = [
     "Factor",
     "ImplicitPolynomial",
     "condition_in_u",
-    "evaluate_normalised",
+    "distance_estimate",
     "implicit_polynomial",
 ]
 
@@ -172,10 +172,7 @@ def _q(value: float) -> sp.Rational:
 
 
 def _params(design: Design) -> dict[str, sp.Rational]:
-    return {
-        k: _q(getattr(design, k))
-        for k in ("b0", "b1", "h0", "h1", "l0", "mass", "g", "t_min", "t_max")
-    }
+    return {k: _q(getattr(design, k)) for k in ("b0", "b1", "h0", "h1", "l0", "mass", "g", "t_min", "t_max")}
 
 
 def _eq2(p: dict[str, sp.Rational]) -> sp.Expr:
@@ -322,9 +319,7 @@ def implicit_polynomial(design: Design, curve: str = "parallel") -> ImplicitPoly
     res = sp.resultant(f_int, q_int)
     res_poly = sp.Poly(res.as_expr(), X, Y, domain="QQ")
     _, factor_pairs = res_poly.factor_list()
-    factors = [
-        Factor(_primitive(f), int(m)) for f, m in factor_pairs if f.total_degree() > 0
-    ]
+    factors = [Factor(_primitive(f), int(m)) for f, m in factor_pairs if f.total_degree() > 0]
     factors.sort(key=lambda f: (f.degree, f.expr))
     seconds = time.perf_counter() - start
     notes: list[str] = []
@@ -344,10 +339,12 @@ def implicit_polynomial(design: Design, curve: str = "parallel") -> ImplicitPoly
     )
 
 
-def evaluate_normalised(
-    poly: sp.Poly, x: npt.ArrayLike, y: npt.ArrayLike
+def distance_estimate(
+    poly: sp.Poly, x: npt.ArrayLike, y: npt.ArrayLike, digits: int | None = None
 ) -> npt.NDArray[np.float64]:
-    """Scale-free residual ``|p(x, y)| / sum_k |term_k(x, y)|`` of a polynomial.
+    """First-order distance to the zero set, ``|p| / |grad p|`` [m].
+
+    Scale-free in the polynomial (any constant factor cancels).
 
     Parameters
     ----------
@@ -355,19 +352,34 @@ def evaluate_normalised(
         A polynomial in ``x, y``.
     x, y : array_like
         Points [m], broadcast together.
-
-    Returns
-    -------
-    ndarray
-        In ``[0, 1]``; near zero (relative to rounding, about ``1e-12`` here) on the
-        curve, of order one far from it.
+    digits : int, optional
+        Evaluate with mpmath at this many significant digits (one point at a time;
+        needed for the degree-26 squared boundaries, whose float64 evaluation cancels
+        catastrophically). Default: float64, vectorised.
     """
     xa, ya = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
-    total = np.zeros(xa.shape)
-    absolute = np.zeros(xa.shape)
-    for (i, j), coeff in sp.Poly(poly.as_expr(), X, Y).terms():
-        term = float(coeff) * xa**i * ya**j
-        total += term
-        absolute += np.abs(term)
+    p = sp.Poly(poly.as_expr(), X, Y)
+    if digits is not None:
+        import mpmath
+
+        expr = p.as_expr()
+        funcs = [sp.lambdify((X, Y), e, modules="mpmath") for e in (expr, sp.diff(expr, X), sp.diff(expr, Y))]
+        out = np.empty(xa.shape)
+        with mpmath.workdps(digits):
+            for k in np.ndindex(xa.shape):
+                px, py = mpmath.mpf(float(xa[k])), mpmath.mpf(float(ya[k]))
+                v, dx, dy = (f(px, py) for f in funcs)
+                out[k] = float(abs(v) / mpmath.sqrt(dx * dx + dy * dy))
+        return out
+    value = np.zeros(xa.shape)
+    gx = np.zeros(xa.shape)
+    gy = np.zeros(xa.shape)
+    for (i, j), coeff in p.terms():
+        c = float(coeff)
+        value += c * xa**i * ya**j
+        if i:
+            gx += c * i * xa ** (i - 1) * ya**j
+        if j:
+            gy += c * j * xa**i * ya ** (j - 1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.asarray(np.where(absolute > 0, np.abs(total) / absolute, 0.0))
+        return np.asarray(np.abs(value) / np.hypot(gx, gy))
