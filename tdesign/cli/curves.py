@@ -28,8 +28,8 @@ def _joint_workspace(design: Any, n: int) -> tuple[Any, str]:
     try:
         from tdesign.workspace import classify_grid
     except ImportError:
-        classify_grid = None
-    if classify_grid is not None:
+        pass
+    else:
         grid = classify_grid(design, n, method="auto")
         axis = -np.pi + (np.arange(n) + 0.5) * 2.0 * np.pi / n
         return (axis, axis, np.asarray(grid.feasible, dtype=bool)), "workspace.classify_grid (auto)"

@@ -54,7 +54,8 @@ def plot_curves(
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    fig, axes = new_figure(1, width=5.6, height=5.0)
+    fig_any, axes = new_figure(1, width=5.6, height=5.0)
+    fig: Figure = fig_any
     ax = axes[0]
     handles: list[Any] = []
     if workspace is not None:
@@ -67,7 +68,7 @@ def plot_curves(
     line_handles: dict[str, Any] = {}
     for family, kinds, label in reversed(_FAMILIES):
         color = COLORS[family]
-        style = LINESTYLES[family]
+        style: Any = LINESTYLES[family]
         drawn = False
         for kind in kinds:
             for flag, width, alpha in ((False, 0.7, 0.45), (True, 1.8, 1.0)):
