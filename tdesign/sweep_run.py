@@ -184,8 +184,6 @@ class _Journal:
                 raw.truncate(found.valid_bytes)
             rows = {i: r for i, r in found.rows.items() if 0 <= i < plan.n}
             return cls(path, path.open("a", encoding="utf-8", newline="\n")), rows
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fh = path.open("x", encoding="utf-8", newline="\n")
         header = {
             "format": JOURNAL_FORMAT,
             "sha256": digest,
@@ -193,10 +191,12 @@ class _Journal:
             "tdesign_version": __version__,
             "columns": result_columns(plan),
         }
-        fh.write(json.dumps(header, sort_keys=True) + "\n")
-        journal = cls(path, fh)
-        journal.sync()
-        return journal, {}
+        # The header lands atomically: a journal never exists without it.
+        from tdesign.io import atomic_open
+
+        with atomic_open(path) as fh:
+            fh.write(json.dumps(header, sort_keys=True) + "\n")
+        return cls(path, path.open("a", encoding="utf-8", newline="\n")), {}
 
     def append(self, rows: Iterable[Row]) -> None:
         for row in rows:
@@ -312,7 +312,7 @@ def _run_dask(
             "--scheduler", "needs the distributed extra: pip install 'tdesign[distributed]'"
         ) from None
     try:
-        client = Client(scheduler, timeout="20s")
+        client = Client(scheduler)  # timeout: dask's distributed.comm.timeouts.connect
     except (OSError, TimeoutError) as exc:
         raise InputError("--scheduler", f"cannot reach {scheduler}: {exc}") from None
     try:

@@ -70,7 +70,11 @@ def plot_sweep(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    ok = frame[frame["error"].fillna("").astype(str) == ""] if "error" in frame else frame
+    if "error" in frame:
+        err = frame["error"]
+        ok = frame[err.isna().to_numpy() | (err.astype(str) == "").to_numpy()]
+    else:
+        ok = frame
     names, constant = _varying(ok, metrics if metrics is not None else DEFAULT_METRICS)
     params = list(params)
     if not names:

@@ -1,0 +1,220 @@
+"""``tdesign sweep`` and ``tdesign evaluate`` end to end: agreement, kill and resume, Dask."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from typer.testing import CliRunner
+
+from tdesign.cli import app
+from tdesign.sweep_run import journal_path, read_journal
+
+runner = CliRunner()
+ROOT = Path(__file__).resolve().parents[1]
+
+SMALL = """
+base = "fig5"
+grid = 60
+metrics = ["workspace", "modulation"]
+
+[params]
+l0 = [0.01, 0.02]
+h1 = [0.05, -0.01]
+"""
+
+
+def _write(path: Path, text: str) -> Path:
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_sweep_rows_equal_evaluate_of_each_design(tmp_path: Path) -> None:
+    spec = _write(tmp_path / "s.toml", SMALL)
+    out = tmp_path / "s.csv"
+    res = runner.invoke(app, ["sweep", str(spec), "--out", str(out), "--workers", "1"])
+    assert res.exit_code == 0, res.output
+    frame = pd.read_csv(out, comment="#", keep_default_na=False)
+    assert frame["index"].tolist() == [0, 1, 2, 3]
+    for _, row in frame.iterrows():
+        if row["h1"] < 0:
+            assert "h1: must be positive" in row["error"]
+            continue
+        path = tmp_path / f"e{row['index']}.json"
+        args = ["evaluate", "fig5", "--grid", "60", "--json", str(path),
+                "--set", f"l0={row['l0']}", "--set", f"h1={row['h1']}"]
+        res = runner.invoke(app, args)
+        assert res.exit_code == 0, res.output
+        expected = json.loads(path.read_text(encoding="utf-8"))
+        assert row["error"] == ""
+        assert row["modulation_status"] == expected["modulation_status"] == "ok"
+        for key, value in expected.items():
+            if key in frame.columns and isinstance(value, int | float):
+                # the CSV holds 12 significant digits
+                assert float(row[key]) == pytest.approx(value, rel=1e-11, abs=1e-300), key
+
+
+def test_sweep_without_spec_from_base_and_params(tmp_path: Path) -> None:
+    out = tmp_path / "s.csv"
+    plot = tmp_path / "s.png"
+    res = runner.invoke(app, [
+        "sweep", "--base", "fig5", "--param", "l0=0.005:0.03:4", "--param", "h1=0.04,0.06",
+        "--grid", "40", "--metrics", "workspace", "--out", str(out), "--workers", "1",
+        "--plot", str(plot), "--quiet",
+    ])
+    assert res.exit_code == 0, res.output
+    frame = pd.read_csv(out, comment="#")
+    assert list(frame.columns[:3]) == ["index", "l0", "h1"]
+    assert len(frame) == 8
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize(
+    ("text", "name"),
+    [
+        ("[params]\nlength = [0.01]\n", "params.length"),
+        ("[params]\nl0 = []\n", "params.l0"),
+        ("[params]\nl0 = {min = 0.03, max = 0.01, num = 3}\n", "params.l0"),
+        ("colour = 1\n[params]\nl0 = [0.01]\n", "colour"),
+    ],
+)
+def test_bad_specs_exit_2_naming_the_key(tmp_path: Path, text: str, name: str) -> None:
+    spec = _write(tmp_path / "bad.toml", text)
+    res = runner.invoke(app, ["sweep", str(spec), "--out", str(tmp_path / "o.csv")])
+    assert res.exit_code == 2
+    lines = res.output.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {name}:")
+    assert not (tmp_path / "o.csv").exists()
+
+
+def test_bad_cli_param_exits_2(tmp_path: Path) -> None:
+    res = runner.invoke(app, ["sweep", "--base", "fig5", "--param", "l0=0.03:0.01:3",
+                              "--out", str(tmp_path / "o.csv")])
+    assert res.exit_code == 2
+    assert "--param l0" in res.output
+
+
+def _cmd(spec: Path, out: Path, *extra: str) -> list[str]:
+    return [sys.executable, "-m", "tdesign.cli", "sweep", str(spec), "--out", str(out), *extra]
+
+
+LONG = """
+base = "fig5"
+grid = 80
+metrics = ["workspace"]
+
+[params]
+l0 = {min = 0.005, max = 0.03, num = 20}
+h1 = {min = 0.03, max = 0.07, num = 8}
+"""
+
+
+def _wait_for_rows(journal: Path, proc: subprocess.Popen[bytes], rows: int) -> None:
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline:
+        if journal.exists() and len(read_journal(journal).rows) >= rows:
+            return  # the header is written atomically, so a journal is always readable
+        assert proc.poll() is None, "the sweep finished before it could be interrupted"
+        time.sleep(0.02)
+    raise AssertionError("the journal never filled")
+
+
+def test_kill_9_then_resume_gives_the_uninterrupted_file(tmp_path: Path) -> None:
+    spec = _write(tmp_path / "long.toml", LONG)
+    reference = tmp_path / "ref.csv"
+    res = runner.invoke(app, ["sweep", str(spec), "--out", str(reference), "--workers", "1"])
+    assert res.exit_code == 0, res.output
+
+    out = tmp_path / "s.csv"
+    journal = journal_path(out)
+    proc = subprocess.Popen(_cmd(spec, out, "--workers", "1"), cwd=ROOT,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _wait_for_rows(journal, proc, 20)
+    proc.kill()
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    done = len(read_journal(journal).rows)
+    assert 20 <= done < 160
+    assert not out.exists()
+
+    # without --resume the journal is refused; with a changed spec too
+    res = runner.invoke(app, ["sweep", str(spec), "--out", str(out), "--workers", "1"])
+    assert res.exit_code == 2 and "--resume" in res.output
+    changed = _write(tmp_path / "changed.toml", LONG.replace("grid = 80", "grid = 81"))
+    res = runner.invoke(app, ["sweep", str(changed), "--out", str(out), "--resume"])
+    assert res.exit_code == 2 and "changed" in res.output
+    assert journal.exists()
+
+    res = runner.invoke(app, ["sweep", str(spec), "--out", str(out), "--workers", "2", "--resume"])
+    assert res.exit_code == 0, res.output
+    assert f"{done} from the journal" in res.output
+    assert out.read_bytes() == reference.read_bytes()
+    assert not journal.exists()
+
+
+def test_ctrl_c_exits_130_keeps_the_journal_and_says_how_to_resume(tmp_path: Path) -> None:
+    spec = _write(tmp_path / "long.toml", LONG)
+    out = tmp_path / "s.csv"
+    journal = journal_path(out)
+    proc = subprocess.Popen(_cmd(spec, out, "--workers", "2"), cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    _wait_for_rows(journal, proc, 10)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130
+    assert "--resume" in err.decode()
+    assert "Traceback" not in err.decode()
+    assert len(read_journal(journal).rows) >= 10
+    assert not out.exists()
+
+
+@pytest.mark.filterwarnings("ignore::DeprecationWarning")
+@pytest.mark.filterwarnings("ignore::ResourceWarning")
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
+def test_dask_local_cluster_gives_the_same_file(tmp_path: Path) -> None:
+    distributed = pytest.importorskip("distributed")
+    spec = _write(tmp_path / "s.toml", SMALL.replace(
+        'metrics = ["workspace", "modulation"]', 'metrics = ["workspace"]'
+    ).replace("l0 = [0.01, 0.02]", "l0 = [0.005, 0.01, 0.015, 0.02, 0.025]"))
+    local = tmp_path / "local.csv"
+    res = runner.invoke(app, ["sweep", str(spec), "--out", str(local), "--workers", "1"])
+    assert res.exit_code == 0, res.output
+    remote = tmp_path / "dask.csv"
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        res = runner.invoke(app, ["sweep", str(spec), "--out", str(remote),
+                                  "--scheduler", cluster.scheduler_address])
+    assert res.exit_code == 0, res.output
+    assert remote.read_bytes() == local.read_bytes()
+
+
+def test_unreachable_scheduler_is_one_line(tmp_path: Path) -> None:
+    pytest.importorskip("distributed")
+    import dask
+
+    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
+        res = runner.invoke(app, ["sweep", "--base", "fig5", "--param", "l0=0.01",
+                                  "--out", str(tmp_path / "o.csv"), "--grid", "20",
+                                  "--scheduler", "tcp://127.0.0.1:9"])
+    assert res.exit_code == 2
+    assert res.output.strip().startswith("error: --scheduler")
+
+
+def test_evaluate_prints_and_writes_json(tmp_path: Path) -> None:
+    path = tmp_path / "e.json"
+    res = runner.invoke(app, ["evaluate", "fig1a", "--grid", "50", "--metrics", "workspace",
+                              "--json", str(path)])
+    assert res.exit_code == 0, res.output
+    data = json.loads(path.read_text(encoding="utf-8"))
+    assert data["grid"] == 50 and data["design"]["name"] == "fig1a"
+    assert "joint_fraction" in res.output and "f_lo" not in data
+    res = runner.invoke(app, ["evaluate", "fig1a", "--set", "l0=-1"])
+    assert res.exit_code == 2 and "l0" in res.output
