@@ -102,7 +102,7 @@ def evaluate_chunk(
             design = base.replace(name=f"{base.name}-{index}", **point)
             row.update(evaluate(design, grid=grid, metrics=metrics, ratio=ratio, delta=delta))
             row["error"] = ""
-        except Exception as exc:  # noqa: BLE001 - a failing design is a row, not a crash
+        except Exception as exc:
             row = {"index": int(index), **point, "error": _message(exc)}
         rows.append(row)
     return rows
@@ -224,7 +224,7 @@ def _format(value: Any) -> str:
     if isinstance(value, int):
         return str(value)
     if isinstance(value, float):
-        return "%.12g" % value
+        return f"{value:.12g}"
     return str(value)
 
 
@@ -305,14 +305,16 @@ def _run_local(
 def _run_dask(
     plan: SweepPlan, chunks: list[list[Item]], scheduler: str, sink: Callable[[list[Row]], None]
 ) -> None:
+    import importlib
+
     try:
-        from distributed import Client, as_completed
+        dist: Any = importlib.import_module("distributed")  # untyped: keep it Any
     except ImportError:
         raise InputError(
             "--scheduler", "needs the distributed extra: pip install 'tdesign[distributed]'"
         ) from None
     try:
-        client = Client(scheduler)  # timeout: dask's distributed.comm.timeouts.connect
+        client = dist.Client(scheduler)  # timeout: dask's distributed.comm.timeouts.connect
     except (OSError, TimeoutError) as exc:
         raise InputError("--scheduler", f"cannot reach {scheduler}: {exc}") from None
     try:
@@ -322,7 +324,7 @@ def _run_dask(
             client.submit(evaluate_chunk, base, chunk, *args, pure=False) for chunk in chunks
         ]
         try:
-            for future in as_completed(futures):
+            for future in dist.as_completed(futures):
                 sink(future.result())
         except BaseException:
             client.cancel(futures)

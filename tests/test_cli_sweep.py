@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -90,7 +89,8 @@ def test_bad_specs_exit_2_naming_the_key(tmp_path: Path, text: str, name: str) -
     res = runner.invoke(app, ["sweep", str(spec), "--out", str(tmp_path / "o.csv")])
     assert res.exit_code == 2
     lines = res.output.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith(f"error: {name}:")
+    assert len(lines) == 1
+    assert lines[0].startswith(f"error: {name}:")
     assert not (tmp_path / "o.csv").exists()
 
 
@@ -146,10 +146,12 @@ def test_kill_9_then_resume_gives_the_uninterrupted_file(tmp_path: Path) -> None
 
     # without --resume the journal is refused; with a changed spec too
     res = runner.invoke(app, ["sweep", str(spec), "--out", str(out), "--workers", "1"])
-    assert res.exit_code == 2 and "--resume" in res.output
+    assert res.exit_code == 2
+    assert "--resume" in res.output
     changed = _write(tmp_path / "changed.toml", LONG.replace("grid = 80", "grid = 81"))
     res = runner.invoke(app, ["sweep", str(changed), "--out", str(out), "--resume"])
-    assert res.exit_code == 2 and "changed" in res.output
+    assert res.exit_code == 2
+    assert "changed" in res.output
     assert journal.exists()
 
     res = runner.invoke(app, ["sweep", str(spec), "--out", str(out), "--workers", "2", "--resume"])
@@ -214,7 +216,10 @@ def test_evaluate_prints_and_writes_json(tmp_path: Path) -> None:
                               "--json", str(path)])
     assert res.exit_code == 0, res.output
     data = json.loads(path.read_text(encoding="utf-8"))
-    assert data["grid"] == 50 and data["design"]["name"] == "fig1a"
-    assert "joint_fraction" in res.output and "f_lo" not in data
+    assert data["grid"] == 50
+    assert data["design"]["name"] == "fig1a"
+    assert "joint_fraction" in res.output
+    assert "f_lo" not in data
     res = runner.invoke(app, ["evaluate", "fig1a", "--set", "l0=-1"])
-    assert res.exit_code == 2 and "l0" in res.output
+    assert res.exit_code == 2
+    assert "l0" in res.output

@@ -127,7 +127,8 @@ def test_run_in_process_writes_rows_in_index_order_with_error_rows(
     p = _small_plan(fig5, "h1=0.05,-0.01")
     out = tmp_path / "s.csv"
     outcome = run_sweep(p, out, workers=1)
-    assert outcome.designs == 12 and outcome.errors == 6
+    assert outcome.designs == 12
+    assert outcome.errors == 6
     assert not journal_path(out).exists()
     import pandas as pd
 

@@ -64,7 +64,7 @@ class Progress:
         new = done - (self._first or 0)
         rate = new / elapsed
         frac = done / total if total else 1.0
-        filled = int(round(frac * self.width))
+        filled = round(frac * self.width)
         eta = (total - done) / rate if rate > 0 else float("inf")
         eta_text = "--:--" if eta == float("inf") else _clock(eta)
         bar = "#" * filled + "." * (self.width - filled)
@@ -86,7 +86,7 @@ class Progress:
 
 
 def _clock(seconds: float) -> str:
-    s = int(round(seconds))
+    s = round(seconds)
     h, rest = divmod(s, 3600)
     m, s = divmod(rest, 60)
     return f"{h}:{m:02d}:{s:02d}" if h else f"{m:02d}:{s:02d}"

@@ -36,7 +36,8 @@ DEFAULT_METRICS: tuple[str, ...] = (
 
 
 def _varying(frame: Any, names: Sequence[str]) -> tuple[list[str], list[str]]:
-    varying, constant = [], []
+    varying: list[str] = []
+    constant: list[str] = []
     for name in names:
         if name not in frame.columns:
             continue
