@@ -48,7 +48,7 @@ import numpy as np
 import numpy.typing as npt
 
 from tdesign.design import Design
-from tdesign.geometry import FloatArray, forward, inverse
+from tdesign.geometry import FloatArray, forward
 from tdesign.statics import cramer_numerators, tensions
 
 if TYPE_CHECKING:
@@ -60,9 +60,7 @@ __all__ = [
     "CurveSet",
     "Polyline",
     "boundary_function",
-    "cartesian_feasible_grid",
     "feasible_closed_form",
-    "joint_feasible_grid",
     "trace_curves",
     "trace_zero_set",
 ]
@@ -240,48 +238,6 @@ def feasible_closed_form(
     with np.errstate(invalid="ignore"):
         ok = (t >= design.t_min - tol) & (t <= design.t_max + tol)
     return np.asarray(np.all(ok, axis=-1))
-
-
-def joint_feasible_grid(design: Design, n: int) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
-    """Closed-form static feasibility on the ``n x n`` cell-centred joint grid.
-
-    Returns
-    -------
-    axis : ndarray, shape (n,)
-        Cell centres ``-pi + (k + 0.5) 2 pi / n`` [rad], for theta and phi alike.
-    feasible : ndarray of bool, shape (n, n)
-        Indexed ``[i_theta, j_phi]``.
-    """
-    axis = -np.pi + (np.arange(n) + 0.5) * _TWO_PI / n
-    th, ph = np.meshgrid(axis, axis, indexing="ij")
-    return axis, feasible_closed_form(design, th, ph)
-
-
-def cartesian_feasible_grid(
-    design: Design, n: int
-) -> tuple[FloatArray, FloatArray, npt.NDArray[np.bool_]]:
-    """Closed-form static feasibility of output points on an ``n x n`` Cartesian grid.
-
-    A point is feasible when either assembly branch of the inverse of Eq 1 is.
-
-    Returns
-    -------
-    x, y : ndarray, shape (n,)
-        Cell centres covering the reachable annulus [m].
-    feasible : ndarray of bool, shape (n, n)
-        Indexed ``[i_x, j_y]``.
-    """
-    radius = design.l0 + design.h1
-    edges_x = np.linspace(-radius, radius, n + 1)
-    edges_y = design.h0 + edges_x
-    xs = 0.5 * (edges_x[1:] + edges_x[:-1])
-    ys = 0.5 * (edges_y[1:] + edges_y[:-1])
-    gx, gy = np.meshgrid(xs, ys, indexing="ij")
-    theta, phi, valid = inverse(design, gx, gy)
-    with np.errstate(invalid="ignore"):
-        ok = feasible_closed_form(design, np.nan_to_num(theta), np.nan_to_num(phi))
-        ok &= np.asarray(valid, dtype=bool)
-    return xs, ys, np.asarray(np.any(ok, axis=-1))
 
 
 def _gradient(func: Function, th: FloatArray, ph: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import typer
 
-from tdesign.cli import basic, workspace, stiffness, curves, sweep, optimise
+from tdesign.cli import basic, curves, optimise, stiffness, sweep, workspace
 
 app = typer.Typer(
     name="tdesign",

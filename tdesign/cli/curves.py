@@ -21,24 +21,6 @@ __all__ = ["register"]
 _SPACES = ("joint", "cartesian")
 
 
-def _joint_workspace(design: Any, n: int) -> tuple[Any, str]:
-    """Feasibility grid for the green fill: workspace.classify_grid if present, else closed form."""
-    import numpy as np
-
-    try:
-        from tdesign.workspace import classify_grid
-    except ImportError:
-        pass
-    else:
-        grid = classify_grid(design, n, method="auto")
-        axis = -np.pi + (np.arange(n) + 0.5) * 2.0 * np.pi / n
-        return (axis, axis, np.asarray(grid.feasible, dtype=bool)), "workspace.classify_grid (auto)"
-    from tdesign.curves import joint_feasible_grid
-
-    axis, feasible = joint_feasible_grid(design, n)
-    return (axis, axis, feasible), "closed form t = N / det W"
-
-
 def curves(
     design: DesignArg,
     space: Annotated[
@@ -61,7 +43,7 @@ def curves(
 
         if space not in _SPACES:
             raise InputError("--space", f"must be one of {', '.join(_SPACES)}, got {space!r}")
-        from tdesign.curves import KINDS, cartesian_feasible_grid, trace_curves
+        from tdesign.curves import KINDS, trace_curves
 
         d = resolve_design(design, sets)
         result = trace_curves(d, resolution)
@@ -89,14 +71,17 @@ def curves(
         if plot_path is not None:
             from tdesign.io import write_figure
             from tdesign.plots.curves import plot_curves
+            from tdesign.workspace import cartesian_workspace, classify_grid
 
             n_fill = 360
             if space == "joint":
-                fill, how = _joint_workspace(d, n_fill)
+                grid = classify_grid(d, n_fill, "auto")
+                fill = (grid.theta, grid.phi, grid.feasible)
             else:
-                fill, how = cartesian_feasible_grid(d, n_fill)[:3], "closed form, both branches"
-                fill = (fill[0], fill[1], fill[2])
-            fig = plot_curves(result, space, fill, workspace_label=f"static workspace ({how})")
+                cart = cartesian_workspace(d, n_fill, "auto")
+                fill = (cart.x, cart.y, cart.feasible)
+            how = "auto: closed form, LP at singular poses"
+            fig = plot_curves(result, space, fill, workspace_label="static workspace")
             write_figure(plot_path, fig, {**meta, "space": space, "workspace_fill": how})
             typer.echo(f"wrote {plot_path}")
 
