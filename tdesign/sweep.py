@@ -21,7 +21,8 @@ first parameter varying slowest. With ``samples = N`` they are ``N`` points of
 parameter takes the continuous value ``min + u (max - min)`` (``num`` is ignored), a
 list parameter the element ``floor(u * len)``.
 
-On the command line ``--param l0=0.005:0.03:6`` (min:max:num) and ``--param
+On the command line ``--param l0=0.005:0.03:6`` (min:max:num; ``min:max`` with
+``samples``) and ``--param
 h1=0.04,0.06`` (a list; one value is a list of one) add to or replace the spec's
 parameters. Every mistake raises :class:`~tdesign.errors.InputError` naming the key.
 
@@ -231,7 +232,7 @@ def spec_from_mapping(data: Mapping[str, Any]) -> SweepSpec:
 
 
 def parse_param(item: str) -> Param:
-    """Parse a CLI ``NAME=MIN:MAX:NUM`` (range) or ``NAME=V1,V2,...`` (list)."""
+    """Parse a CLI ``NAME=MIN:MAX:NUM`` or ``NAME=MIN:MAX`` (range) or ``NAME=V1,V2,...`` (list)."""
     name, sep, raw = item.partition("=")
     name, raw = name.strip(), raw.strip()
     if not sep or not name or not raw:
@@ -240,13 +241,14 @@ def parse_param(item: str) -> Param:
     try:
         if ":" in raw:
             parts = raw.split(":")
-            if len(parts) != 3:
-                raise InputError(key, f"a range is MIN:MAX:NUM, got {raw!r}")
-            low, high = float(parts[0]), float(parts[1])
-            num_f = float(parts[2])
-            if num_f != int(num_f):
-                raise InputError(key, f"num must be an integer, got {parts[2]!r}")
-            value: Any = {"min": low, "max": high, "num": int(num_f)}
+            if len(parts) not in (2, 3):
+                raise InputError(key, f"a range is MIN:MAX:NUM (or MIN:MAX with samples), got {raw!r}")
+            value: Any = {"min": float(parts[0]), "max": float(parts[1])}
+            if len(parts) == 3:
+                num_f = float(parts[2])
+                if num_f != int(num_f):
+                    raise InputError(key, f"num must be an integer, got {parts[2]!r}")
+                value["num"] = int(num_f)
         else:
             value = [float(v) for v in raw.split(",")]
     except ValueError:

@@ -223,3 +223,23 @@ def test_evaluate_prints_and_writes_json(tmp_path: Path) -> None:
     res = runner.invoke(app, ["evaluate", "fig1a", "--set", "l0=-1"])
     assert res.exit_code == 2
     assert "l0" in res.output
+
+
+def test_summary_plot_layout_follows_the_number_of_parameters() -> None:
+    from tdesign.plots.sweep import plot_sweep
+
+    grid = [(a, b) for a in (1.0, 2.0, 3.0) for b in (10.0, 20.0)]
+    frame = pd.DataFrame({
+        "index": range(6), "l0": [a for a, _ in grid], "h1": [b for _, b in grid],
+        "mass": [0.1, 0.2, 0.3, 0.4, 0.5, 0.6],
+        "joint_fraction": [0.1, 0.2, 0.3, 0.4, 0.5, 0.6], "n_components": [1] * 6,
+        "error": [""] * 6,
+    })
+    one = plot_sweep(frame.iloc[::2], ["l0"])
+    assert sum(ax.get_visible() for ax in one.axes) == 1  # n_components is constant
+    assert "constant: n_components = 1" in one._suptitle.get_text()
+    two = plot_sweep(frame, ["l0", "h1"])
+    assert len(two.axes[0].collections) == 1  # a heat map (pcolormesh) and its colour bar
+    assert len(two.axes) == 2
+    three = plot_sweep(frame, ["l0", "h1", "mass"])
+    assert len(three.axes) == 3  # one metric row x three parameter columns

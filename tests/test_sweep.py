@@ -98,7 +98,7 @@ def test_bad_specs_are_refused_by_name(text: str, field: str) -> None:
 
 @pytest.mark.parametrize(
     ("item", "field"),
-    [("l0", "--param l0"), ("l0=1:2", "--param l0"), ("zz=1,2", "--param zz"),
+    [("l0", "--param l0"), ("l0=1:2:3:4", "--param l0"), ("zz=1,2", "--param zz"),
      ("l0=2:1:3", "--param l0"), ("l0=a,b", "--param l0")],
 )
 def test_bad_cli_params_are_refused_by_name(item: str, field: str) -> None:
