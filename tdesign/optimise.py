@@ -185,7 +185,7 @@ class OptimiseSpec:
     min_narrow_theta_span: float = 0.0
     min_cable_length: float = 0.005
     seed: int = 0
-    workers: int = 1
+    workers: int | None = None
     search: Search = field(default_factory=Search)
     pareto: Pareto | None = None
 
@@ -924,8 +924,8 @@ def optimise(
     base : Design
         The resolved ``spec.base``: every field not searched comes from it.
     workers : int, optional
-        Processes evaluating each DE generation (default ``spec.workers``); the result
-        does not depend on it.
+        Processes evaluating each DE generation (default ``spec.workers``, else 1); the
+        result does not depend on it.
     seed : int, optional
         Overrides ``spec.seed``.
     progress : callable, optional
@@ -939,7 +939,7 @@ def optimise(
     start = time.perf_counter()
     if seed is not None:
         spec = replace(spec, seed=int(seed))
-    n_workers = int(workers if workers is not None else spec.workers)
+    n_workers = int(workers if workers is not None else spec.workers or 1)
     if n_workers < 1:
         raise InputError("workers", f"must be at least 1, got {n_workers}")
     base_problem = Problem(

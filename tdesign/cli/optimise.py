@@ -2,10 +2,179 @@
 
 from __future__ import annotations
 
+import os
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated, Any
+
 import typer
+
+from tdesign.cli._common import JsonOpt, PlotOpt, cli_errors
+
+if TYPE_CHECKING:
+    from tdesign.optimise import OptimiseResult
 
 __all__ = ["register"]
 
+#: Rows of the comparison printed after a run (metric keys of tdesign.metrics.evaluate).
+SUMMARY_KEYS: tuple[str, ...] = (
+    "modulation_range",
+    "f_lo",
+    "f_max",
+    "k2_lo",
+    "k2_max",
+    "drift",
+    "narrow_theta_span",
+    "narrow_joint_area_rad2",
+    "narrow_cartesian_area_m2",
+    "joint_fraction",
+    "modulation_status",
+)
+
+
+def _resolve_base(base: str, spec_path: Path) -> str:
+    """A built-in name, or a design file relative to the spec's folder when it exists there."""
+    from tdesign.design import BUILTIN_DESIGNS
+
+    if base in BUILTIN_DESIGNS or Path(base).is_absolute():
+        return base
+    beside = spec_path.parent / base
+    return str(beside) if beside.is_file() else base
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
+class _Progress:
+    """One stderr line per DE generation / polish step (library code never prints)."""
+
+    def __init__(self, quiet: bool, names: tuple[str, ...], runs: int = 1) -> None:
+        self.quiet = quiet
+        self.names = names
+        self.runs = runs
+
+    def __call__(self, event: dict[str, Any]) -> None:
+        if self.quiet:
+            return
+        from tdesign.optimise import INFEASIBLE_OFFSET, OBJECTIVES
+
+        best = event["best"]
+        params = " ".join(f"{n}={best[n]:.5g}" for n in self.names)
+        if best["objective"] < INFEASIBLE_OFFSET:
+            text = f"best {OBJECTIVES[event['objective']]} = {-best['objective']:.5g}"
+        else:
+            text = f"best infeasible (violation {best['violation']:.3g})"
+        gen = "init" if event["stage"] == "de" and event["generation"] == 0 else event["generation"]
+        run = f"run {event['run']} " if self.runs > 1 else ""
+        sys.stderr.write(
+            f"optimise: {run}{event['stage']:6s} {gen!s:>4}  evals {event['evaluations']:4d}  "
+            f"{text}  ({params})\n"
+        )
+        sys.stderr.flush()
+
+
+def _report(result: OptimiseResult) -> None:
+    from tdesign.optimise import OBJECTIVES
+
+    spec = result.spec
+    base, best = result.base_design, result.best_design
+    typer.echo(f"{'':28s} {base.name:>14s} {'optimum':>14s}")
+    for name in ("b0", "b1", "h0", "h1", "l0"):
+        typer.echo(f"{name:28s} {getattr(base, name):14.6g} {getattr(best, name):14.6g}")
+    for key in SUMMARY_KEYS:
+        typer.echo(
+            f"{key:28s} {_fmt(result.base_metrics[key]):>14s} {_fmt(result.best_metrics[key]):>14s}"
+        )
+    typer.echo(
+        f"{'feasible':28s} {result.base_feasible!s:>14s} {result.best_feasible!s:>14s}"
+    )
+    act = result.active
+    bounds = ", ".join(f"{k} at {v}" for k, v in act["bounds"].items()) or "none"
+    cons = ", ".join(act["constraints"]) or "none"
+    typer.echo(f"active bounds: {bounds}; active constraints: {cons}")
+    typer.echo(f"F_max set by {act['f_max_limit'] or '-'}, F_lo set by {act['f_lo_limit'] or '-'}")
+    typer.echo(
+        f"{OBJECTIVES[spec.objective]}: {result.base_value:.6g} ({base.name}) -> "
+        f"{result.value:.6g} in {len(result.history)} evaluations, {result.seconds:.1f} s "
+        f"on {result.workers} worker(s), seed {result.seed}"
+    )
+
+
+def optimise(
+    spec_file: Annotated[Path, typer.Argument(help="An optimisation specification (TOML).")],
+    out: Annotated[
+        Path, typer.Option("--out", help="Write the best design here (a flat design TOML file).")
+    ] = Path("best.toml"),
+    history: Annotated[
+        Path | None, typer.Option("--history", help="Write every evaluation here (CSV).")
+    ] = None,
+    plot_path: PlotOpt = None,
+    json_path: JsonOpt = None,
+    seed: Annotated[int | None, typer.Option("--seed", help="Seed (overrides the spec's).")] = None,
+    workers: Annotated[
+        int | None,
+        typer.Option("--workers", help="Processes per generation (default: the spec's, else 2)."),
+    ] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", help="No progress on stderr.")] = False,
+) -> None:
+    """Search the geometry for the largest stiffness modulation range (or another objective)."""
+    with cli_errors():
+        import pandas as pd
+
+        from tdesign.design import load_design
+        from tdesign.errors import InputError
+        from tdesign.io import atomic_open, provenance, write_csv, write_figure, write_json
+        from tdesign.optimise import design_toml, parse_spec
+
+        try:
+            text = spec_file.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise InputError(str(spec_file), "no such specification file") from None
+        except UnicodeDecodeError:
+            raise InputError(str(spec_file), "not a text file") from None
+        spec = parse_spec(text, source=str(spec_file))
+        if seed is not None and seed < 0:
+            raise InputError("--seed", f"must be non-negative, got {seed}")
+        if workers is not None and workers < 1:
+            raise InputError("--workers", f"must be at least 1, got {workers}")
+        n_workers = workers or spec.workers or max(1, min(2, os.cpu_count() or 1))
+        base = load_design(_resolve_base(spec.base, spec_file))
+
+        from tdesign.optimise import optimise as run_optimise
+
+        result = run_optimise(
+            spec, base, workers=n_workers, seed=seed,
+            progress=_Progress(quiet, spec.param_names(), len(spec.pareto.levels) if spec.pareto else 1),
+        )
+        meta = provenance(
+            result.best_design, spec.method, spec=spec.to_dict(), spec_sha256=spec.digest(),
+            seed=result.seed,
+        )
+        comment = (
+            f"tdesign optimise {spec_file.name}: {spec.objective} = {result.value:.6g} "
+            f"(base {base.name}: {result.base_value:.6g})",
+            f"spec_sha256 {spec.digest()}, seed {result.seed}, tdesign {meta['tdesign_version']}",
+        )
+        with atomic_open(out) as fh:
+            fh.write(design_toml(result.best_design, comment))
+        _report(result)
+        typer.echo(f"wrote {out}")
+        if history is not None:
+            write_csv(history, pd.DataFrame(result.history), meta)
+            typer.echo(f"wrote {history}")
+        if json_path is not None:
+            write_json(json_path, {**meta, **result.to_dict()})
+            typer.echo(f"wrote {json_path}")
+        if plot_path is not None:
+            from tdesign.plots.optimise import plot_optimise
+
+            write_figure(plot_path, plot_optimise(result), meta)
+            typer.echo(f"wrote {plot_path}")
+
 
 def register(app: typer.Typer) -> None:
-    """Add ``optimise`` to ``app`` (the command follows)."""
+    """Add ``optimise`` to ``app``."""
+    app.command()(optimise)
