@@ -1,7 +1,7 @@
 """Figure (beyond the paper): stiffness k2(F), drift and end point P(F) of fig5 along F.
 
     python pipelines/modulation.py [--ratio 2] [--delta 1e-3] [--grid 400]
-        [--out-dir reports/figures]
+        [--out-dir reports/figures] [--table reports/tables/modulation_fig5.csv]
 
 Along t_left = F, t_right = F / ratio (the paper's two force sets have ratio 2), the narrow
 equilibrium is followed by continuation (tdesign.modulation); the stretch [F_lo, F_max]
@@ -13,8 +13,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import pandas as pd
+
 from tdesign.design import BUILTIN_DESIGNS
-from tdesign.io import provenance, write_figure
+from tdesign.io import provenance, write_csv, write_figure
 from tdesign.modulation import modulation
 from tdesign.plots.paper import modulation_overview
 from tdesign.reproduction import PAPER_SECTION5, cartesian_window
@@ -26,6 +28,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--delta", type=float, default=1e-3, help="drift allowance [m]")
     parser.add_argument("--grid", type=int, default=400, help="cells per axis of the window")
     parser.add_argument("--out-dir", type=Path, default=Path("reports/figures"))
+    parser.add_argument("--table", type=Path, default=Path("reports/tables/modulation_fig5.csv"))
     args = parser.parse_args(argv)
     design = BUILTIN_DESIGNS["fig5"]
     result = modulation(design, args.ratio, args.delta)
@@ -41,6 +44,8 @@ def main(argv: list[str] | None = None) -> int:
                       f"delta={args.delta:g})")
     for ext in ("png", "pdf"):
         write_figure(args.out_dir / f"modulation.{ext}", fig, meta)
+    record = {k: v for k, v in result.to_dict().items() if k != "reason"}
+    write_csv(args.table, pd.DataFrame([{"design": design.name, **record}]), meta)
     return 0
 
 
