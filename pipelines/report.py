@@ -27,9 +27,11 @@ def _read(path: Path) -> tuple[pd.DataFrame, dict[str, str]]:
     return pd.read_csv(path, comment="#", keep_default_na=False), meta
 
 
-def _cell(value: object) -> str:
+def _cell(value: object, column: str = "") -> str:
     if isinstance(value, bool):
-        return "yes" if value else "**NO**"
+        if column == "pass":
+            return "pass" if value else "**FAIL**"
+        return "yes" if value else "no"
     if isinstance(value, float):
         return f"{value:.6g}"
     return str(value).replace("|", "\\|")
@@ -39,7 +41,7 @@ def _table(frame: pd.DataFrame, columns: list[str] | None = None) -> str:
     cols = columns or list(frame.columns)
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     for _, row in frame.iterrows():
-        lines.append("| " + " | ".join(_cell(row[c]) for c in cols) + " |")
+        lines.append("| " + " | ".join(_cell(row[c], c) for c in cols) + " |")
     return "\n".join(lines)
 
 
