@@ -263,7 +263,9 @@ def _chunks(items: Sequence[Item], size: int) -> Iterator[list[Item]]:
 
 
 def _ignore_sigint() -> None:
+    """Worker set-up: the parent handles Ctrl-C; one kernel thread each (the processes share the cores)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    os.environ["TDESIGN_THREADS"] = "1"
 
 
 def _run_local(

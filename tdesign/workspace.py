@@ -59,7 +59,22 @@ _CHUNK_ELEMENTS = 1 << 15
 
 
 def _threads() -> int:
-    return max(1, min(4, os.cpu_count() or 1))
+    """Threads for the closed-form kernel: ``TDESIGN_THREADS`` if set, else the cores (at most 4)."""
+    try:
+        return max(1, int(os.environ.get("TDESIGN_THREADS", "0")) or min(4, os.cpu_count() or 1))
+    except ValueError:
+        return 1
+
+
+def _run_chunks(work: Any, chunks: list[slice]) -> None:
+    """Run ``work`` on every chunk: inline for one chunk or one thread, else on a pool."""
+    threads = min(_threads(), len(chunks))
+    if threads <= 1:
+        for chunk in chunks:
+            work(chunk)
+        return
+    with ThreadPoolExecutor(threads) as pool:
+        list(pool.map(work, chunks))
 
 
 def grid_axis(n: int) -> FloatArray:
@@ -312,8 +327,7 @@ def classify_grid(design: Design, n: int, method: Method | str = "auto") -> Grid
 
     rows_per_chunk = max(1, _CHUNK_ELEMENTS // n)
     chunks = [slice(i, min(n, i + rows_per_chunk)) for i in range(first_row, n, rows_per_chunk)]
-    with ThreadPoolExecutor(_threads()) as pool:
-        list(pool.map(block, chunks))
+    _run_chunks(block, chunks)
     if mirror:
         half = n // 2
         cols = (half - 1 - np.arange(n)) % n
@@ -362,8 +376,7 @@ def _classify_chunks(
             lp_needed[part] = ~well[0] & finite[part]
 
     parts = [slice(i, min(size, i + _CHUNK_ELEMENTS)) for i in range(0, size, _CHUNK_ELEMENTS)]
-    with ThreadPoolExecutor(_threads()) as pool:
-        list(pool.map(block, parts))
+    _run_chunks(block, parts)
     feasible &= finite
     if method == "lp":
         lp_needed = finite
@@ -444,18 +457,15 @@ def _circular_range(occupied: npt.NDArray[np.bool_], axis: FloatArray) -> tuple[
     step = 2.0 * np.pi / n
     if occupied.all():
         return (-np.pi, np.pi)
-    empty = ~occupied
-    # Longest run of empty cells, circularly: the arc is its complement.
-    doubled = np.concatenate([empty, empty])
-    best_len, best_end, run = 0, 0, 0
-    for i, e in enumerate(doubled):
-        run = run + 1 if e else 0
-        if run > best_len:
-            best_len, best_end = min(run, n), i
-    first_occ = (best_end + 1) % n
-    lo = float(axis[first_occ] - step / 2.0)
-    hi = lo + (n - best_len) * step
-    return (lo, float(hi))
+    # The arc is the complement of the longest circular run of empty cells.
+    start = int(np.argmax(occupied))  # rotate so that the sequence starts occupied
+    rolled = np.roll(occupied, -start)
+    occ = np.flatnonzero(rolled)
+    gaps = np.diff(np.append(occ, occ[0] + n)) - 1  # empty cells after each occupied one
+    k = int(np.argmax(gaps))
+    first = (start + occ[(k + 1) % occ.size]) % n
+    lo = float(axis[first] - step / 2.0)
+    return (lo, lo + float((n - gaps[k]) * step))
 
 
 def components(
@@ -543,21 +553,38 @@ class CartesianWorkspace:
 
 
 def cartesian_workspace(design: Design, n: int, method: Method | str = "auto") -> CartesianWorkspace:
-    """Map the static workspace to (x, y) through both branches of the inverse of Eq 1."""
+    """Map the static workspace to (x, y) through both branches of the inverse of Eq 1.
+
+    The grid is symmetric about x = 0 and so is every design (mirror symmetry), so
+    only the half ``x >= 0`` is classified, and only points inside the annulus.
+    """
     radius = design.l0 + design.h1
     step = 2.0 * radius / n
     x = np.asarray(-radius + (np.arange(n) + 0.5) * step, dtype=float)
     y = np.asarray(design.h0 - radius + (np.arange(n) + 0.5) * step, dtype=float)
-    ct, st, cp, sp, valid = inverse_trig(design, x[:, None], y[None, :])
-    flat = [a.ravel() for a in (ct, st, cp, sp)]
-    ok_flat, _ = _classify_chunks(design, flat[0].size, lambda part: [a[part] for a in flat], method)
-    ok = ok_flat.reshape(ct.shape) & valid
-    py = y[None, :, None]
-    antag = py > (design.b1 / 2.0) * np.abs(st)
-    feasible = np.asarray(ok.any(axis=-1))
-    narrow = np.asarray((ok & antag).any(axis=-1))
+    half = n // 2
+    ct, st, cp, sp, valid = inverse_trig(design, x[half:, None], y[None, :])
+    inside = np.flatnonzero(valid)
+    flat = [a.reshape(-1)[inside] for a in (ct, st, cp, sp)]
+    ok_inside, _ = _classify_chunks(design, inside.size, lambda part: [a[part] for a in flat], method)
+    ok = np.zeros(valid.size, dtype=bool)
+    ok[inside] = ok_inside
+    ok = ok.reshape(valid.shape)
+    with np.errstate(invalid="ignore"):
+        antag = y[None, :, None] > (design.b1 / 2.0) * np.abs(st)
+
+    def mirrored(right: npt.NDArray[np.bool_]) -> npt.NDArray[np.bool_]:
+        full = np.empty((n, n), dtype=bool)
+        full[half:] = right
+        full[:half] = full[::-1][:half]
+        return full
+
     return CartesianWorkspace(
-        x=x, y=y, feasible=feasible, narrow=narrow, reachable=np.asarray(valid.any(axis=-1)),
+        x=x,
+        y=y,
+        feasible=mirrored(ok.any(axis=-1)),
+        narrow=mirrored((ok & antag).any(axis=-1)),
+        reachable=mirrored(valid.any(axis=-1)),
         cell_area=step * step,
     )
 
