@@ -61,6 +61,7 @@ __all__ = [
     "Polyline",
     "boundary_function",
     "feasible_closed_form",
+    "serial_lines",
     "trace_curves",
     "trace_zero_set",
 ]
@@ -437,14 +438,17 @@ def _runs(mask: npt.NDArray[np.bool_]) -> list[slice]:
     return [slice(a, b) for a, b in zip(edges[::2], edges[1::2], strict=True) if b - a >= 2]
 
 
-def _serial_lines(n: int) -> list[tuple[FloatArray, FloatArray]]:
+def serial_lines(n: int) -> list[tuple[FloatArray, FloatArray]]:
     """``phi = theta +- pi/2`` as seam-cut pieces (exact)."""
     theta = np.linspace(-np.pi, np.pi, n + 1)
     out = []
     for sign in (1.0, -1.0):
-        phi = theta + sign * np.pi / 2
-        for a, b, _ in _cut_at_seams(theta, phi):
-            out.append((a, b))
+        # The line leaves the square through the phi seam: its periodic copies (k = +-1)
+        # hold the part that comes back on the other side.
+        for k in (-1, 0, 1):
+            phi = theta + sign * np.pi / 2 + _TWO_PI * k
+            for a, b, _ in _cut_at_seams(theta, phi):
+                out.append((a, b))
     return out
 
 
@@ -524,7 +528,7 @@ def trace_curves(design: Design, resolution: int = 720, kinds: tuple[str, ...] =
         if kind not in kinds:
             continue
         if kind == "serial":
-            raw = _serial_lines(resolution)
+            raw = serial_lines(resolution)
         else:
             raw = trace_zero_set(functools.partial(boundary_function, design, kind), resolution)
         for th_raw, ph_raw in raw:

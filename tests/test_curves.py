@@ -53,6 +53,13 @@ def test_curve_points_are_zeros_of_the_smooth_function(
     assert np.median(rel) < 1e-10
 
 
+def test_serial_lines_cover_both_lines_across_the_seams(fig1a_curves: CurveSet) -> None:
+    pieces = fig1a_curves.by_kind("serial")
+    length = sum(float(np.sum(np.hypot(np.diff(p.theta), np.diff(p.phi)))) for p in pieces)
+    # phi = theta +- pi/2 on the torus: two closed lines of length 2 pi sqrt(2) each.
+    np.testing.assert_allclose(length, 4 * np.pi * np.sqrt(2), rtol=1e-9)
+
+
 def test_serial_lines_are_exact(fig1a_curves: CurveSet, fig1a: Design) -> None:
     pieces = fig1a_curves.by_kind("serial")
     th = np.concatenate([p.theta for p in pieces])

@@ -79,12 +79,10 @@ def _draw_serial(ax: Any, design: Design, space: str, width: float = 1.4) -> Any
 
     style: dict[str, Any] = dict(color=COLORS["serial"], linestyle=LINESTYLES["serial"], linewidth=width)
     if space == "joint":
-        theta = np.linspace(-np.pi, np.pi, 721)
-        # phi = theta + c for c = +-pi/2 and their copies shifted by -+2 pi
-        for c in (np.pi / 2, -np.pi / 2, -1.5 * np.pi, 1.5 * np.pi):
-            phi = theta + c
-            inside = (phi >= -np.pi) & (phi <= np.pi)
-            ax.plot(np.where(inside, theta, np.nan), np.where(inside, phi, np.nan), **style)
+        from tdesign.curves import serial_lines
+
+        for theta, phi in serial_lines(720):
+            ax.plot(theta, phi, **style)
     else:
         a = np.linspace(0.0, 2.0 * np.pi, 721)
         for r in (abs(design.l0 - design.h1), design.l0 + design.h1):
