@@ -75,7 +75,8 @@ FIGURES := $(FIG_AB) $(FIG3_AB) $(foreach f,fig4 fig5,$(FIGS)/$(f).png $(FIGS)/$
 # changes; wired in only once the script exists.
 ifneq ($(wildcard pipelines/optimise.py),)
 OPTIMISE := $(TABS)/optimise_best.csv $(TABS)/optimise_history.csv $(REPORTS)/optimum.toml \
-	$(FIGS)/optimise.png $(FIGS)/optimise.pdf
+	$(FIGS)/optimise.png $(FIGS)/optimise.pdf $(FIGS)/optimum_workspace.png \
+	$(FIGS)/optimum_workspace.pdf
 $(OPTIMISE) &: examples/optimise.toml $(DEPS_optimise) | $(VENV_STAMP)
 	$(PY) pipelines/optimise.py --spec examples/optimise.toml --best $(TABS)/optimise_best.csv \
 		--design $(REPORTS)/optimum.toml --history $(TABS)/optimise_history.csv --out-dir $(FIGS)

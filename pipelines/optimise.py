@@ -9,8 +9,10 @@ about 1.5 to 3 minutes on 2 cores) and writes
 
 - ``reports/tables/optimise_best.csv``: metric, fig5 value, optimum value (the searched
   geometry, every metric of tdesign.metrics.evaluate, the active bounds and constraints,
-  run time and evaluations);
+  and evaluations; the run time is printed, not tabled, so the table is reproducible);
 - ``reports/optimum.toml``: the optimum as a flat design file (``tdesign evaluate`` it);
+- ``reports/figures/optimum_workspace.png``/``.pdf``: static workspaces of the base design and
+  the optimum in (x, y), side by side;
 - ``reports/tables/optimise_history.csv``: every evaluation, in order;
 - ``reports/figures/optimise.png`` and ``.pdf``: convergence and the searched space
   (and the Pareto front when the spec has a ``[pareto]`` table).
@@ -24,10 +26,13 @@ from typing import Any
 
 import pandas as pd
 
-from tdesign.design import load_design
+from tdesign.design import Design, load_design
 from tdesign.io import atomic_open, provenance, write_csv, write_figure
 from tdesign.optimise import GEOMETRY, OBJECTIVES, OptimiseResult, design_toml, optimise, parse_spec
 from tdesign.plots.optimise import plot_optimise
+from tdesign.plots.style import COLORS, new_figure
+from tdesign.plots.workspace import draw_cartesian
+from tdesign.workspace import cartesian_workspace
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -50,10 +55,33 @@ def best_table(result: OptimiseResult) -> pd.DataFrame:
     for key, margin in active["margins"].items():
         rows.append({"metric": f"margin_{key}", "fig5": "", "optimum": margin})
     rows.append({"metric": "evaluations", "fig5": "", "optimum": len(result.history)})
-    rows.append({"metric": "seconds", "fig5": "", "optimum": result.seconds})
     frame = pd.DataFrame(rows)
     # mixed columns: keep numbers exact, strings as they are
     return frame.astype({"fig5": object, "optimum": object})
+
+
+def workspace_comparison(base: Design, best: Design, grid: int) -> Any:
+    """Static workspaces of the base design and the optimum in (x, y), on the same axes scale."""
+    from matplotlib.patches import Patch
+
+    fig, axes = new_figure(2)
+    n = max(grid, 400)
+    limits = []
+    for ax, design, label in ((axes[0], base, base.name), (axes[1], best, "optimum")):
+        draw_cartesian(ax, cartesian_workspace(design, n))
+        ax.set_title(f"{label}: b = {design.b0:.3g} m, h = {design.h0:.3g} m, l0 = {design.l0:.3g} m",
+                     fontsize=9)
+        limits.append((ax.get_xlim(), ax.get_ylim()))
+    span = max(max(x[1] - x[0], y[1] - y[0]) for x, y in limits) / 2
+    for ax, (x, y) in zip(axes, limits, strict=True):
+        cx, cy = sum(x) / 2, sum(y) / 2
+        ax.set_xlim(cx - span, cx + span)
+        ax.set_ylim(cy - span, cy + span)
+    handles = [Patch(color=COLORS["workspace"], label="static workspace (suspended)"),
+               Patch(color=COLORS["narrow"], label="narrow region")]
+    axes[1].legend(handles=handles, loc="upper right", fontsize=8)
+    fig.tight_layout()
+    return fig
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -89,6 +117,9 @@ def main(argv: list[str] | None = None) -> int:
     fig = plot_optimise(result)
     for ext in ("png", "pdf"):
         write_figure(args.out_dir / f"optimise.{ext}", fig, meta)
+    fig = workspace_comparison(base, result.best_design, spec.grid)
+    for ext in ("png", "pdf"):
+        write_figure(args.out_dir / f"optimum_workspace.{ext}", fig, meta)
     print(f"{OBJECTIVES[spec.objective]}: {result.base_value:.6g} ({base.name}) -> "
           f"{result.value:.6g}; {len(result.history)} evaluations in {result.seconds:.1f} s")
     return 0

@@ -54,6 +54,48 @@ def _claims(frame: pd.DataFrame, section: int) -> str:
     return _table(part, ["quantity", "paper", "ours", "tolerance", "pass"])
 
 
+def _optimisation_account(frame: pd.DataFrame, meta: dict[str, str]) -> list[str]:
+    """Prose on the optimum, every number read from ``optimise_best.csv``."""
+    import json
+
+    row = {str(m): (str(a), str(b)) for m, a, b in frame[["metric", "fig5", "optimum"]].itertuples(index=False)}
+
+    def num(metric: str, which: int) -> float:
+        return float(row[metric][which])
+
+    spec = json.loads(meta.get("spec", "{}"))
+    bounds = ", ".join(f"{k} in [{v['min']:g}, {v['max']:g}] m" for k, v in spec.get("params", {}).items())
+    active = row.get("active_bounds", ("", ""))[1] or "none"
+    constraints = row.get("active_constraints", ("", ""))[1] or "none"
+    margins = ", ".join(f"{m.removeprefix('margin_')} {float(v[1]):.3g}" for m, v in row.items()
+                        if m.startswith("margin_") and v[1])
+    geometry = ", ".join(f"{k} = {row[k][1]} m" for k in ("b0", "h0", "l0") if k in row)
+    k2_lo = (num("k2_lo", 0), num("k2_lo", 1))
+    k2_max = (num("k2_max", 0), num("k2_max", 1))
+    softer = k2_lo[1] < k2_lo[0]
+    return [
+        f"`tdesign optimise examples/optimise.toml --out best.toml` maximises "
+        f"{spec.get('objective', 'the objective')} over {bounds}"
+        f"{' with congruent triangles' if spec.get('congruent') else ''}, subject to a narrow "
+        f"region spanning at least {spec.get('min_narrow_theta_span', 0):g} rad of theta and lateral "
+        f"cables no shorter than {spec.get('min_cable_length', 0):g} m (seed {spec.get('seed')}, "
+        f"workspace grid {spec.get('grid')}). The optimum ({geometry}; `reports/optimum.toml`, which "
+        f"`tdesign evaluate` accepts) reaches M = {num('modulation_range', 1):.4g} against "
+        f"{num('modulation_range', 0):.4g} for fig5.",
+        "",
+        f"*What is active, and why.* Bounds at the optimum: {active}; constraints: {constraints} "
+        f"(margins: {margins or 'n/a'}). At both designs F_max is set by "
+        f"{row['f_max_limit'][1]} reaching its bound and F_lo by the {row['f_lo_limit'][1]} limit "
+        f"(delta). The gain in M comes from the low end: k2 at F_lo goes from {k2_lo[0]:.4g} to "
+        f"{k2_lo[1]:.4g} N/m while k2 at F_max goes from {k2_max[0]:.4g} to {k2_max[1]:.4g} N/m"
+        + (", so the optimum is a joint that is softer at low force, not stiffer at high force. "
+           if softer else ". ")
+        + "With geometry bounds active, the box of the spec, not an interior optimum, decides how "
+        "far M goes; a floor on k2 at F_max is the constraint to add if the stiff end matters "
+        "more than the range.",
+    ]
+
+
 def build(reports: Path) -> str:
     """The Markdown text of the report from the files under ``reports``."""
     tables = reports / "tables"
@@ -147,10 +189,14 @@ def build(reports: Path) -> str:
     ]
     best = tables / "optimise_best.csv"
     if best.is_file():
-        frame, _ = _read(best)
-        out += ["## Optimisation", "", _table(frame), ""]
+        frame, best_meta = _read(best)
+        out += ["## Optimisation", "", *_optimisation_account(frame, best_meta), "", _table(frame), ""]
         if (reports / "figures" / "optimise.png").is_file():
-            out += [_figure("optimise", "Optimisation history and best design."), ""]
+            out += [_figure("optimise", "Convergence of the search (left) and the searched "
+                            "geometry coloured by M (right), fig5 and the optimum marked."), ""]
+        if (reports / "figures" / "optimum_workspace.png").is_file():
+            out += [_figure("optimum_workspace", "Static workspace of fig5 (left) and of the "
+                            "optimum (right) in (x, y), same scale; narrow region dark green."), ""]
     else:
         out += ["## Optimisation", "", "Not run yet (`pipelines/optimise.py` has not "
                 "produced `tables/optimise_best.csv`).", ""]
