@@ -70,7 +70,6 @@ import math
 import multiprocessing
 import signal
 import time
-import tomllib
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
@@ -82,6 +81,7 @@ from tdesign import __version__
 from tdesign.design import DESIGN_FIELDS, Design, DesignError
 from tdesign.errors import InputError
 from tdesign.metrics import metric_names
+from tdesign.spec import boolean, check_keys, common_keys, integer, load_toml, number, positive
 
 __all__ = [
     "EXTRA_KEYS",
@@ -230,35 +230,6 @@ class OptimiseSpec:
         return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def _number(key: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise InputError(key, f"must be a number, got {value!r}")
-    if not math.isfinite(value):
-        raise InputError(key, f"must be finite, got {value!r}")
-    return float(value)
-
-
-def _positive(key: str, value: Any) -> float:
-    out = _number(key, value)
-    if out <= 0.0:
-        raise InputError(key, f"must be positive, got {value!r}")
-    return out
-
-
-def _integer(key: str, value: Any, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise InputError(key, f"must be an integer, got {value!r}")
-    if value < minimum:
-        raise InputError(key, f"must be at least {minimum}, got {value}")
-    return int(value)
-
-
-def _boolean(key: str, value: Any) -> bool:
-    if not isinstance(value, bool):
-        raise InputError(key, f"must be true or false, got {value!r}")
-    return value
-
-
 def _objective(key: str, value: Any) -> str:
     if not isinstance(value, str) or value not in OBJECTIVES:
         raise InputError(key, f"unknown objective {value!r} (known: {', '.join(OBJECTIVES)})")
@@ -282,7 +253,7 @@ def _bound(name: str, value: Any) -> Bound:
     for need in ("min", "max"):
         if need not in table:
             raise InputError(key, f"a bound needs {need}")
-    low, high = _positive(f"{key}.min", table["min"]), _positive(f"{key}.max", table["max"])
+    low, high = positive(f"{key}.min", table["min"]), positive(f"{key}.max", table["max"])
     if not low < high:
         raise InputError(key, f"empty bound: min = {low!r} is not below max = {high!r}")
     return Bound(name, low, high)
@@ -295,11 +266,11 @@ def _search(value: Any) -> Search:
         raise InputError(f"search.{unknown[0]}", f"unknown key (known: {', '.join(_SEARCH_KEYS)})")
     kw: dict[str, Any] = {}
     if "popsize" in table:
-        kw["popsize"] = _integer("search.popsize", table["popsize"], 2)
+        kw["popsize"] = integer("search.popsize", table["popsize"], 2)
     if "maxiter" in table:
-        kw["maxiter"] = _integer("search.maxiter", table["maxiter"], 0)
+        kw["maxiter"] = integer("search.maxiter", table["maxiter"], 0)
     if "tol" in table:
-        kw["tol"] = _number("search.tol", table["tol"])
+        kw["tol"] = number("search.tol", table["tol"])
         if kw["tol"] < 0:
             raise InputError("search.tol", f"must be non-negative, got {kw['tol']!r}")
     if "mutation" in table:
@@ -307,18 +278,18 @@ def _search(value: Any) -> Search:
         pair = m if isinstance(m, list) else [m, m]
         if len(pair) != 2:
             raise InputError("search.mutation", f"a number or [min, max], got {m!r}")
-        lo, hi = (_number("search.mutation", v) for v in pair)
+        lo, hi = (number("search.mutation", v) for v in pair)
         if not 0.0 <= lo <= hi < 2.0:
             raise InputError("search.mutation", f"needs 0 <= min <= max < 2, got {m!r}")
         kw["mutation"] = (lo, hi)
     if "recombination" in table:
-        kw["recombination"] = _number("search.recombination", table["recombination"])
+        kw["recombination"] = number("search.recombination", table["recombination"])
         if not 0.0 <= kw["recombination"] <= 1.0:
             raise InputError("search.recombination", "must be within [0, 1]")
     if "polish" in table:
-        kw["polish"] = _boolean("search.polish", table["polish"])
+        kw["polish"] = boolean("search.polish", table["polish"])
     if "polish_maxfev" in table:
-        kw["polish_maxfev"] = _integer("search.polish_maxfev", table["polish_maxfev"], 1)
+        kw["polish_maxfev"] = integer("search.polish_maxfev", table["polish_maxfev"], 1)
     return Search(**kw)
 
 
@@ -335,25 +306,14 @@ def _pareto(value: Any, main: str) -> Pareto:
     levels = table.get("levels")
     if not isinstance(levels, list) or not levels:
         raise InputError("pareto.levels", f"must be a non-empty list of numbers, got {levels!r}")
-    values = tuple(_number(f"pareto.levels[{i}]", v) for i, v in enumerate(levels))
+    values = tuple(number(f"pareto.levels[{i}]", v) for i, v in enumerate(levels))
     return Pareto(second, values)
 
 
 def spec_from_mapping(data: Mapping[str, Any]) -> OptimiseSpec:
     """Validate a parsed specification table (see :func:`parse_spec`)."""
-    unknown = [k for k in data if k not in _TOP_KEYS]
-    if unknown:
-        raise InputError(unknown[0], f"unknown key (known: {', '.join(_TOP_KEYS)})")
-    kw: dict[str, Any] = {}
-    if "base" in data:
-        if not isinstance(data["base"], str) or not data["base"]:
-            raise InputError("base", "must be a design name or file")
-        kw["base"] = data["base"]
-    if "grid" in data:
-        kw["grid"] = _integer("grid", data["grid"], 2)
-    for key in ("ratio", "delta"):
-        if key in data:
-            kw[key] = _positive(key, data[key])
+    check_keys(data, _TOP_KEYS)
+    kw = common_keys(data)
     if "method" in data:
         from tdesign.workspace import METHODS
 
@@ -362,22 +322,18 @@ def spec_from_mapping(data: Mapping[str, Any]) -> OptimiseSpec:
         kw["method"] = data["method"]
     if "objective" in data:
         kw["objective"] = _objective("objective", data["objective"])
-    if "congruent" in data:
-        kw["congruent"] = _boolean("congruent", data["congruent"])
     if "min_narrow_theta_span" in data:
-        span = _number("min_narrow_theta_span", data["min_narrow_theta_span"])
+        span = number("min_narrow_theta_span", data["min_narrow_theta_span"])
         if not 0.0 <= span <= 2.0 * math.pi:
             raise InputError("min_narrow_theta_span", f"must be within [0, 2 pi] rad, got {span!r}")
         kw["min_narrow_theta_span"] = span
     if "min_cable_length" in data:
-        length = _number("min_cable_length", data["min_cable_length"])
+        length = number("min_cable_length", data["min_cable_length"])
         if length < 0.0:
             raise InputError("min_cable_length", f"must be non-negative, got {length!r}")
         kw["min_cable_length"] = length
-    if "seed" in data:
-        kw["seed"] = _integer("seed", data["seed"], 0)
     if "workers" in data:
-        kw["workers"] = _integer("workers", data["workers"], 1)
+        kw["workers"] = integer("workers", data["workers"], 1)
     if "search" in data:
         kw["search"] = _search(data["search"])
     params = _table("params", data.get("params", {}))
@@ -404,11 +360,7 @@ def parse_spec(text: str, source: str = "spec") -> OptimiseSpec:
         Bad TOML, an unknown key, objective or parameter, ``min >= max``, a bad value
         type; the message names the key.
     """
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(source, f"bad TOML: {exc}") from None
-    return spec_from_mapping(data)
+    return spec_from_mapping(load_toml(text, source))
 
 
 # --------------------------------------------------------------------------------------

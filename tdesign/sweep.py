@@ -35,8 +35,6 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
-import math
-import tomllib
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -45,6 +43,7 @@ from tdesign import __version__
 from tdesign.design import DESIGN_FIELDS, Design
 from tdesign.errors import InputError
 from tdesign.metrics import check_metrics
+from tdesign.spec import check_keys, common_keys, integer, load_toml, number
 
 __all__ = [
     "SWEEPABLE",
@@ -118,22 +117,6 @@ class SweepSpec:
         return tuple(p.name for p in self.params)
 
 
-def _number(key: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise InputError(key, f"must be a number, got {value!r}")
-    if not math.isfinite(value):
-        raise InputError(key, f"must be finite, got {value!r}")
-    return float(value)
-
-
-def _integer(key: str, value: Any, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise InputError(key, f"must be an integer, got {value!r}")
-    if value < minimum:
-        raise InputError(key, f"must be at least {minimum}, got {value}")
-    return int(value)
-
-
 def _param(name: str, value: Any) -> Param:
     key = f"params.{name}"
     if name not in SWEEPABLE:
@@ -141,7 +124,7 @@ def _param(name: str, value: Any) -> Param:
     if isinstance(value, list):
         if not value:
             raise InputError(key, "empty list of values")
-        return Param(name, values=tuple(_number(f"{key}[{i}]", v) for i, v in enumerate(value)))
+        return Param(name, values=tuple(number(f"{key}[{i}]", v) for i, v in enumerate(value)))
     if isinstance(value, Mapping):
         unknown = sorted(set(value) - {"min", "max", "num"})
         if unknown:
@@ -149,15 +132,15 @@ def _param(name: str, value: Any) -> Param:
         for need in ("min", "max"):
             if need not in value:
                 raise InputError(key, f"a range needs {need}")
-        low, high = _number(f"{key}.min", value["min"]), _number(f"{key}.max", value["max"])
-        num = _integer(f"{key}.num", value["num"], 1) if "num" in value else None
+        low, high = number(f"{key}.min", value["min"]), number(f"{key}.max", value["max"])
+        num = integer(f"{key}.num", value["num"], 1) if "num" in value else None
         if low > high:
             raise InputError(key, f"empty range: min = {low!r} exceeds max = {high!r}")
         if low == high and num is not None and num > 1:
             raise InputError(key, f"empty range: min = max = {low!r} with num = {num}")
         return Param(name, low=low, high=high, num=num)
     if isinstance(value, int | float) and not isinstance(value, bool):
-        return Param(name, values=(_number(key, value),))
+        return Param(name, values=(number(key, value),))
     raise InputError(key, f"expected a list or a {{min, max, num}} table, got {value!r}")
 
 
@@ -186,43 +169,20 @@ def parse_spec(text: str, source: str = "spec") -> SweepSpec:
         Bad TOML, an unknown top-level key or parameter, an empty range or list,
         ``min > max``, ``num < 1``, a bad value type; the message names the key.
     """
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(source, f"bad TOML: {exc}") from None
-    return spec_from_mapping(data)
+    return spec_from_mapping(load_toml(text, source))
 
 
 def spec_from_mapping(data: Mapping[str, Any]) -> SweepSpec:
     """Validate a parsed specification table (see :func:`parse_spec`)."""
-    unknown = [k for k in data if k not in _TOP_KEYS]
-    if unknown:
-        raise InputError(unknown[0], f"unknown key (known: {', '.join(_TOP_KEYS)})")
-    kw: dict[str, Any] = {}
-    if "base" in data:
-        if not isinstance(data["base"], str) or not data["base"]:
-            raise InputError("base", "must be a design name or file")
-        kw["base"] = data["base"]
-    if "grid" in data:
-        kw["grid"] = _integer("grid", data["grid"], 2)
+    check_keys(data, _TOP_KEYS)
+    kw = common_keys(data)
     if "metrics" in data:
         m = data["metrics"]
         if not isinstance(m, list) or not all(isinstance(x, str) for x in m):
             raise InputError("metrics", f"must be a list of names, got {m!r}")
         kw["metrics"] = check_metrics(m)
-    if "congruent" in data:
-        if not isinstance(data["congruent"], bool):
-            raise InputError("congruent", "must be true or false")
-        kw["congruent"] = data["congruent"]
     if "samples" in data:
-        kw["samples"] = _integer("samples", data["samples"], 1)
-    if "seed" in data:
-        kw["seed"] = _integer("seed", data["seed"], 0)
-    for key in ("ratio", "delta"):
-        if key in data:
-            kw[key] = _number(key, data[key])
-            if kw[key] <= 0.0:
-                raise InputError(key, f"must be positive, got {kw[key]!r}")
+        kw["samples"] = integer("samples", data["samples"], 1)
     params = data.get("params", {})
     if not isinstance(params, Mapping):
         raise InputError("params", "must be a table of parameters")
@@ -277,9 +237,9 @@ def apply_cli_params(spec: SweepSpec, items: Iterable[str], **overrides: Any) ->
     if "metrics" in changes:
         changes["metrics"] = check_metrics(changes["metrics"])
     if "grid" in changes:
-        changes["grid"] = _integer("grid", changes["grid"], 2)
+        changes["grid"] = integer("grid", changes["grid"], 2)
     if "samples" in changes:
-        changes["samples"] = _integer("samples", changes["samples"], 1)
+        changes["samples"] = integer("samples", changes["samples"], 1)
     return _check(replace(spec, params=tuple(params), **changes))
 
 

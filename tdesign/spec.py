@@ -1,0 +1,84 @@
+"""Validation shared by the TOML specifications of sweeps and optimisations.
+
+Each helper checks one value and raises :class:`~tdesign.errors.InputError` naming the
+key; :func:`common_keys` reads the keys both specifications share.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+from tdesign.errors import InputError
+
+__all__ = ["boolean", "check_keys", "common_keys", "integer", "load_toml", "number", "positive"]
+
+
+def number(key: str, value: Any) -> float:
+    """A finite number (not a bool)."""
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise InputError(key, f"must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise InputError(key, f"must be finite, got {value!r}")
+    return float(value)
+
+
+def positive(key: str, value: Any) -> float:
+    """A finite number > 0."""
+    out = number(key, value)
+    if out <= 0.0:
+        raise InputError(key, f"must be positive, got {value!r}")
+    return out
+
+
+def integer(key: str, value: Any, minimum: int) -> int:
+    """An integer (not a bool) of at least ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise InputError(key, f"must be an integer, got {value!r}")
+    if value < minimum:
+        raise InputError(key, f"must be at least {minimum}, got {value}")
+    return int(value)
+
+
+def boolean(key: str, value: Any) -> bool:
+    """``true`` or ``false``."""
+    if not isinstance(value, bool):
+        raise InputError(key, f"must be true or false, got {value!r}")
+    return value
+
+
+def load_toml(text: str, source: str) -> dict[str, Any]:
+    """Parse TOML text; bad TOML is an :class:`InputError` naming ``source``."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(source, f"bad TOML: {exc}") from None
+
+
+def check_keys(data: Mapping[str, Any], known: Iterable[str]) -> None:
+    """Refuse the first key of ``data`` not in ``known``."""
+    allowed = tuple(known)
+    unknown = [k for k in data if k not in allowed]
+    if unknown:
+        raise InputError(unknown[0], f"unknown key (known: {', '.join(allowed)})")
+
+
+def common_keys(data: Mapping[str, Any]) -> dict[str, Any]:
+    """The validated keys both specifications share: base, grid, ratio, delta, seed, congruent."""
+    kw: dict[str, Any] = {}
+    if "base" in data:
+        if not isinstance(data["base"], str) or not data["base"]:
+            raise InputError("base", "must be a design name or file")
+        kw["base"] = data["base"]
+    if "grid" in data:
+        kw["grid"] = integer("grid", data["grid"], 2)
+    for key in ("ratio", "delta"):
+        if key in data:
+            kw[key] = positive(key, data[key])
+    if "seed" in data:
+        kw["seed"] = integer("seed", data["seed"], 0)
+    if "congruent" in data:
+        kw["congruent"] = boolean("congruent", data["congruent"])
+    return kw
