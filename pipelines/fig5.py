@@ -13,7 +13,7 @@ from tdesign.design import BUILTIN_DESIGNS
 from tdesign.geometry import forward
 from tdesign.io import provenance, write_figure
 from tdesign.plots.paper import fig5
-from tdesign.reproduction import cartesian_window, section5_equilibria
+from tdesign.reproduction import section5_equilibria
 from tdesign.workspace import cartesian_workspace
 
 
@@ -35,7 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     cx = sum(p[1] for p in poses) / len(poses)
     cy = sum(p[2] for p in poses) / len(poses)
     half = 1.2e-3
-    zoom = cartesian_window(design, (cx - half, cx + half), (cy - half, cy + half), 400)
+    zoom = cartesian_workspace(design, 400, window=((cx - half, cx + half), (cy - half, cy + half)))
     fig = fig5(design, cart, curves, poses, zoom, rigid)
     meta = provenance(design, f"tdesign.workspace.cartesian_workspace({args.grid}); "
                       "poses: tdesign.kinetostatics.equilibria (elastic)")

@@ -19,7 +19,8 @@ from tdesign.design import BUILTIN_DESIGNS
 from tdesign.io import provenance, write_csv, write_figure
 from tdesign.modulation import modulation
 from tdesign.plots.paper import modulation_overview
-from tdesign.reproduction import PAPER_SECTION5, cartesian_window
+from tdesign.reproduction import PAPER_SECTION5
+from tdesign.workspace import cartesian_workspace
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -38,7 +39,9 @@ def main(argv: list[str] | None = None) -> int:
     cx = float(result.curve_x[sel].mean())
     cy = float(result.curve_y[sel].mean())
     half = 2.5e-3
-    window = cartesian_window(design, (cx - half, cx + half), (cy - half, cy + half), args.grid)
+    window = cartesian_workspace(
+        design, args.grid, window=((cx - half, cx + half), (cy - half, cy + half))
+    )
     fig = modulation_overview(result, window, paper)
     meta = provenance(design, f"tdesign.modulation.modulation(ratio={args.ratio:g}, "
                       f"delta={args.delta:g})")

@@ -549,30 +549,3 @@ def reproduction_rows(grid: int = 1200, resolution: int = 720) -> list[dict[str,
         lambda: _section5_stiffness(fig5),
     ]
     return [c.to_dict() for step in steps for c in step()]
-
-
-def cartesian_window(
-    design: Design, x_range: tuple[float, float], y_range: tuple[float, float], n: int = 400
-) -> Any:
-    """Static workspace on an ``n x n`` grid of a window of the plane (for zoomed figures).
-
-    Returns
-    -------
-    tdesign.workspace.CartesianWorkspace
-        Same meaning as :func:`tdesign.workspace.cartesian_workspace`, on the window.
-    """
-    from tdesign.geometry import inverse, is_antagonistic
-    from tdesign.workspace import CartesianWorkspace, classify_poses
-
-    x = np.linspace(*x_range, n)
-    y = np.linspace(*y_range, n)
-    gx, gy = np.meshgrid(x, y, indexing="ij")
-    theta, phi, valid = inverse(design, gx, gy)
-    t, p = np.nan_to_num(theta), np.nan_to_num(phi)
-    ok = classify_poses(design, t, p) & valid
-    narrow = ok & is_antagonistic(design, t, p)
-    return CartesianWorkspace(
-        x=x, y=y, feasible=np.asarray(ok.any(axis=-1)),
-        narrow=np.asarray(narrow.any(axis=-1)),
-        reachable=np.asarray(valid.any(axis=-1)), cell_area=float((x[1] - x[0]) * (y[1] - y[0])),
-    )

@@ -552,17 +552,39 @@ class CartesianWorkspace:
         return float(self.narrow.sum() * self.cell_area)
 
 
-def cartesian_workspace(design: Design, n: int, method: Method | str = "auto") -> CartesianWorkspace:
+def cartesian_workspace(
+    design: Design,
+    n: int,
+    method: Method | str = "auto",
+    window: tuple[tuple[float, float], tuple[float, float]] | None = None,
+) -> CartesianWorkspace:
     """Map the static workspace to (x, y) through both branches of the inverse of Eq 1.
 
-    The grid is symmetric about x = 0 and so is every design (mirror symmetry), so
-    only the half ``x >= 0`` is classified, and only points inside the annulus.
+    Parameters
+    ----------
+    design : Design
+    n : int
+        Cells per axis.
+    method : {"auto", "closed-form", "lp"}
+    window : ((x_min, x_max), (y_min, y_max)), optional
+        The rectangle to grid [m]; default the square around the reachable annulus.
+
+    Notes
+    -----
+    Every design is mirror symmetric about x = 0, so on a window symmetric about
+    x = 0 only the half ``x >= 0`` is classified; only points inside the annulus are.
     """
-    radius = design.l0 + design.h1
-    step = 2.0 * radius / n
-    x = np.asarray(-radius + (np.arange(n) + 0.5) * step, dtype=float)
-    y = np.asarray(design.h0 - radius + (np.arange(n) + 0.5) * step, dtype=float)
-    half = n // 2
+    if window is None:
+        radius = design.l0 + design.h1
+        window = ((-radius, radius), (design.h0 - radius, design.h0 + radius))
+    (x0, x1), (y0, y1) = window
+    if not (x1 > x0 and y1 > y0):
+        from tdesign.errors import InputError
+
+        raise InputError("window", f"must be increasing ranges, got {window!r}")
+    x = np.asarray(x0 + (np.arange(n) + 0.5) * ((x1 - x0) / n), dtype=float)
+    y = np.asarray(y0 + (np.arange(n) + 0.5) * ((y1 - y0) / n), dtype=float)
+    half = n // 2 if x0 == -x1 else 0
     ct, st, cp, sp, valid = inverse_trig(design, x[half:, None], y[None, :])
     inside = np.flatnonzero(valid)
     flat = [a.reshape(-1)[inside] for a in (ct, st, cp, sp)]
@@ -585,7 +607,7 @@ def cartesian_workspace(design: Design, n: int, method: Method | str = "auto") -
         feasible=mirrored(ok.any(axis=-1)),
         narrow=mirrored((ok & antag).any(axis=-1)),
         reachable=mirrored(valid.any(axis=-1)),
-        cell_area=step * step,
+        cell_area=float((x1 - x0) * (y1 - y0) / (n * n)),
     )
 
 

@@ -159,9 +159,14 @@ def modulation(
             if not result.ok:
                 raise InputError("--plot", f"nothing to plot: status {result.status}")
             from tdesign.io import provenance, write_figure
-            from tdesign.plots.stiffness import modulation_figure
+            from tdesign.plots.paper import modulation_overview
+            from tdesign.workspace import cartesian_workspace
 
-            fig = modulation_figure(result, title=f"{d.name}: stiffness modulation")
+            sel = (result.curve_f >= result.f_lo) & (result.curve_f <= result.f_max)
+            cx, cy = float(result.curve_x[sel].mean()), float(result.curve_y[sel].mean())
+            half = max(2.5e-3, 1.5 * float(result.curve_drift.max()))
+            window = cartesian_workspace(d, 300, window=((cx - half, cx + half), (cy - half, cy + half)))
+            fig = modulation_overview(result, window)
             write_figure(plot_path, fig, meta={**meta, **provenance(method="modulation")})
             typer.echo(f"wrote {plot_path}")
 
