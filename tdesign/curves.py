@@ -217,6 +217,11 @@ def boundary_function(
     if kind == "serial":
         return np.asarray(np.cos(ph - th) + 0.0 * th)
     numerators, det = cramer_numerators(design, th, ph)
+    return _grid_values(design, kind, numerators, det)
+
+
+def _grid_values(design: Design, kind: str, numerators: FloatArray, det: FloatArray) -> FloatArray:
+    """:func:`boundary_function` of a non-serial ``kind`` from precomputed ``N`` and ``det W``."""
     if kind == "parallel":
         return det
     _, cable, which = kind.split("_")
@@ -368,7 +373,9 @@ def _cut_at_seams(
             yield a, b, seam
 
 
-def trace_zero_set(func: Function, n: int) -> list[tuple[FloatArray, FloatArray]]:
+def trace_zero_set(
+    func: Function, n: int, values: FloatArray | None = None
+) -> list[tuple[FloatArray, FloatArray]]:
     """Polylines of the zero set of a smooth ``2 pi``-periodic function on the torus.
 
     Parameters
@@ -377,6 +384,9 @@ def trace_zero_set(func: Function, n: int) -> list[tuple[FloatArray, FloatArray]
         ``func(theta, phi) -> values``, batch-first, periodic in both angles.
     n : int
         Nodes per angle of the sampling grid (spacing ``2 pi / n``).
+    values : ndarray, shape (n, n), optional
+        ``func`` on the nodes ``-pi + k 2 pi / n`` (``[i_theta, j_phi]``), when the
+        caller has it already.
 
     Returns
     -------
@@ -388,8 +398,9 @@ def trace_zero_set(func: Function, n: int) -> list[tuple[FloatArray, FloatArray]
 
     step = _TWO_PI / n
     nodes = -np.pi + np.arange(n) * step
-    th, ph = np.meshgrid(nodes, nodes, indexing="ij")
-    values = func(th, ph)
+    if values is None:
+        th, ph = np.meshgrid(nodes, nodes, indexing="ij")
+        values = func(th, ph)
     padded = np.pad(values, ((1, 2), (1, 2)), mode="wrap")
     axis = -np.pi + np.arange(-1, n + 2) * step
     gen = contourpy.contour_generator(x=axis, y=axis, z=padded.T)
@@ -523,6 +534,9 @@ def trace_curves(design: Design, resolution: int = 720, kinds: tuple[str, ...] =
         raise InputError("resolution", f"must be at least 16, got {resolution}")
     start = time.perf_counter()
     step = _TWO_PI / resolution
+    nodes = -np.pi + np.arange(resolution) * step
+    # N_i and det W on the sampling grid once, for every tension boundary and det W itself.
+    numerators, det = cramer_numerators(design, *np.meshgrid(nodes, nodes, indexing="ij"))
     polylines: list[Polyline] = []
     for kind in KINDS:
         if kind not in kinds:
@@ -530,7 +544,11 @@ def trace_curves(design: Design, resolution: int = 720, kinds: tuple[str, ...] =
         if kind == "serial":
             raw = serial_lines(resolution)
         else:
-            raw = trace_zero_set(functools.partial(boundary_function, design, kind), resolution)
+            raw = trace_zero_set(
+                functools.partial(boundary_function, design, kind),
+                resolution,
+                _grid_values(design, kind, numerators, det),
+            )
         for th_raw, ph_raw in raw:
             th = np.clip(th_raw, -np.pi, np.pi)
             ph = np.clip(ph_raw, -np.pi, np.pi)
