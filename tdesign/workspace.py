@@ -589,13 +589,13 @@ def cartesian_workspace(
     inside = np.flatnonzero(valid)
     flat = [a.reshape(-1)[inside] for a in (ct, st, cp, sp)]
     ok_inside, _ = _classify_chunks(design, inside.size, lambda part: [a[part] for a in flat], method)
-    ok = np.zeros(valid.size, dtype=bool)
-    ok[inside] = ok_inside
-    ok = ok.reshape(valid.shape)
+    ok_flat = np.zeros(valid.size, dtype=bool)
+    ok_flat[inside] = ok_inside
+    ok = ok_flat.reshape(valid.shape)
     with np.errstate(invalid="ignore"):
         antag = y[None, :, None] > (design.b1 / 2.0) * np.abs(st)
 
-    def mirrored(right: npt.NDArray[np.bool_]) -> npt.NDArray[np.bool_]:
+    def mirrored(right: Any) -> npt.NDArray[np.bool_]:
         full = np.empty((n, n), dtype=bool)
         full[half:] = right
         full[:half] = full[::-1][:half]
