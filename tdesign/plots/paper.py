@@ -66,7 +66,10 @@ def _draw_curves(ax: Any, curves: CurveSet, kinds: Sequence[str], space: str,
         u, v = curves.separated(kind, space, bounds_workspace=True if bounds_only else None)
         if not u.size:
             continue
-        style: dict[str, Any] = dict(color=COLORS[key], linestyle=LINESTYLES[key], linewidth=width)
+        # t = t_min keeps the paper's style; t = t_max (not in the paper's figures) is dashed.
+        dashes = "-." if key == "t_central" else "--"
+        line = dashes if kind.endswith("_max") else LINESTYLES[key]
+        style: dict[str, Any] = dict(color=COLORS[key], linestyle=line, linewidth=width)
         ax.plot(u, v, **style)
         handles.append(Line2D([], [], label=CURVE_LABELS.get(kind, kind), **style))
     return handles
