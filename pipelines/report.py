@@ -37,6 +37,16 @@ def _cell(value: object, column: str = "") -> str:
     return str(value).replace("|", "\\|")
 
 
+def _short(value: object) -> object:
+    """A number stored as text (mixed-type columns) shown with 6 significant digits."""
+    if isinstance(value, str) and value not in ("True", "False"):
+        try:
+            return f"{float(value):.6g}"
+        except ValueError:
+            return value
+    return value
+
+
 def _table(frame: pd.DataFrame, columns: list[str] | None = None) -> str:
     cols = columns or list(frame.columns)
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
@@ -190,7 +200,8 @@ def build(reports: Path) -> str:
     best = tables / "optimise_best.csv"
     if best.is_file():
         frame, best_meta = _read(best)
-        out += ["## Optimisation", "", *_optimisation_account(frame, best_meta), "", _table(frame), ""]
+        shown = frame.map(_short)
+        out += ["## Optimisation", "", *_optimisation_account(frame, best_meta), "", _table(shown), ""]
         if (reports / "figures" / "optimise.png").is_file():
             out += [_figure("optimise", "Convergence of the search (left) and the searched "
                             "geometry coloured by M (right), fig5 and the optimum marked."), ""]
