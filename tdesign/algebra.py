@@ -46,6 +46,7 @@ import numpy as np
 import numpy.typing as npt
 import sympy as sp
 
+from tdesign.curves import BOUNDARY_KINDS, boundary_cable
 from tdesign.design import Design
 
 __all__ = [
@@ -58,19 +59,10 @@ __all__ = [
 ]
 
 #: Curves with an exact Cartesian equation here, in the CSV's ``kind`` vocabulary.
-CURVE_KINDS: tuple[str, ...] = (
-    "parallel",
-    "t_central_min",
-    "t_central_max",
-    "t_left_min",
-    "t_left_max",
-    "t_right_min",
-    "t_right_max",
-)
+CURVE_KINDS: tuple[str, ...] = ("parallel", *BOUNDARY_KINDS)
 
 X, Y = sp.symbols("x y", real=True)
 _U, _S, _C = sp.symbols("u s c", real=True)
-_CABLES = {"central": 0, "left": 1, "right": 2}
 _DOM = sp.QQ[X, Y]
 
 
@@ -215,8 +207,7 @@ def _condition(curve: str, p: dict[str, sp.Rational]) -> tuple[sp.Expr, bool]:
     """The condition ``F(x, y, s, c)`` of ``curve`` and whether a root was squared."""
     if curve == "parallel":
         return _eq2(p), False
-    _, cable, which = curve.split("_")
-    i = _CABLES[cable]
+    i, which = boundary_cable(curve)
     bound = p["t_min"] if which == "min" else p["t_max"]
     cols = _wrench_columns(p)
     mat = sp.Matrix([[cols[j][r] for j in range(3)] for r in range(3)])

@@ -48,7 +48,7 @@ import numpy as np
 import numpy.typing as npt
 
 from tdesign.design import Design
-from tdesign.geometry import FloatArray, forward
+from tdesign.geometry import CABLE_NAMES, FloatArray, forward
 from tdesign.statics import cramer_numerators, tensions
 
 if TYPE_CHECKING:
@@ -59,6 +59,7 @@ __all__ = [
     "KINDS",
     "CurveSet",
     "Polyline",
+    "boundary_cable",
     "boundary_function",
     "feasible_closed_form",
     "serial_lines",
@@ -77,7 +78,12 @@ BOUNDARY_KINDS: tuple[str, ...] = (
 #: Every curve kind, in plotting and CSV order.
 KINDS: tuple[str, ...] = ("parallel", "serial", *BOUNDARY_KINDS)
 
-_CABLE_INDEX = {"central": 0, "left": 1, "right": 2}
+
+def boundary_cable(kind: str) -> tuple[int, str]:
+    """Cable index (0 central, 1 left, 2 right) and ``"min"``/``"max"`` of a tension boundary."""
+    _, cable, which = kind.split("_")
+    return CABLE_NAMES.index(cable), which
+
 _TWO_PI = 2.0 * np.pi
 _NEWTON_STEPS = 4
 _FD_STEP = 1e-6
@@ -224,9 +230,9 @@ def _grid_values(design: Design, kind: str, numerators: FloatArray, det: FloatAr
     """:func:`boundary_function` of a non-serial ``kind`` from precomputed ``N`` and ``det W``."""
     if kind == "parallel":
         return det
-    _, cable, which = kind.split("_")
+    cable, which = boundary_cable(kind)
     bound = design.t_min if which == "min" else design.t_max
-    return np.asarray(numerators[..., _CABLE_INDEX[cable]] - bound * det)
+    return np.asarray(numerators[..., cable] - bound * det)
 
 
 def feasible_closed_form(
@@ -479,8 +485,7 @@ def _flags(
         plus = feasible_closed_form(design, th + delta * nt, ph + delta * np_)
         minus = feasible_closed_form(design, th - delta * nt, ph - delta * np_)
         return np.asarray(plus | minus)
-    _, cable, _ = kind.split("_")
-    i = _CABLE_INDEX[cable]
+    i, _ = boundary_cable(kind)
     t = tensions(design, th, ph)
     tol = 1e-9 * max(1.0, abs(design.t_max), design.weight)
     others = [j for j in range(3) if j != i]
