@@ -19,7 +19,7 @@ Missing values
 --------------
 NaN never appears in the record. When the modulation cannot be computed for a
 design (``modulation_status`` is not ``"ok"``: no narrow equilibrium, no admissible
-level, or the modulation module is not available) every numeric modulation field is
+level) every numeric modulation field is
 ``0.0`` and the status string says why. The fields are always present, so every row
 of a sweep has the same columns.
 """
@@ -28,12 +28,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from tdesign.design import Design
 from tdesign.errors import InputError
+
+if TYPE_CHECKING:
+    from tdesign.modulation import ModulationResult
 
 __all__ = [
     "METRIC_GROUPS",
@@ -42,6 +45,7 @@ __all__ = [
     "check_metrics",
     "evaluate",
     "metric_names",
+    "modulation_record",
     "narrow_extent",
 ]
 
@@ -148,16 +152,15 @@ def _workspace_record(design: Design, grid: int, method: str) -> dict[str, float
     return out
 
 
-def _modulation_record(design: Design, ratio: float, delta: float) -> dict[str, float | str]:
+def modulation_record(result: ModulationResult) -> dict[str, float | str]:
+    """The ``modulation`` group of :func:`evaluate` from one modulation analysis.
+
+    Every number is ``0.0`` unless the status is ``"ok"`` and all of them are finite.
+    """
     zeros: dict[str, float | str] = dict.fromkeys(_MODULATION_NUMERIC, 0.0)
-    try:
-        from tdesign.modulation import modulation
-    except ImportError:  # pragma: no cover - the module ships with the package
-        return {**zeros, "modulation_status": "unavailable"}
-    data: Mapping[str, Any] = modulation(design, ratio=ratio, delta=delta).to_dict()
-    status = str(data["status"])
-    if status != "ok":
-        return {**zeros, "modulation_status": status}
+    if not result.ok:
+        return {**zeros, "modulation_status": result.status}
+    data: Mapping[str, Any] = result.to_dict()
     out: dict[str, float | str] = {key: float(data[key]) for key in _MODULATION_NUMERIC}
     bad = [key for key, value in out.items() if not math.isfinite(float(value))]
     if bad:
@@ -201,7 +204,9 @@ def evaluate(
     if "workspace" in groups:
         out.update(_workspace_record(design, int(grid), method))
     if "modulation" in groups:
-        out.update(_modulation_record(design, float(ratio), float(delta)))
+        from tdesign.modulation import modulation
+
+        out.update(modulation_record(modulation(design, ratio=float(ratio), delta=float(delta))))
     for key, value in out.items():
         if isinstance(value, float) and not math.isfinite(value):
             raise ValueError(f"metric {key} is not finite ({value!r})")

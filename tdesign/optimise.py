@@ -438,29 +438,19 @@ def modulation_record(
     stiffness ``t / L`` grows without bound and so would ``M``: the constraint
     ``min_cable_length`` keeps the optimiser away from that artefact.
     """
-    from tdesign.geometry import attachment_points
+    from tdesign.geometry import cable_vectors
+    from tdesign.metrics import modulation_record as metrics_record
     from tdesign.modulation import modulation
 
-    names = metric_names(("modulation",))
-    numeric = [k for k in names if k != "modulation_status"]
     result = modulation(design, ratio=ratio, delta=delta)
-    data = result.to_dict()
-    out: dict[str, float | int | str] = dict.fromkeys(numeric, 0.0)
-    out.update({"modulation_status": result.status, "f_lo_limit": "", "f_max_limit": "",
-                "cable_length_min": 0.0})
-    if not result.ok:
+    out: dict[str, float | int | str] = dict(metrics_record(result))
+    out.update({"f_lo_limit": "", "f_max_limit": "", "cable_length_min": 0.0})
+    if out["modulation_status"] != "ok":
         return out
-    values = {k: float(data[k]) for k in numeric}
-    bad = [k for k, v in values.items() if not math.isfinite(v)]
-    if bad:
-        out["modulation_status"] = f"non_finite_{bad[0]}"
-        return out
-    pts = attachment_points(design, np.asarray(result.theta_max), np.asarray(result.phi_max))
-    left = math.hypot(pts[1, 0] + design.b0 / 2.0, pts[1, 1])
-    right = math.hypot(pts[2, 0] - design.b0 / 2.0, pts[2, 1])
-    out.update(values)
+    vectors, _ = cable_vectors(design, result.theta_max, result.phi_max)
+    lateral = np.linalg.norm(vectors[1:], axis=-1)
     out.update({"f_lo_limit": result.f_lo_limit, "f_max_limit": result.f_max_limit,
-                "cable_length_min": float(min(left, right))})
+                "cable_length_min": float(lateral.min())})
     return out
 
 
