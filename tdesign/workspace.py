@@ -87,60 +87,6 @@ def _condition_scale(design: Design) -> float:
     return float(CONDITION_THRESHOLD * (1.0 + arm * arm) ** 1.5)
 
 
-def _closed_form_kernel(
-    design: Design, ct: FloatArray, st: FloatArray, cp: FloatArray, sp: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray, npt.NDArray[np.bool_]]:
-    """Tensions by Cramer's rule from ``cos/sin`` of theta and phi (broadcast together).
-
-    Works on unnormalised cable vectors ``v_i = fixed_i - moving_i``: with
-    ``s_i = t_i / L_i`` the balance is ``[v_i; r_i x v_i] s = (0, m g, 0)``, solved with
-    the 2x2 minors of the force-x and moment rows. Returns ``(t0, t1, t2, well)``
-    where ``well`` marks poses whose ``W`` is well conditioned.
-    """
-    b0h, b1h = design.b0 / 2.0, design.b1 / 2.0
-    h0, h1, l0, mg = design.h0, design.h1, design.l0, design.weight
-    # phi-only terms (one per row of a grid) and theta-only terms (one per column).
-    v0x = -l0 * cp
-    v0y = -l0 * sp
-    vy_phi = -h0 - l0 * sp
-    v1x = (-b0h - l0 * cp) + (h1 * st + b1h * ct)
-    v2x = (b0h - l0 * cp) + (h1 * st - b1h * ct)
-    v1y = vy_phi + (b1h * st - h1 * ct)
-    v2y = vy_phi - (b1h * st + h1 * ct)
-    bc, bs = b1h * ct, b1h * st
-    m1 = bs * v1x - bc * v1y
-    m2 = bc * v2y - bs * v2x
-    m0 = (-h1 * l0) * (ct * cp + st * sp)
-    minor0 = v1x * m2 - v2x * m1
-    minor1 = v0x * m2 - v2x * m0
-    minor2 = v0x * m1 - v1x * m0
-    det = v1y * minor1 - v0y * minor0 - v2y * minor2
-    len1 = np.sqrt(v1x * v1x + v1y * v1y)
-    len2 = np.sqrt(v2x * v2x + v2y * v2y)
-    well = np.abs(det) > _condition_scale(design) * l0 * (len1 * len2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = mg / det
-        t0 = (-l0 * inv) * minor0
-        t1 = (len1 * inv) * minor1
-        t2 = -(len2 * inv) * minor2
-    return t0, t1, t2, well
-
-
-def _within(t: FloatArray, lo: float, hi: float) -> npt.NDArray[np.bool_]:
-    return (t >= lo) & (t <= hi)
-
-
-def _kernel_feasible(
-    design: Design, ct: FloatArray, st: FloatArray, cp: FloatArray, sp: FloatArray
-) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
-    t0, t1, t2, well = _closed_form_kernel(design, ct, st, cp, sp)
-    lo, hi = design.t_min, design.t_max
-    ok = _within(t0, lo, hi)
-    ok &= _within(t1, lo, hi)
-    ok &= _within(t2, lo, hi)
-    return ok, well
-
-
 _scratch = threading.local()
 
 
@@ -164,10 +110,16 @@ def _grid_kernel_into(
     ok: npt.NDArray[np.bool_],
     well: npt.NDArray[np.bool_],
 ) -> None:
-    """:func:`_closed_form_kernel` for a grid block, written into ``ok`` and ``well``.
+    """Closed-form feasibility from ``cos/sin`` of theta and phi, written into ``ok`` and ``well``.
 
-    ``ct, st`` have shape ``(m, 1)`` (theta rows), ``cp, sp`` shape ``(1, n)`` (phi
-    columns); every per-pose operation writes into scratch buffers.
+    Cramer's rule on unnormalised cable vectors ``v_i = fixed_i - moving_i``: with
+    ``s_i = t_i / L_i`` the balance is ``[v_i; r_i x v_i] s = (0, m g, 0)``, solved with the
+    2x2 minors of the force-x and moment rows; ``t_i = L_i s_i`` (``L_0 = l0``). ``well``
+    marks poses whose ``W`` is well conditioned (:data:`CONDITION_THRESHOLD`).
+
+    ``ct, st`` and ``cp, sp`` broadcast to the shape of ``ok``: ``(m, 1)`` theta rows and
+    ``(1, n)`` phi columns on a grid, so phi-only and theta-only terms are computed once per
+    row or column; every per-pose operation writes into per-thread scratch buffers.
     """
     b0h, b1h = design.b0 / 2.0, design.b1 / 2.0
     h0, h1, l0, mg = design.h0, design.h1, design.l0, design.weight
