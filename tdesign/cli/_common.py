@@ -13,7 +13,17 @@ import typer
 from tdesign.design import Design, load_design
 from tdesign.errors import InputError
 
-__all__ = ["CsvOpt", "DesignArg", "JsonOpt", "PlotOpt", "SetOpt", "cli_errors", "resolve_design"]
+__all__ = [
+    "CsvOpt",
+    "DesignArg",
+    "JsonOpt",
+    "PlotOpt",
+    "SetOpt",
+    "cli_errors",
+    "read_spec",
+    "resolve_design",
+    "spec_base",
+]
 
 DesignArg = Annotated[
     str, typer.Argument(help="A built-in design name (see `tdesign designs`) or a TOML design file.")
@@ -30,6 +40,28 @@ PlotOpt = Annotated[Path | None, typer.Option("--plot", help="Write a figure her
 def resolve_design(design: str, sets: list[str] | None) -> Design:
     """Design from a built-in name or TOML path, with ``--set`` overrides applied."""
     return load_design(design, sets or ())
+
+
+def read_spec(path: Path) -> str:
+    """Text of a TOML specification file; a missing or binary file is an :class:`InputError`."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(str(path), "no such specification file") from None
+    except UnicodeDecodeError:
+        raise InputError(str(path), "not a text file") from None
+
+
+def spec_base(base: str, spec_path: Path | None) -> Design:
+    """The base design of a specification: a built-in name, or a design file taken relative
+    to the specification's folder when it exists there (else as given)."""
+    from tdesign.design import BUILTIN_DESIGNS
+
+    if base not in BUILTIN_DESIGNS and spec_path is not None and not Path(base).is_absolute():
+        beside = spec_path.parent / base
+        if beside.is_file():
+            return load_design(beside)
+    return load_design(base)
 
 
 def fail(message: str, code: int = 2) -> typer.Exit:

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from tdesign.cli._common import JsonOpt, PlotOpt, cli_errors
+from tdesign.cli._common import JsonOpt, PlotOpt, cli_errors, read_spec, spec_base
 
 if TYPE_CHECKING:
     from tdesign.optimise import OptimiseResult
@@ -30,16 +30,6 @@ SUMMARY_KEYS: tuple[str, ...] = (
     "joint_fraction",
     "modulation_status",
 )
-
-
-def _resolve_base(base: str, spec_path: Path) -> str:
-    """A built-in name, or a design file relative to the spec's folder when it exists there."""
-    from tdesign.design import BUILTIN_DESIGNS
-
-    if base in BUILTIN_DESIGNS or Path(base).is_absolute():
-        return base
-    beside = spec_path.parent / base
-    return str(beside) if beside.is_file() else base
 
 
 def _fmt(value: Any) -> str:
@@ -124,24 +114,17 @@ def optimise(
     with cli_errors():
         import pandas as pd
 
-        from tdesign.design import load_design
         from tdesign.errors import InputError
         from tdesign.io import atomic_open, provenance, write_csv, write_figure, write_json
         from tdesign.optimise import design_toml, parse_spec
 
-        try:
-            text = spec_file.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise InputError(str(spec_file), "no such specification file") from None
-        except UnicodeDecodeError:
-            raise InputError(str(spec_file), "not a text file") from None
-        spec = parse_spec(text, source=str(spec_file))
+        spec = parse_spec(read_spec(spec_file), source=str(spec_file))
         if seed is not None and seed < 0:
             raise InputError("--seed", f"must be non-negative, got {seed}")
         if workers is not None and workers < 1:
             raise InputError("--workers", f"must be at least 1, got {workers}")
         n_workers = workers or spec.workers or max(1, min(2, os.cpu_count() or 1))
-        base = load_design(_resolve_base(spec.base, spec_file))
+        base = spec_base(spec.base, spec_file)
 
         from tdesign.optimise import optimise as run_optimise
 

@@ -9,7 +9,16 @@ from typing import Annotated, TextIO
 
 import typer
 
-from tdesign.cli._common import DesignArg, JsonOpt, PlotOpt, SetOpt, cli_errors, resolve_design
+from tdesign.cli._common import (
+    DesignArg,
+    JsonOpt,
+    PlotOpt,
+    SetOpt,
+    cli_errors,
+    read_spec,
+    resolve_design,
+    spec_base,
+)
 
 __all__ = ["Progress", "register"]
 
@@ -92,16 +101,6 @@ def _clock(seconds: float) -> str:
     return f"{h}:{m:02d}:{s:02d}" if h else f"{m:02d}:{s:02d}"
 
 
-def _resolve_base(base: str, spec_path: Path | None) -> str:
-    """A built-in name, or a design file relative to the spec's folder when it exists there."""
-    from tdesign.design import BUILTIN_DESIGNS
-
-    if base in BUILTIN_DESIGNS or spec_path is None or Path(base).is_absolute():
-        return base
-    beside = spec_path.parent / base
-    return str(beside) if beside.is_file() else base
-
-
 def sweep(
     spec_file: Annotated[
         Path | None, typer.Argument(help="A sweep specification (TOML); optional with --base.")
@@ -145,18 +144,11 @@ def sweep(
 
     journal = journal_path(out)
     with cli_errors():
-        from tdesign.design import load_design
         from tdesign.sweep import SweepSpec, apply_cli_params, parse_spec, plan
         from tdesign.sweep_run import run_sweep
 
         if spec_file is not None:
-            try:
-                text = spec_file.read_text(encoding="utf-8")
-            except UnicodeDecodeError:
-                from tdesign.errors import InputError
-
-                raise InputError(str(spec_file), "not a text file") from None
-            spec = parse_spec(text, source=str(spec_file))
+            spec = parse_spec(read_spec(spec_file), source=str(spec_file))
         elif base is None:
             from tdesign.errors import InputError
 
@@ -167,7 +159,7 @@ def sweep(
             spec, params or (), base=base, grid=grid, samples=samples, seed=seed,
             metrics=_metrics(metrics),
         )
-        the_plan = plan(spec, load_design(_resolve_base(spec.base, spec_file)))
+        the_plan = plan(spec, spec_base(spec.base, spec_file))
         bar = Progress(quiet=quiet)
         done = 0
 
