@@ -56,6 +56,7 @@ __all__ = [
     "condition_in_u",
     "distance_estimate",
     "implicit_polynomial",
+    "rational",
 ]
 
 #: Curves with an exact Cartesian equation here, in the CSV's ``kind`` vocabulary.
@@ -159,12 +160,13 @@ class ImplicitPolynomial:
         }
 
 
-def _q(value: float) -> sp.Rational:
+def rational(value: float) -> sp.Rational:
+    """The exact rational a design's decimal value stands for (``0.078 -> 39/500``)."""
     return sp.Rational(str(value))
 
 
 def _params(design: Design) -> dict[str, sp.Rational]:
-    return {k: _q(getattr(design, k)) for k in ("b0", "b1", "h0", "h1", "l0", "mass", "g", "t_min", "t_max")}
+    return {k: rational(getattr(design, k)) for k in ("b0", "b1", "h0", "h1", "l0", "mass", "g", "t_min", "t_max")}
 
 
 def _eq2(p: dict[str, sp.Rational]) -> sp.Expr:

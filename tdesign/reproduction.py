@@ -188,17 +188,11 @@ def polynomial_rows(names: tuple[str, ...] = ("fig1a", "fig5")) -> list[dict[str
 # the paper's Eq 3 and Eq 4
 
 
-def _rational(value: float) -> Any:
-    import sympy as sp
-
-    return sp.Rational(str(value))
-
-
 def eq3(design: Design) -> Any:
     """The paper's Eq 3 (parallel cable lines, congruent triangles) as a sympy expression."""
-    from tdesign.algebra import X, Y
+    from tdesign.algebra import X, Y, rational
 
-    h, l0 = _rational(design.h0), _rational(design.l0)
+    h, l0 = rational(design.h0), rational(design.l0)
     x, y = X, Y
     return (y**4 - 4 * y**3 * h + (4 * h**2 - l0**2 + 2 * x**2) * y**2 - 4 * x**2 * y * h
             + x**4 - x**2 * l0**2)
@@ -208,9 +202,9 @@ def eq4(design: Design) -> Any:
     """The paper's Eq 4 (congruent triangles), with the erratum of MODEL.md, in sympy."""
     import sympy as sp
 
-    from tdesign.algebra import X, Y
+    from tdesign.algebra import X, Y, rational
 
-    h, b, l0 = _rational(design.h0), _rational(design.b0), _rational(design.l0)
+    h, b, l0 = rational(design.h0), rational(design.b0), rational(design.l0)
     x, y = X, Y
     half = sp.Rational(1, 2)
     r = -(l0**2) + x**2 + y**2
