@@ -78,7 +78,7 @@ def main() -> None:
     new = pd.DataFrame(rows)
     new["case"] = [f"{c}@grid{args.grid}" for c in new["case"]]
     if args.out.exists():
-        old = pd.read_csv(args.out, comment="#")
+        old = pd.read_csv(args.out)
         new = pd.concat([old[~old["case"].isin(new["case"])], new], ignore_index=True)
     write_csv(args.out, new, provenance(None, None, benchmark="sweep"))
     print(f"-> {args.out}")

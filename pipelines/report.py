@@ -10,21 +10,16 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
-from tdesign.io import atomic_open
+from tdesign.io import atomic_open, read_meta
 
 
-def _read(path: Path) -> tuple[pd.DataFrame, dict[str, str]]:
-    meta: dict[str, str] = {}
-    with path.open(encoding="utf-8") as fh:
-        for line in fh:
-            if not line.startswith("# "):
-                break
-            key, _, value = line[2:].rstrip("\n").partition(": ")
-            meta[key] = value
-    return pd.read_csv(path, comment="#", keep_default_na=False), meta
+def _read(path: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """A table and its provenance sidecar (``PATH.meta.json``)."""
+    return pd.read_csv(path, keep_default_na=False), read_meta(path)
 
 
 def _cell(value: object, column: str = "") -> str:
@@ -64,16 +59,14 @@ def _claims(frame: pd.DataFrame, section: int) -> str:
     return _table(part, ["quantity", "paper", "ours", "tolerance", "pass"])
 
 
-def _optimisation_account(frame: pd.DataFrame, meta: dict[str, str]) -> list[str]:
+def _optimisation_account(frame: pd.DataFrame, meta: dict[str, Any]) -> list[str]:
     """Prose on the optimum, every number read from ``optimise_best.csv``."""
-    import json
-
     row = {str(m): (str(a), str(b)) for m, a, b in frame[["metric", "fig5", "optimum"]].itertuples(index=False)}
 
     def num(metric: str, which: int) -> float:
         return float(row[metric][which])
 
-    spec = json.loads(meta.get("spec", "{}"))
+    spec = meta.get("spec", {})
     bounds = ", ".join(f"{k} in [{v['min']:g}, {v['max']:g}] m" for k, v in spec.get("params", {}).items())
     active = row.get("active_bounds", ("", ""))[1] or "none"
     constraints = row.get("active_constraints", ("", ""))[1] or "none"

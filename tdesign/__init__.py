@@ -1,10 +1,86 @@
-"""tdesign: kinetostatic design of planar 2-DOF tensegrity manipulators."""
+"""tdesign: kinetostatic design of planar 2-DOF tensegrity manipulators.
 
-from importlib.metadata import PackageNotFoundError, version
+The top level holds the design type, the built-in designs and one function per job
+(see :mod:`tdesign.api`); each is imported on first use, so ``import tdesign`` is fast.
 
-try:
-    __version__ = version("tdesign")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0.0.0+unknown"
+>>> import tdesign
+>>> d = tdesign.load_design("fig5", ["l0=0.02"])
+>>> d.l0, d.name
+(0.02, 'fig5')
+>>> sorted(tdesign.BUILTIN_DESIGNS)
+['fig1a', 'fig5']
+"""
 
-__all__ = ["__version__"]
+from __future__ import annotations
+
+from importlib import import_module
+from typing import TYPE_CHECKING, Any
+
+#: The public API: name -> module that defines it. A new job is one line here (and a
+#: function with a numpydoc docstring in that module); the docs' API page lists it.
+_API: dict[str, str] = {
+    # designs
+    "Design": "tdesign.design",
+    "DesignError": "tdesign.design",
+    "BUILTIN_DESIGNS": "tdesign.design",
+    "DESIGN_FIELDS": "tdesign.design",
+    "load_design": "tdesign.design",
+    "InputError": "tdesign.errors",
+    "as_design": "tdesign.api",
+    # one function per job (the CLI command in brackets)
+    "pose": "tdesign.api",  # pose
+    "static_workspace": "tdesign.api",  # workspace
+    "trace_curves": "tdesign.api",  # curves
+    "implicit_polynomial": "tdesign.api",  # polynomial
+    "stiffness": "tdesign.api",  # stiffness
+    "modulation_range": "tdesign.api",  # modulation
+    "evaluate": "tdesign.api",  # evaluate
+    "sweep_designs": "tdesign.api",  # sweep
+    "optimise_design": "tdesign.api",  # optimise
+}
+
+__all__ = ["__version__", *_API]
+
+
+def _package_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("tdesign")
+    except PackageNotFoundError:  # pragma: no cover - running from a source tree
+        return "0.0.0+unknown"
+
+
+def __getattr__(name: str) -> Any:
+    if name == "__version__":  # looked up on first use: the metadata lookup is slow
+        value = _package_version()
+        globals()[name] = value
+        return value
+    module = _API.get(name)
+    if module is None:
+        raise AttributeError(f"module 'tdesign' has no attribute {name!r}")
+    value = getattr(import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_API, "__version__"})
+
+
+if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
+    __version__: str
+    from tdesign.api import (
+        as_design,
+        evaluate,
+        implicit_polynomial,
+        modulation_range,
+        optimise_design,
+        pose,
+        static_workspace,
+        stiffness,
+        sweep_designs,
+        trace_curves,
+    )
+    from tdesign.design import BUILTIN_DESIGNS, DESIGN_FIELDS, Design, DesignError, load_design
+    from tdesign.errors import InputError

@@ -1,6 +1,6 @@
 """Exact Cartesian equations of the singularity and tension-boundary curves (sympy).
 
-The angles are eliminated as in MODEL.md ("Singularities"): every condition is written
+The angles are eliminated as in the model (docs, "Singularities"): every condition is written
 in the output point ``P = (x, y)`` and in ``s = sin theta``, ``c = cos theta`` with
 
     l0 cos phi = x + h1 s,     l0 sin phi = y - h0 - h1 c        (Eq 1),
@@ -22,7 +22,7 @@ All design values enter as exact rationals, ``sympy.Rational(str(value))``.
 Conditions ``F``:
 
 ``parallel``
-    The paper's Eq 2 (``det W`` times a positive factor, MODEL.md), multiplied by ``l0``.
+    The paper's Eq 2 (``det W`` times a positive factor, see the model in the docs), multiplied by ``l0``.
 ``t_<cable>_<bound>``
     ``N_i - bound det W``. With ``V`` the wrench matrix built from the *unnormalised*
     cable vectors ``v_i`` (length ``L_i``), ``D = det V`` and ``D_i`` the same with

@@ -10,7 +10,7 @@ Curves, in the ``kind`` vocabulary of the CLI and CSV:
 ``t_<cable>_<min|max>``
     ``N_i - bound det W = 0`` with ``bound = t_min`` or ``t_max``: the tension of cable
     ``i`` at its bound. The smooth Cramer form is contoured, never the tension itself,
-    which jumps through infinity at every parallel singularity (MODEL.md).
+    which jumps through infinity at every parallel singularity (the model, in the docs).
 
 Tracing: the smooth function is sampled on a periodic ``n x n`` node grid of the torus,
 padded periodically, contoured by marching squares (``contourpy``), refined onto the

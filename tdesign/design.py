@@ -1,7 +1,7 @@
 """Designs of the planar 2-DOF tensegrity manipulator: a frozen, validated dataclass.
 
 A :class:`Design` holds the geometry, the mass, the tension bounds and the cable
-stiffnesses of MODEL.md. It validates itself on construction and raises
+stiffnesses of the model (see the docs). It validates itself on construction and raises
 :class:`DesignError`, which names the offending field. Reading TOML files lives
 here too because a design file is just a flat table of these fields; nothing in
 this module prints.
@@ -36,7 +36,7 @@ class DesignError(InputError):
 
 @dataclass(frozen=True)
 class Design:
-    """A planar 2-DOF tensegrity manipulator (MODEL.md, "Built-in designs").
+    """A planar 2-DOF tensegrity manipulator (the model (docs), "Built-in designs").
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Geometry of the manipulator (paper §2, Eq 1; MODEL.md "Geometry").
+"""Geometry of the manipulator (paper §2, Eq 1; the model (docs) "Geometry").
 
 Pure, batch-first functions: angles are arrays of any broadcastable shape ``(...)``
 and points come back with a trailing axis of length 2, ``(..., 2)`` in metres.
@@ -165,7 +165,7 @@ def inverse(
 def is_antagonistic(design: Design, theta: ArrayLike, phi: ArrayLike) -> npt.NDArray[np.bool_]:
     """True where both lateral moving attachments A1, B1 lie above the base line (y > 0).
 
-    Such poses make up the *narrow region* of the static workspace (MODEL.md, "Regions").
+    Such poses make up the *narrow region* of the static workspace (the model (docs), "Regions").
     """
     pts = attachment_points(design, theta, phi)
     return np.asarray((pts[..., 1, 1] > 0.0) & (pts[..., 2, 1] > 0.0))

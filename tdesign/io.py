@@ -1,9 +1,13 @@
-"""Files: atomic writes of JSON, CSV and figures, with provenance.
+"""Files: atomic writes of JSON, CSV, TOML and figures, with provenance.
 
 Every file tdesign writes goes through this module. A file is written to a
 temporary sibling and renamed over the target, so a reader never sees half a file
 and an interrupted run leaves the previous file (or none) in place. NaN and
 infinities are refused: they never reach an output file.
+
+A CSV is plain (one header line, then the rows) so that any reader takes it as it
+is; what made it (version, command, design, method) goes to a JSON sidecar,
+``PATH.meta.json``. JSON outputs carry the same provenance keys inline.
 """
 
 from __future__ import annotations
@@ -11,8 +15,10 @@ from __future__ import annotations
 import json
 import math
 import os
+import shlex
+import sys
 import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
@@ -28,7 +34,10 @@ if TYPE_CHECKING:
 __all__ = [
     "NonFiniteOutputError",
     "atomic_open",
+    "command_line",
+    "meta_path",
     "provenance",
+    "read_meta",
     "write_csv",
     "write_figure",
     "write_json",
@@ -39,9 +48,24 @@ class NonFiniteOutputError(ValueError):
     """An output held NaN or infinity; nothing was written."""
 
 
+def command_line(argv: Sequence[str] | None = None) -> str:
+    """The command that is running, as a shell line (``tdesign workspace fig5 ...``)."""
+    args = list(sys.argv if argv is None else argv)
+    if not args:
+        return ""
+    first = Path(args[0])
+    if first.name == "__main__.py" and first.parent.name == "tdesign":
+        head = ["python", "-m", "tdesign"]
+    elif first.is_absolute():
+        head = [first.name]
+    else:
+        head = [args[0]]
+    return shlex.join(head + args[1:])
+
+
 def provenance(design: Any = None, method: str | None = None, **extra: Any) -> dict[str, Any]:
-    """What made an output: package version, design fields and method."""
-    out: dict[str, Any] = {"tdesign_version": __version__}
+    """What made an output: package version, command line, design fields and method."""
+    out: dict[str, Any] = {"tdesign_version": __version__, "command": command_line()}
     if design is not None:
         out["design"] = design.to_dict() if hasattr(design, "to_dict") else design
     if method is not None:
@@ -107,24 +131,62 @@ def write_json(path: str | Path, data: Mapping[str, Any]) -> None:
         fh.write(text)
 
 
-def write_csv(
-    path: str | Path, frame: pd.DataFrame, meta: Mapping[str, Any] | None = None
-) -> None:
-    """Write a table as CSV, atomically; refuses NaN and infinities.
+def meta_path(path: str | Path) -> Path:
+    """The provenance sidecar of an output file: ``PATH.meta.json`` beside ``PATH``."""
+    target = Path(path)
+    return target.with_name(target.name + ".meta.json")
 
-    ``meta`` becomes leading ``# key: value`` lines (read back with
-    ``pandas.read_csv(path, comment="#")``). Floats are written with 12 significant
+
+def read_meta(path: str | Path) -> dict[str, Any]:
+    """The provenance of an output file, from its sidecar (empty when it has none)."""
+    side = meta_path(path)
+    if not side.is_file():
+        return {}
+    data = json.loads(side.read_text(encoding="utf-8"))
+    return dict(data) if isinstance(data, Mapping) else {}
+
+
+def write_csv(
+    path: str | Path,
+    frame: pd.DataFrame,
+    meta: Mapping[str, Any] | None = None,
+    columns: Sequence[str] | None = None,
+) -> None:
+    """Write a table as a plain CSV, atomically; refuses NaN and infinities.
+
+    The file is a header line and one line per row, nothing else, so that
+    ``pandas.read_csv(path)``, ``polars.read_csv(path)`` and the :mod:`csv` module
+    read it as it is; a table without rows still has its header. The provenance
+    ``meta`` (with the package version and the command line) goes to the sidecar
+    ``PATH.meta.json`` (:func:`meta_path`). Floats are written with 12 significant
     digits so that the same inputs give the same bytes.
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV file.
+    frame : pandas.DataFrame
+        The table; its columns are the header.
+    meta : mapping, optional
+        Provenance (see :func:`provenance`).
+    columns : sequence of str, optional
+        The header to use when ``frame`` has no columns (a result with no rows).
     """
+    if len(frame.columns) == 0:
+        if not columns:
+            raise ValueError(f"{path}: a CSV needs a header: give the columns of an empty table")
+        frame = frame.reindex(columns=list(columns))
     numeric = frame.select_dtypes(include=[np.number])
     if numeric.size and not np.isfinite(numeric.to_numpy(dtype=float)).all():
         bad = numeric.columns[~np.isfinite(numeric.to_numpy(dtype=float)).all(axis=0)]
         raise NonFiniteOutputError(f"non-finite values in column(s) {', '.join(map(str, bad))}")
+    side = {**provenance(), **dict(meta or {})}
+    clean = _jsonable(side)
+    _check_finite(clean)
     with atomic_open(path) as fh:
-        for key, value in (meta or {}).items():
-            text = json.dumps(_jsonable(value)) if not isinstance(value, str) else value
-            fh.write(f"# {key}: {text}\n")
         frame.to_csv(fh, index=False, float_format="%.12g", lineterminator="\n")
+    with atomic_open(meta_path(path)) as fh:
+        fh.write(json.dumps(clean, indent=2, allow_nan=False) + "\n")
 
 
 def write_figure(path: str | Path, figure: Figure, meta: Mapping[str, Any] | None = None) -> None:

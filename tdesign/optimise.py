@@ -973,16 +973,16 @@ def optimise(
 # output text
 
 
-def _toml_value(value: float | str) -> str:
-    if isinstance(value, str):
-        return json.dumps(value)
-    return repr(float(value))
-
-
 def design_toml(design: Design, comment: Iterable[str] = ()) -> str:
-    """A flat design file (keys exactly :data:`~tdesign.design.DESIGN_FIELDS`), exact floats."""
-    lines = [f"# {c}" for c in comment]
-    lines += [f"{k} = {_toml_value(v)}" for k, v in design.to_dict().items()]
-    if set(design.to_dict()) != set(DESIGN_FIELDS):  # pragma: no cover - to_dict is exhaustive
+    """A flat design file (keys exactly :data:`~tdesign.design.DESIGN_FIELDS`), exact floats.
+
+    Written with ``tomli_w``, so every TOML reader parses it whatever the name holds;
+    each line of ``comment`` becomes a ``#`` line at the top.
+    """
+    import tomli_w
+
+    fields = design.to_dict()
+    if set(fields) != set(DESIGN_FIELDS):  # pragma: no cover - to_dict is exhaustive
         raise ValueError("design fields changed")
-    return "\n".join(lines) + "\n"
+    head = "".join(f"# {line}\n" for text in comment for line in str(text).splitlines())
+    return head + tomli_w.dumps(fields)

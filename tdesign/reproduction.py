@@ -41,7 +41,7 @@ PAPER_SECTION5: dict[tuple[float, float], dict[str, float]] = {
 }
 
 #: Tolerances of the §5 comparison: (kind, value). Positions to 2e-5 m and stiffness to
-#: 0.1 % (MODEL.md); k3 is printed as an integer, so half a unit of its last digit.
+#: 0.1 % (the model, in the docs); k3 is printed as an integer, so half a unit of its last digit.
 SECTION5_TOLERANCE: dict[str, tuple[str, float]] = {
     "x": ("abs", 2e-5),
     "y": ("abs", 2e-5),
@@ -199,7 +199,7 @@ def eq3(design: Design) -> Any:
 
 
 def eq4(design: Design) -> Any:
-    """The paper's Eq 4 (congruent triangles), with the erratum of MODEL.md, in sympy."""
+    """The paper's Eq 4 (congruent triangles), with the erratum given in the docs (the model), in sympy."""
     import sympy as sp
 
     from tdesign.algebra import X, Y, rational

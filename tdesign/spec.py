@@ -9,11 +9,25 @@ from __future__ import annotations
 import math
 import tomllib
 from collections.abc import Iterable, Mapping
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from tdesign.errors import InputError
 
-__all__ = ["boolean", "check_keys", "common_keys", "integer", "load_toml", "number", "positive"]
+if TYPE_CHECKING:
+    from tdesign.design import Design
+
+__all__ = [
+    "boolean",
+    "check_keys",
+    "common_keys",
+    "integer",
+    "load_toml",
+    "number",
+    "positive",
+    "read_spec",
+    "spec_base",
+]
 
 
 def number(key: str, value: Any) -> float:
@@ -82,3 +96,25 @@ def common_keys(data: Mapping[str, Any]) -> dict[str, Any]:
     if "congruent" in data:
         kw["congruent"] = boolean("congruent", data["congruent"])
     return kw
+
+
+def read_spec(path: Path) -> str:
+    """Text of a TOML specification file; a missing or binary file is an :class:`InputError`."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(str(path), "no such specification file") from None
+    except UnicodeDecodeError:
+        raise InputError(str(path), "not a text file") from None
+
+
+def spec_base(base: str, spec_path: Path | None) -> Design:
+    """The base design of a specification: a built-in name, or a design file taken relative
+    to the specification's folder when it exists there (else as given)."""
+    from tdesign.design import BUILTIN_DESIGNS, load_design
+
+    if base not in BUILTIN_DESIGNS and spec_path is not None and not Path(base).is_absolute():
+        beside = spec_path.parent / base
+        if beside.is_file():
+            return load_design(beside)
+    return load_design(base)

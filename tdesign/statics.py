@@ -1,4 +1,4 @@
-"""Rigid statics of the platform (paper §4, Eq 5; MODEL.md "Statics").
+"""Rigid statics of the platform (paper §4, Eq 5; the model (docs) "Statics").
 
 ``W(theta, phi) t + w_p = 0`` with the columns of the 3x3 wrench matrix ``W`` equal
 to ``(u_i, r_i x u_i)``: ``u_i`` the unit vector from the moving to the fixed end of
@@ -102,7 +102,7 @@ def hadamard_ratio(design: Design, theta: npt.ArrayLike, phi: npt.ArrayLike) -> 
 def eq2(design: Design, theta: npt.ArrayLike, phi: npt.ArrayLike) -> FloatArray:
     """Left-hand side of the paper's Eq 2 (parallel singularity condition), as printed.
 
-    Has the sign of ``det W`` everywhere (MODEL.md, "Singularities") [m^4].
+    Has the sign of ``det W`` everywhere (the model (docs), "Singularities") [m^4].
     """
     th = np.asarray(theta, dtype=float)
     ph = np.asarray(phi, dtype=float)

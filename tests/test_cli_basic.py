@@ -53,7 +53,7 @@ def test_workspace_json_csv_and_plot(tmp_path: Path) -> None:
     assert data["grid"] == 80
     comp = data["components"][0]
     assert {"area_rad2", "region", "theta_range", "phi_range"} <= set(comp)
-    frame = pd.read_csv(csv, comment="#")
+    frame = pd.read_csv(csv)
     assert list(frame.columns) == ["theta", "phi", "x", "y", "t_central", "t_left", "t_right",
                                    "feasible", "region"]
     assert len(frame) == 80 * 80

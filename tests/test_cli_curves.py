@@ -31,7 +31,7 @@ def test_curves_writes_csv_and_plot(tmp_path: Path) -> None:
     png = tmp_path / "curves.png"
     result = runner.invoke(app, ["curves", "fig1a", "--resolution", "120", "--csv", str(csv), "--plot", str(png)])
     assert result.exit_code == 0, result.output
-    frame = pd.read_csv(csv, comment="#")
+    frame = pd.read_csv(csv)
     assert {"kind", "curve", "bounds_workspace", "theta", "phi", "x", "y"} <= set(frame.columns)
     assert set(frame["kind"]) == KIND_VOCABULARY
     assert frame["bounds_workspace"].dtype == bool

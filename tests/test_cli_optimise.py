@@ -46,8 +46,8 @@ def test_optimum_beats_fig5_when_re_evaluated(tmp_path: Path) -> None:
     result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
     assert "modulation_range" in result.output
-    assert "evals" in result.stderr  # progress, one line per generation
-    history = pd.read_csv(hist, comment="#")
+    assert result.stderr == ""  # no progress when stderr is not a terminal
+    history = pd.read_csv(hist)
     assert len(history) >= 12
     assert {"b0", "h0", "l0", "objective", "feasible", "modulation_range"} <= set(history.columns)
     assert fig.stat().st_size > 10_000

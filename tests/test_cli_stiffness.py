@@ -21,7 +21,7 @@ def test_stiffness_reproduces_the_paper_in_the_narrow_region(tmp_path: Path) -> 
     )
     assert result.exit_code == 0, result.output
     assert "narrow" in result.output
-    table = pd.read_csv(out, comment="#")
+    table = pd.read_csv(out)
     for col in ("t_left", "t_right", "region", "stable", "x", "y", "theta", "phi", "t_central",
                 "k1", "k2", "k3", "v1_x", "v1_y", "v1_theta", "v3_theta"):
         assert col in table.columns
@@ -45,7 +45,7 @@ def test_stiffness_rigid_mode_keeps_the_central_length(tmp_path: Path) -> None:
     args = ["stiffness", "fig5", "--forces", "20,10", "--rigid", "--csv", str(out)]
     result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
-    table = pd.read_csv(out, comment="#")
+    table = pd.read_csv(out)
     assert table["central_length"].to_numpy() == pytest.approx(0.010, rel=0, abs=1e-15)
 
 

@@ -40,7 +40,7 @@ def test_sweep_rows_equal_evaluate_of_each_design(tmp_path: Path) -> None:
     out = tmp_path / "s.csv"
     res = runner.invoke(app, ["sweep", str(spec), "--out", str(out), "--workers", "1"])
     assert res.exit_code == 0, res.output
-    frame = pd.read_csv(out, comment="#", keep_default_na=False)
+    frame = pd.read_csv(out, keep_default_na=False)
     assert frame["index"].tolist() == [0, 1, 2, 3]
     for _, row in frame.iterrows():
         if row["h1"] < 0:
@@ -69,7 +69,7 @@ def test_sweep_without_spec_from_base_and_params(tmp_path: Path) -> None:
         "--plot", str(plot), "--quiet",
     ])
     assert res.exit_code == 0, res.output
-    frame = pd.read_csv(out, comment="#")
+    frame = pd.read_csv(out)
     assert list(frame.columns[:3]) == ["index", "l0", "h1"]
     assert len(frame) == 8
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

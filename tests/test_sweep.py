@@ -132,7 +132,7 @@ def test_run_in_process_writes_rows_in_index_order_with_error_rows(
     assert not journal_path(out).exists()
     import pandas as pd
 
-    frame = pd.read_csv(out, comment="#", keep_default_na=False)
+    frame = pd.read_csv(out, keep_default_na=False)
     assert frame["index"].tolist() == list(range(12))
     bad = frame[frame["h1"] < 0]
     assert len(bad) == 6

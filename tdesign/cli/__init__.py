@@ -2,27 +2,59 @@
 
 Each command lives in its own module with a ``register(app)`` function; heavy
 imports (scipy, matplotlib, sympy, cvxpy) happen inside the commands so that
-``tdesign --help`` and quick commands start fast.
+``tdesign --help`` and quick commands start fast. Help is plain text
+(``rich_markup_mode=None``) so that units in brackets, ``[rad]`` or ``[m]``, stay
+visible.
 """
 
 from __future__ import annotations
+
+from typing import Annotated
 
 import typer
 
 from tdesign.cli import basic, curves, optimise, stiffness, sweep, workspace
 
+__all__ = ["app", "main"]
+
 app = typer.Typer(
     name="tdesign",
-    help="Kinetostatic design of planar 2-DOF tensegrity manipulators (see MODEL.md).",
+    help=(
+        "Kinetostatic design of planar 2-DOF tensegrity manipulators: singularities, static "
+        "workspace, stiffness, sweeps and optimisation. Lengths in m, angles in rad, forces in N, "
+        "stiffness in N/m. DESIGN is a built-in name (tdesign designs) or a TOML design file."
+    ),
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,
 )
+
+
+def _version(value: bool) -> None:
+    if value:
+        from tdesign import __version__
+
+        typer.echo(f"tdesign {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_version, is_eager=True, help="Print the version and exit."
+        ),
+    ] = False,
+) -> None:
+    """Kinetostatic design of planar 2-DOF tensegrity manipulators."""
+
 
 for _module in (basic, workspace, stiffness, curves, sweep, optimise):
     _module.register(app)
 
 
 def main() -> None:
-    """Entry point of the ``tdesign`` script."""
-    app()
+    """Entry point of the ``tdesign`` script and of ``python -m tdesign``."""
+    app(prog_name="tdesign")

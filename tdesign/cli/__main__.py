@@ -1,3 +1,5 @@
+"""``python -m tdesign.cli``: the command line."""
+
 from tdesign.cli import main
 
 if __name__ == "__main__":

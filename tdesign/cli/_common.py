@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import ast
+import math
+import operator
 import sys
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated
@@ -12,6 +15,7 @@ import typer
 
 from tdesign.design import Design, load_design
 from tdesign.errors import InputError
+from tdesign.spec import read_spec, spec_base
 
 __all__ = [
     "CsvOpt",
@@ -20,6 +24,7 @@ __all__ = [
     "PlotOpt",
     "SetOpt",
     "cli_errors",
+    "parse_angle",
     "read_spec",
     "resolve_design",
     "spec_base",
@@ -37,31 +42,56 @@ CsvOpt = Annotated[Path | None, typer.Option("--csv", help="Write a CSV table he
 PlotOpt = Annotated[Path | None, typer.Option("--plot", help="Write a figure here (.png or .pdf).")]
 
 
+_BINARY: dict[type[ast.operator], Callable[[float, float], float]] = {
+    ast.Add: operator.add,
+    ast.Sub: operator.sub,
+    ast.Mult: operator.mul,
+    ast.Div: operator.truediv,
+}
+
+
+def _angle_value(node: ast.AST) -> float:
+    if isinstance(node, ast.Constant) and type(node.value) in (int, float):
+        return float(node.value)
+    if isinstance(node, ast.Name) and node.id == "pi":
+        return math.pi
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.UAdd | ast.USub):
+        value = _angle_value(node.operand)
+        return -value if isinstance(node.op, ast.USub) else value
+    if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
+        return _BINARY[type(node.op)](_angle_value(node.left), _angle_value(node.right))
+    raise ValueError("unsupported expression")
+
+
+def parse_angle(text: str, option: str = "angle") -> float:
+    """An angle [rad] from a number or a small expression in ``pi``.
+
+    Accepts numbers, ``pi``, parentheses, unary ``+``/``-`` and ``+ - * /``: ``-pi/2``,
+    ``3*pi/4``, ``0.5``. Nothing is evaluated as Python: the expression is parsed and
+    only those nodes are computed. A bad or non-finite value is an :class:`InputError`.
+
+    >>> parse_angle("-pi/2")
+    -1.5707963267948966
+    >>> parse_angle("2*(pi - 1)")
+    4.283185307179586
+    """
+    source = text.strip()
+    try:
+        if not source or len(source) > 100:
+            raise ValueError("empty or too long")
+        value = _angle_value(ast.parse(source, mode="eval").body)
+    except (SyntaxError, ValueError, ZeroDivisionError, OverflowError):
+        raise InputError(
+            option, f"expected an angle in rad, a number or an expression in pi such as -pi/2, got {text!r}"
+        ) from None
+    if not (math.isfinite(value) and abs(value) < 1e6):
+        raise InputError(option, f"must be a finite angle in rad, got {text!r}")
+    return value
+
+
 def resolve_design(design: str, sets: list[str] | None) -> Design:
     """Design from a built-in name or TOML path, with ``--set`` overrides applied."""
     return load_design(design, sets or ())
-
-
-def read_spec(path: Path) -> str:
-    """Text of a TOML specification file; a missing or binary file is an :class:`InputError`."""
-    try:
-        return path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(str(path), "no such specification file") from None
-    except UnicodeDecodeError:
-        raise InputError(str(path), "not a text file") from None
-
-
-def spec_base(base: str, spec_path: Path | None) -> Design:
-    """The base design of a specification: a built-in name, or a design file taken relative
-    to the specification's folder when it exists there (else as given)."""
-    from tdesign.design import BUILTIN_DESIGNS
-
-    if base not in BUILTIN_DESIGNS and spec_path is not None and not Path(base).is_absolute():
-        beside = spec_path.parent / base
-        if beside.is_file():
-            return load_design(beside)
-    return load_design(base)
 
 
 def fail(message: str, code: int = 2) -> typer.Exit:

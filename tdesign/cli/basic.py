@@ -6,7 +6,7 @@ from typing import Annotated, Any
 
 import typer
 
-from tdesign.cli._common import DesignArg, JsonOpt, SetOpt, cli_errors, resolve_design
+from tdesign.cli._common import DesignArg, JsonOpt, SetOpt, cli_errors, parse_angle, resolve_design
 
 __all__ = ["register"]
 
@@ -27,22 +27,26 @@ def designs() -> None:
 
 def pose(
     design: DesignArg,
-    theta: Annotated[float, typer.Option("--theta", help="Platform orientation [rad].")],
-    phi: Annotated[float, typer.Option("--phi", help="Central cable angle [rad].")],
+    theta: Annotated[
+        str,
+        typer.Option("--theta", help="Platform orientation [rad]: a number or an expression in pi.", metavar="ANGLE"),
+    ],
+    phi: Annotated[
+        str,
+        typer.Option("--phi", help="Central cable angle [rad], e.g. -pi/2 (platform hanging).", metavar="ANGLE"),
+    ],
     sets: SetOpt = None,
     json_path: JsonOpt = None,
 ) -> None:
     """Statics of one pose: P, attachment points, det W, tensions, feasibility, region."""
     with cli_errors():
-        from tdesign.errors import InputError
         from tdesign.workspace import pose_report
 
-        if not (abs(theta) < 1e6 and abs(phi) < 1e6):
-            raise InputError("--theta/--phi", "must be finite angles in rad")
+        theta_rad, phi_rad = parse_angle(theta, "--theta"), parse_angle(phi, "--phi")
         d = resolve_design(design, sets)
-        report: dict[str, Any] = pose_report(d, theta, phi)
+        report: dict[str, Any] = pose_report(d, theta_rad, phi_rad)
         t = report["tensions"]
-        typer.echo(f"design {d.name}  theta = {theta:.6g} rad  phi = {phi:.6g} rad")
+        typer.echo(f"design {d.name}  theta = {theta_rad:.6g} rad  phi = {phi_rad:.6g} rad")
         typer.echo(f"P = ({report['P'][0]:.6g}, {report['P'][1]:.6g}) m")
         for key in ("C1", "A1", "B1"):
             typer.echo(f"{key} = ({report[key][0]:.6g}, {report[key][1]:.6g}) m")

@@ -15,6 +15,7 @@ from tdesign.cli._common import (
     cli_errors,
     resolve_design,
 )
+from tdesign.cli._progress import QuietOpt, spinner
 
 __all__ = ["register"]
 
@@ -27,11 +28,12 @@ def curves(
         str, typer.Option("--space", help="Plot axes: joint (theta, phi) or cartesian (x, y).")
     ] = "joint",
     resolution: Annotated[
-        int, typer.Option("--resolution", help="Grid nodes per angle for the tracing.", min=16)
+        int, typer.Option("--resolution", help="Grid nodes per angle for the tracing [1].", min=16)
     ] = 720,
     sets: SetOpt = None,
     csv_path: CsvOpt = None,
     plot_path: PlotOpt = None,
+    quiet: QuietOpt = False,
 ) -> None:
     """Trace the parallel and serial singularities and the six tension boundaries.
 
@@ -46,7 +48,8 @@ def curves(
         from tdesign.curves import KINDS, trace_curves
 
         d = resolve_design(design, sets)
-        result = trace_curves(d, resolution)
+        with spinner(f"curves {d.name}: tracing on {resolution} x {resolution}", quiet):
+            result = trace_curves(d, resolution)
         typer.echo(
             f"design {d.name}: {len(result.polylines)} polylines traced in "
             f"{result.seconds:.2f} s (grid {resolution} x {resolution})"
@@ -97,6 +100,7 @@ def polynomial(
     ] = "parallel",
     sets: SetOpt = None,
     json_path: JsonOpt = None,
+    quiet: QuietOpt = False,
 ) -> None:
     """Exact implicit polynomial in (x, y) of a curve, by half-angle elimination, factored."""
     with cli_errors():
@@ -106,7 +110,8 @@ def polynomial(
         if curve not in CURVE_KINDS:
             raise InputError("--curve", f"must be one of {', '.join(CURVE_KINDS)}, got {curve!r}")
         d = resolve_design(design, sets)
-        result = implicit_polynomial(d, curve)
+        with spinner(f"polynomial {d.name}: eliminating the angles ({curve})", quiet):
+            result = implicit_polynomial(d, curve)
         typer.echo(
             f"design {d.name}, curve {curve}: {len(result.factors)} factor(s), total degree "
             f"{result.degree}, elimination {result.seconds:.2f} s"

@@ -3,16 +3,17 @@
 from __future__ import annotations
 
 import os
-import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
 from tdesign.cli._common import JsonOpt, PlotOpt, cli_errors, read_spec, spec_base
+from tdesign.cli._progress import QuietOpt, Reporter
 
 if TYPE_CHECKING:
-    from tdesign.optimise import OptimiseResult
+    from tdesign.optimise import OptimiseResult, OptimiseSpec
 
 __all__ = ["register"]
 
@@ -38,32 +39,29 @@ def _fmt(value: Any) -> str:
     return str(value)
 
 
-class _Progress:
-    """One stderr line per DE generation / polish step (library code never prints)."""
+def _budget(spec: OptimiseSpec) -> int:
+    """Evaluations the search may take at most (DE generations, then the polish), all runs."""
+    search = spec.search
+    per_run = search.popsize * len(spec.param_names()) * (search.maxiter + 1)
+    per_run += search.polish_maxfev if search.polish else 0
+    return per_run * (len(spec.pareto.levels) if spec.pareto else 1)
 
-    def __init__(self, quiet: bool, names: tuple[str, ...], runs: int = 1) -> None:
-        self.quiet = quiet
-        self.names = names
-        self.runs = runs
 
-    def __call__(self, event: dict[str, Any]) -> None:
-        if self.quiet:
-            return
-        from tdesign.optimise import INFEASIBLE_OFFSET, OBJECTIVES
+def _progress(bar: Reporter, spec: OptimiseSpec) -> Callable[[dict[str, Any]], None]:
+    """An optimiser progress callback that draws the evaluations and the best value so far."""
+    from tdesign.optimise import INFEASIBLE_OFFSET, OBJECTIVES
 
+    total = _budget(spec)
+
+    def update(event: dict[str, Any]) -> None:
         best = event["best"]
-        params = " ".join(f"{n}={best[n]:.5g}" for n in self.names)
         if best["objective"] < INFEASIBLE_OFFSET:
-            text = f"best {OBJECTIVES[event['objective']]} = {-best['objective']:.5g}"
+            text = f"{event['stage']}: best {OBJECTIVES[event['objective']]} {-best['objective']:.4g}"
         else:
-            text = f"best infeasible (violation {best['violation']:.3g})"
-        gen = "init" if event["stage"] == "de" and event["generation"] == 0 else event["generation"]
-        run = f"run {event['run']} " if self.runs > 1 else ""
-        sys.stderr.write(
-            f"optimise: {run}{event['stage']:6s} {gen!s:>4}  evals {event['evaluations']:4d}  "
-            f"{text}  ({params})\n"
-        )
-        sys.stderr.flush()
+            text = f"{event['stage']}: best infeasible"
+        bar.update(event["evaluations"], max(total, event["evaluations"]), text)
+
+    return update
 
 
 def _report(result: OptimiseResult) -> None:
@@ -108,7 +106,7 @@ def optimise(
         int | None,
         typer.Option("--workers", help="Processes per generation (default: the spec's, else 2)."),
     ] = None,
-    quiet: Annotated[bool, typer.Option("--quiet", help="No progress on stderr.")] = False,
+    quiet: QuietOpt = False,
 ) -> None:
     """Search the geometry for the largest stiffness modulation range (or another objective)."""
     with cli_errors():
@@ -128,10 +126,10 @@ def optimise(
 
         from tdesign.optimise import optimise as run_optimise
 
-        result = run_optimise(
-            spec, base, workers=n_workers, seed=seed,
-            progress=_Progress(quiet, spec.param_names(), len(spec.pareto.levels) if spec.pareto else 1),
-        )
+        with Reporter("optimise", "evaluations", quiet=quiet) as bar:
+            result = run_optimise(
+                spec, base, workers=n_workers, seed=seed, progress=_progress(bar, spec)
+            )
         meta = provenance(
             result.best_design, spec.method, spec=spec.to_dict(), spec_sha256=spec.digest(),
             seed=result.seed,

@@ -16,6 +16,7 @@ from tdesign.cli._common import (
     cli_errors,
     resolve_design,
 )
+from tdesign.cli._progress import QuietOpt, spinner
 from tdesign.errors import InputError
 
 __all__ = ["parse_forces", "register"]
@@ -102,7 +103,7 @@ def stiffness(
 
             from tdesign.io import provenance, write_csv
 
-            frame = pd.DataFrame(rows)
+            frame = pd.DataFrame(rows, columns=None if rows else [*_COLUMNS, "admissible"])
             method = "multi-start Newton; rigid" if rigid else "multi-start Newton; elastic"
             write_csv(csv_path, frame, meta=provenance(d, method, forces=pairs))
             typer.echo(f"wrote {csv_path}")
@@ -119,6 +120,7 @@ def modulation(
     sets: SetOpt = None,
     json_path: JsonOpt = None,
     plot_path: PlotOpt = None,
+    quiet: QuietOpt = False,
 ) -> None:
     """Stiffness modulation range: F_lo, F_max, drift, k2 at both ends and M = k2_max / k2_lo."""
     with cli_errors():
@@ -129,7 +131,8 @@ def modulation(
         d = resolve_design(design, sets)
         from tdesign.modulation import modulation as analyse
 
-        result = analyse(d, ratio=ratio, delta=delta)
+        with spinner(f"modulation {d.name}: following the narrow branch", quiet):
+            result = analyse(d, ratio=ratio, delta=delta)
         typer.echo(f"design {d.name}  ratio {ratio:g}  delta {delta:g} m  status: {result.status}")
         if result.ok:
             typer.echo(

@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import sys
-import time
 from pathlib import Path
-from typing import Annotated, TextIO
+from typing import Annotated
 
 import typer
 
@@ -19,8 +17,9 @@ from tdesign.cli._common import (
     resolve_design,
     spec_base,
 )
+from tdesign.cli._progress import QuietOpt, Reporter, spinner
 
-__all__ = ["Progress", "register"]
+__all__ = ["register"]
 
 MetricsOpt = Annotated[
     str | None,
@@ -34,71 +33,6 @@ def _metrics(text: str | None) -> tuple[str, ...] | None:
     if text is None:
         return None
     return tuple(m.strip() for m in text.split(",") if m.strip())
-
-
-class Progress:
-    """A one-line progress bar with rate and ETA on a stream (stderr).
-
-    On a terminal the line is redrawn with ``\\r`` at most ten times a second; on
-    anything else only the final line is written. The rate counts designs computed in
-    this run, so resumed rows do not inflate it.
-    """
-
-    def __init__(self, stream: TextIO | None = None, quiet: bool = False, width: int = 28) -> None:
-        self.stream = stream if stream is not None else sys.stderr
-        self.quiet = quiet
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.width = width
-        self._start = time.perf_counter()
-        self._first: int | None = None
-        self._last_draw = 0.0
-        self._line = ""
-
-    def __call__(self, done: int, total: int) -> None:
-        if self._first is None:
-            self._first = done
-            self._start = time.perf_counter()
-        now = time.perf_counter()
-        if self.quiet or not self.tty:
-            return
-        if done < total and now - self._last_draw < 0.1:
-            return
-        self._last_draw = now
-        self._line = self._render(done, total, now)
-        self.stream.write("\r" + self._line)
-        self.stream.flush()
-
-    def _render(self, done: int, total: int, now: float) -> str:
-        elapsed = max(now - self._start, 1e-9)
-        new = done - (self._first or 0)
-        rate = new / elapsed
-        frac = done / total if total else 1.0
-        filled = round(frac * self.width)
-        eta = (total - done) / rate if rate > 0 else float("inf")
-        eta_text = "--:--" if eta == float("inf") else _clock(eta)
-        bar = "#" * filled + "." * (self.width - filled)
-        return (
-            f"[{bar}] {done}/{total} {100 * frac:3.0f}%  {rate:7.1f} designs/s  "
-            f"elapsed {_clock(elapsed)}  ETA {eta_text}"
-        )
-
-    def finish(self, done: int, total: int) -> None:
-        """End the bar with a newline (terminal) or write the one final line (otherwise)."""
-        if self.quiet:
-            return
-        line = self._render(done, total, time.perf_counter())
-        if self.tty:
-            self.stream.write("\r" + line + "\n")
-        else:
-            self.stream.write(line + "\n")
-        self.stream.flush()
-
-
-def _clock(seconds: float) -> str:
-    s = round(seconds)
-    h, rest = divmod(s, 3600)
-    m, s = divmod(rest, 60)
-    return f"{h}:{m:02d}:{s:02d}" if h else f"{m:02d}:{s:02d}"
 
 
 def sweep(
@@ -120,7 +54,7 @@ def sweep(
             metavar="NAME=VALUES",
         ),
     ] = None,
-    grid: Annotated[int | None, typer.Option("--grid", help="Workspace cells per axis.")] = None,
+    grid: Annotated[int | None, typer.Option("--grid", help="Workspace cells per axis [1].")] = None,
     metrics: MetricsOpt = None,
     samples: Annotated[
         int | None, typer.Option("--samples", help="Latin hypercube of N designs instead of a grid.")
@@ -137,7 +71,7 @@ def sweep(
         bool, typer.Option("--resume", help="Continue the unfinished sweep in OUT.journal.")
     ] = False,
     plot_path: PlotOpt = None,
-    quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
+    quiet: QuietOpt = False,
 ) -> None:
     """Evaluate a family of designs (a grid or a Latin hypercube); journaled and resumable."""
     from tdesign.sweep_run import journal_path
@@ -160,29 +94,27 @@ def sweep(
             metrics=_metrics(metrics),
         )
         the_plan = plan(spec, spec_base(spec.base, spec_file))
-        bar = Progress(quiet=quiet)
         done = 0
 
-        def progress(n_done: int, total: int) -> None:
-            nonlocal done
-            done = n_done
-            bar(n_done, total)
-
         try:
-            outcome = run_sweep(
-                the_plan, out, workers=workers, scheduler=scheduler, resume=resume,
-                progress=progress,
-            )
+            with Reporter("sweep", "designs", quiet=quiet) as bar:
+
+                def progress(n_done: int, total: int) -> None:
+                    nonlocal done
+                    done = n_done
+                    bar.update(n_done, total)
+
+                outcome = run_sweep(
+                    the_plan, out, workers=workers, scheduler=scheduler, resume=resume,
+                    progress=progress,
+                )
         except KeyboardInterrupt:
-            if bar.tty and not quiet:
-                sys.stderr.write("\n")
             typer.echo(
                 f"interrupted: {done} of {the_plan.n} designs are saved in {journal}; "
                 "run the same command with --resume to continue",
                 err=True,
             )
             raise typer.Exit(130) from None
-        bar.finish(the_plan.n, the_plan.n)
         rate = outcome.computed / outcome.seconds if outcome.seconds > 0 else 0.0
         typer.echo(
             f"sweep: {outcome.designs} designs ({outcome.resumed} from the journal, "
@@ -194,19 +126,22 @@ def sweep(
             from tdesign.io import provenance, write_figure
             from tdesign.plots.sweep import plot_sweep
 
-            frame = pd.read_csv(out, comment="#")
+            frame = pd.read_csv(out)
             fig = plot_sweep(frame, the_plan.columns[: len(spec.params)])
             write_figure(plot_path, fig, provenance(the_plan.base, spec_sha256=the_plan.digest()))
 
 
 def evaluate(
     design: DesignArg,
-    grid: Annotated[int, typer.Option("--grid", help="Workspace cells per axis.", min=2)] = 300,
+    grid: Annotated[int, typer.Option("--grid", help="Workspace cells per axis [1].", min=2)] = 300,
     metrics: MetricsOpt = None,
-    ratio: Annotated[float, typer.Option("--ratio", help="Modulation force ratio t_left/t_right.")] = 2.0,
+    ratio: Annotated[
+        float, typer.Option("--ratio", help="Modulation force ratio t_left / t_right [1].")
+    ] = 2.0,
     delta: Annotated[float, typer.Option("--delta", help="Modulation drift allowance [m].")] = 1e-3,
     sets: SetOpt = None,
     json_path: JsonOpt = None,
+    quiet: QuietOpt = False,
 ) -> None:
     """Figures of merit of one design: workspace and stiffness modulation (the sweep's row)."""
     with cli_errors():
@@ -216,7 +151,8 @@ def evaluate(
 
         d = resolve_design(design, sets)
         groups = _metrics(metrics) or tuple(METRIC_GROUPS)
-        record = evaluate_design(d, grid=grid, metrics=groups, ratio=ratio, delta=delta)
+        with spinner(f"evaluate {d.name} (grid {grid})", quiet):
+            record = evaluate_design(d, grid=grid, metrics=groups, ratio=ratio, delta=delta)
         for key, value in record.items():
             typer.echo(f"{key:28s} {value:.10g}" if isinstance(value, float) else f"{key:28s} {value}")
         if json_path is not None:

@@ -16,18 +16,28 @@ from tdesign.cli._common import (
     cli_errors,
     resolve_design,
 )
+from tdesign.cli._progress import QuietOpt, spinner
 
 __all__ = ["register"]
 
 
 def workspace(
     design: DesignArg,
-    grid: Annotated[int, typer.Option("--grid", help="Cells per axis of the torus grid.", min=2, max=20000)] = 400,
-    method: Annotated[str, typer.Option("--method", help="auto | closed-form | lp")] = "auto",
+    grid: Annotated[
+        int, typer.Option("--grid", help="Cells per axis of the torus grid [1].", min=2, max=20000)
+    ] = 400,
+    method: Annotated[
+        str,
+        typer.Option(
+            "--method",
+            help="auto (closed form, LP at singular poses) | closed-form | lp (an LP per pose, slow).",
+        ),
+    ] = "auto",
     sets: SetOpt = None,
     json_path: JsonOpt = None,
     csv_path: CsvOpt = None,
     plot_path: PlotOpt = None,
+    quiet: QuietOpt = False,
 ) -> None:
     """Static workspace on an N x N grid of the torus and in (x, y): areas, components, regions."""
     with cli_errors():
@@ -36,7 +46,8 @@ def workspace(
         from tdesign.workspace import summarize
 
         d = resolve_design(design, sets)
-        summary = summarize(d, grid, method)
+        with spinner(f"workspace {d.name}: {grid} x {grid} grid ({method})", quiet):
+            summary = summarize(d, grid, method)
         data = summary.to_dict()
         data["seconds"] = time.perf_counter() - start
         typer.echo(

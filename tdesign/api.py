@@ -1,0 +1,344 @@
+"""One function per job, for notebooks and scripts: what each ``tdesign`` command computes.
+
+Every function takes a design as a :class:`~tdesign.design.Design`, a built-in name
+(``"fig1a"``, ``"fig5"``) or the path of a TOML design file, and returns the library's
+own result object; nothing is printed and no file is written unless asked for. The
+functions are re-exported at the top level (``tdesign.static_workspace``, ...) and
+imported only when first used, so ``import tdesign`` stays fast.
+
+=====================  =====================================  ==========================
+command                function                               returns
+=====================  =====================================  ==========================
+``tdesign pose``       :func:`pose`                           dict
+``tdesign workspace``  :func:`static_workspace`               ``WorkspaceSummary``
+``tdesign curves``     :func:`trace_curves`                   ``CurveSet``
+``tdesign polynomial`` :func:`implicit_polynomial`            ``ImplicitPolynomial``
+``tdesign stiffness``  :func:`stiffness`                      tuple of ``Equilibrium``
+``tdesign modulation`` :func:`modulation_range`               ``ModulationResult``
+``tdesign evaluate``   :func:`evaluate`                       dict
+``tdesign sweep``      :func:`sweep_designs`                  ``pandas.DataFrame``
+``tdesign optimise``   :func:`optimise_design`                ``OptimiseResult``
+=====================  =====================================  ==========================
+
+The names differ from the command names where a module of the package already has
+that name (``tdesign.workspace``, ``tdesign.curves``, ``tdesign.modulation``,
+``tdesign.sweep``, ``tdesign.optimise``): a function and a submodule cannot share an
+attribute of the package.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from tdesign.design import Design, load_design
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from tdesign.algebra import ImplicitPolynomial
+    from tdesign.curves import CurveSet
+    from tdesign.kinetostatics import Equilibrium
+    from tdesign.modulation import ModulationResult
+    from tdesign.optimise import OptimiseResult, OptimiseSpec
+    from tdesign.sweep import SweepSpec
+    from tdesign.workspace import WorkspaceSummary
+
+__all__ = [
+    "as_design",
+    "evaluate",
+    "implicit_polynomial",
+    "modulation_range",
+    "optimise_design",
+    "pose",
+    "static_workspace",
+    "stiffness",
+    "sweep_designs",
+    "trace_curves",
+]
+
+DesignLike = Design | str | Path
+
+
+def as_design(design: DesignLike) -> Design:
+    """A :class:`~tdesign.design.Design` from a design, a built-in name or a TOML file.
+
+    Examples
+    --------
+    >>> import tdesign
+    >>> tdesign.as_design("fig5").l0
+    0.01
+    """
+    return design if isinstance(design, Design) else load_design(design)
+
+
+def pose(design: DesignLike, theta: float, phi: float) -> dict[str, Any]:
+    """Statics of one pose (``tdesign pose``).
+
+    Parameters
+    ----------
+    design : Design, str or Path
+    theta : float
+        Platform orientation [rad].
+    phi : float
+        Central cable angle [rad].
+
+    Returns
+    -------
+    dict
+        ``P``, ``C1``, ``A1``, ``B1`` [m], ``det_w`` [m], ``singular``, ``tensions`` [N]
+        with ``tension_source`` (``cramer`` or ``lp``), ``feasible`` and ``region``.
+
+    Examples
+    --------
+    >>> import math, tdesign
+    >>> r = tdesign.pose("fig5", 0.0, -math.pi / 2)
+    >>> r["feasible"], r["singular"]
+    (True, True)
+    """
+    from tdesign.workspace import pose_report
+
+    return pose_report(as_design(design), float(theta), float(phi))
+
+
+def static_workspace(design: DesignLike, grid: int = 400, method: str = "auto") -> WorkspaceSummary:
+    """Static workspace on a ``grid x grid`` torus of angles and in (x, y) (``tdesign workspace``).
+
+    Parameters
+    ----------
+    design : Design, str or Path
+    grid : int
+        Cells per axis [1].
+    method : {"auto", "closed-form", "lp"}
+        ``auto``: closed-form tensions, an LP at the singular poses; ``lp``: an LP per pose.
+
+    Returns
+    -------
+    WorkspaceSummary
+        ``to_dict()`` gives the areas, fractions, components and regions.
+
+    Examples
+    --------
+    >>> import tdesign
+    >>> summary = tdesign.static_workspace("fig5", grid=100)
+    >>> 0.0 < summary.to_dict()["joint_fraction"] < 1.0
+    True
+    """
+    from tdesign.workspace import summarize
+
+    return summarize(as_design(design), int(grid), method)
+
+
+def trace_curves(design: DesignLike, resolution: int = 720) -> CurveSet:
+    """Parallel and serial singularities and the six tension boundaries (``tdesign curves``).
+
+    Parameters
+    ----------
+    design : Design, str or Path
+    resolution : int
+        Grid nodes per angle of the tracing [1].
+
+    Returns
+    -------
+    CurveSet
+        Polylines in (theta, phi) [rad] and (x, y) [m]; ``to_frame()`` is the CSV table.
+    """
+    from tdesign.curves import trace_curves as trace
+
+    return trace(as_design(design), int(resolution))
+
+
+def implicit_polynomial(design: DesignLike, curve: str = "parallel") -> ImplicitPolynomial:
+    """Exact implicit polynomial in (x, y) of a curve, factored (``tdesign polynomial``).
+
+    Parameters
+    ----------
+    design : Design, str or Path
+    curve : str
+        ``"parallel"`` (det W = 0) or ``"t_<central|left|right>_<min|max>"``.
+
+    Returns
+    -------
+    ImplicitPolynomial
+        Its ``factors`` with degree and multiplicity; ``degree`` the total degree.
+    """
+    from tdesign.algebra import implicit_polynomial as eliminate
+
+    return eliminate(as_design(design), curve)
+
+
+def stiffness(
+    design: DesignLike, t_left: float, t_right: float, rigid: bool = False
+) -> tuple[Equilibrium, ...]:
+    """Every equilibrium under the lateral forces, with its stiffness (``tdesign stiffness``).
+
+    Parameters
+    ----------
+    design : Design, str or Path
+    t_left, t_right : float
+        Forces of the left and right cables [N].
+    rigid : bool
+        Rigid central cable instead of the linear spring.
+
+    Returns
+    -------
+    tuple of Equilibrium
+        Pose, tensions, region, stability and the stiffness matrix ``K`` with its
+        eigenvalues ``k`` [N/m, N m/rad].
+    """
+    from tdesign.kinetostatics import equilibria
+
+    return equilibria(as_design(design), float(t_left), float(t_right), rigid=rigid)
+
+
+def modulation_range(
+    design: DesignLike, ratio: float = 2.0, delta: float = 1e-3, **options: Any
+) -> ModulationResult:
+    """Stiffness modulation range of the narrow region (``tdesign modulation``).
+
+    Parameters
+    ----------
+    design : Design, str or Path
+    ratio : float
+        Force ratio ``t_left / t_right`` [1].
+    delta : float
+        Allowed drift of P between ``F_lo`` and ``F_max`` [m].
+    **options
+        Further options of :func:`tdesign.modulation.modulation`.
+
+    Returns
+    -------
+    ModulationResult
+        ``F_lo``, ``F_max`` [N], the limit that set each, the drift [m] and the
+        modulation range; ``to_dict()`` gives the record.
+    """
+    from tdesign.modulation import modulation
+
+    return modulation(as_design(design), ratio=float(ratio), delta=float(delta), **options)
+
+
+def evaluate(
+    design: DesignLike,
+    grid: int = 300,
+    metrics: tuple[str, ...] = ("workspace", "modulation"),
+    **options: Any,
+) -> dict[str, float | int | str]:
+    """Figures of merit of one design, the row a sweep writes (``tdesign evaluate``).
+
+    Parameters
+    ----------
+    design : Design, str or Path
+    grid : int
+        Workspace cells per axis [1].
+    metrics : tuple of {"workspace", "modulation"}
+        Groups to compute.
+    **options
+        Further options of :func:`tdesign.metrics.evaluate` (``ratio``, ``delta``, ...).
+
+    Returns
+    -------
+    dict
+        Flat record of finite numbers and the ``modulation_status`` string.
+
+    Examples
+    --------
+    >>> import tdesign
+    >>> record = tdesign.evaluate("fig5", grid=60, metrics=("workspace",))
+    >>> record["joint_fraction"] > 0
+    True
+    """
+    from tdesign.metrics import evaluate as evaluate_design
+
+    return evaluate_design(as_design(design), grid=int(grid), metrics=metrics, **options)
+
+
+def _sweep_spec(spec: SweepSpec | Mapping[str, Any] | str | Path) -> tuple[SweepSpec, Path | None]:
+    from tdesign.spec import read_spec
+    from tdesign.sweep import SweepSpec, parse_spec, spec_from_mapping
+
+    if isinstance(spec, SweepSpec):
+        return spec, None
+    if isinstance(spec, Mapping):
+        return spec_from_mapping(spec), None
+    path = Path(spec)
+    return parse_spec(read_spec(path), source=str(path)), path
+
+
+def sweep_designs(
+    spec: SweepSpec | Mapping[str, Any] | str | Path,
+    out: str | Path,
+    workers: int | None = 1,
+    resume: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> pd.DataFrame:
+    """Evaluate a family of designs and write the table (``tdesign sweep``).
+
+    Parameters
+    ----------
+    spec : SweepSpec, mapping, str or Path
+        A sweep specification: the object, the mapping of a TOML table, or a TOML file
+        (a design file named as ``base`` is looked for beside it).
+    out : str or Path
+        The CSV to write; the journal ``OUT.journal`` lives beside it while it runs.
+    workers : int, optional
+        Local processes (``None``: every core; ``1``: this process).
+    resume : bool
+        Continue the journal an interrupted run left.
+    progress : callable, optional
+        ``progress(done, total)`` after every finished chunk.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The table as written (one row per design).
+    """
+    import pandas as pd
+
+    from tdesign.spec import spec_base
+    from tdesign.sweep import plan
+    from tdesign.sweep_run import run_sweep
+
+    the_spec, path = _sweep_spec(spec)
+    the_plan = plan(the_spec, spec_base(the_spec.base, path))
+    run_sweep(the_plan, out, workers=workers, resume=resume, progress=progress)
+    return pd.read_csv(out)
+
+
+def optimise_design(
+    spec: OptimiseSpec | Mapping[str, Any] | str | Path,
+    workers: int = 1,
+    seed: int | None = None,
+    progress: Callable[[dict[str, Any]], None] | None = None,
+) -> OptimiseResult:
+    """Search the geometry for the best design of a specification (``tdesign optimise``).
+
+    Parameters
+    ----------
+    spec : OptimiseSpec, mapping, str or Path
+        An optimisation specification: the object, the mapping of a TOML table, or a
+        TOML file (a design file named as ``base`` is looked for beside it).
+    workers : int
+        Processes per generation; the result does not depend on it.
+    seed : int, optional
+        Overrides the specification's seed.
+    progress : callable, optional
+        Called after every generation with a dict (see :func:`tdesign.optimise.optimise`).
+
+    Returns
+    -------
+    OptimiseResult
+        ``best_design``, ``value``, the history of every evaluation and the base's figures.
+    """
+    from tdesign.optimise import OptimiseSpec, optimise, parse_spec, spec_from_mapping
+    from tdesign.spec import read_spec, spec_base
+
+    path: Path | None = None
+    if isinstance(spec, OptimiseSpec):
+        the_spec = spec
+    elif isinstance(spec, Mapping):
+        the_spec = spec_from_mapping(spec)
+    else:
+        path = Path(spec)
+        the_spec = parse_spec(read_spec(path), source=str(path))
+    return optimise(the_spec, spec_base(the_spec.base, path), workers=workers, seed=seed, progress=progress)
