@@ -2,7 +2,9 @@
 PY := .venv/bin/python
 VENV_STAMP := .venv/.installed
 
-.PHONY: all test lint bench clean
+DOCS_STAMP := .venv/.docs-installed
+
+.PHONY: all test lint bench docs clean
 
 all: report
 
@@ -15,6 +17,15 @@ $(VENV_STAMP): pyproject.toml
 test: $(VENV_STAMP)
 	$(PY) -m pytest -q -n 2
 
+# The docs extra (Sphinx, numpydoc, sphinx-gallery) goes into the same .venv on demand.
+$(DOCS_STAMP): $(VENV_STAMP) pyproject.toml
+	$(PY) -m pip install --quiet -e '.[dev,docs]'
+	touch $(DOCS_STAMP)
+
+# Warnings are errors; nothing is fetched (no intersphinx). Output: build/docs/html/index.html
+docs: $(DOCS_STAMP)
+	cd docs && MPLBACKEND=Agg ../$(PY) -m sphinx -W --keep-going -q -b html . ../build/docs/html
+
 lint: $(VENV_STAMP)
 	$(PY) -m ruff check tdesign pipelines tests
 	$(PY) -m mypy
@@ -24,7 +35,7 @@ bench: $(VENV_STAMP)
 	$(PY) pipelines/bench_sweep.py
 
 clean:
-	rm -rf .venv .pytest_cache .mypy_cache .ruff_cache build *.egg-info
+	rm -rf .venv .pytest_cache .mypy_cache .ruff_cache build *.egg-info docs/generated docs/gallery docs/modules
 
 # ---- report (pipelines/): real file targets, see `make report` ---------------------------------
 # Every output is a file target whose prerequisites are its script and the tdesign modules

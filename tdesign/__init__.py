@@ -68,19 +68,21 @@ def __dir__() -> list[str]:
     return sorted({*globals(), *_API, "__version__"})
 
 
-if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
+if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only (redundant aliases re-export)
     __version__: str
-    from tdesign.api import (
-        as_design,
-        evaluate,
-        implicit_polynomial,
-        modulation_range,
-        optimise_design,
-        pose,
-        static_workspace,
-        stiffness,
-        sweep_designs,
-        trace_curves,
-    )
-    from tdesign.design import BUILTIN_DESIGNS, DESIGN_FIELDS, Design, DesignError, load_design
-    from tdesign.errors import InputError
+    from tdesign.api import as_design as as_design
+    from tdesign.api import evaluate as evaluate
+    from tdesign.api import implicit_polynomial as implicit_polynomial
+    from tdesign.api import modulation_range as modulation_range
+    from tdesign.api import optimise_design as optimise_design
+    from tdesign.api import pose as pose
+    from tdesign.api import static_workspace as static_workspace
+    from tdesign.api import stiffness as stiffness
+    from tdesign.api import sweep_designs as sweep_designs
+    from tdesign.api import trace_curves as trace_curves
+    from tdesign.design import BUILTIN_DESIGNS as BUILTIN_DESIGNS
+    from tdesign.design import DESIGN_FIELDS as DESIGN_FIELDS
+    from tdesign.design import Design as Design
+    from tdesign.design import DesignError as DesignError
+    from tdesign.design import load_design as load_design
+    from tdesign.errors import InputError as InputError

@@ -2,7 +2,7 @@
 
 For every pose the LP asks whether tensions ``t_min <= t_i <= t_max`` exist with
 ``W t + w_p = 0``. It is written in an always-feasible form so that many poses can be
-stacked into one block-diagonal problem: with one slack ``s >= 0`` per pose,
+stacked into one block-diagonal problem: with one slack ``s >= 0`` per pose::
 
     minimise  sum_k s_k
     subject to  |W_k t_k + w_p| <= rho s_k  (component-wise),

@@ -51,7 +51,7 @@ _BINARY: dict[type[ast.operator], Callable[[float, float], float]] = {
 
 
 def _angle_value(node: ast.AST) -> float:
-    if isinstance(node, ast.Constant) and type(node.value) in (int, float):
+    if isinstance(node, ast.Constant) and isinstance(node.value, int | float) and not isinstance(node.value, bool):
         return float(node.value)
     if isinstance(node, ast.Name) and node.id == "pi":
         return math.pi
