@@ -23,7 +23,7 @@ from pathlib import Path
 import pandas as pd
 
 from tdesign.design import BUILTIN_DESIGNS
-from tdesign.io import provenance, write_csv
+from tdesign.io import provenance, read_table, write_csv
 from tdesign.sweep import SweepPlan, apply_cli_params, plan, spec_from_mapping
 from tdesign.sweep_run import run_sweep
 
@@ -78,7 +78,7 @@ def main() -> None:
     new = pd.DataFrame(rows)
     new["case"] = [f"{c}@grid{args.grid}" for c in new["case"]]
     if args.out.exists():
-        old = pd.read_csv(args.out)
+        old, _ = read_table(args.out)
         new = pd.concat([old[~old["case"].isin(new["case"])], new], ignore_index=True)
     write_csv(args.out, new, provenance(None, None, benchmark="sweep"))
     print(f"-> {args.out}")

@@ -14,12 +14,12 @@ from typing import Any
 
 import pandas as pd
 
-from tdesign.io import atomic_open, read_meta
+from tdesign.io import atomic_open, read_table
 
 
 def _read(path: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
-    """A table and its provenance sidecar (``PATH.meta.json``)."""
-    return pd.read_csv(path, keep_default_na=False), read_meta(path)
+    """A table and its provenance (the ``PATH.meta.json`` sidecar)."""
+    return read_table(path, keep_default_na=False)
 
 
 def _cell(value: object, column: str = "") -> str:

@@ -38,6 +38,7 @@ __all__ = [
     "meta_path",
     "provenance",
     "read_meta",
+    "read_table",
     "write_csv",
     "write_figure",
     "write_json",
@@ -144,6 +145,34 @@ def read_meta(path: str | Path) -> dict[str, Any]:
         return {}
     data = json.loads(side.read_text(encoding="utf-8"))
     return dict(data) if isinstance(data, Mapping) else {}
+
+
+def read_table(path: str | Path, **options: Any) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """A CSV written by tdesign and its provenance: ``(frame, meta)``.
+
+    Reads the plain format (provenance in ``PATH.meta.json``) and the older one whose
+    provenance sat in leading ``# key: value`` lines, so that files made before the change
+    still read. ``options`` go to :func:`pandas.read_csv`.
+    """
+    import pandas as pd
+
+    target = Path(path)
+    head: list[str] = []
+    with target.open(encoding="utf-8") as fh:
+        for line in fh:
+            if not line.startswith("# "):
+                break
+            head.append(line[2:].rstrip("\n"))
+    if not head:
+        return pd.read_csv(target, **options), read_meta(target)
+    meta: dict[str, Any] = {}
+    for line in head:
+        key, _, text = line.partition(": ")
+        try:
+            meta[key] = json.loads(text)
+        except ValueError:
+            meta[key] = text
+    return pd.read_csv(target, skiprows=len(head), **options), meta
 
 
 def write_csv(

@@ -21,7 +21,7 @@ from typer.testing import CliRunner
 
 from tdesign.cli import app
 from tdesign.design import BUILTIN_DESIGNS
-from tdesign.io import meta_path, provenance, read_meta, write_csv
+from tdesign.io import meta_path, provenance, read_meta, read_table, write_csv
 from tdesign.optimise import design_toml
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -165,3 +165,19 @@ def test_every_report_csv_reads_with_plain_pandas(script: str, tmp_path: Path) -
     if script == "optimise":
         check_plain_csv(tmp_path / "h.csv", {"l0", "objective", "feasible"})
     assert read_meta(tmp_path / name)["command"].startswith(f"{script}.py ")
+
+
+def test_read_table_takes_both_the_plain_and_the_older_commented_format(tmp_path: Path) -> None:
+    new = tmp_path / "new.csv"
+    write_csv(new, pd.DataFrame({"a": [1, 2], "b": ["x", "y"]}), {"method": "m", "grid": 4})
+    frame, meta = read_table(new)
+    assert list(frame.columns) == ["a", "b"]
+    assert meta["method"] == "m"
+    assert meta["grid"] == 4
+    old = tmp_path / "old.csv"
+    old.write_text('# tdesign_version: 0.1.0\n# spec: {"seed": 1}\n# method: by hand\na,b\n1,x\n2,y\n',
+                   encoding="utf-8")
+    frame, meta = read_table(old)
+    assert list(frame.columns) == ["a", "b"]
+    assert len(frame) == 2
+    assert meta == {"tdesign_version": "0.1.0", "spec": {"seed": 1}, "method": "by hand"}
