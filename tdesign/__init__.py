@@ -16,8 +16,9 @@ from __future__ import annotations
 from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
-#: The public API: name -> module that defines it. A new job is one line here (and a
-#: function with a numpydoc docstring in that module); the docs' API page lists it.
+#: The public API: name -> module that defines it. A new job is one line here, a function
+#: with a numpydoc docstring (units in brackets, a short example) in that module, and its
+#: name in docs/api.rst (tests/test_api.py checks all three).
 _API: dict[str, str] = {
     # designs
     "Design": "tdesign.design",

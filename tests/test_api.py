@@ -101,3 +101,9 @@ def test_sweep_and_optimise_from_mappings(tmp_path: Path) -> None:
     })
     assert 0.008 <= result.best_design.l0 <= 0.012
     assert result.value >= result.base_value - 1e-12 or not result.base_feasible
+
+
+def test_every_public_name_is_on_the_api_page() -> None:
+    page = (ROOT / "docs" / "api.rst").read_text(encoding="utf-8")
+    missing = [name for name in tdesign.__all__ if name != "__version__" and name not in page]
+    assert not missing, f"add {missing} to docs/api.rst"
