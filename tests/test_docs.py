@@ -66,15 +66,14 @@ def _shell_lines(page: str) -> list[str]:
     return [line.strip() for block in blocks for line in block.splitlines() if line.strip()]
 
 
-@pytest.mark.parametrize("line", _shell_lines("tutorial.rst"))
-def test_tutorial_commands_run_as_written(line: str, folder: Path) -> None:
-    assert line.startswith("tdesign ")
-    if line.startswith("tdesign evaluate out/best.toml"):
-        setup = runner.invoke(app, shlex.split(
-            "optimise examples/optimise_quick.toml --out out/best.toml --workers 1"))
-        assert setup.exit_code == 0, setup.output
-    result = runner.invoke(app, shlex.split(line)[1:])
-    assert result.exit_code == 0, f"{line}\n{result.output}"
+def test_tutorial_commands_run_as_written_in_order(folder: Path) -> None:
+    lines = _shell_lines("tutorial.rst")
+    assert len(lines) >= 8
+    for line in lines:
+        assert line.startswith("tdesign ")
+        result = runner.invoke(app, shlex.split(line)[1:])
+        assert result.exit_code == 0, f"{line}\n{result.output}"
+    assert (folder / "out" / "best.toml").is_file()
 
 
 def test_docs_point_nowhere_outside_the_repository() -> None:
