@@ -6,7 +6,6 @@ import doctest
 import re
 import runpy
 import shlex
-import shutil
 from pathlib import Path
 
 import matplotlib
@@ -24,20 +23,13 @@ GALLERY = sorted((ROOT / "examples" / "gallery").glob("plot_*.py"))
 runner = CliRunner()
 
 
-@pytest.fixture
-def folder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    shutil.copytree(ROOT / "examples", tmp_path / "examples")
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
-
-
 def test_the_gallery_has_examples() -> None:
     assert len(GALLERY) >= 4
     assert (ROOT / "examples" / "gallery" / "README.txt").is_file()
 
 
 @pytest.mark.parametrize("script", GALLERY, ids=lambda p: p.stem)
-def test_gallery_script_draws_one_figure(script: Path, folder: Path) -> None:
+def test_gallery_script_draws_one_figure(script: Path, examples_folder: Path) -> None:
     text = script.read_text(encoding="utf-8")
     assert text.startswith('"""\n'), "sphinx-gallery needs the docstring title first"
     plt.close("all")
@@ -53,7 +45,7 @@ def test_gallery_script_draws_one_figure(script: Path, folder: Path) -> None:
 
 
 @pytest.mark.parametrize("page", ["tutorial.rst", "files.rst"])
-def test_docs_python_sessions_run(page: str, folder: Path) -> None:
+def test_docs_python_sessions_run(page: str, examples_folder: Path) -> None:
     result = doctest.testfile(str(DOCS / page), module_relative=False,
                               optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
     assert result.attempted > 3
@@ -66,14 +58,14 @@ def _shell_lines(page: str) -> list[str]:
     return [line.strip() for block in blocks for line in block.splitlines() if line.strip()]
 
 
-def test_tutorial_commands_run_as_written_in_order(folder: Path) -> None:
+def test_tutorial_commands_run_as_written_in_order(examples_folder: Path) -> None:
     lines = _shell_lines("tutorial.rst")
     assert len(lines) >= 8
     for line in lines:
         assert line.startswith("tdesign ")
         result = runner.invoke(app, shlex.split(line)[1:])
         assert result.exit_code == 0, f"{line}\n{result.output}"
-    assert (folder / "out" / "best.toml").is_file()
+    assert (examples_folder / "out" / "best.toml").is_file()
 
 
 def test_docs_point_nowhere_outside_the_repository() -> None:

@@ -6,7 +6,6 @@ import contextlib
 import io
 import re
 import shlex
-import shutil
 from pathlib import Path
 
 import pytest
@@ -35,13 +34,6 @@ def _quickstart() -> list[str]:
     return [line for line in lines if line]
 
 
-@pytest.fixture
-def folder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
-    shutil.copytree(ROOT / "examples", tmp_path / "examples")
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
-
-
 def test_quickstart_holds_only_tdesign_commands() -> None:
     lines = _quickstart()
     assert lines[0] == ". .venv/bin/activate"
@@ -50,17 +42,17 @@ def test_quickstart_holds_only_tdesign_commands() -> None:
 
 
 @pytest.mark.parametrize("line", _quickstart()[1:])
-def test_quickstart_command_runs_as_written(line: str, folder: Path) -> None:
+def test_quickstart_command_runs_as_written(line: str, examples_folder: Path) -> None:
     result = runner.invoke(app, shlex.split(line)[1:])
     assert result.exit_code == 0, f"{line}\n{result.output}"
     for word in shlex.split(line):
         if word.startswith("out/"):
-            assert (folder / word).is_file(), word
-    outside = [p for p in folder.iterdir() if p.name not in ("examples", "out")]
+            assert (examples_folder / word).is_file(), word
+    outside = [p for p in examples_folder.iterdir() if p.name not in ("examples", "out")]
     assert not outside, f"{line} wrote {outside} outside out/"
 
 
-def test_python_example_runs_as_written(folder: Path) -> None:
+def test_python_example_runs_as_written(examples_folder: Path) -> None:
     (code,) = _blocks(_section("Python"), "python")
     printed = io.StringIO()
     with contextlib.redirect_stdout(printed):
