@@ -4,7 +4,8 @@
 
 Green: the static workspace (closed form, LP at ill-conditioned poses); red: parallel
 singularity; dotted blue / cyan / solid blue: zero tension of the central / left / right
-cable. Writes fig3a (theta, phi) and fig3b (x, y), each as PNG and PDF.
+cable; the narrow region highlighted and the indeterminate poses (where the regions touch)
+marked. Writes fig3a (theta, phi) and fig3b (x, y), each as PNG and PDF.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from tdesign.curves import trace_curves
 from tdesign.design import BUILTIN_DESIGNS
 from tdesign.io import provenance, write_figure
 from tdesign.plots.paper import fig3
-from tdesign.workspace import cartesian_workspace, classify_grid
+from tdesign.workspace import cartesian_workspace, classify_grid, grid_regions
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -30,9 +31,12 @@ def main(argv: list[str] | None = None) -> int:
     curves = trace_curves(design, args.resolution, kinds=kinds)
     meta = provenance(design, f"tdesign.workspace (grid {args.grid}, auto); "
                       f"tdesign.curves.trace_curves(resolution={args.resolution})")
-    for name, space, ws in (("fig3a", "joint", classify_grid(design, args.grid)),
-                            ("fig3b", "cartesian", cartesian_workspace(design, args.grid))):
-        fig = fig3(curves, ws, space)
+    grid = classify_grid(design, args.grid)
+    regions = grid_regions(design, grid)
+    for name, space, ws in (("fig3a", "joint", grid),
+                            ("fig3b", "cartesian",
+                             cartesian_workspace(design, args.grid, region_grid=regions))):
+        fig = fig3(curves, ws, space, regions)
         for ext in ("png", "pdf"):
             write_figure(args.out_dir / f"{name}.{ext}", fig, meta)
     return 0

@@ -14,7 +14,7 @@ from tdesign.geometry import forward
 from tdesign.io import provenance, write_figure
 from tdesign.plots.paper import fig5
 from tdesign.reproduction import section5_equilibria
-from tdesign.workspace import cartesian_workspace
+from tdesign.workspace import cartesian_workspace, design_regions
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -24,7 +24,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out-dir", type=Path, default=Path("reports/figures"))
     args = parser.parse_args(argv)
     design = BUILTIN_DESIGNS["fig5"]
-    cart = cartesian_workspace(design, args.grid)
+    _grid, regions = design_regions(design, args.grid)
+    cart = cartesian_workspace(design, args.grid, region_grid=regions)
     curves = trace_curves(design, args.resolution,
                           kinds=("parallel", "serial", "t_central_min", "t_left_min",
                                  "t_right_min"))
@@ -35,8 +36,9 @@ def main(argv: list[str] | None = None) -> int:
     cx = sum(p[1] for p in poses) / len(poses)
     cy = sum(p[2] for p in poses) / len(poses)
     half = 1.2e-3
-    zoom = cartesian_workspace(design, 400, window=((cx - half, cx + half), (cy - half, cy + half)))
-    fig = fig5(design, cart, curves, poses, zoom, rigid)
+    zoom = cartesian_workspace(design, 400, window=((cx - half, cx + half), (cy - half, cy + half)),
+                               region_grid=regions)
+    fig = fig5(design, cart, curves, poses, zoom, rigid, regions.poses)
     meta = provenance(design, f"tdesign.workspace.cartesian_workspace({args.grid}); "
                       "poses: tdesign.kinetostatics.equilibria (elastic)")
     for ext in ("png", "pdf"):

@@ -1,4 +1,4 @@
-"""Figure (beyond the paper): stiffness k2(F), drift and end point P(F) of fig5 along F.
+"""Figure (beyond the paper): stiffness k_perp(F) at P, drift and end point P(F) of fig5 along F.
 
     python pipelines/modulation.py [--ratio 2] [--delta 1e-3] [--grid 400]
         [--out-dir reports/figures] [--table reports/tables/modulation_fig5.csv]

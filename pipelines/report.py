@@ -80,15 +80,16 @@ def _optimisation_account(frame: pd.DataFrame, meta: dict[str, str]) -> list[str
     margins = ", ".join(f"{m.removeprefix('margin_')} {float(v[1]):.3g}" for m, v in row.items()
                         if m.startswith("margin_") and v[1])
     geometry = ", ".join(f"{k} = {row[k][1]} m" for k in ("b0", "h0", "l0") if k in row)
-    k2_lo = (num("k2_lo", 0), num("k2_lo", 1))
-    k2_max = (num("k2_max", 0), num("k2_max", 1))
+    k2_lo = (num("k_perp_lo", 0), num("k_perp_lo", 1))
+    k2_max = (num("k_perp_max", 0), num("k_perp_max", 1))
     softer = k2_lo[1] < k2_lo[0]
     return [
         f"`tdesign optimise examples/optimise.toml --out best.toml` maximises "
         f"{spec.get('objective', 'the objective')} over {bounds}"
         f"{' with congruent triangles' if spec.get('congruent') else ''}, subject to a narrow "
         f"region spanning at least {spec.get('min_narrow_theta_span', 0):g} rad of theta and lateral "
-        f"cables no shorter than {spec.get('min_cable_length', 0):g} m (seed {spec.get('seed')}, "
+        f"cables no shorter than {spec.get('cable_min', 0):g} m along the whole modulation branch "
+        f"(seed {spec.get('seed')}, "
         f"workspace grid {spec.get('grid')}). The optimum ({geometry}; `reports/optimum.toml`, which "
         f"`tdesign evaluate` accepts) reaches M = {num('modulation_range', 1):.4g} against "
         f"{num('modulation_range', 0):.4g} for fig5.",
@@ -96,13 +97,36 @@ def _optimisation_account(frame: pd.DataFrame, meta: dict[str, str]) -> list[str
         f"*What is active, and why.* Bounds at the optimum: {active}; constraints: {constraints} "
         f"(margins: {margins or 'n/a'}). At both designs F_max is set by "
         f"{row['f_max_limit'][1]} reaching its bound and F_lo by the {row['f_lo_limit'][1]} limit "
-        f"(delta). The gain in M comes from the low end: k2 at F_lo goes from {k2_lo[0]:.4g} to "
-        f"{k2_lo[1]:.4g} N/m while k2 at F_max goes from {k2_max[0]:.4g} to {k2_max[1]:.4g} N/m"
+        f"limit. The gain in M comes from the low end: k_perp at F_lo goes from {k2_lo[0]:.4g} to "
+        f"{k2_lo[1]:.4g} N/m while k_perp at F_max goes from {k2_max[0]:.4g} to {k2_max[1]:.4g} N/m"
         + (", so the optimum is a joint that is softer at low force, not stiffer at high force. "
            if softer else ". ")
         + "With geometry bounds active, the box of the spec, not an interior optimum, decides how "
-        "far M goes; a floor on k2 at F_max is the constraint to add if the stiff end matters "
-        "more than the range.",
+        "far M goes: M scales like delta t_max / (m g size), so a search over free sizes mostly "
+        "shrinks the design; a fixed envelope is the meaningful comparison.",
+    ]
+
+
+def _stiffness_account(s5: pd.DataFrame) -> list[str]:
+    """Why the paper's eigenvalues and the stiffness felt at P differ, with the numbers."""
+
+    def value(quantity: str, t_left: float) -> float:
+        row = s5[(s5["quantity"] == quantity) & (s5["t_left"] == t_left)]
+        return float(row["computed"].iloc[0])
+
+    k2 = (value("k2", 20.0), value("k2", 100.0))
+    kp = (value("k_perp", 20.0), value("k_perp", 100.0))
+    return [
+        f"*Eigenvalues against the stiffness felt at P.* The paper's k1 >= k2 >= k3 are the "
+        f"eigenvalues of K in (x, y, theta), a matrix that mixes N/m (translation), N "
+        f"(coupling) and N m/rad (rotation). Its eigenvalues change with the unit of length, so "
+        f"k2's rise from {k2[0]:.5g} to {k2[1]:.5g} N/m ({k2[1] / k2[0]:.3g}-fold) is a property "
+        "of the metre as much as of the joint: in millimetres the same rise is about 2.1-fold. "
+        "The stiffness felt at P with the rotation free, K_P = K_tt - K_t0 K_00^-1 K_0t, is in "
+        "N/m in any unit; perpendicular to the central cable it rises from "
+        f"{kp[0]:.5g} to {kp[1]:.5g} N/m, {kp[1] / kp[0]:.3g}-fold. Both come from the same K: "
+        "the eigenvalues reproduce the paper, and the stiffness at P (k_perp) is the design "
+        "figure used everywhere else in this report (modulation, sweep, optimisation).",
     ]
 
 
@@ -164,8 +188,14 @@ def build(reports: Path) -> str:
         "",
         _table(ws.T.reset_index().set_axis(["quantity", *ws["design"]], axis=1).iloc[1:]),
         "",
-        "`n_major_components`: connected components (joined across both seams) above 1 % "
-        "of the workspace area; the others are specks of a few cells at grid tangencies.",
+        "Regions are taken after cutting the grid at the indeterminate poses (det W = 0 and "
+        "every Cramer numerator zero, where pieces of the workspace touch at a point): the "
+        "narrow region is the components that reach Q* = (0, -pi/2), the rest is suspended. "
+        "`n_major_components`: components (joined across both seams, after the cut) above 1 % "
+        "of the workspace area; fig1a's large region is two mirror halves touching only at the "
+        "indeterminate pose (pi, -pi/2). `narrow_antagonistic_share`: the share of narrow poses "
+        "with both lateral attachments above the base (a description, not the definition; "
+        "the large region also holds antagonistic pockets).",
         "",
         _claims(repro, 4),
         "",
@@ -176,23 +206,36 @@ def build(reports: Path) -> str:
                 "Right: zoom; the small dots are the same angles with a rigid central cable "
                 "(the elastic stretch moves P by tens of micrometres)."),
         "",
-        "The paper's §5 table beside ours (`tables/section5_stiffness.csv`, "
-        "`tdesign stiffness fig5 --forces 20,10 --forces 100,50`):",
+        "The paper's §5 table beside ours, and beside it the stiffness felt at P against the "
+        "values of an independent implementation (`source` = model; "
+        "`tables/section5_stiffness.csv`, `tdesign stiffness fig5 --forces 20,10 --forces "
+        "100,50`):",
         "",
-        _table(s5, ["t_left", "t_right", "quantity", "unit", "paper", "computed",
+        _table(s5, ["t_left", "t_right", "source", "quantity", "unit", "reference", "computed",
                     "relative_difference", "tolerance", "pass"]),
+        "",
+        *_stiffness_account(s5),
         "",
         _claims(repro, 5),
         "",
         "## Beyond the paper: how far the stiffness can be tuned",
         "",
-        _figure("modulation", "Stiffness k2(F) and drift |P(F) - P(F_max)| of fig5 along "
-                "t_left = F, t_right = F / 2 (the paper's ratio), the stretch [F_lo, F_max] "
-                "where P stays within delta shaded; right: P(F) in the narrow region; red "
-                "crosses: the paper's two force sets."),
+        _figure("modulation", "Stiffness felt at P perpendicular to the central cable, "
+                "k_perp(F) (solid; the paper's eigenvalue k2 dashed), and drift |P(F) - P(F_max)| "
+                "of fig5 along t_left = F, t_right = F / 2 (the paper's ratio), the stretch "
+                "[F_lo, F_max] where P stays within delta shaded; right: P(F) in the narrow "
+                "region; red crosses: the paper's two force sets."),
         "",
-        _table(mod, ["design", "ratio", "delta", "f_lo", "f_max", "f_lo_limit",
-                     "f_max_limit", "k2_lo", "k2_max", "modulation_range"]),
+        "Along the branch every condition is checked: tensions within their bounds, a stable "
+        "equilibrium, its angles in the narrow region, both lateral cables at least cable_min "
+        "long, F at least f_min; F_max is the largest level where all hold, F_lo the smallest "
+        "with the drift within delta and all holding up to F_max, and each end names the "
+        "condition that sets it. M = k_perp(F_max) / k_perp(F_lo); M_eig is the same ratio of "
+        "the paper's eigenvalue, shown for comparison only (it depends on the length unit).",
+        "",
+        _table(mod, ["design", "ratio", "delta", "cable_min", "f_min", "f_lo", "f_max",
+                     "f_lo_limit", "f_max_limit", "k_perp_lo", "k_perp_max", "modulation_range",
+                     "k2_lo", "k2_max", "modulation_range_eig"]),
         "",
         "(`tables/modulation_fig5.csv`, `tdesign modulation fig5`)",
         "",

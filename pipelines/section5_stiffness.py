@@ -1,4 +1,4 @@
-"""Table: the paper's §5 stiffness table beside ours (fig5 design, elastic central cable).
+"""Table: the paper's §5 stiffness table beside ours, and the stiffness felt at P (fig5 design).
 
     python pipelines/section5.py [--out reports/tables/section5_stiffness.csv]
 """
@@ -15,8 +15,10 @@ from tdesign.io import provenance, write_csv
 from tdesign.reproduction import section5_rows
 
 METHOD = (
-    "tdesign.kinetostatics.equilibria (multi-start Newton, elastic central cable), narrow "
-    "stable equilibrium; analytic stiffness matrix eigenvalues k1 >= k2 >= k3"
+    "tdesign.kinetostatics.equilibria (multi-start Newton, elastic central cable), stable "
+    "equilibrium in the narrow region; analytic stiffness matrix K, its eigenvalues "
+    "k1 >= k2 >= k3 (the paper's) and the stiffness felt at P with the rotation free "
+    "(K_P eigenvalues, k_perp, k_theta; stiffness_at_p)"
 )
 
 
@@ -30,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     failed = [r for r in rows if not r["pass"]]
     for r in failed:
         print(f"FAIL {r['quantity']} under ({r['t_left']:g}, {r['t_right']:g}) N: "
-              f"paper {r['paper']:g}, ours {r['computed']:g}")
+              f"{r['source']} {r['reference']:g}, ours {r['computed']:g}")
     return 1 if failed else 0
 
 

@@ -24,7 +24,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     rows = workspace_metric_rows(DESIGNS, args.grid)
     method = (f"tdesign.workspace.summarize(design, {args.grid}, 'auto'): closed form, LP "
-              "where W is ill-conditioned; components joined across both seams")
+              "where W is ill-conditioned; regions cut at the indeterminate poses, components "
+              "joined across both seams (tdesign.regions)")
     designs = {name: BUILTIN_DESIGNS[name].to_dict() for name in DESIGNS}
     write_csv(args.out, pd.DataFrame(rows), provenance(designs, method, grid=args.grid))
     return 0

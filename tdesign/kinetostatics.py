@@ -41,12 +41,14 @@ from tdesign.geometry import FloatArray, fixed_points, wrap_angle
 
 __all__ = [
     "Equilibrium",
+    "PointStiffness",
     "StiffnessModes",
     "body_points",
     "cable_kinematics",
     "equilibria",
     "equilibrium_residual",
     "refine_equilibrium",
+    "stiffness_at_p",
     "stiffness_matrix",
     "stiffness_modes",
 ]
@@ -56,6 +58,8 @@ MODE_KINDS: tuple[str, str, str] = ("along", "perpendicular", "rotational")
 
 _MAX_ITER = 60
 _RES_TOL = 1e-11  # [N], [N m]; tighter than the 1e-9 N promised
+#: Tolerance of :meth:`Equilibrium.admissible` on the tension bounds [N].
+TENSION_TOL = 1e-9
 _DEFAULT_GRID = 16
 
 
@@ -162,8 +166,13 @@ def stiffness_matrix(design: Design, q: npt.ArrayLike, tension: npt.ArrayLike) -
     return _stiffness(design, grad, hess, t)
 
 
-def _stiffness(design: Design, grad: FloatArray, hess: FloatArray, t: FloatArray) -> FloatArray:
-    k = np.array([design.k_central, design.k_lateral, design.k_lateral])
+def _stiffness(
+    design: Design, grad: FloatArray, hess: FloatArray, t: FloatArray, lateral_springs: bool = True
+) -> FloatArray:
+    """``sum_i (k_i g_i g_i^T + t_i H_i)``; ``lateral_springs=False`` drops the lateral ``k_i``
+    terms (pure force sources: the lateral free lengths are not held)."""
+    k_lat = design.k_lateral if lateral_springs else 0.0
+    k = np.array([design.k_central, k_lat, k_lat])
     kk = np.einsum("i,...ij,...ik->...jk", k, grad, grad)
     kt = np.einsum("...i,...ijk->...jk", t, hess)
     out = kk + kt
@@ -238,6 +247,77 @@ def stiffness_modes(design: Design, q: npt.ArrayLike, tension: npt.ArrayLike) ->
     return _modes(k, unit[..., 0, :])
 
 
+@dataclass(frozen=True)
+class PointStiffness:
+    """The stiffness felt at P, rotation free (batch shape ``(...)``).
+
+    With the compliance ``C = K^-1`` and its translational block ``C_tt``:
+
+    Attributes
+    ----------
+    cartesian : ndarray, shape (..., 2, 2)
+        ``K_P = C_tt^-1 = K_tt - K_t theta K_theta theta^-1 K_theta t`` [N/m].
+    kp_max, kp_min : ndarray, shape (...)
+        Eigenvalues of ``K_P``, ``kp_max >= kp_min`` [N/m].
+    k_perp : ndarray, shape (...)
+        ``1 / (n^T C_tt n)``, ``n`` the unit vector perpendicular to the central cable [N/m].
+    k_theta : ndarray, shape (...)
+        ``1 / C_theta theta``: moment stiffness with P free [N m/rad].
+    """
+
+    cartesian: FloatArray
+    kp_max: FloatArray
+    kp_min: FloatArray
+    k_perp: FloatArray
+    k_theta: FloatArray
+
+
+def stiffness_at_p(stiffness: npt.ArrayLike, unit_central: npt.ArrayLike) -> PointStiffness:
+    """Stiffness felt at P from ``K`` in ``(x, y, theta)`` (unit-independent design figures).
+
+    Parameters
+    ----------
+    stiffness : array_like, shape (..., 3, 3)
+        ``K`` [N/m, N, N m].
+    unit_central : array_like, shape (..., 2)
+        Unit vector along the central cable [1].
+
+    Returns
+    -------
+    PointStiffness
+        NaN where ``K`` is singular.
+    """
+    k = np.asarray(stiffness, dtype=float)
+    u = np.asarray(unit_central, dtype=float)
+    k_tt = k[..., :2, :2]
+    k_tr = k[..., :2, 2]
+    k_rr = k[..., 2, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kp = k_tt - k_tr[..., :, None] * k_tr[..., None, :] / k_rr[..., None, None]
+        a, b, c = kp[..., 0, 0], kp[..., 0, 1], kp[..., 1, 1]
+        mean, half = 0.5 * (a + c), np.hypot(0.5 * (a - c), b)
+        det_kp = a * c - b * b
+        n = np.stack([-u[..., 1], u[..., 0]], axis=-1)
+        # n^T K_P^-1 n with K_P^-1 = adj(K_P) / det(K_P)
+        n_c_n = (c * n[..., 0] ** 2 - 2.0 * b * n[..., 0] * n[..., 1] + a * n[..., 1] ** 2) / det_kp
+        k_perp = 1.0 / n_c_n
+        # 1 / C_theta theta = K_theta theta - K_theta t K_tt^-1 K_t theta
+        det_tt = k_tt[..., 0, 0] * k_tt[..., 1, 1] - k_tt[..., 0, 1] ** 2
+        quad = (
+            k_tt[..., 1, 1] * k_tr[..., 0] ** 2
+            - 2.0 * k_tt[..., 0, 1] * k_tr[..., 0] * k_tr[..., 1]
+            + k_tt[..., 0, 0] * k_tr[..., 1] ** 2
+        ) / det_tt
+        k_theta = k_rr - quad
+    return PointStiffness(
+        cartesian=np.asarray(kp),
+        kp_max=np.asarray(mean + half),
+        kp_min=np.asarray(mean - half),
+        k_perp=np.asarray(k_perp),
+        k_theta=np.asarray(k_theta),
+    )
+
+
 # --------------------------------------------------------------------------------------
 # Equilibria
 
@@ -256,10 +336,16 @@ class Equilibrium:
         Cable tensions [N].
     central_length : float
         ``|C0 C1|`` [m] (``l0`` plus the elastic stretch).
-    narrow : bool
-        True when A1 and B1 lie above the base line (narrow region, MODEL.md "Regions").
+    lateral_lengths : tuple of float
+        Lengths of the left and right cables [m].
+    antagonistic : bool
+        True when A1 and B1 lie above the base line (descriptive; the region of a pose is
+        decided by :mod:`tdesign.regions`).
     stable : bool
-        True when the stiffness matrix is positive definite.
+        True when the stiffness matrix (every free length held) is positive definite.
+    stable_force_control : bool
+        True when it stays positive definite without the lateral spring terms (pure force
+        sources, the lateral free lengths not held).
     residual : float
         Infinity norm of the net wrench [N, N m].
     stiffness : ndarray, shape (3, 3)
@@ -270,6 +356,10 @@ class Equilibrium:
         Eigenvectors as columns, in ``(x, y, theta)``.
     kind : tuple of str
         Direction of each eigenvalue: ``"along"``, ``"perpendicular"``, ``"rotational"``.
+    kp_max, kp_min, k_perp : float
+        Stiffness felt at P, rotation free [N/m] (:func:`stiffness_at_p`).
+    k_theta : float
+        Moment stiffness with P free [N m/rad].
     rigid : bool
         True for the rigid-central-cable model.
     """
@@ -282,19 +372,20 @@ class Equilibrium:
     t_left: float
     t_right: float
     central_length: float
-    narrow: bool
+    lateral_lengths: tuple[float, float]
+    antagonistic: bool
     stable: bool
+    stable_force_control: bool
     residual: float
     stiffness: FloatArray
     k: FloatArray
     vectors: FloatArray
     kind: tuple[str, str, str]
+    kp_max: float
+    kp_min: float
+    k_perp: float
+    k_theta: float
     rigid: bool = False
-
-    @property
-    def region(self) -> str:
-        """``"narrow"`` or ``"suspended"``."""
-        return "narrow" if self.narrow else "suspended"
 
     @property
     def q(self) -> FloatArray:
@@ -305,18 +396,23 @@ class Equilibrium:
         """Eigenvalue of the mode of the given kind (``"perpendicular"``, ...)."""
         return float(self.k[self.kind.index(kind)])
 
-    def admissible(self, design: Design) -> bool:
-        """True when every tension lies within ``[t_min, t_max]``."""
+    def admissible(self, design: Design, tol: float = TENSION_TOL) -> bool:
+        """True when every tension lies within ``[t_min - tol, t_max + tol]`` [N].
+
+        ``tol`` (default :data:`TENSION_TOL`) absorbs the root-finding error of levels
+        that put a tension exactly on a bound, such as ``F_max``.
+        """
         t = (self.t_central, self.t_left, self.t_right)
-        return all(design.t_min <= ti <= design.t_max for ti in t)
+        return all(design.t_min - tol <= ti <= design.t_max + tol for ti in t)
 
     def to_dict(self) -> dict[str, float | str | bool]:
-        """Plain scalars: pose, tensions, region, stability, eigenvalues and eigenvectors."""
+        """Plain scalars: pose, tensions, stability, eigenvalues, eigenvectors, stiffness at P."""
         out: dict[str, float | str | bool] = {
             "t_left": self.t_left,
             "t_right": self.t_right,
-            "region": self.region,
+            "antagonistic": self.antagonistic,
             "stable": self.stable,
+            "stable_force_control": self.stable_force_control,
             "x": self.x,
             "y": self.y,
             "theta": self.theta,
@@ -332,6 +428,10 @@ class Equilibrium:
         for j in range(3):
             for c, name in enumerate(("x", "y", "theta")):
                 out[f"v{j + 1}_{name}"] = float(self.vectors[c, j])
+        out["kp_max"] = self.kp_max
+        out["kp_min"] = self.kp_min
+        out["k_perp"] = self.k_perp
+        out["k_theta"] = self.k_theta
         return out
 
 
@@ -470,13 +570,16 @@ def _finish(
     rho = np.full(len(z), design.l0) if rigid else z[:, 2]
     zq = np.stack([z[:, 0], z[:, 1], rho], axis=-1)
     q, _ = _pose_from_angles(design, zq)
-    _, grad, hess, unit = cable_kinematics(design, q)
+    length, grad, hess, unit = cable_kinematics(design, q)
     kmat = _stiffness(design, grad, hess, t)
+    k_force = _stiffness(design, grad, hess, t, lateral_springs=False)
     modes = _modes(kmat, unit[:, 0, :])
+    at_p = stiffness_at_p(kmat, unit[:, 0, :])
+    stable_force = np.linalg.eigvalsh(k_force)[:, 0] > 0.0
     half = design.b1 / 2.0
     y_a = q[:, 1] - half * np.sin(q[:, 2])
     y_b = q[:, 1] + half * np.sin(q[:, 2])
-    narrow = (y_a > 0.0) & (y_b > 0.0)
+    antagonistic = (y_a > 0.0) & (y_b > 0.0)
     theta = wrap_angle(z[:, 0])
     phi = wrap_angle(z[:, 1])
     out = []
@@ -491,13 +594,19 @@ def _finish(
                 t_left=float(t[i, 1]),
                 t_right=float(t[i, 2]),
                 central_length=float(rho[i]),
-                narrow=bool(narrow[i]),
+                lateral_lengths=(float(length[i, 1]), float(length[i, 2])),
+                antagonistic=bool(antagonistic[i]),
                 stable=bool(modes.values[i, 2] > 0.0),
+                stable_force_control=bool(stable_force[i]),
                 residual=float(np.abs(res[i]).max()),
                 stiffness=kmat[i],
                 k=modes.values[i],
                 vectors=modes.vectors[i],
                 kind=tuple(MODE_KINDS[j] for j in modes.kind[i]),  # type: ignore[arg-type]
+                kp_max=float(at_p.kp_max[i]),
+                kp_min=float(at_p.kp_min[i]),
+                k_perp=float(at_p.k_perp[i]),
+                k_theta=float(at_p.k_theta[i]),
                 rigid=rigid,
             )
         )
@@ -518,7 +627,7 @@ def _dedupe(eqs: list[Equilibrium], tol: float = 1e-7) -> list[Equilibrium]:
 
 
 def _sort_key(e: Equilibrium) -> tuple[int, int, float, float]:
-    return (not e.narrow, not e.stable, e.theta, e.phi)
+    return (not e.antagonistic, not e.stable, e.theta, e.phi)
 
 
 def _check_forces(t_left: float, t_right: float) -> tuple[float, float]:
@@ -559,7 +668,7 @@ def equilibria(
     Returns
     -------
     tuple of Equilibrium
-        Narrow stable ones first, then by ``theta`` and ``phi``; empty if none.
+        Antagonistic stable ones first, then by ``theta`` and ``phi``; empty if none.
     """
     tl, tr = _check_forces(t_left, t_right)
     angles = _angle_starts(grid)

@@ -8,12 +8,16 @@ Groups of metrics
 -----------------
 ``workspace``
     The figures of :func:`tdesign.workspace.summarize` (joint fractions and areas,
-    Cartesian areas, component counts) and the extent of the narrow region on the
-    torus: ``narrow_theta_span`` and ``narrow_mean_width``.
+    Cartesian areas, component counts, the antagonistic share of the narrow region) and
+    the extent of the narrow region on the torus: ``narrow_theta_span`` and
+    ``narrow_mean_width``. Regions are those of :mod:`tdesign.regions` (cut at the
+    indeterminate poses).
 ``modulation``
-    Stiffness modulation along a force ratio (MODEL.md, "Stiffness modulation"),
-    from :func:`tdesign.modulation.modulation`: ``f_lo``, ``f_max``,
-    ``modulation_range``, ``drift``, ``k2_lo``, ``k2_max`` and ``modulation_status``.
+    Stiffness modulation along a force ratio, from :func:`tdesign.modulation.modulation`
+    on the regions of the same grid: ``f_lo``, ``f_max``, ``modulation_range`` (with the
+    stiffness felt at P), ``modulation_range_eig`` (with the paper's eigenvalue),
+    ``drift``, ``k_perp_lo``, ``k_perp_max``, ``k2_lo``, ``k2_max``, the limits that set
+    both ends (``f_lo_limit``, ``f_max_limit``) and ``modulation_status``.
 
 Missing values
 --------------
@@ -37,6 +41,7 @@ from tdesign.errors import InputError
 
 if TYPE_CHECKING:
     from tdesign.modulation import ModulationResult
+    from tdesign.workspace import WorkspaceSummary
 
 __all__ = [
     "METRIC_GROUPS",
@@ -47,6 +52,7 @@ __all__ = [
     "metric_names",
     "modulation_record",
     "narrow_extent",
+    "workspace_record",
 ]
 
 #: Numeric workspace figures, in column order.
@@ -56,28 +62,35 @@ WORKSPACE_KEYS: tuple[str, ...] = (
     "narrow_joint_fraction",
     "narrow_joint_area_rad2",
     "suspended_joint_area_rad2",
+    "narrow_antagonistic_share",
     "cartesian_area_m2",
     "narrow_cartesian_area_m2",
     "suspended_cartesian_area_m2",
     "n_components",
     "n_narrow_components",
+    "n_indeterminate_poses",
     "narrow_theta_span",
     "narrow_mean_width",
     "lp_poses",
 )
 
-#: Modulation figures, in column order (numeric, then the status string).
+#: Modulation figures, in column order (numeric, then the strings).
 MODULATION_KEYS: tuple[str, ...] = (
     "f_lo",
     "f_max",
     "modulation_range",
+    "modulation_range_eig",
     "drift",
+    "k_perp_lo",
+    "k_perp_max",
     "k2_lo",
     "k2_max",
+    "f_lo_limit",
+    "f_max_limit",
     "modulation_status",
 )
 
-_MODULATION_NUMERIC: tuple[str, ...] = MODULATION_KEYS[:-1]
+_MODULATION_NUMERIC: tuple[str, ...] = MODULATION_KEYS[:-3]
 
 #: The metric groups :func:`evaluate` knows, with their keys.
 METRIC_GROUPS: dict[str, tuple[str, ...]] = {
@@ -136,15 +149,13 @@ def narrow_extent(
     return float(count * step), float(per_column[occupied].mean() * step)
 
 
-def _workspace_record(design: Design, grid: int, method: str) -> dict[str, float | int]:
-    from tdesign.workspace import summarize
-
-    summary = summarize(design, grid, method)
+def workspace_record(summary: WorkspaceSummary) -> dict[str, float | int]:
+    """The ``workspace`` group of :func:`evaluate` from a workspace summary."""
     data = summary.to_dict()
-    g = summary.grid
-    span, width = narrow_extent(g.feasible & g.antagonistic)
+    span, width = narrow_extent(summary.regions.narrow)
     data["narrow_theta_span"] = span
     data["narrow_mean_width"] = width
+    data["n_indeterminate_poses"] = len(summary.regions.poses)
     out: dict[str, float | int] = {}
     for key in WORKSPACE_KEYS:
         value = data[key]
@@ -155,9 +166,10 @@ def _workspace_record(design: Design, grid: int, method: str) -> dict[str, float
 def modulation_record(result: ModulationResult) -> dict[str, float | str]:
     """The ``modulation`` group of :func:`evaluate` from one modulation analysis.
 
-    Every number is ``0.0`` unless the status is ``"ok"`` and all of them are finite.
+    Every number is ``0.0`` and both limits ``""`` unless the status is ``"ok"`` and all
+    the numbers are finite.
     """
-    zeros: dict[str, float | str] = dict.fromkeys(_MODULATION_NUMERIC, 0.0)
+    zeros: dict[str, float | str] = {**dict.fromkeys(_MODULATION_NUMERIC, 0.0), "f_lo_limit": "", "f_max_limit": ""}
     if not result.ok:
         return {**zeros, "modulation_status": result.status}
     data: Mapping[str, Any] = result.to_dict()
@@ -165,6 +177,8 @@ def modulation_record(result: ModulationResult) -> dict[str, float | str]:
     bad = [key for key, value in out.items() if not math.isfinite(float(value))]
     if bad:
         return {**zeros, "modulation_status": f"non_finite_{bad[0]}"}
+    out["f_lo_limit"] = result.f_lo_limit
+    out["f_max_limit"] = result.f_max_limit
     out["modulation_status"] = "ok"
     return out
 
@@ -176,6 +190,8 @@ def evaluate(
     ratio: float = 2.0,
     delta: float = 1e-3,
     method: str = "auto",
+    cable_min: float = 5e-3,
+    f_min: float = 1.0,
 ) -> dict[str, float | int | str]:
     """Figures of merit of one design, as a flat record.
 
@@ -183,7 +199,10 @@ def evaluate(
     ----------
     design : Design
     grid : int
-        Cells per axis of the workspace grid (joint torus and Cartesian box).
+        Cells per axis of the workspace grid (joint torus and Cartesian box). The narrow
+        bands are resolved from 600 cells on (coarser grids report no narrow region); the
+        modulation's region check uses this grid's regions when it is at least 600, else
+        those of a 600 grid (:func:`tdesign.workspace.resolving_regions`).
     metrics : iterable of {"workspace", "modulation"}
         Groups to compute; the keys are :func:`metric_names` of them, in that order.
     ratio : float
@@ -192,21 +211,35 @@ def evaluate(
         Allowed drift of the end point for ``f_lo`` [m].
     method : {"auto", "closed-form", "lp"}
         Workspace classification method.
+    cable_min : float
+        Shortest admissible lateral cable along the modulation branch [m].
+    f_min : float
+        Smallest lateral force of the modulation branch [N].
 
     Returns
     -------
     dict
-        Keys of :func:`metric_names`; floats and ints are finite, the only string is
-        ``modulation_status`` (see the module docstring for missing values).
+        Keys of :func:`metric_names`; floats and ints are finite, the strings are
+        ``f_lo_limit``, ``f_max_limit`` and ``modulation_status`` (see the module
+        docstring for missing values).
     """
+    from tdesign.modulation import check_options
+    from tdesign.workspace import resolving_regions, summarize
+
     groups = check_metrics(metrics)
+    check_options(float(ratio), float(delta), float(cable_min), float(f_min))
     out: dict[str, float | int | str] = {}
+    summary = summarize(design, int(grid), method)
     if "workspace" in groups:
-        out.update(_workspace_record(design, int(grid), method))
+        out.update(workspace_record(summary))
     if "modulation" in groups:
         from tdesign.modulation import modulation
 
-        out.update(modulation_record(modulation(design, ratio=float(ratio), delta=float(delta))))
+        result = modulation(
+            design, ratio=float(ratio), delta=float(delta), cable_min=float(cable_min),
+            f_min=float(f_min), region=resolving_regions(design, summary),
+        )
+        out.update(modulation_record(result))
     for key, value in out.items():
         if isinstance(value, float) and not math.isfinite(value):
             raise ValueError(f"metric {key} is not finite ({value!r})")

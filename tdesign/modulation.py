@@ -1,17 +1,34 @@
-"""Stiffness modulation along a force ratio (MODEL.md, "Stiffness modulation").
+"""Stiffness modulation along a force ratio (the model guide, "Stiffness modulation").
 
-Along ``t_left = F``, ``t_right = F / r`` the narrow equilibrium ``P(F)`` is followed by
-continuation (Newton from the neighbouring level, :func:`tdesign.kinetostatics.refine_equilibrium`)
-over a geometric grid of levels, and every boundary is root-found with
-:func:`scipy.optimize.brentq` on a smooth function of ``F`` along the branch:
+Along ``t_left = F``, ``t_right = F / r`` the stable narrow equilibrium ``P(F)`` is followed
+by continuation (Newton from the neighbouring level,
+:func:`tdesign.kinetostatics.refine_equilibrium`) over a geometric grid of levels, and
+every boundary is root-found with :func:`scipy.optimize.brentq` on a function of ``F``
+along the branch. The conditions, checked along the whole branch, each a margin that is
+``>= 0`` where it holds:
 
-- ``F_max``: the largest level of the branch with every tension (central included) within
-  ``[t_min, t_max]`` and the pose in the narrow region;
-- ``F_lo(delta)``: going down from ``F_max``, the smallest level of the same connected
-  stretch with ``drift(F) = |P(F) - P(F_max)| <= delta``, admissible tensions, a stable
-  equilibrium and a narrow pose; which of these conditions stops it is reported;
-- ``M = k2(F_max) / k2(F_lo)`` with ``k2`` the eigenvalue of the mode perpendicular to the
-  central cable.
+``t_central``, ``t_left``, ``t_right``
+    the tension within ``[t_min, t_max]`` [N];
+``stability``
+    the equilibrium stable (lowest eigenvalue of ``K``, every free length held);
+``region``
+    the angles in, or within the cut radius ``eps`` of, the narrow region of the
+    rigid-cable static workspace (:mod:`tdesign.regions`) [rad];
+``cable_length``
+    both lateral cables at least ``cable_min`` long [m];
+``f_min``
+    ``F`` at least the smallest force the actuators control [N];
+``drift``
+    (for ``F_lo`` only) ``|P(F) - P(F_max)| <= delta`` [m].
+
+``F_max`` is the largest level where every condition holds; ``F_lo`` the smallest level
+with the drift within ``delta`` and every condition holding from there up to ``F_max``;
+``branch_end`` names an end where the branch itself folds. No internal constant can set an
+end: the lowest level searched is where ``f_min`` or a lateral ``t_min`` binds.
+
+``M = k_perp(F_max) / k_perp(F_lo)`` with ``k_perp`` the stiffness felt at P perpendicular
+to the central cable (:func:`tdesign.kinetostatics.stiffness_at_p`, unit-independent);
+``M_eig`` is the same ratio of the paper's eigenvalue ``k2``.
 
 A design can hold more than one narrow stable branch (fig1a holds two); each is analysed
 and the one with the largest ``M`` is returned. Designs without a narrow equilibrium or
@@ -28,13 +45,21 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.optimize import brentq
 
 from tdesign.design import Design
 from tdesign.geometry import FloatArray
 from tdesign.kinetostatics import Equilibrium, equilibria, refine_equilibrium
+from tdesign.regions import Regions
 
-__all__ = ["STATUSES", "ModulationResult", "modulation"]
+__all__ = [
+    "CABLE_MIN",
+    "F_MIN",
+    "LIMITS",
+    "STATUSES",
+    "ModulationResult",
+    "check_options",
+    "modulation",
+]
 
 #: Possible values of :attr:`ModulationResult.status`.
 STATUSES: tuple[str, ...] = (
@@ -42,12 +67,26 @@ STATUSES: tuple[str, ...] = (
     "no_admissible_level",
     "no_narrow_equilibrium",
     "no_admissible_narrow_level",
-    "unstable_at_f_max",
 )
+#: Conditions that can set ``F_lo`` or ``F_max``.
+LIMITS: tuple[str, ...] = (
+    "drift",
+    "f_min",
+    "t_central",
+    "t_left",
+    "t_right",
+    "cable_length",
+    "stability",
+    "region",
+    "branch_end",
+)
+#: Default shortest lateral cable [m].
+CABLE_MIN = 5e-3
+#: Default smallest lateral force the actuators control [N].
+F_MIN = 1.0
 
 _N_LEVELS = 48
 _N_CURVE = 60
-_LOW_FRACTION = 1e-3  # lowest level searched, as a fraction of the highest [1]
 _XTOL = 1e-12  # brentq absolute tolerance on F, relative to the level scale
 _FOLD_RTOL = 1e-9  # bisection tolerance on the end (fold) of a branch, relative
 
@@ -59,33 +98,36 @@ class ModulationResult:
     Attributes
     ----------
     status : str
-        One of :data:`STATUSES`; every number below is NaN unless ``status == "ok"``
-        (``f_max`` and ``k2_max`` may be set with ``"unstable_at_f_max"``).
+        One of :data:`STATUSES`; every number below is NaN unless ``status == "ok"``.
     reason : str
         A sentence explaining the status.
     ratio, delta : float
         Force ratio ``t_left / t_right`` [1] and drift allowance [m].
+    cable_min, f_min : float
+        Shortest lateral cable [m] and smallest lateral force [N] allowed.
     f_lo, f_max : float
         Lowest and highest level ``F = t_left`` [N].
     f_lo_limit, f_max_limit : str
-        Condition that sets each end: ``"drift"``, ``"t_central"``, ``"t_left"``,
-        ``"t_right"`` (a tension bound), ``"stability"``, ``"region"``, ``"branch_end"`` or
-        ``"lowest_level"``.
+        Condition that sets each end, one of :data:`LIMITS`.
     drift : float
         ``|P(F_lo) - P(F_max)|`` [m]; equals ``delta`` when ``f_lo_limit == "drift"``.
+    k_perp_lo, k_perp_max : float
+        Stiffness felt at P perpendicular to the central cable at ``F_lo`` and ``F_max`` [N/m].
     k2_lo, k2_max : float
-        Perpendicular stiffness at ``F_lo`` and ``F_max`` [N/m].
+        The paper's perpendicular eigenvalue of ``K`` at both ends [N/m] (unit-dependent).
     modulation_range : float
-        ``M = k2_max / k2_lo`` [1].
+        ``M = k_perp_max / k_perp_lo`` [1].
+    modulation_range_eig : float
+        ``M_eig = k2_max / k2_lo`` [1].
     p_lo, p_max : tuple of float
         Output point P at both ends [m].
     theta_max, phi_max : float
         Angles of the equilibrium at ``F_max`` [rad].
     n_branches : int
         Number of distinct narrow stable branches analysed.
-    curve_f, curve_x, curve_y, curve_k2, curve_drift, curve_t_central : ndarray
-        The branch sampled over its admissible stretch ``[F_low_admissible, F_max]``:
-        level [N], P [m], perpendicular stiffness [N/m], drift [m], central tension [N].
+    curve_f, curve_x, curve_y, curve_k_perp, curve_k2, curve_drift, curve_t_central : ndarray
+        The branch sampled over its admissible stretch down from ``F_max``: level [N],
+        P [m], ``k_perp`` [N/m], ``k2`` [N/m], drift [m], central tension [N].
     curve_stable : ndarray of bool
         Stability of each sample.
     """
@@ -94,14 +136,19 @@ class ModulationResult:
     reason: str
     ratio: float
     delta: float
+    cable_min: float = CABLE_MIN
+    f_min: float = F_MIN
     f_lo: float = math.nan
     f_max: float = math.nan
     f_lo_limit: str = ""
     f_max_limit: str = ""
     drift: float = math.nan
+    k_perp_lo: float = math.nan
+    k_perp_max: float = math.nan
     k2_lo: float = math.nan
     k2_max: float = math.nan
     modulation_range: float = math.nan
+    modulation_range_eig: float = math.nan
     p_lo: tuple[float, float] = (math.nan, math.nan)
     p_max: tuple[float, float] = (math.nan, math.nan)
     theta_max: float = math.nan
@@ -110,6 +157,7 @@ class ModulationResult:
     curve_f: FloatArray = field(default_factory=lambda: np.empty(0))
     curve_x: FloatArray = field(default_factory=lambda: np.empty(0))
     curve_y: FloatArray = field(default_factory=lambda: np.empty(0))
+    curve_k_perp: FloatArray = field(default_factory=lambda: np.empty(0))
     curve_k2: FloatArray = field(default_factory=lambda: np.empty(0))
     curve_drift: FloatArray = field(default_factory=lambda: np.empty(0))
     curve_t_central: FloatArray = field(default_factory=lambda: np.empty(0))
@@ -129,14 +177,19 @@ class ModulationResult:
             "reason": self.reason,
             "ratio": float(self.ratio),
             "delta": float(self.delta),
+            "cable_min": float(self.cable_min),
+            "f_min": float(self.f_min),
             "f_lo": float(self.f_lo),
             "f_max": float(self.f_max),
             "f_lo_limit": self.f_lo_limit,
             "f_max_limit": self.f_max_limit,
             "drift": float(self.drift),
+            "k_perp_lo": float(self.k_perp_lo),
+            "k_perp_max": float(self.k_perp_max),
+            "modulation_range": float(self.modulation_range),
             "k2_lo": float(self.k2_lo),
             "k2_max": float(self.k2_max),
-            "modulation_range": float(self.modulation_range),
+            "modulation_range_eig": float(self.modulation_range_eig),
             "x_lo": float(self.p_lo[0]),
             "y_lo": float(self.p_lo[1]),
             "x_max": float(self.p_max[0]),
@@ -150,6 +203,7 @@ class ModulationResult:
                 "f": self.curve_f.tolist(),
                 "x": self.curve_x.tolist(),
                 "y": self.curve_y.tolist(),
+                "k_perp": self.curve_k_perp.tolist(),
                 "k2": self.curve_k2.tolist(),
                 "drift": self.curve_drift.tolist(),
                 "t_central": self.curve_t_central.tolist(),
@@ -159,35 +213,46 @@ class ModulationResult:
 
 
 # --------------------------------------------------------------------------------------
-# conditions along the branch: each is >= 0 where satisfied, smooth in F
+# conditions along the branch: each is >= 0 where satisfied
 
 
 def _k2(e: Equilibrium) -> float:
     return e.k_of("perpendicular")
 
 
-def _tension_margins(design: Design, e: Equilibrium) -> dict[str, float]:
-    out = {}
-    for name, t in (("t_central", e.t_central), ("t_left", e.t_left), ("t_right", e.t_right)):
-        out[name] = min(t - design.t_min, design.t_max - t)
-    return out
+@dataclass(frozen=True)
+class _Conditions:
+    """The conditions of the module docstring for one design and set of options."""
+
+    design: Design
+    region: Regions
+    cable_min: float
+    f_min: float
+
+    def margins(self, e: Equilibrium) -> dict[str, float]:
+        d = self.design
+        out = {
+            name: min(t - d.t_min, d.t_max - t)
+            for name, t in (("t_central", e.t_central), ("t_left", e.t_left), ("t_right", e.t_right))
+        }
+        out["stability"] = float(e.k[2])
+        out["region"] = self.region.eps - float(self.region.distance_to_narrow(e.theta, e.phi))
+        out["cable_length"] = min(e.lateral_lengths) - self.cable_min
+        out["f_min"] = e.t_left - self.f_min
+        return out
+
+    def with_drift(self, p_ref: FloatArray, delta: float) -> Callable[[Equilibrium], dict[str, float]]:
+        def margins(e: Equilibrium) -> dict[str, float]:
+            out = self.margins(e)
+            out["drift"] = delta - float(np.hypot(e.x - p_ref[0], e.y - p_ref[1]))
+            return out
+
+        return margins
 
 
-def _region_margin(design: Design, e: Equilibrium) -> float:
-    half = design.b1 / 2.0
-    s = half * abs(math.sin(e.theta))
-    return e.y - s  # min of the heights of A1 and B1 [m]
-
-
-def _conditions(
-    design: Design, e: Equilibrium, p_ref: FloatArray | None, delta: float
-) -> dict[str, float]:
-    cond = _tension_margins(design, e)
-    cond["region"] = _region_margin(design, e)
-    if p_ref is not None:
-        cond["stability"] = float(e.k[2])
-        cond["drift"] = delta - float(np.hypot(e.x - p_ref[0], e.y - p_ref[1]))
-    return cond
+def _binding(margins: dict[str, float], names: tuple[str, ...]) -> str:
+    """The condition among ``names`` with the smallest margin (the one that binds)."""
+    return min(names, key=lambda k: margins[k])
 
 
 # --------------------------------------------------------------------------------------
@@ -255,6 +320,8 @@ def _boundary(
         if min(conditions(e_end).values()) >= 0.0:
             return f_end, e_end, "branch_end"
         f_bad, e_bad, limit_if_none = f_end, e_end, "branch_end"
+    from scipy.optimize import brentq
+
     failing = [k for k, v in conditions(e_bad).items() if v < 0.0]
     f_ok = e_ok.t_left
     best: tuple[float, str] | None = None
@@ -281,19 +348,24 @@ def _boundary(
     return root, e_root, name
 
 
-def _levels(design: Design, ratio: float) -> tuple[float, float]:
-    """Range of ``F`` with both lateral forces within the bounds [N]."""
-    f_a = max(design.t_min, ratio * design.t_min)
+def _levels(design: Design, ratio: float, f_min: float) -> tuple[float, float]:
+    """Range of ``F`` with ``F >= f_min`` and both lateral forces within the bounds [N]."""
+    f_a = max(design.t_min, ratio * design.t_min, f_min)
     f_b = min(design.t_max, ratio * design.t_max)
     return f_a, f_b
 
 
-def _seeds(design: Design, ratio: float, levels: FloatArray) -> list[tuple[int, Equilibrium]]:
+def _seeds(
+    conditions: _Conditions, ratio: float, levels: FloatArray
+) -> list[tuple[int, Equilibrium]]:
+    design = conditions.design
     seeds = []
     for idx in (len(levels) - 1, len(levels) // 2, len(levels) // 6):
         f = float(levels[idx])
         for e in equilibria(design, f, f / ratio):
-            if e.narrow and e.stable and e.t_central >= design.t_min:
+            if not (e.stable and e.t_central >= design.t_min):
+                continue
+            if conditions.margins(e)["region"] >= 0.0:
                 seeds.append((idx, e))
     return seeds
 
@@ -305,23 +377,28 @@ def _same(a: Equilibrium, b: Equilibrium) -> bool:
     )
 
 
+def _holds(margins: dict[str, float]) -> bool:
+    return min(margins.values()) >= 0.0
+
+
 def _analyse_branch(
-    branch: _Branch, track: list[Equilibrium | None], levels: FloatArray, ratio: float, delta: float
+    branch: _Branch,
+    conditions: _Conditions,
+    track: list[Equilibrium | None],
+    levels: FloatArray,
+    ratio: float,
+    delta: float,
 ) -> ModulationResult:
-    design = branch.design
-
-    def admissible(e: Equilibrium) -> dict[str, float]:
-        return _conditions(design, e, None, delta)
-
-    ok_top = [
-        i for i, e in enumerate(track) if e is not None and min(admissible(e).values()) >= 0.0
-    ]
+    options: dict[str, Any] = {"cable_min": conditions.cable_min, "f_min": conditions.f_min}
+    ok_top = [i for i, e in enumerate(track) if e is not None and _holds(conditions.margins(e))]
     if not ok_top:
         return ModulationResult(
             "no_admissible_narrow_level",
-            "the narrow branch has no level with every tension within the bounds",
+            "the narrow branch has no level where every condition holds (tensions, stability, "
+            "region, cable length)",
             ratio,
             delta,
+            **options,
         )
     i_max = ok_top[-1]
     e_top = track[i_max]
@@ -329,30 +406,13 @@ def _analyse_branch(
     if i_max == len(levels) - 1:
         # the top level puts the larger lateral force at t_max
         f_max, e_max = float(levels[i_max]), e_top
-        f_max_limit = "t_left" if ratio >= 1 else "t_right"
+        f_max_limit = _binding(conditions.margins(e_max), ("t_left", "t_right"))
     else:
-        f_max, e_max, f_max_limit = _boundary(branch, e_top, float(levels[i_max + 1]), admissible)
-    k2_max = _k2(e_max)
-    p_max = np.array([e_max.x, e_max.y])
-    common: dict[str, Any] = {
-        "f_max": f_max,
-        "f_max_limit": f_max_limit,
-        "k2_max": k2_max,
-        "p_max": (e_max.x, e_max.y),
-        "theta_max": e_max.theta,
-        "phi_max": e_max.phi,
-    }
-    if not e_max.stable:
-        return ModulationResult(
-            "unstable_at_f_max",
-            "the narrow equilibrium at F_max is unstable",
-            ratio,
-            delta,
-            **common,
+        f_max, e_max, f_max_limit = _boundary(
+            branch, e_top, float(levels[i_max + 1]), conditions.margins
         )
-
-    def full(e: Equilibrium) -> dict[str, float]:
-        return _conditions(design, e, p_max, delta)
+    p_max = np.array([e_max.x, e_max.y])
+    full = conditions.with_drift(p_max, delta)
 
     def downward(
         conds: Callable[[Equilibrium], dict[str, float]],
@@ -364,18 +424,18 @@ def _analyse_branch(
             if f >= e_ok.t_left:
                 continue
             e = track[i]
-            if e is None or min(conds(e).values()) < 0.0:
+            if e is None or not _holds(conds(e)):
                 return _boundary(branch, e_ok, f, conds)
             e_ok = e
-        return e_ok.t_left, e_ok, "lowest_level"
+        # the lowest level is where f_min or a lateral t_min binds
+        return e_ok.t_left, e_ok, _binding(conds(e_ok), ("f_min", "t_left", "t_right"))
 
     f_lo, e_lo, f_lo_limit = downward(full)
-    f_adm, _, _ = downward(admissible)
-    k2_lo = _k2(e_lo)
+    f_adm, _, _ = downward(conditions.margins)
     drift = float(np.hypot(e_lo.x - p_max[0], e_lo.y - p_max[1]))
 
     # the curve over the admissible stretch, continued down from F_max
-    curve_f = np.geomspace(f_max, f_adm, _N_CURVE) if f_adm > 0 else np.linspace(f_max, 0, _N_CURVE)
+    curve_f = np.geomspace(f_max, f_adm, _N_CURVE)
     rows = []
     e_c: Equilibrium | None = e_max
     for f in curve_f:
@@ -383,34 +443,70 @@ def _analyse_branch(
         if e_c is None:
             break
         rows.append(
-            (float(f), e_c.x, e_c.y, _k2(e_c), float(np.hypot(e_c.x - p_max[0], e_c.y - p_max[1])),
-             e_c.t_central, e_c.stable)
+            (float(f), e_c.x, e_c.y, e_c.k_perp, _k2(e_c),
+             float(np.hypot(e_c.x - p_max[0], e_c.y - p_max[1])), e_c.t_central, e_c.stable)
         )
-    arr = np.array([r[:6] for r in rows[::-1]], dtype=float).reshape(-1, 6)
-    stable = np.array([r[6] for r in rows[::-1]], dtype=bool)
+    arr = np.array([r[:7] for r in rows[::-1]], dtype=float).reshape(-1, 7)
+    stable = np.array([r[7] for r in rows[::-1]], dtype=bool)
+    limits_known = f_lo_limit in LIMITS and f_max_limit in LIMITS
     return ModulationResult(
-        "ok",
-        "",
+        "ok" if limits_known else "no_admissible_narrow_level",
+        "" if limits_known else f"an end is not set by a known limit ({f_lo_limit}, {f_max_limit})",
         ratio,
         delta,
+        **options,
         f_lo=f_lo,
+        f_max=f_max,
         f_lo_limit=f_lo_limit,
+        f_max_limit=f_max_limit,
         drift=drift,
-        k2_lo=k2_lo,
-        modulation_range=k2_max / k2_lo,
+        k_perp_lo=e_lo.k_perp,
+        k_perp_max=e_max.k_perp,
+        k2_lo=_k2(e_lo),
+        k2_max=_k2(e_max),
+        modulation_range=e_max.k_perp / e_lo.k_perp,
+        modulation_range_eig=_k2(e_max) / _k2(e_lo),
         p_lo=(e_lo.x, e_lo.y),
+        p_max=(e_max.x, e_max.y),
+        theta_max=e_max.theta,
+        phi_max=e_max.phi,
         curve_f=arr[:, 0],
         curve_x=arr[:, 1],
         curve_y=arr[:, 2],
-        curve_k2=arr[:, 3],
-        curve_drift=arr[:, 4],
-        curve_t_central=arr[:, 5],
+        curve_k_perp=arr[:, 3],
+        curve_k2=arr[:, 4],
+        curve_drift=arr[:, 5],
+        curve_t_central=arr[:, 6],
         curve_stable=stable,
-        **common,
     )
 
 
-def modulation(design: Design, ratio: float = 2.0, delta: float = 1e-3) -> ModulationResult:
+def check_options(
+    ratio: float, delta: float, cable_min: float = CABLE_MIN, f_min: float = F_MIN
+) -> None:
+    """Validate the modulation options; raises :class:`~tdesign.errors.InputError` naming one.
+
+    ``ratio``, ``delta`` and ``f_min`` must be positive and finite, ``cable_min``
+    non-negative and finite.
+    """
+    from tdesign.errors import InputError
+
+    for name, value in (("ratio", ratio), ("delta", delta), ("f_min", f_min)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
+            raise InputError(name, f"must be a positive finite number, got {value!r}")
+    if not (isinstance(cable_min, (int, float)) and math.isfinite(cable_min) and cable_min >= 0.0):
+        raise InputError("cable_min", f"must be a non-negative finite number, got {cable_min!r}")
+
+
+def modulation(
+    design: Design,
+    ratio: float = 2.0,
+    delta: float = 1e-3,
+    *,
+    cable_min: float = CABLE_MIN,
+    f_min: float = F_MIN,
+    region: Regions | None = None,
+) -> ModulationResult:
     """Stiffness modulation range of a design along a force ratio.
 
     Parameters
@@ -420,51 +516,60 @@ def modulation(design: Design, ratio: float = 2.0, delta: float = 1e-3) -> Modul
         ``r = t_left / t_right`` [1], positive.
     delta : float
         Allowed drift of the output point from its position at ``F_max`` [m], positive.
+    cable_min : float
+        Shortest admissible lateral cable [m], non-negative.
+    f_min : float
+        Smallest lateral force ``F = t_left`` the actuators control [N], positive.
+    region : Regions, optional
+        Regions of the rigid-cable static workspace that decide the narrow region; default
+        those of a :data:`tdesign.workspace.MIN_REGION_GRID` grid (600 cells per axis, the
+        coarsest that resolves the narrow bands).
 
     Returns
     -------
     ModulationResult
-        ``status == "ok"`` with ``F_lo``, ``F_max``, drift, ``k2`` at both ends, ``M`` and
-        the sampled curve; otherwise a status from :data:`STATUSES` and a reason.
+        ``status == "ok"`` with ``F_lo``, ``F_max``, drift, ``k_perp`` and ``k2`` at both
+        ends, ``M``, ``M_eig`` and the sampled curve; otherwise a status from
+        :data:`STATUSES` and a reason.
 
     Raises
     ------
-    ValueError
-        If ``ratio`` or ``delta`` is not a positive finite number.
+    InputError
+        If an option is out of range (:func:`check_options`).
     """
-    if not (math.isfinite(ratio) and ratio > 0.0):
-        raise ValueError(f"ratio must be positive and finite, got {ratio!r}")
-    if not (math.isfinite(delta) and delta > 0.0):
-        raise ValueError(f"delta must be positive and finite, got {delta!r}")
-    f_a, f_b = _levels(design, ratio)
+    check_options(ratio, delta, cable_min, f_min)
+    options: dict[str, Any] = {"cable_min": cable_min, "f_min": f_min}
+    f_a, f_b = _levels(design, ratio, f_min)
     if f_b <= 0.0 or f_a > f_b:
         return ModulationResult(
             "no_admissible_level",
-            f"no level F keeps both lateral forces within [{design.t_min:g}, {design.t_max:g}] N "
-            f"at ratio {ratio:g}",
+            f"no level F >= {f_min:g} N keeps both lateral forces within "
+            f"[{design.t_min:g}, {design.t_max:g}] N at ratio {ratio:g}",
             ratio,
             delta,
+            **options,
         )
-    f_start = max(f_a, _LOW_FRACTION * f_b)
-    levels = np.geomspace(f_start, f_b, _N_LEVELS) if f_start < f_b else np.array([f_b])
+    if region is None:
+        from tdesign.workspace import resolving_regions
+
+        region = resolving_regions(design)
+    conditions = _Conditions(design, region, float(cable_min), float(f_min))
+    levels = np.geomspace(f_a, f_b, _N_LEVELS) if f_a < f_b else np.array([f_b])
     branch = _Branch(design, ratio)
     tracks: list[list[Equilibrium | None]] = []
-    for idx, seed in _seeds(design, ratio, levels):
+    for idx, seed in _seeds(conditions, ratio, levels):
         known = tracks and any(t[idx] is not None and _same(t[idx], seed) for t in tracks)  # type: ignore[arg-type]
         if not known:
             tracks.append(branch.track(seed, idx, levels))
     if not tracks:
         return ModulationResult(
             "no_narrow_equilibrium",
-            "no stable narrow-region equilibrium with a taut central cable at any seed level",
+            "no stable equilibrium in the narrow region with a taut central cable at any seed level",
             ratio,
             delta,
+            **options,
         )
-    results = [_analyse_branch(branch, t, levels, ratio, delta) for t in tracks]
+    results = [_analyse_branch(branch, conditions, t, levels, ratio, delta) for t in tracks]
     ok = [r for r in results if r.ok]
     best = max(ok, key=lambda r: r.modulation_range) if ok else results[0]
-    return _with_branches(best, len(tracks))
-
-
-def _with_branches(result: ModulationResult, n: int) -> ModulationResult:
-    return dataclasses.replace(result, n_branches=n)
+    return dataclasses.replace(best, n_branches=len(tracks))

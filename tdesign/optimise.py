@@ -81,6 +81,7 @@ from tdesign import __version__
 from tdesign.design import DESIGN_FIELDS, Design, DesignError
 from tdesign.errors import InputError
 from tdesign.metrics import metric_names
+from tdesign.regions import Regions
 from tdesign.spec import boolean, check_keys, common_keys, integer, load_toml, number, positive
 
 __all__ = [
@@ -124,7 +125,7 @@ _ERROR_VIOLATION = 10.0
 
 _TOP_KEYS = (
     "base", "grid", "ratio", "delta", "method", "objective", "congruent",
-    "min_narrow_theta_span", "min_cable_length", "seed", "workers", "params", "search", "pareto",
+    "min_narrow_theta_span", "cable_min", "f_min", "seed", "workers", "params", "search", "pareto",
 )
 _SEARCH_KEYS = ("popsize", "maxiter", "tol", "mutation", "recombination", "polish", "polish_maxfev")
 _TIED = {"b1": "b0", "h1": "h0"}
@@ -176,14 +177,15 @@ class OptimiseSpec:
 
     params: tuple[Bound, ...]
     base: str = "fig5"
-    grid: int = 200
+    grid: int = 600
     ratio: float = 2.0
     delta: float = 1e-3
     method: str = "auto"
     objective: str = "modulation_range"
     congruent: bool = False
     min_narrow_theta_span: float = 0.0
-    min_cable_length: float = 0.005
+    cable_min: float = 0.005
+    f_min: float = 1.0
     seed: int = 0
     workers: int | None = None
     search: Search = field(default_factory=Search)
@@ -204,7 +206,8 @@ class OptimiseSpec:
             "objective": self.objective,
             "congruent": self.congruent,
             "min_narrow_theta_span": self.min_narrow_theta_span,
-            "min_cable_length": self.min_cable_length,
+            "cable_min": self.cable_min,
+            "f_min": self.f_min,
             "seed": self.seed,
             "params": {b.name: {"min": b.low, "max": b.high} for b in self.params},
             "search": {
@@ -314,6 +317,11 @@ def spec_from_mapping(data: Mapping[str, Any]) -> OptimiseSpec:
     """Validate a parsed specification table (see :func:`parse_spec`)."""
     check_keys(data, _TOP_KEYS)
     kw = common_keys(data)
+    from tdesign.workspace import MIN_REGION_GRID
+
+    if kw.get("grid", MIN_REGION_GRID) < MIN_REGION_GRID:
+        raise InputError("grid", f"must be at least {MIN_REGION_GRID}: coarser grids do not "
+                         f"resolve the narrow region, got {kw['grid']}")
     if "method" in data:
         from tdesign.workspace import METHODS
 
@@ -327,11 +335,6 @@ def spec_from_mapping(data: Mapping[str, Any]) -> OptimiseSpec:
         if not 0.0 <= span <= 2.0 * math.pi:
             raise InputError("min_narrow_theta_span", f"must be within [0, 2 pi] rad, got {span!r}")
         kw["min_narrow_theta_span"] = span
-    if "min_cable_length" in data:
-        length = number("min_cable_length", data["min_cable_length"])
-        if length < 0.0:
-            raise InputError("min_cable_length", f"must be non-negative, got {length!r}")
-        kw["min_cable_length"] = length
     if "workers" in data:
         kw["workers"] = integer("workers", data["workers"], 1)
     if "search" in data:
@@ -379,14 +382,13 @@ class Evaluation:
 
 
 #: Columns the optimiser adds to each metrics record (from the same modulation run).
-EXTRA_KEYS: tuple[str, ...] = ("f_lo_limit", "f_max_limit", "cable_length_min")
+EXTRA_KEYS: tuple[str, ...] = ("cable_length_min",)
 
 
 def score(
     metrics: Mapping[str, Any],
     objective: str,
     min_span: float,
-    min_cable_length: float = 0.0,
     epsilon: tuple[str, float] | None = None,
 ) -> tuple[float, bool, float]:
     """``(objective, feasible, violation)`` of a metrics record (smaller objective is better).
@@ -399,8 +401,6 @@ def score(
     - when the modulation is not ``"ok"``: ``1 + A_ref / (A_ref + narrow_joint_area)``,
       with ``A_ref = 0.1 rad^2`` (a larger narrow region is closer to holding an
       admissible, stable narrow equilibrium);
-    - ``(min_cable_length - cable_length_min) / min_cable_length`` when a lateral cable
-      at ``F_max`` is shorter than allowed;
     - for an epsilon constraint ``(key, level)``: ``(level - value) / |level|`` when short.
     """
     violation = 0.0
@@ -412,9 +412,6 @@ def score(
         violation += 2.0
     if metrics["modulation_status"] != "ok":
         violation += 1.0 + _AREA_REF / (_AREA_REF + max(area, 0.0))
-    elif min_cable_length > 0.0:
-        length = float(metrics.get("cable_length_min", math.inf))
-        violation += max(0.0, min_cable_length - length) / min_cable_length
     if epsilon is not None:
         key, level = epsilon
         value = float(metrics[OBJECTIVES[key]])
@@ -426,31 +423,29 @@ def score(
 
 
 def modulation_record(
-    design: Design, ratio: float, delta: float
+    design: Design, ratio: float, delta: float, cable_min: float, f_min: float, region: Regions
 ) -> dict[str, float | int | str]:
     """The ``modulation`` group of :func:`tdesign.metrics.evaluate` plus :data:`EXTRA_KEYS`.
 
     One run of :func:`tdesign.modulation.modulation` gives both: the record follows the
     metrics conventions (every number ``0.0`` unless the status is ``"ok"``), and
-    ``f_lo_limit``, ``f_max_limit`` say what sets each end, ``cable_length_min`` is the
-    shortest lateral cable at the ``F_max`` equilibrium [m] (``0.0`` unless ``"ok"``).
-    A branch may end where a lateral cable shrinks to zero length; there its geometric
-    stiffness ``t / L`` grows without bound and so would ``M``: the constraint
-    ``min_cable_length`` keeps the optimiser away from that artefact.
+    ``cable_length_min`` is the shortest lateral cable at the ``F_max`` equilibrium [m]
+    (``0.0`` unless ``"ok"``). ``cable_min`` is checked along the whole branch by the
+    modulation itself: near zero length a cable's stiffness diverges.
     """
     from tdesign.geometry import cable_vectors
     from tdesign.metrics import modulation_record as metrics_record
     from tdesign.modulation import modulation
 
-    result = modulation(design, ratio=ratio, delta=delta)
+    result = modulation(design, ratio=ratio, delta=delta, cable_min=cable_min, f_min=f_min,
+                        region=region)
     out: dict[str, float | int | str] = dict(metrics_record(result))
-    out.update({"f_lo_limit": "", "f_max_limit": "", "cable_length_min": 0.0})
+    out["cable_length_min"] = 0.0
     if out["modulation_status"] != "ok":
         return out
     vectors, _ = cable_vectors(design, result.theta_max, result.phi_max)
     lateral = np.linalg.norm(vectors[1:], axis=-1)
-    out.update({"f_lo_limit": result.f_lo_limit, "f_max_limit": result.f_max_limit,
-                "cable_length_min": float(lateral.min())})
+    out["cable_length_min"] = float(lateral.min())
     return out
 
 
@@ -466,8 +461,9 @@ class Problem:
     objective: str = "modulation_range"
     congruent: bool = False
     min_span: float = 0.0
-    min_cable_length: float = 0.0
-    grid: int = 200
+    cable_min: float = 0.005
+    f_min: float = 1.0
+    grid: int = 600
     ratio: float = 2.0
     delta: float = 1e-3
     method: str = "auto"
@@ -496,7 +492,7 @@ class Problem:
 
     def score(self, metrics: Mapping[str, Any]) -> tuple[float, bool, float]:
         """:func:`score` under this problem's constraints."""
-        return score(metrics, self.objective, self.min_span, self.min_cable_length, self.epsilon)
+        return score(metrics, self.objective, self.min_span, self.epsilon)
 
     def evaluate(self, x: Sequence[float]) -> Evaluation:
         """Metrics and score of ``x``; never raises for a point inside the bounds.
@@ -504,16 +500,17 @@ class Problem:
         The record holds the keys of :func:`tdesign.metrics.evaluate` (workspace and
         modulation groups) and :data:`EXTRA_KEYS`.
         """
-        from tdesign.metrics import evaluate
+        from tdesign.metrics import workspace_record
+        from tdesign.workspace import resolving_regions, summarize
 
         point = tuple(float(v) for v in x)
         try:
             design = self.design(point)
-            metrics = evaluate(
-                design, grid=self.grid, metrics=("workspace",), method=self.method
-            )
+            summary = summarize(design, self.grid, self.method)
+            metrics: dict[str, float | int | str] = dict(workspace_record(summary))
+            region = resolving_regions(design, summary)
             short = self.min_span > 0.0 and float(metrics["narrow_theta_span"]) < self.min_span
-            if short or float(metrics["narrow_joint_area_rad2"]) <= 0.0:
+            if short or not region.narrow.any():
                 skipped: dict[str, float | int | str] = dict.fromkeys(
                     metric_names(("modulation",)), 0.0
                 )
@@ -521,7 +518,8 @@ class Problem:
                                 "f_max_limit": "", "cable_length_min": 0.0})
                 metrics.update(skipped)
             else:
-                metrics.update(modulation_record(design, self.ratio, self.delta))
+                metrics.update(modulation_record(design, self.ratio, self.delta, self.cable_min,
+                                                 self.f_min, region))
         except (DesignError, ValueError, ArithmeticError, RuntimeError) as exc:
             metrics = _error_record(exc)
             return Evaluation(point, INFEASIBLE_OFFSET + _ERROR_VIOLATION, False,
@@ -741,11 +739,11 @@ def _active(spec: OptimiseSpec, problem: Problem, row: Mapping[str, Any]) -> dic
         margins["min_narrow_theta_span"] = margin
         if abs(margin) <= 2.0 * cell:
             constraints.append("min_narrow_theta_span")
-    if spec.min_cable_length > 0.0 and row["modulation_status"] == "ok":
-        margin = float(row["cable_length_min"]) - spec.min_cable_length
-        margins["min_cable_length"] = margin
-        if abs(margin) <= 0.01 * spec.min_cable_length:
-            constraints.append("min_cable_length")
+    if spec.cable_min > 0.0 and row["modulation_status"] == "ok":
+        margin = float(row["cable_length_min"]) - spec.cable_min
+        margins["cable_min"] = margin
+        if row.get("f_max_limit") == "cable_length" or row.get("f_lo_limit") == "cable_length":
+            constraints.append("cable_min")
     if problem.epsilon is not None:
         key, level = problem.epsilon
         margin = float(row[OBJECTIVES[key]]) - level
@@ -890,7 +888,8 @@ def optimise(
         objective=spec.objective,
         congruent=spec.congruent,
         min_span=spec.min_narrow_theta_span,
-        min_cable_length=spec.min_cable_length,
+        cable_min=spec.cable_min,
+        f_min=spec.f_min,
         grid=spec.grid,
         ratio=spec.ratio,
         delta=spec.delta,

@@ -12,6 +12,7 @@ every row passes (on coarser grids, same logic). Nothing here writes files or pl
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -49,7 +50,36 @@ SECTION5_TOLERANCE: dict[str, tuple[str, float]] = {
     "k2": ("rel", 1e-3),
     "k3": ("abs", 0.5),
 }
-_UNITS = {"x": "m", "y": "m", "k1": "N/m", "k2": "N/m", "k3": "N m"}
+_UNITS = {"x": "m", "y": "m", "k1": "N/m", "k2": "N/m", "k3": "N m", "kp_max": "N/m",
+          "kp_min": "N/m", "k_perp": "N/m", "k_theta": "N m/rad"}
+
+#: The stiffness felt at P of the fig5 design under the §5 forces, from the model guide's
+#: independent implementation (not in the paper): ``K_P`` eigenvalues, ``k_perp`` [N/m],
+#: ``k_theta`` [N m/rad].
+MODEL_STIFFNESS_AT_P: dict[tuple[float, float], dict[str, float]] = {
+    (20.0, 10.0): {"kp_max": 185838.0, "kp_min": 2386.0, "k_perp": 2396.2, "k_theta": 25.149},
+    (100.0, 50.0): {"kp_max": 321096.0, "kp_min": 4997.0, "k_perp": 5133.4, "k_theta": 21.524},
+}
+#: Tolerance of the stiffness at P: half a unit of the last printed digit, relative to the
+#: smallest value (2386 N/m printed to 1 N/m): 5e-4 relative covers every entry.
+MODEL_STIFFNESS_TOLERANCE = ("rel", 5e-4)
+
+#: Narrow share of the torus of the independent implementation, by design and grid.
+MODEL_NARROW_SHARE: dict[str, dict[int, float]] = {
+    "fig1a": {600: 0.00299, 1200: 0.00303, 2000: 0.00302},
+    "fig5": {600: 0.00448, 1200: 0.00448, 2000: 0.00444},
+}
+
+#: Grids of the region claims: the narrow bands are a few cells wide at 600, so coarser
+#: grids do not resolve them.
+REGION_CLAIM_GRIDS: tuple[int, ...] = (600, 1200)
+
+#: Modulation of fig5 at r = 2, delta = 1 mm (independent implementation).
+MODEL_MODULATION_FIG5: dict[str, float | str] = {
+    "f_lo": 12.3578, "f_lo_limit": "drift", "f_max": 133.014, "f_max_limit": "t_central",
+    "k_perp_lo": 1668.16, "k_perp_max": 5272.72, "modulation_range": 3.1608,
+    "modulation_range_eig": 10.3999,
+}
 
 
 def _fmt(value: float) -> str:
@@ -74,11 +104,15 @@ def section5_equilibria(design: Design | None = None) -> dict[tuple[float, float
         If no narrow stable equilibrium exists for a force set.
     """
     from tdesign.kinetostatics import equilibria
+    from tdesign.regions import NARROW
+    from tdesign.workspace import design_regions
 
     d = design or BUILTIN_DESIGNS["fig5"]
+    regions = design_regions(d)[1]
     out = {}
     for forces in PAPER_SECTION5:
-        found = [e for e in equilibria(d, *forces) if e.narrow and e.stable]
+        found = [e for e in equilibria(d, *forces)
+                 if e.stable and regions.region_of(e.theta, e.phi, True) == NARROW]
         if not found:
             raise RuntimeError(f"no narrow stable equilibrium of {d.name} under {forces} N")
         out[forces] = found[0]
@@ -86,23 +120,32 @@ def section5_equilibria(design: Design | None = None) -> dict[tuple[float, float
 
 
 def section5_rows(design: Design | None = None) -> list[dict[str, Any]]:
-    """One record per force set and quantity: paper, computed, difference, tolerance, pass."""
+    """One record per force set and quantity: reference, computed, difference, tolerance, pass.
+
+    The paper's table (pose and the eigenvalues of ``K``, ``source == "paper"``) and,
+    beside it, the stiffness felt at P against the model guide's independent values
+    (``source == "model"``).
+    """
     eqs = section5_equilibria(design)
     rows: list[dict[str, Any]] = []
     for forces, paper in PAPER_SECTION5.items():
         e = eqs[forces]
         computed = {"x": e.x, "y": e.y, "k1": float(e.k[0]), "k2": float(e.k[1]),
-                    "k3": float(e.k[2])}
-        for quantity, ref in paper.items():
+                    "k3": float(e.k[2]), "kp_max": e.kp_max, "kp_min": e.kp_min,
+                    "k_perp": e.k_perp, "k_theta": e.k_theta}
+        refs = [("paper", q, v, SECTION5_TOLERANCE[q]) for q, v in paper.items()]
+        refs += [("model", q, v, MODEL_STIFFNESS_TOLERANCE)
+                 for q, v in MODEL_STIFFNESS_AT_P[forces].items()]
+        for source, quantity, ref, (kind, tol) in refs:
             ours = computed[quantity]
-            kind, tol = SECTION5_TOLERANCE[quantity]
             diff = ours - ref
             rel = diff / ref
             ok = abs(rel) <= tol if kind == "rel" else abs(diff) <= tol
             rows.append({
-                "t_left": forces[0], "t_right": forces[1], "quantity": quantity,
-                "unit": _UNITS[quantity], "paper": ref, "computed": ours, "difference": diff,
-                "relative_difference": rel, "tolerance": f"{kind} {tol:g}", "pass": bool(ok),
+                "t_left": forces[0], "t_right": forces[1], "source": source,
+                "quantity": quantity, "unit": _UNITS[quantity], "reference": ref,
+                "computed": ours, "difference": diff, "relative_difference": rel,
+                "tolerance": f"{kind} {tol:g}", "pass": bool(ok),
             })
     return rows
 
@@ -127,8 +170,7 @@ def workspace_metric_rows(
         d = BUILTIN_DESIGNS[name]
         s = summarize(d, grid)
         data = s.to_dict()
-        g = s.grid
-        span, width = narrow_extent(g.feasible & g.antagonistic)
+        span, width = narrow_extent(s.regions.narrow)
         total = data["joint_area_rad2"]
         major = [c for c in s.components if c.area_rad2 >= 0.01 * total]
         narrow_y = s.cartesian.y[np.nonzero(s.cartesian.narrow)[1]]
@@ -139,6 +181,8 @@ def workspace_metric_rows(
             "joint_area_rad2": total,
             "narrow_joint_fraction": data["narrow_joint_fraction"],
             "narrow_joint_area_rad2": data["narrow_joint_area_rad2"],
+            "narrow_antagonistic_share": data["narrow_antagonistic_share"],
+            "n_indeterminate_poses": len(data["indeterminate_poses"]),
             "suspended_joint_area_rad2": data["suspended_joint_area_rad2"],
             "cartesian_area_m2": data["cartesian_area_m2"],
             "narrow_cartesian_area_m2": data["narrow_cartesian_area_m2"],
@@ -391,49 +435,103 @@ def _section4(fig1a: Design, curves1: Any, grid: Any) -> list[Claim]:
     return out
 
 
-def _section5_regions(fig1a: Design, fig5: Design, grid1: Any, grid: int) -> list[Claim]:
-    from scipy import ndimage
+def _region_claims(design: Design, grid: int) -> list[Claim]:
+    """The paper's account of the regions of a design, checked on one grid."""
+    from tdesign.regions import Q_STAR, torus_distance
+    from tdesign.workspace import components, design_regions
 
-    from tdesign.lp import feasibility
-    from tdesign.statics import hadamard_ratio, wrench_matrix
-    from tdesign.workspace import CONDITION_THRESHOLD, cartesian_workspace, components
+    g, reg = design_regions(design, grid)
+    comps = components(g, reg)
+    total = float(g.feasible.sum() * g.cell_area)
+    area = np.bincount(reg.components.ravel(), minlength=reg.n_components + 1) * g.cell_area
+    major = {k for k in range(1, reg.n_components + 1) if area[k] >= 0.01 * total}
+    narrow = sorted(reg.narrow_components)
+    suspended = sorted(major - set(narrow))
+    # suspended components joined where they touch at a point of Z (union-find)
+    group = {k: k for k in suspended}
+
+    def root(k: int) -> int:
+        while group[k] != k:
+            k = group[k]
+        return k
+
+    for _, touching in reg.contacts():
+        ids = [k for k in touching if k in group]
+        for a, b in itertools.pairwise(ids):
+            group[root(b)] = root(a)
+    roots = {root(k) for k in suspended}
+    share = float(sum(area[k] for k in suspended) / total) if suspended else 0.0
+    wraps = any(
+        c.theta_range[1] > math.pi or c.phi_range[1] > math.pi
+        for c in comps
+        if c.region == "suspended" and c.area_rad2 >= 0.01 * total
+    )
+    out = [Claim(
+        "5", f"{design.name} static workspace on a {grid} grid, cut at its {len(reg.poses)} "
+        "indeterminate poses: suspended components above 1 % of its area (joined where they "
+        "touch at a point of Z), their share, a seam crossed; narrow components (those "
+        "reaching Q*)",
+        "one large region (opposite sides of Fig 3a joined) and two narrow regions",
+        f"{len(suspended)} suspended piece(s) forming {len(roots)} region(s), share "
+        f"{_fmt(share)}, crosses a seam: {wraps}; {len(narrow)} narrow",
+        "1 region, share >= 0.9, wraps; 2 narrow",
+        len(roots) == 1 and share >= 0.9 and wraps and len(narrow) == 2,
+    )]
+    # both narrow components reach the cut disc of Q*
+    th, ph = np.meshgrid(g.theta, g.phi, indexing="ij")
+    dist = torus_distance(th, ph, *Q_STAR)
+    gaps = [float(dist[reg.components == k].min()) for k in narrow]
+    reach = reg.eps + 2.0 * (2.0 * math.pi / g.n)
+    out.append(Claim(
+        "5", f"{design.name} ({grid} grid): distance from Q* = (0, -pi/2) to each narrow "
+        f"component [rad] (cut radius {_fmt(reg.eps)} rad)",
+        "two narrow regions converge at a single point, theta = 0, phi = -pi/2",
+        ", ".join(_fmt(v) for v in gaps), f"<= cut radius + 2 cells ({_fmt(reach)})",
+        len(gaps) == 2 and max(gaps) <= reach,
+    ))
+    return out
+
+
+def _model_claims(grids: tuple[int, ...]) -> list[Claim]:
+    """The model guide's reference values of the regions and of the modulation of fig5."""
+    from tdesign.modulation import modulation
+    from tdesign.workspace import design_regions
 
     out = []
-    comps = components(grid1)
-    total = float(grid1.feasible.sum() * grid1.cell_area)
-    big = comps[0]
-    wraps = big.theta_range[1] > math.pi or big.phi_range[1] > math.pi
-    share = big.area_rad2 / total
-    major = [c for c in comps if c.area_rad2 >= 0.01 * total]
-    out.append(Claim(
-        "5", "fig1a static workspace: components above 1 % of its area (regions); "
-        "share of the largest; it crosses a seam",
-        "one large region (opposite sides of Fig 3a joined) and two narrow regions",
-        f"{len(major)} ({' '.join(c.region for c in major)}); largest {_fmt(share)}; "
-        f"crosses a seam: {wraps}",
-        "3 regions, largest >= 0.9, wraps", len(major) == 3 and share >= 0.9 and wraps
-        and [c.region for c in major[1:]] == ["narrow", "narrow"],
-    ))
-    # The two largest narrow regions both reach the pose (0, -pi/2) (to a few cells: they
-    # taper to zero width there, so no cell centre sits on it).
-    narrow = grid1.feasible & grid1.antagonistic
-    labels, _ = ndimage.label(narrow)
-    sizes = np.bincount(labels.ravel())[1:]
-    largest = np.argsort(-sizes, kind="stable")[:2] + 1
-    cell = 2.0 * math.pi / grid1.n
-    gaps = []
-    for lab in largest:
-        i, j = np.nonzero(labels == lab)
-        d = _torus_distance((np.array([0.0]), np.array([-math.pi / 2])),
-                            (grid1.theta[i], grid1.phi[j]))
-        gaps.append(float(d[0]) / cell)
-    ok = len(gaps) == 2 and max(gaps) <= 3.0
-    out.append(Claim(
-        "5", "fig1a: distance from (theta, phi) = (0, -pi/2) to the two largest narrow "
-        "regions [cells]",
-        "two narrow regions converge at a single point, theta = 0, phi = -pi/2",
-        ", ".join(_fmt(g) for g in gaps), "<= 3 cells", ok,
-    ))
+    for name, ref in MODEL_NARROW_SHARE.items():
+        for n in sorted(set(grids) | set(ref)):
+            if n not in ref:
+                continue
+            share = float(design_regions(BUILTIN_DESIGNS[name], n)[1].narrow.mean())
+            out.append(Claim(
+                "5", f"{name}: narrow share of the torus, grid {n} (model guide reference)",
+                _fmt(ref[n]), _fmt(share), "rel 3e-3 (the reference's 3 digits)",
+                abs(share / ref[n] - 1.0) <= 3e-3 or abs(share - ref[n]) <= 5e-6,
+            ))
+    r = modulation(BUILTIN_DESIGNS["fig5"])
+    ours = r.to_dict()
+    for key, ref_value in MODEL_MODULATION_FIG5.items():
+        if isinstance(ref_value, str):
+            out.append(Claim("5", f"fig5 modulation (r = 2, delta = 1 mm): {key}", ref_value,
+                             str(ours[key]), "exact", ours[key] == ref_value))
+        else:
+            value = float(ours[key])
+            out.append(Claim(
+                "5", f"fig5 modulation (r = 2, delta = 1 mm): {key} (model guide reference)",
+                _fmt(ref_value), _fmt(value), "rel 1e-4 (the reference's 6 digits)",
+                abs(value / ref_value - 1.0) <= 1e-4,
+            ))
+    return out
+
+
+def _section5_regions(fig1a: Design, fig5: Design, grids: tuple[int, ...], grid: int) -> list[Claim]:
+    from tdesign.lp import feasibility
+    from tdesign.statics import hadamard_ratio, wrench_matrix
+    from tdesign.workspace import CONDITION_THRESHOLD, cartesian_workspace
+
+    out = []
+    for n in grids:
+        out += _region_claims(fig1a, n)
     # fig5's singular pose theta = 0, phi = -pi/2: every t_l = t_r = (t_c - m g)/2 balances.
     th, ph = np.array([0.0]), np.array([-math.pi / 2])
     ratio = float(hadamard_ratio(fig5, th, ph)[0])
@@ -469,8 +567,8 @@ def _section5_regions(fig1a: Design, fig5: Design, grid1: Any, grid: int) -> lis
 
 
 def _section5_stiffness(fig5: Design) -> list[Claim]:
-    from tdesign.geometry import is_antagonistic
-    from tdesign.workspace import classify_poses
+    from tdesign.regions import NARROW
+    from tdesign.workspace import classify_poses, design_regions
 
     eqs = section5_equilibria(fig5)
     out = []
@@ -478,7 +576,8 @@ def _section5_stiffness(fig5: Design) -> list[Claim]:
         forces = (row["t_left"], row["t_right"])
         out.append(Claim(
             "5", f"fig5 {row['quantity']} [{row['unit']}] under ({forces[0]:g} N, "
-            f"{forces[1]:g} N)", _fmt(row["paper"]), _fmt(row["computed"]), row["tolerance"],
+            f"{forces[1]:g} N)" + (" (model guide reference)" if row["source"] == "model" else ""),
+            _fmt(row["reference"]), _fmt(row["computed"]), row["tolerance"],
             row["pass"],
         ))
     lo, hi = eqs[(20.0, 10.0)], eqs[(100.0, 50.0)]
@@ -492,9 +591,9 @@ def _section5_stiffness(fig5: Design) -> list[Claim]:
     inside = []
     for e in (lo, hi):
         pose_t, pose_p = np.array([e.theta]), np.array([e.phi])
-        rigid_ok = bool(classify_poses(fig5, pose_t, pose_p)[0]) and bool(
-            is_antagonistic(fig5, pose_t, pose_p)[0])
-        inside.append(rigid_ok and e.admissible(fig5) and e.narrow and e.stable)
+        rigid_ok = bool(classify_poses(fig5, pose_t, pose_p)[0])
+        narrow = design_regions(fig5)[1].region_of(pose_t, pose_p, rigid_ok)[0] == NARROW
+        inside.append(rigid_ok and e.admissible(fig5) and bool(narrow) and e.stable)
     out.append(Claim(
         "5", "fig5 both poses: stable, admissible tensions, and their angles in the narrow "
         "region of the static workspace (Fig 5)",
@@ -511,6 +610,15 @@ def _section5_stiffness(fig5: Design) -> list[Claim]:
     out.append(Claim(
         "5", "fig5 k2(100, 50) / k2(20, 10)", f"almost multiplied by 5 ({_fmt(paper_k2r)})",
         _fmt(k2r), "rel 5e-3", abs(k2r / paper_k2r - 1.0) <= 5e-3,
+    ))
+    kp_ratio = hi.k_perp / lo.k_perp
+    ref_ratio = (MODEL_STIFFNESS_AT_P[(100.0, 50.0)]["k_perp"]
+                 / MODEL_STIFFNESS_AT_P[(20.0, 10.0)]["k_perp"])
+    out.append(Claim(
+        "5", "fig5 k_perp(100, 50) / k_perp(20, 10): the stiffness felt at P perpendicular to "
+        "the central cable, rotation free (model guide; unit-independent)",
+        f"{_fmt(ref_ratio)} (not the eigenvalue's 4.9)", _fmt(kp_ratio), "rel 1e-3",
+        abs(kp_ratio / ref_ratio - 1.0) <= 1e-3,
     ))
     out.append(Claim(
         "5", "fig5 k3(100, 50) vs k3(20, 10)", "the rotational stiffness decreases slightly "
@@ -539,7 +647,8 @@ def reproduction_rows(grid: int = 1200, resolution: int = 720) -> list[dict[str,
     steps: list[Callable[[], list[Claim]]] = [
         lambda: _section3(fig1a, fig5, curves1, grid),
         lambda: _section4(fig1a, curves1, grid1),
-        lambda: _section5_regions(fig1a, fig5, grid1, grid),
+        lambda: _section5_regions(fig1a, fig5, REGION_CLAIM_GRIDS, grid),
         lambda: _section5_stiffness(fig5),
+        lambda: _model_claims((*REGION_CLAIM_GRIDS, 2000) if grid >= 1200 else REGION_CLAIM_GRIDS),
     ]
     return [c.to_dict() for step in steps for c in step()]

@@ -66,7 +66,8 @@ def check_keys(data: Mapping[str, Any], known: Iterable[str]) -> None:
 
 
 def common_keys(data: Mapping[str, Any]) -> dict[str, Any]:
-    """The validated keys both specifications share: base, grid, ratio, delta, seed, congruent."""
+    """The validated keys both specifications share: base, grid, ratio, delta, cable_min,
+    f_min, seed, congruent."""
     kw: dict[str, Any] = {}
     if "base" in data:
         if not isinstance(data["base"], str) or not data["base"]:
@@ -74,9 +75,14 @@ def common_keys(data: Mapping[str, Any]) -> dict[str, Any]:
         kw["base"] = data["base"]
     if "grid" in data:
         kw["grid"] = integer("grid", data["grid"], 2)
-    for key in ("ratio", "delta"):
+    for key in ("ratio", "delta", "f_min"):
         if key in data:
             kw[key] = positive(key, data[key])
+    if "cable_min" in data:
+        length = number("cable_min", data["cable_min"])
+        if length < 0.0:
+            raise InputError("cable_min", f"must be non-negative, got {length!r}")
+        kw["cable_min"] = length
     if "seed" in data:
         kw["seed"] = integer("seed", data["seed"], 0)
     if "congruent" in data:

@@ -59,7 +59,10 @@ __all__ = [
 #: Design fields a sweep may vary (every numeric field).
 SWEEPABLE: tuple[str, ...] = tuple(f for f in DESIGN_FIELDS if f != "name")
 
-_TOP_KEYS = ("base", "grid", "metrics", "params", "congruent", "samples", "seed", "ratio", "delta")
+_TOP_KEYS = (
+    "base", "grid", "metrics", "params", "congruent", "samples", "seed", "ratio", "delta",
+    "cable_min", "f_min",
+)
 _TIED = {"b1": "b0", "h1": "h0"}
 
 
@@ -111,6 +114,8 @@ class SweepSpec:
     seed: int = 0
     ratio: float = 2.0
     delta: float = 1e-3
+    cable_min: float = 5e-3
+    f_min: float = 1.0
 
     def param_names(self) -> tuple[str, ...]:
         """Names of the swept parameters, in spec order."""
@@ -223,7 +228,7 @@ def apply_cli_params(spec: SweepSpec, items: Iterable[str], **overrides: Any) ->
     """The spec with CLI ``--param`` items (replacing same-named ones) and other overrides.
 
     ``overrides`` are spec fields (``base``, ``grid``, ``samples``, ``seed``,
-    ``metrics``, ``congruent``); ``None`` values are ignored.
+    ``metrics``, ``congruent``, ``cable_min``, ``f_min``); ``None`` values are ignored.
     """
     params = list(spec.params)
     for item in items:
@@ -240,6 +245,11 @@ def apply_cli_params(spec: SweepSpec, items: Iterable[str], **overrides: Any) ->
         changes["grid"] = integer("grid", changes["grid"], 2)
     if "samples" in changes:
         changes["samples"] = integer("samples", changes["samples"], 1)
+    if "cable_min" in changes or "f_min" in changes:
+        from tdesign.modulation import check_options
+
+        check_options(spec.ratio, spec.delta, changes.get("cable_min", spec.cable_min),
+                      changes.get("f_min", spec.f_min))
     return _check(replace(spec, params=tuple(params), **changes))
 
 
@@ -276,6 +286,8 @@ class SweepPlan:
             "grid": self.spec.grid,
             "ratio": self.spec.ratio,
             "delta": self.spec.delta,
+            "cable_min": self.spec.cable_min,
+            "f_min": self.spec.f_min,
         }
 
     def digest(self) -> str:

@@ -88,6 +88,8 @@ def evaluate_chunk(
     metrics: Sequence[str],
     ratio: float,
     delta: float,
+    cable_min: float = 5e-3,
+    f_min: float = 1.0,
 ) -> list[Row]:
     """Evaluate designs ``base.replace(**point)``; one row per item, errors caught.
 
@@ -100,7 +102,8 @@ def evaluate_chunk(
         row: Row = {"index": int(index), **point}
         try:
             design = base.replace(name=f"{base.name}-{index}", **point)
-            row.update(evaluate(design, grid=grid, metrics=metrics, ratio=ratio, delta=delta))
+            row.update(evaluate(design, grid=grid, metrics=metrics, ratio=ratio, delta=delta,
+                                cable_min=cable_min, f_min=f_min))
             row["error"] = ""
         except Exception as exc:
             row = {"index": int(index), **point, "error": _message(exc)}
@@ -271,7 +274,8 @@ def _ignore_sigint() -> None:
 def _run_local(
     plan: SweepPlan, chunks: list[list[Item]], workers: int, sink: Callable[[list[Row]], None]
 ) -> None:
-    args = (plan.spec.grid, plan.spec.metrics, plan.spec.ratio, plan.spec.delta)
+    args = (plan.spec.grid, plan.spec.metrics, plan.spec.ratio, plan.spec.delta,
+            plan.spec.cable_min, plan.spec.f_min)
     if workers == 1:
         for chunk in chunks:
             sink(evaluate_chunk(plan.base, chunk, *args))
@@ -320,7 +324,8 @@ def _run_dask(
     except (OSError, TimeoutError) as exc:
         raise InputError("--scheduler", f"cannot reach {scheduler}: {exc}") from None
     try:
-        args = (plan.spec.grid, list(plan.spec.metrics), plan.spec.ratio, plan.spec.delta)
+        args = (plan.spec.grid, list(plan.spec.metrics), plan.spec.ratio, plan.spec.delta,
+                plan.spec.cable_min, plan.spec.f_min)
         base = client.scatter(plan.base, broadcast=True)
         futures = [
             client.submit(evaluate_chunk, base, chunk, *args, pure=False) for chunk in chunks

@@ -11,12 +11,14 @@ Three methods decide a pose:
 
 The closed-form kernel works on cosines and sines only, so on a grid the trigonometry
 is done once per row and per column, and the kernel runs in cache-sized chunks on a
-thread pool (numpy releases the GIL). Components of the workspace are joined across
-both seams of the torus; each is labelled narrow, suspended or mixed (MODEL.md).
+thread pool (numpy releases the GIL). Components and regions (narrow, suspended) come
+from :mod:`tdesign.regions`: the feasible set is cut at the indeterminate poses and
+joined across both seams of the torus.
 """
 
 from __future__ import annotations
 
+import functools
 import os
 import threading
 import time
@@ -30,10 +32,20 @@ import numpy.typing as npt
 from tdesign.design import Design
 from tdesign.geometry import FloatArray, attachment_points, forward, inverse_trig
 from tdesign.lp import feasibility
+from tdesign.regions import (
+    NARROW,
+    REGION_NAMES,
+    IndeterminatePose,
+    Regions,
+    indeterminate_poses,
+    regions,
+)
 from tdesign.statics import det_w, hadamard_ratio, tensions
 
 __all__ = [
     "METHODS",
+    "MIN_REGION_GRID",
+    "REGION_GRID",
     "CartesianWorkspace",
     "Component",
     "GridClassification",
@@ -43,9 +55,12 @@ __all__ = [
     "classify_grid",
     "classify_poses",
     "components",
+    "design_regions",
     "grid_axis",
+    "grid_regions",
     "pose_report",
     "region_labels",
+    "resolving_regions",
     "summarize",
 ]
 
@@ -55,6 +70,12 @@ METHODS: tuple[str, ...] = ("auto", "closed-form", "lp")
 #: Below this conditioning proxy ``|det W| / (1 + arm^2)^(3/2)`` (a lower bound of the
 #: Hadamard ratio of ``W``) the closed form is not trusted and the LP decides.
 CONDITION_THRESHOLD = 1e-7
+#: Grid on which the region of a single pose, or of a zoomed Cartesian window, is decided:
+#: fine enough to resolve the narrow bands (a few cells wide at 600).
+REGION_GRID = 1200
+#: Coarsest grid that resolves the narrow bands; the modulation's region check uses at least
+#: this grid (:func:`resolving_regions`).
+MIN_REGION_GRID = 600
 _CHUNK_ELEMENTS = 1 << 15
 
 
@@ -197,7 +218,8 @@ class GridClassification:
         Cell centres [rad].
     feasible : ndarray of bool, shape (n, n)
     antagonistic : ndarray of bool, shape (n, n)
-        Both lateral moving attachments above the base line (narrow-region poses).
+        Both lateral moving attachments above the base line (a descriptive property,
+        not the definition of a region).
     lp_poses : int
         Poses decided by the LP.
     method : str
@@ -367,25 +389,25 @@ def classify_poses(
     return ok.reshape(shape)
 
 
-def region_labels(
-    feasible: npt.NDArray[np.bool_], antagonistic: npt.NDArray[np.bool_]
-) -> npt.NDArray[np.str_]:
-    """``"narrow"``, ``"suspended"`` or ``"none"`` (infeasible) per pose."""
-    return np.where(feasible, np.where(antagonistic, "narrow", "suspended"), "none")
+def region_labels(reg: Regions) -> npt.NDArray[np.str_]:
+    """``"narrow"``, ``"suspended"`` or ``"none"`` (infeasible) per cell of a region grid."""
+    return np.asarray(np.array(REGION_NAMES)[reg.labels])
 
 
 @dataclass(frozen=True)
 class Component:
-    """A connected component of the static workspace on the torus.
+    """A connected component of the static workspace on the torus, after the cut at ``Z``.
 
     ``theta_range`` and ``phi_range`` are the shortest arcs ``[lo, hi]`` covering the
     component [rad]; ``hi`` exceeds ``pi`` when the arc wraps across the seam.
+    ``antagonistic_share`` is the share of its cells whose lateral attachments are both
+    above the base line [1].
     """
 
     area_rad2: float
     cells: int
     region: str
-    narrow_share: float
+    antagonistic_share: float
     theta_range: tuple[float, float]
     phi_range: tuple[float, float]
 
@@ -395,7 +417,7 @@ class Component:
             "area_rad2": self.area_rad2,
             "cells": self.cells,
             "region": self.region,
-            "narrow_share": self.narrow_share,
+            "antagonistic_share": self.antagonistic_share,
             "theta_range": list(self.theta_range),
             "phi_range": list(self.phi_range),
             "theta_span": self.theta_range[1] - self.theta_range[0],
@@ -420,49 +442,29 @@ def _circular_range(occupied: npt.NDArray[np.bool_], axis: FloatArray) -> tuple[
     return (lo, lo + float((n - gaps[k]) * step))
 
 
-def components(
-    grid: GridClassification, mask: npt.NDArray[np.bool_] | None = None
-) -> list[Component]:
-    """Connected components (4-neighbour) of the feasible set, joined across both seams.
+def components(grid: GridClassification, reg: Regions) -> list[Component]:
+    """Components of the static workspace after the cut at the indeterminate poses.
 
     Sorted by decreasing area; ties by their first cell, so the order is reproducible.
+    Cells inside the cut discs belong to no component (they still count in the regions).
     """
-    from scipy import ndimage
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    feasible = grid.feasible if mask is None else mask
-    labels, count = ndimage.label(feasible)
+    count = reg.n_components
     if count == 0:
         return []
-    pairs = []
-    for a, b in ((labels[0, :], labels[-1, :]), (labels[:, 0], labels[:, -1])):
-        both = (a > 0) & (b > 0)
-        pairs.append(np.stack([a[both], b[both]], axis=1))
-    edges = np.concatenate(pairs, axis=0) - 1
-    graph = coo_matrix(
-        (np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(count, count)
-    )
-    _, merged = connected_components(graph, directed=False)
-    comp = np.where(labels > 0, merged[np.maximum(labels - 1, 0)] + 1, 0)
-    n_comp = int(merged.max()) + 1
-    flat = comp.ravel()
-    cells = np.bincount(flat, minlength=n_comp + 1)[1:]
-    narrow = np.bincount(flat, weights=grid.antagonistic.ravel(), minlength=n_comp + 1)[1:]
-    first = np.full(n_comp + 1, flat.size)
-    np.minimum.at(first, flat, np.arange(flat.size))
-    order = sorted(range(n_comp), key=lambda k: (-cells[k], first[k + 1]))
+    flat = reg.components.ravel()
+    cells = np.bincount(flat, minlength=count + 1)[1:]
+    antag = np.bincount(flat, weights=grid.antagonistic.ravel(), minlength=count + 1)[1:]
+    order = sorted(range(count), key=lambda k: (-cells[k], k))
+    narrow = set(reg.narrow_components)
     out = []
     for k in order:
-        member = comp == k + 1
-        share = float(narrow[k] / cells[k])
-        region = "narrow" if share == 1.0 else "suspended" if share == 0.0 else "mixed"
+        member = reg.components == k + 1
         out.append(
             Component(
                 area_rad2=float(cells[k] * grid.cell_area),
                 cells=int(cells[k]),
-                region=region,
-                narrow_share=share,
+                region="narrow" if k + 1 in narrow else "suspended",
+                antagonistic_share=float(antag[k] / cells[k]),
                 theta_range=_circular_range(member.any(axis=1), grid.theta),
                 phi_range=_circular_range(member.any(axis=0), grid.phi),
             )
@@ -470,12 +472,36 @@ def components(
     return out
 
 
+def grid_regions(
+    design: Design, grid: GridClassification, poses: tuple[IndeterminatePose, ...] | None = None
+) -> Regions:
+    """Regions of a classified grid, cut at the design's indeterminate poses."""
+    z = indeterminate_poses(design) if poses is None else poses
+    return regions(grid.feasible, grid.theta, z)
+
+
+def resolving_regions(design: Design, summary: WorkspaceSummary | None = None) -> Regions:
+    """Regions on a grid that resolves the narrow bands: ``summary``'s own when its grid is
+    at least :data:`MIN_REGION_GRID`, else those of :func:`design_regions` on that grid."""
+    if summary is not None and summary.grid.n >= MIN_REGION_GRID:
+        return summary.regions
+    return design_regions(design, MIN_REGION_GRID)[1]
+
+
+@functools.lru_cache(maxsize=8)
+def design_regions(design: Design, n: int = REGION_GRID) -> tuple[GridClassification, Regions]:
+    """Classified ``n x n`` grid (method ``auto``) and its regions, cached per design."""
+    grid = classify_grid(design, n)
+    return grid, grid_regions(design, grid)
+
+
 @dataclass(frozen=True)
 class CartesianWorkspace:
     """Static workspace in the plane of P, on an ``n x n`` grid of the annulus' box.
 
     A point belongs when either assembly branch is feasible; it is narrow when a
-    feasible branch is antagonistic, suspended otherwise.
+    feasible branch lies in the narrow region of the joint torus
+    (:mod:`tdesign.regions`), suspended otherwise.
 
     Attributes
     ----------
@@ -509,6 +535,7 @@ def cartesian_workspace(
     n: int,
     method: Method | str = "auto",
     window: tuple[tuple[float, float], tuple[float, float]] | None = None,
+    region_grid: Regions | None = None,
 ) -> CartesianWorkspace:
     """Map the static workspace to (x, y) through both branches of the inverse of Eq 1.
 
@@ -520,6 +547,9 @@ def cartesian_workspace(
     method : {"auto", "closed-form", "lp"}
     window : ((x_min, x_max), (y_min, y_max)), optional
         The rectangle to grid [m]; default the square around the reachable annulus.
+    region_grid : Regions, optional
+        Regions of the joint torus that decide which feasible branch is narrow; default
+        those of :func:`design_regions` at :data:`REGION_GRID`.
 
     Notes
     -----
@@ -544,8 +574,14 @@ def cartesian_workspace(
     ok_flat = np.zeros(valid.size, dtype=bool)
     ok_flat[inside] = ok_inside
     ok = ok_flat.reshape(valid.shape)
-    with np.errstate(invalid="ignore"):
-        antag = y[None, :, None] > (design.b1 / 2.0) * np.abs(st)
+    reg = design_regions(design)[1] if region_grid is None else region_grid
+    narrow_flat = np.zeros(valid.size, dtype=bool)
+    feasible_idx = inside[ok_inside]
+    ct_f, st_f, cp_f, sp_f = (a[ok_inside] for a in flat)
+    narrow_flat[feasible_idx] = (
+        reg.region_of(np.arctan2(st_f, ct_f), np.arctan2(sp_f, cp_f), True) == NARROW
+    )
+    narrow_branch = narrow_flat.reshape(valid.shape)
 
     def mirrored(right: Any) -> npt.NDArray[np.bool_]:
         full = np.empty((n, n), dtype=bool)
@@ -557,7 +593,7 @@ def cartesian_workspace(
         x=x,
         y=y,
         feasible=mirrored(ok.any(axis=-1)),
-        narrow=mirrored((ok & antag).any(axis=-1)),
+        narrow=mirrored(narrow_branch.any(axis=-1)),
         reachable=mirrored(valid.any(axis=-1)),
         cell_area=float((x1 - x0) * (y1 - y0) / (n * n)),
     )
@@ -567,37 +603,49 @@ def cartesian_workspace(
 class WorkspaceSummary:
     """Figures of a static workspace (joint and Cartesian), see :func:`summarize`.
 
-    ``components`` are those of the whole workspace (region ``mixed`` when one holds
-    narrow and suspended poses); ``narrow_components`` those of the narrow region alone.
+    ``components`` are those of the whole workspace after the cut at the indeterminate
+    poses (each narrow or suspended); ``narrow_components`` the narrow ones among them.
     """
 
     grid: GridClassification
+    regions: Regions
     components: list[Component]
-    narrow_components: list[Component]
     cartesian: CartesianWorkspace
     seconds: float
     extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def narrow_components(self) -> list[Component]:
+        """The components that make up the narrow region."""
+        return [c for c in self.components if c.region == "narrow"]
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON summary of ``tdesign workspace``."""
         g = self.grid
         total = g.n * g.n
-        narrow = g.feasible & g.antagonistic
+        narrow = self.regions.narrow
+        n_narrow = int(narrow.sum())
+        narrow_comps = self.narrow_components
         return {
             "grid": g.n,
             "method": g.method,
             "joint_fraction": float(g.feasible.sum() / total),
             "joint_area_rad2": float(g.feasible.sum() * g.cell_area),
-            "narrow_joint_fraction": float(narrow.sum() / total),
-            "narrow_joint_area_rad2": float(narrow.sum() * g.cell_area),
-            "suspended_joint_area_rad2": float((g.feasible & ~g.antagonistic).sum() * g.cell_area),
+            "narrow_joint_fraction": float(n_narrow / total),
+            "narrow_joint_area_rad2": float(n_narrow * g.cell_area),
+            "suspended_joint_area_rad2": float(self.regions.suspended.sum() * g.cell_area),
+            "narrow_antagonistic_share": float((narrow & g.antagonistic).sum() / n_narrow)
+            if n_narrow
+            else 0.0,
             "cartesian_area_m2": self.cartesian.area,
             "narrow_cartesian_area_m2": self.cartesian.narrow_area,
             "suspended_cartesian_area_m2": self.cartesian.area - self.cartesian.narrow_area,
+            "cut_radius_rad": self.regions.eps,
+            "indeterminate_poses": self.regions.summary_poses(),
             "n_components": len(self.components),
             "components": [c.to_dict() for c in self.components],
-            "n_narrow_components": len(self.narrow_components),
-            "narrow_components": [c.to_dict() for c in self.narrow_components],
+            "n_narrow_components": len(narrow_comps),
+            "narrow_components": [c.to_dict() for c in narrow_comps],
             "lp_poses": g.lp_poses,
             "classify_seconds": g.seconds,
             "seconds": self.seconds,
@@ -606,7 +654,7 @@ class WorkspaceSummary:
 
 
 def summarize(design: Design, n: int, method: Method | str = "auto") -> WorkspaceSummary:
-    """Classify the joint grid, find its components and map it to (x, y).
+    """Classify the joint grid, cut it into regions, find its components and map it to (x, y).
 
     Parameters
     ----------
@@ -617,10 +665,10 @@ def summarize(design: Design, n: int, method: Method | str = "auto") -> Workspac
     """
     start = time.perf_counter()
     grid = classify_grid(design, n, method)
-    comps = components(grid)
-    narrow = components(grid, grid.feasible & grid.antagonistic)
-    cart = cartesian_workspace(design, n, method)
-    return WorkspaceSummary(grid, comps, narrow, cart, time.perf_counter() - start)
+    reg = grid_regions(design, grid)
+    comps = components(grid, reg)
+    cart = cartesian_workspace(design, n, method, region_grid=reg)
+    return WorkspaceSummary(grid, reg, comps, cart, time.perf_counter() - start)
 
 
 def grid_tensions(design: Design, grid: GridClassification) -> FloatArray:
@@ -637,7 +685,8 @@ def pose_report(design: Design, theta: float, phi: float) -> dict[str, Any]:
     """Everything about one pose: points, ``det W``, tensions, feasibility, region.
 
     At an ill-conditioned pose the tensions are the LP witness, and ``tension_source``
-    says ``"lp"``; elsewhere they are Cramer's (``"closed-form"``).
+    says ``"lp"``; elsewhere they are Cramer's (``"closed-form"``). The region is that
+    of the component the pose lies in on the :data:`REGION_GRID` grid (``region_grid``).
     """
     th, ph = np.asarray(float(theta)), np.asarray(float(phi))
     pts = attachment_points(design, th, ph)
@@ -654,7 +703,8 @@ def pose_report(design: Design, theta: float, phi: float) -> dict[str, Any]:
         source = "closed-form"
     feasible = bool(lp.feasible[0])
     antag = bool(pts[1, 1] > 0.0 and pts[2, 1] > 0.0)
-    region = ("narrow" if antag else "suspended") if feasible else "none"
+    reg = design_regions(design)[1]
+    region = REGION_NAMES[int(reg.region_of(th, ph, feasible))]
     return {
         "theta": float(theta),
         "phi": float(phi),
@@ -668,6 +718,7 @@ def pose_report(design: Design, theta: float, phi: float) -> dict[str, Any]:
         "feasible": feasible,
         "antagonistic": antag,
         "region": region,
+        "region_grid": REGION_GRID,
         "tension_source": source,
         "lp_slack": float(lp.slack[0]),
         "tensions": {"t_central": float(t[0]), "t_left": float(t[1]), "t_right": float(t[2])},

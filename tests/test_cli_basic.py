@@ -51,11 +51,15 @@ def test_workspace_json_csv_and_plot(tmp_path: Path) -> None:
         assert key in data
     assert data["design"]["b0"] == 0.078
     assert data["grid"] == 80
+    assert len(data["indeterminate_poses"]) == 8
+    assert {"theta", "phi", "x", "y"} <= set(data["indeterminate_poses"][0])
+    assert 0.0 <= data["narrow_antagonistic_share"] <= 1.0
+    assert all(c["region"] in ("narrow", "suspended") for c in data["components"])
     comp = data["components"][0]
     assert {"area_rad2", "region", "theta_range", "phi_range"} <= set(comp)
     frame = pd.read_csv(csv, comment="#")
     assert list(frame.columns) == ["theta", "phi", "x", "y", "t_central", "t_left", "t_right",
-                                   "feasible", "region"]
+                                   "feasible", "region", "antagonistic"]
     assert len(frame) == 80 * 80
     assert np.isfinite(frame[["t_central", "t_left", "t_right"]].to_numpy()).all()
     np.testing.assert_allclose(frame["feasible"].mean(), data["joint_fraction"], rtol=0, atol=1e-12)

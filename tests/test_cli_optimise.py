@@ -15,7 +15,7 @@ runner = CliRunner()
 
 SMALL = """\
 base = "fig5"
-grid = 100
+grid = 600
 congruent = true
 min_narrow_theta_span = 1.5
 seed = 5
@@ -54,7 +54,7 @@ def test_optimum_beats_fig5_when_re_evaluated(tmp_path: Path) -> None:
     m = {}
     for design in (str(best), "fig5"):
         out = tmp_path / f"{Path(design).stem}.json"
-        ev = runner.invoke(app, ["evaluate", design, "--grid", "100", "--json", str(out)])
+        ev = runner.invoke(app, ["evaluate", design, "--grid", "600", "--json", str(out)])
         assert ev.exit_code == 0, ev.output
         record = json.loads(out.read_text(encoding="utf-8"))
         assert record["modulation_status"] == "ok"
@@ -74,7 +74,7 @@ def test_optimum_beats_fig5_when_re_evaluated(tmp_path: Path) -> None:
         (SMALL.replace("b0 = { min = 0.04, max = 0.12 }", "b0 = { min = 0.2, max = 0.12 }"),
          "params.b0"),
         (SMALL.replace("l0 = {", "mass = {"), "params.mass"),
-        (SMALL.replace("grid = 100", "grid = = 100"), "spec.toml"),
+        (SMALL.replace("grid = 600", "grid = = 600"), "spec.toml"),
         (SMALL.replace("popsize = 2", "popsize = 2\nspeed = 1"), "search.speed"),
     ],
 )

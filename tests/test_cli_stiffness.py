@@ -38,6 +38,13 @@ def test_stiffness_reproduces_the_paper_in_the_narrow_region(tmp_path: Path) -> 
         assert row["k1"] == pytest.approx(k1, rel=5e-3)
         assert row["k2"] == pytest.approx(k2, rel=5e-3)
         assert row["k3"] == pytest.approx(k3, abs=1.0)
+        # beside the paper's eigenvalues: the stiffness felt at P, and both stability flags
+        assert row["kp_max"] >= row["k_perp"] >= row["kp_min"] > 0
+        assert row["k_theta"] > 0
+        assert bool(row["stable"])
+        assert not bool(row["stable_force_control"])
+    k_perp = narrow.set_index("t_left")["k_perp"]
+    assert k_perp[100.0] / k_perp[20.0] == pytest.approx(2.1423, rel=1e-3)
 
 
 def test_stiffness_rigid_mode_keeps_the_central_length(tmp_path: Path) -> None:
@@ -73,7 +80,10 @@ def test_modulation_writes_json_and_plot(tmp_path: Path) -> None:
     assert data["status"] == "ok"
     assert data["f_lo"] < data["f_max"]
     assert data["drift"] == pytest.approx(1e-3, rel=1e-9)
-    assert data["modulation_range"] == pytest.approx(data["k2_max"] / data["k2_lo"], rel=1e-12)
+    assert data["modulation_range"] == pytest.approx(data["k_perp_max"] / data["k_perp_lo"], rel=1e-12)
+    assert data["modulation_range_eig"] == pytest.approx(data["k2_max"] / data["k2_lo"], rel=1e-12)
+    assert data["f_max_limit"] == "t_central"
+    assert data["f_lo_limit"] == "drift"
     assert data["design"]["name"] == "fig5"
     assert len(data["curve"]["f"]) == len(data["curve"]["k2"])
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -88,7 +98,9 @@ def test_modulation_of_a_design_without_narrow_region(tmp_path: Path) -> None:
     assert data["f_lo"] is None
 
 
-@pytest.mark.parametrize(("opt", "value"), [("--ratio", "0"), ("--delta", "-1e-3")])
+@pytest.mark.parametrize(("opt", "value"), [("--ratio", "0"), ("--delta", "-1e-3"),
+                                            ("--f-min", "0"), ("--cable-min", "-1"),
+                                            ("--delta", "nan")])
 def test_modulation_bad_options_exit_2(opt: str, value: str) -> None:
     result = runner.invoke(app, ["modulation", "fig5", opt, value])
     assert result.exit_code == 2

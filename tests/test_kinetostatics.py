@@ -26,7 +26,7 @@ PAPER = {
 
 
 def _narrow_stable(design: Design, t_left: float, t_right: float) -> Equilibrium:
-    found = [e for e in equilibria(design, t_left, t_right) if e.narrow and e.stable]
+    found = [e for e in equilibria(design, t_left, t_right) if e.antagonistic and e.stable]
     assert len(found) == 1
     return found[0]
 
@@ -64,7 +64,7 @@ def test_every_equilibrium_balances_the_platform(
         net = w @ np.array([eq.t_central, eq.t_left, eq.t_right]) + gravity_wrench(design)
         np.testing.assert_allclose(net, 0.0, rtol=0, atol=1e-9)
         assert eq.residual < 1e-9
-        assert eq.narrow == bool(is_antagonistic(geometry, eq.theta, eq.phi))
+        assert eq.antagonistic == bool(is_antagonistic(geometry, eq.theta, eq.phi))
         if rigid:
             assert eq.central_length == design.l0
         else:
@@ -77,7 +77,7 @@ def test_equilibria_are_distinct_and_sorted(fig5: Design) -> None:
     angles = np.array([[e.theta, e.phi] for e in eqs])
     gaps = np.abs(np.angle(np.exp(1j * (angles[:, None, :] - angles[None, :, :])))).max(axis=-1)
     assert (gaps + np.eye(len(eqs)) > 1e-6).all()
-    assert eqs[0].narrow
+    assert eqs[0].antagonistic
     assert eqs[0].stable
 
 
@@ -166,3 +166,70 @@ def test_refine_follows_the_branch(fig5: Design) -> None:
 def test_non_finite_forces_are_refused(fig5: Design) -> None:
     with pytest.raises(ValueError, match="finite"):
         equilibria(fig5, float("nan"), 1.0)
+
+
+# ---- stiffness felt at P (the model guide's reference) ----------------------------------
+
+#: forces -> (kp_max, kp_min [N/m], k_perp [N/m], k_theta [N m/rad]), printed to 4-6 digits
+MODEL_AT_P = {
+    (20.0, 10.0): (185838.0, 2386.0, 2396.2, 25.149),
+    (100.0, 50.0): (321096.0, 4997.0, 5133.4, 21.524),
+}
+
+
+@pytest.mark.parametrize("forces", list(MODEL_AT_P))
+def test_fig5_stiffness_at_p_matches_the_reference(fig5: Design, forces: tuple[float, float]) -> None:
+    eq = _narrow_stable(fig5, *forces)
+    # half a unit of the last printed digit of 2386 is 2e-4 relative
+    np.testing.assert_allclose([eq.kp_max, eq.kp_min, eq.k_perp, eq.k_theta], MODEL_AT_P[forces],
+                               rtol=2.5e-4)
+    # held free lengths: stable; pure force sources: unstable (K without the k_lateral terms)
+    assert eq.stable
+    assert not eq.stable_force_control
+
+
+def test_perpendicular_stiffness_at_p_rises_2_14_fold_not_4_9(fig5: Design) -> None:
+    lo, hi = _narrow_stable(fig5, 20.0, 10.0), _narrow_stable(fig5, 100.0, 50.0)
+    assert hi.k_perp / lo.k_perp == pytest.approx(5133.4 / 2396.2, rel=2e-4)
+    assert hi.k[1] / lo.k[1] == pytest.approx(16279.0 / 3323.0, rel=2e-3)
+
+
+def test_stiffness_at_p_is_the_inverse_of_the_compliance_block(fig5: Design) -> None:
+    from tdesign.kinetostatics import stiffness_at_p
+
+    rng = np.random.default_rng(3)
+    eq = _narrow_stable(fig5, 20.0, 10.0)
+    ks, units = [], []
+    for _ in range(20):
+        a = rng.normal(size=(3, 3))
+        ks.append(a @ a.T + 3.0 * np.eye(3) + np.diag([1e5, 1e3, 0.0]))
+        angle = rng.uniform(-np.pi, np.pi)
+        units.append([np.cos(angle), np.sin(angle)])
+    ks.append(eq.stiffness)
+    units.append(cable_kinematics(fig5, eq.q)[3][0])
+    k, u = np.array(ks), np.array(units)
+    at_p = stiffness_at_p(k, u)
+    c = np.linalg.inv(k)
+    kp = np.linalg.inv(c[:, :2, :2])
+    np.testing.assert_allclose(at_p.cartesian, kp, rtol=1e-9)
+    w = np.linalg.eigvalsh(kp)
+    np.testing.assert_allclose(at_p.kp_max, w[:, 1], rtol=1e-9)
+    np.testing.assert_allclose(at_p.kp_min, w[:, 0], rtol=1e-9)
+    n = np.stack([-u[:, 1], u[:, 0]], axis=-1)
+    np.testing.assert_allclose(at_p.k_perp, 1.0 / np.einsum("ni,nij,nj->n", n, c[:, :2, :2], n),
+                               rtol=1e-9)
+    np.testing.assert_allclose(at_p.k_theta, 1.0 / c[:, 2, 2], rtol=1e-9)
+
+
+def test_stiffness_at_p_does_not_depend_on_the_length_unit(fig5: Design) -> None:
+    # in mm every length is 1000 x larger and stiffness at P 1000 x smaller (N/mm); the
+    # paper's eigenvalue k2 changes by another factor (mixed units)
+    scale = 1e3
+    mm = fig5.replace(b0=fig5.b0 * scale, b1=fig5.b1 * scale, h0=fig5.h0 * scale,
+                      h1=fig5.h1 * scale, l0=fig5.l0 * scale, k_central=fig5.k_central / scale,
+                      k_lateral=fig5.k_lateral / scale)
+    lo_m, hi_m = _narrow_stable(fig5, 20.0, 10.0), _narrow_stable(fig5, 100.0, 50.0)
+    lo_mm, hi_mm = _narrow_stable(mm, 20.0, 10.0), _narrow_stable(mm, 100.0, 50.0)
+    assert hi_mm.k_perp / lo_mm.k_perp == pytest.approx(hi_m.k_perp / lo_m.k_perp, rel=1e-6)
+    assert lo_mm.k_theta == pytest.approx(lo_m.k_theta * scale, rel=1e-6)
+    assert hi_mm.k[1] / lo_mm.k[1] < 0.5 * (hi_m.k[1] / lo_m.k[1])

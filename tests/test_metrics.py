@@ -51,10 +51,13 @@ def test_narrow_extent_counts_theta_columns_across_the_seam() -> None:
 
 
 def test_narrow_extent_of_fig5_is_within_its_components(fig5: Design) -> None:
-    record = evaluate(fig5, grid=120, metrics=["workspace"])
-    comps = summarize(fig5, 120).narrow_components
+    record = evaluate(fig5, grid=600, metrics=["workspace"])
+    comps = summarize(fig5, 600).narrow_components
+    assert len(comps) == 2
     spans = [c.theta_range[1] - c.theta_range[0] for c in comps]
-    assert max(spans) - 1e-12 <= record["narrow_theta_span"] <= sum(spans) + 1e-12
+    # the narrow region is the two components plus the feasible cells of Q*'s cut disc
+    disc = 2.0 * summarize(fig5, 600).regions.eps + 2.0 * np.pi / 600
+    assert max(spans) - 1e-12 <= record["narrow_theta_span"] <= sum(spans) + disc + 1e-12
     assert 0.0 < record["narrow_mean_width"] <= 2.0 * np.pi
 
 
@@ -64,15 +67,20 @@ def test_modulation_record_ok_for_fig5(fig5: Design) -> None:
     assert record["modulation_status"] == "ok"
     assert 0.0 < record["f_lo"] < record["f_max"] <= fig5.t_max
     assert record["modulation_range"] == pytest.approx(
+        record["k_perp_max"] / record["k_perp_lo"], rel=1e-12
+    )
+    assert record["modulation_range_eig"] == pytest.approx(
         record["k2_max"] / record["k2_lo"], rel=1e-12
     )
+    assert (record["f_lo_limit"], record["f_max_limit"]) == ("drift", "t_central")
     assert record["drift"] <= 1e-3 + 1e-12
 
 
 def test_modulation_failure_is_a_status_with_zero_numbers(fig5: Design) -> None:
     record = evaluate(fig5.replace(t_max=0.3), grid=60, metrics=["modulation"])
     assert record["modulation_status"] not in ("", "ok")
-    assert all(record[k] == 0.0 for k in MODULATION_KEYS[:-1])
+    assert all(record[k] == 0.0 for k in MODULATION_KEYS[:-3])
+    assert record["f_lo_limit"] == record["f_max_limit"] == ""
 
 
 def test_metric_groups_are_checked_and_ordered() -> None:

@@ -1,4 +1,4 @@
-"""Stiffness modulation along a force ratio (MODEL.md, "Stiffness modulation")."""
+"""Stiffness modulation along a force ratio (the model guide, "Stiffness modulation")."""
 
 from __future__ import annotations
 
@@ -25,7 +25,8 @@ def test_fig5_has_a_modulation_range(fig5_result: ModulationResult) -> None:
     assert r.status == "ok"
     assert 0.0 < r.f_lo < r.f_max
     assert r.modulation_range > 1.0
-    assert r.modulation_range == pytest.approx(r.k2_max / r.k2_lo, rel=1e-12)
+    assert r.modulation_range == pytest.approx(r.k_perp_max / r.k_perp_lo, rel=1e-12)
+    assert r.modulation_range_eig == pytest.approx(r.k2_max / r.k2_lo, rel=1e-12)
     assert r.f_lo_limit == "drift"
     assert r.drift == pytest.approx(1e-3, rel=1e-9, abs=0)
 
@@ -35,7 +36,7 @@ def test_fig5_f_max_puts_the_central_tension_at_its_bound(
 ) -> None:
     r = fig5_result
     assert r.f_max_limit == "t_central"
-    at_max = [e for e in equilibria(fig5, r.f_max, r.f_max / 2.0) if e.narrow and e.stable]
+    at_max = [e for e in equilibria(fig5, r.f_max, r.f_max / 2.0) if e.antagonistic and e.stable]
     assert len(at_max) == 1
     assert at_max[0].t_central == pytest.approx(fig5.t_max, rel=1e-9)
     np.testing.assert_allclose([at_max[0].x, at_max[0].y], r.p_max, rtol=0, atol=1e-10)
@@ -93,9 +94,11 @@ def test_a_design_without_narrow_region_reports_it(fig1a: Design) -> None:
     assert json.loads(json.dumps(r.to_dict()).replace("NaN", "null"))["status"] == r.status
 
 
-def test_a_heavy_platform_has_no_admissible_narrow_level(fig1a: Design) -> None:
+def test_a_heavy_platform_has_no_narrow_equilibrium(fig1a: Design) -> None:
+    # 50 kg under 100 N cables: no stable equilibrium with a taut central cable lies in the
+    # narrow region at any seed level
     r = modulation(fig1a.replace(mass=50.0))
-    assert r.status == "no_admissible_narrow_level"
+    assert r.status == "no_narrow_equilibrium"
     assert math.isnan(r.f_lo)
 
 
@@ -114,3 +117,80 @@ def test_bad_arguments_raise(fig5: Design) -> None:
 def test_modulation_is_deterministic(fig5: Design, fig5_result: ModulationResult) -> None:
     again = modulation(fig5)
     assert again.to_dict() == fig5_result.to_dict()
+
+
+# ---- the model guide's definition: limits, reference values, similarity -----------------
+
+
+def test_fig5_matches_the_model_reference(fig5_result: ModulationResult) -> None:
+    from tdesign.reproduction import MODEL_MODULATION_FIG5 as ref
+
+    r = fig5_result.to_dict()
+    for key, value in ref.items():
+        if isinstance(value, str):
+            assert r[key] == value, key
+        else:
+            # the reference is printed to six significant digits
+            assert r[key] == pytest.approx(value, rel=1e-4), key
+
+
+def test_the_f_max_pose_is_admissible(fig5: Design, fig5_result: ModulationResult) -> None:
+    at_max = [e for e in equilibria(fig5, fig5_result.f_max, fig5_result.f_max / 2.0)
+              if e.antagonistic and e.stable]
+    assert at_max[0].admissible(fig5)
+    # within the stated tolerance of the bound, never beyond it
+    assert abs(at_max[0].t_central - fig5.t_max) <= 1e-9
+
+
+def test_a_lateral_cable_shrinking_to_zero_length_sets_f_max(fig5: Design) -> None:
+    short = fig5.replace(name="short", b0=0.04, b1=0.04, h0=0.03, h1=0.03, l0=0.05)
+    # its left-right asymmetric narrow branch has a lateral cable under 5 mm from F = 1 N
+    # up, so at the default f_min = 1 N no level satisfies every condition
+    r = modulation(short)
+    assert r.status == "no_admissible_narrow_level"
+    # with actuators that control 0.05 N, the cable length sets F_max and M is finite
+    r = modulation(short, f_min=0.05)
+    assert r.ok
+    assert r.f_max_limit == "cable_length"
+    assert 1.0 < r.modulation_range < 10.0
+    # without the cable condition the branch runs on to the fold, where a cable's length
+    # goes to zero and its stiffness diverges: the artefact the condition removes
+    loose = modulation(short, f_min=0.05, cable_min=0.0)
+    assert loose.modulation_range > 100.0 * r.modulation_range or loose.f_max_limit != "cable_length"
+
+
+def test_f_min_sets_the_low_end_when_it_binds(fig5: Design) -> None:
+    r = modulation(fig5, f_min=50.0)
+    assert r.ok
+    assert r.f_lo_limit == "f_min"
+    assert r.f_lo == pytest.approx(50.0, rel=1e-12)
+    assert r.drift < 1e-3
+
+
+@pytest.mark.parametrize("scale", [0.5, 3.0])
+@pytest.mark.parametrize("name", ["fig5", "fig1a"])
+def test_modulation_range_obeys_the_similarity_law(name: str, scale: float) -> None:
+    from tdesign.design import BUILTIN_DESIGNS
+
+    d = BUILTIN_DESIGNS[name]
+    s = scale
+    scaled = d.replace(b0=d.b0 * s, b1=d.b1 * s, h0=d.h0 * s, h1=d.h1 * s, l0=d.l0 * s,
+                       k_central=d.k_central / s, k_lateral=d.k_lateral / s)
+    a = modulation(d, delta=1e-3, cable_min=5e-3)
+    b = modulation(scaled, delta=1e-3 * s, cable_min=5e-3 * s)
+    assert a.ok
+    assert b.ok
+    assert b.modulation_range == pytest.approx(a.modulation_range, rel=1e-6)
+    assert b.f_lo == pytest.approx(a.f_lo, rel=1e-6)
+    assert b.f_max == pytest.approx(a.f_max, rel=1e-6)
+    assert b.k_perp_max == pytest.approx(a.k_perp_max / s, rel=1e-6)
+    assert (b.f_lo_limit, b.f_max_limit) == (a.f_lo_limit, a.f_max_limit)
+
+
+def test_every_limit_is_a_named_condition(fig1a: Design, fig5: Design) -> None:
+    from tdesign.modulation import LIMITS
+
+    for r in (modulation(fig1a), modulation(fig5, delta=1e-2), modulation(fig5, ratio=1.2)):
+        if r.ok:
+            assert r.f_lo_limit in LIMITS
+            assert r.f_max_limit in LIMITS

@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: A small budget: 9 designs per generation, 2 generations, a short polish.
 SMALL: dict[str, Any] = {
     "base": "fig5",
-    "grid": 100,
+    "grid": 600,
     "congruent": True,
     "min_narrow_theta_span": 1.5,
     "seed": 3,
@@ -79,6 +79,9 @@ def test_default_spec_parses_with_a_congruent_fig5_base() -> None:
         ({"params": {"b1": {"min": 0.05, "max": 0.1}}}, "params.b1"),
         ({"params": {}}, "params"),
         ({"grid": 1}, "grid"),
+        ({"grid": 300}, "grid"),
+        ({"cable_min": -1.0}, "cable_min"),
+        ({"f_min": 0.0}, "f_min"),
         ({"search": {"popsize": 1}}, "search.popsize"),
         ({"search": {"speed": 1}}, "search.speed"),
         ({"min_narrow_theta_span": 7.0}, "min_narrow_theta_span"),
@@ -111,7 +114,7 @@ def _record(**changes: Any) -> dict[str, Any]:
 
 
 def test_feasible_score_is_the_negated_objective() -> None:
-    assert score(_record(), "modulation_range", 1.5, 0.005) == (-12.0, True, 0.0)
+    assert score(_record(), "modulation_range", 1.5) == (-12.0, True, 0.0)
 
 
 def test_infeasible_score_grows_continuously_with_the_span_shortfall() -> None:
@@ -124,25 +127,19 @@ def test_infeasible_score_grows_continuously_with_the_span_shortfall() -> None:
 
 
 def test_failed_modulation_scores_better_with_a_larger_narrow_region() -> None:
-    small = score(_record(modulation_status="unstable_at_f_max", narrow_joint_area_rad2=0.01),
-                  "modulation_range", 1.5)
-    large = score(_record(modulation_status="unstable_at_f_max", narrow_joint_area_rad2=0.5),
+    small = score(_record(modulation_status="no_admissible_narrow_level",
+                          narrow_joint_area_rad2=0.01), "modulation_range", 1.5)
+    large = score(_record(modulation_status="no_admissible_narrow_level",
+                          narrow_joint_area_rad2=0.5),
                   "modulation_range", 1.5)
     assert INFEASIBLE_OFFSET < large[0] < small[0]
 
 
-def test_short_cable_at_f_max_is_infeasible() -> None:
-    obj, ok, violation = score(_record(cable_length_min=0.001), "modulation_range", 1.5, 0.005)
-    assert not ok
-    assert violation == pytest.approx(0.8, rel=1e-12)
-    assert obj == pytest.approx(INFEASIBLE_OFFSET + 0.8, rel=1e-12)
-
-
 def test_problem_record_matches_metrics_evaluate(fig5: Any) -> None:
     spec = spec_from_mapping(SMALL)
-    problem = Problem(base=fig5, bounds=spec.params, congruent=True, min_span=1.5, grid=100)
+    problem = Problem(base=fig5, bounds=spec.params, congruent=True, min_span=1.5, grid=600)
     result = problem.evaluate(problem.point(fig5))
-    expected = evaluate(fig5, grid=100)
+    expected = evaluate(fig5, grid=600)
     assert set(result.metrics) == set(metric_names(("workspace", "modulation"))) | set(EXTRA_KEYS)
     for key, value in expected.items():
         assert result.metrics[key] == value, key
@@ -152,7 +149,7 @@ def test_problem_record_matches_metrics_evaluate(fig5: Any) -> None:
 
 def test_short_span_skips_the_modulation(fig5: Any) -> None:
     spec = spec_from_mapping(SMALL)
-    problem = Problem(base=fig5, bounds=spec.params, congruent=True, min_span=6.0, grid=60)
+    problem = Problem(base=fig5, bounds=spec.params, congruent=True, min_span=6.0, grid=600)
     result = problem.evaluate(problem.point(fig5))
     assert result.metrics["modulation_status"] == "skipped"
     assert not result.feasible
@@ -168,7 +165,7 @@ def test_small_search_beats_fig5_and_is_feasible(small_serial: OptimiseResult) -
     assert r.best_metrics["modulation_status"] == "ok"
     assert r.best_metrics["narrow_theta_span"] >= 1.5
     assert r.value > 1.2 * r.base_value
-    assert r.base_value == pytest.approx(evaluate(BUILTIN_DESIGNS["fig5"], grid=100)[
+    assert r.base_value == pytest.approx(evaluate(BUILTIN_DESIGNS["fig5"], grid=600)[
         "modulation_range"], rel=0, abs=0)
 
 
@@ -215,7 +212,7 @@ def test_best_design_file_round_trips_to_the_same_metrics(
     assert tuple(data) == DESIGN_FIELDS
     design = design_from_mapping(data)
     assert design == small_serial.best_design
-    again = evaluate(design, grid=100)
+    again = evaluate(design, grid=600)
     for key, value in again.items():
         assert small_serial.best_metrics[key] == value, key
 

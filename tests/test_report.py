@@ -26,7 +26,9 @@ def test_reproduction_covers_every_section(rows: list[dict[str, object]]) -> Non
 
 def test_section5_rows_pass_with_explicit_tolerances() -> None:
     rows = section5_rows()
-    assert len(rows) == 10
+    # the paper's five quantities and the four of the stiffness at P, at both force sets
+    assert len(rows) == 18
+    assert {r["source"] for r in rows} == {"paper", "model"}
     assert all(r["pass"] for r in rows)
     assert all(r["tolerance"].split()[0] in {"abs", "rel"} for r in rows)
 

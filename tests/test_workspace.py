@@ -17,6 +17,7 @@ from tdesign.workspace import (
     classify_poses,
     components,
     grid_axis,
+    grid_regions,
     summarize,
 )
 
@@ -76,15 +77,13 @@ def test_tighter_bounds_never_enlarge_the_workspace(
 
 def test_components_join_across_both_seams(fig1a: Design) -> None:
     grid = classify_grid(fig1a, 300)
-    comps = components(grid)
+    comps = components(grid, grid_regions(fig1a, grid))
     big = comps[0]
-    # fig1a's large region touches theta = +-pi: one component, its arc wraps past pi.
+    # fig1a's large region touches theta = +-pi: its two mirror halves (they touch only at
+    # the indeterminate pose (pi, -pi/2)) each cross a seam, so their arcs wrap past pi.
     assert grid.feasible[0].any()
     assert grid.feasible[-1].any()
-    assert big.theta_range[1] > np.pi
-    assert big.area_rad2 > 0.9 * grid.feasible.sum() * grid.cell_area - sum(
-        c.area_rad2 for c in comps[1:]
-    )
+    assert big.theta_range[1] > np.pi or big.phi_range[1] > np.pi
     # Cutting the seams apart would split it: labels without wrapping give more pieces.
     from scipy import ndimage
 
@@ -93,13 +92,14 @@ def test_components_join_across_both_seams(fig1a: Design) -> None:
 
 
 def test_fig5_splits_into_two_narrow_components_and_a_large_suspended_one(fig5: Design) -> None:
-    summary = summarize(fig5, 400)
+    summary = summarize(fig5, 600)
     comps = summary.components
-    assert comps[0].region == "suspended"
-    assert comps[1].region == comps[2].region == "narrow"
+    assert comps[0].region == comps[1].region == "suspended"
+    narrow = summary.narrow_components
+    assert len(narrow) == 2
     # The two narrow components are mirror images and meet at theta = 0.
-    np.testing.assert_allclose(comps[1].area_rad2, comps[2].area_rad2, rtol=1e-12)
-    assert min(abs(comps[1].theta_range[1]), abs(comps[2].theta_range[0])) < 0.05
+    np.testing.assert_allclose(narrow[0].area_rad2, narrow[1].area_rad2, rtol=1e-12)
+    assert min(abs(narrow[0].theta_range[1]), abs(narrow[1].theta_range[0])) < 0.05
     data = summary.to_dict()
     assert data["narrow_joint_fraction"] > 0
     assert data["narrow_cartesian_area_m2"] < data["cartesian_area_m2"]

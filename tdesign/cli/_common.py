@@ -14,11 +14,14 @@ from tdesign.design import Design, load_design
 from tdesign.errors import InputError
 
 __all__ = [
+    "CableMinOpt",
     "CsvOpt",
     "DesignArg",
+    "FMinOpt",
     "JsonOpt",
     "PlotOpt",
     "SetOpt",
+    "check_modulation_options",
     "cli_errors",
     "read_spec",
     "resolve_design",
@@ -35,6 +38,25 @@ SetOpt = Annotated[
 JsonOpt = Annotated[Path | None, typer.Option("--json", help="Write a JSON summary here.")]
 CsvOpt = Annotated[Path | None, typer.Option("--csv", help="Write a CSV table here.")]
 PlotOpt = Annotated[Path | None, typer.Option("--plot", help="Write a figure here (.png or .pdf).")]
+CableMinOpt = Annotated[
+    float,
+    typer.Option("--cable-min", help="Shortest lateral cable along the modulation branch (m)."),
+]
+FMinOpt = Annotated[
+    float,
+    typer.Option("--f-min", help="Smallest lateral force F = t_left the actuators control (N)."),
+]
+
+
+def check_modulation_options(ratio: float, delta: float, cable_min: float, f_min: float) -> None:
+    """:func:`tdesign.modulation.check_options` with the errors naming the CLI flag."""
+    from tdesign.modulation import check_options
+
+    try:
+        check_options(ratio, delta, cable_min, f_min)
+    except InputError as exc:
+        message = str(exc).split(": ", 1)[1]
+        raise InputError("--" + exc.field.replace("_", "-"), message) from None
 
 
 def resolve_design(design: str, sets: list[str] | None) -> Design:

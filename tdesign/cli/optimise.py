@@ -19,10 +19,11 @@ __all__ = ["register"]
 #: Rows of the comparison printed after a run (metric keys of tdesign.metrics.evaluate).
 SUMMARY_KEYS: tuple[str, ...] = (
     "modulation_range",
+    "modulation_range_eig",
     "f_lo",
     "f_max",
-    "k2_lo",
-    "k2_max",
+    "k_perp_lo",
+    "k_perp_max",
     "drift",
     "narrow_theta_span",
     "narrow_joint_area_rad2",

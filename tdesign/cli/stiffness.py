@@ -8,11 +8,14 @@ from typing import Annotated, Any
 import typer
 
 from tdesign.cli._common import (
+    CableMinOpt,
     CsvOpt,
     DesignArg,
+    FMinOpt,
     JsonOpt,
     PlotOpt,
     SetOpt,
+    check_modulation_options,
     cli_errors,
     resolve_design,
 )
@@ -30,8 +33,8 @@ ForcesOpt = Annotated[
 ]
 
 _COLUMNS = (
-    "t_left", "t_right", "region", "stable", "x", "y", "theta", "phi", "t_central",
-    "k1", "k2", "k3",
+    "t_left", "t_right", "region", "stable", "stable_force_control", "x", "y", "theta", "phi",
+    "t_central", "k1", "k2", "k3", "kp_max", "kp_min", "k_perp", "k_theta",
 )
 
 
@@ -71,22 +74,38 @@ def stiffness(
     sets: SetOpt = None,
     csv_path: CsvOpt = None,
 ) -> None:
-    """Every equilibrium under given lateral forces, with its stiffness eigenvalues.
+    """Every equilibrium under given lateral forces, with its stiffness.
 
-    One row per force pair and equilibrium: pose x, y [m], theta, phi [rad], central
-    tension [N], region, stability and k1 >= k2 >= k3 (N/m; the rotational one in N m)
-    with eigenvectors in (x, y, theta). With --rigid, K is the same formula with the
-    design's k_central at the rigid equilibrium.
+    One row per force pair and equilibrium: pose x, y (m), theta, phi (rad), central
+    tension (N), region (of the rigid-cable static workspace on a 1200 grid), stability
+    with held free lengths and with pure force sources, the paper's eigenvalues
+    k1 >= k2 >= k3 of K (N/m; the rotational one in N m, unit-dependent) with
+    eigenvectors in (x, y, theta), and the stiffness felt at P with the rotation free:
+    kp_max >= kp_min, k_perp perpendicular to the central cable (N/m) and k_theta
+    (N m/rad). With --rigid, K is the same formula with the design's k_central at the
+    rigid equilibrium.
     """
     with cli_errors():
         pairs = parse_forces(forces)
         d = resolve_design(design, sets)
-        from tdesign.kinetostatics import equilibria
+        import numpy as np
 
+        from tdesign.kinetostatics import equilibria
+        from tdesign.regions import REGION_NAMES
+        from tdesign.workspace import classify_poses, design_regions
+
+        region_grid = design_regions(d)[1]
         rows: list[dict[str, Any]] = []
         for left, right in pairs:
-            for e in equilibria(d, left, right, rigid=rigid):
-                rows.append({**e.to_dict(), "admissible": e.admissible(d)})
+            found = equilibria(d, left, right, rigid=rigid)
+            if not found:
+                continue
+            th = np.array([e.theta for e in found])
+            ph = np.array([e.phi for e in found])
+            codes = region_grid.region_of(th, ph, classify_poses(d, th, ph))
+            for e, code in zip(found, codes, strict=True):
+                rows.append({**e.to_dict(), "region": REGION_NAMES[int(code)],
+                             "admissible": e.admissible(d)})
         model = "rigid central cable" if rigid else "elastic central cable"
         typer.echo(
             f"design {d.name}, {model}: {len(rows)} equilibria for {len(pairs)} force pair(s)"
@@ -116,33 +135,40 @@ def modulation(
     delta: Annotated[
         float, typer.Option("--delta", help="Allowed drift of P from its place at F_max [m].")
     ] = 1e-3,
+    cable_min: CableMinOpt = 5e-3,
+    f_min: FMinOpt = 1.0,
     sets: SetOpt = None,
     json_path: JsonOpt = None,
     plot_path: PlotOpt = None,
 ) -> None:
-    """Stiffness modulation range: F_lo, F_max, drift, k2 at both ends and M = k2_max / k2_lo."""
+    """Stiffness modulation range: F_lo, F_max, drift, k_perp at both ends, M and M_eig.
+
+    M = k_perp(F_max) / k_perp(F_lo) with k_perp the stiffness felt at P perpendicular to
+    the central cable (N/m); M_eig is the same ratio of the paper's eigenvalue k2. Each
+    end names the condition that sets it.
+    """
     with cli_errors():
-        if not (math.isfinite(ratio) and ratio > 0):
-            raise InputError("--ratio", f"must be a positive number, got {ratio!r}")
-        if not (math.isfinite(delta) and delta > 0):
-            raise InputError("--delta", f"must be a positive length in m, got {delta!r}")
+        check_modulation_options(ratio, delta, cable_min, f_min)
         d = resolve_design(design, sets)
         from tdesign.modulation import modulation as analyse
 
-        result = analyse(d, ratio=ratio, delta=delta)
+        result = analyse(d, ratio=ratio, delta=delta, cable_min=cable_min, f_min=f_min)
         typer.echo(f"design {d.name}  ratio {ratio:g}  delta {delta:g} m  status: {result.status}")
         if result.ok:
             typer.echo(
                 f"F_lo  = {result.f_lo:.6g} N  (limit: {result.f_lo_limit})  "
-                f"k2 = {result.k2_lo:.6g} N/m  "
+                f"k_perp = {result.k_perp_lo:.6g} N/m  k2 = {result.k2_lo:.6g} N/m  "
                 f"P = ({result.p_lo[0]:.6g}, {result.p_lo[1]:.6g}) m"
             )
             typer.echo(
                 f"F_max = {result.f_max:.6g} N  (limit: {result.f_max_limit})  "
-                f"k2 = {result.k2_max:.6g} N/m  "
+                f"k_perp = {result.k_perp_max:.6g} N/m  k2 = {result.k2_max:.6g} N/m  "
                 f"P = ({result.p_max[0]:.6g}, {result.p_max[1]:.6g}) m"
             )
-            typer.echo(f"drift = {result.drift:.6g} m   M = {result.modulation_range:.6g}")
+            typer.echo(
+                f"drift = {result.drift:.6g} m   M = {result.modulation_range:.6g}   "
+                f"M_eig = {result.modulation_range_eig:.6g}"
+            )
         else:
             typer.echo(result.reason)
         meta = {"design": d.name, "ratio": ratio, "delta": delta}

@@ -10,10 +10,13 @@ from typing import Annotated, TextIO
 import typer
 
 from tdesign.cli._common import (
+    CableMinOpt,
     DesignArg,
+    FMinOpt,
     JsonOpt,
     PlotOpt,
     SetOpt,
+    check_modulation_options,
     cli_errors,
     read_spec,
     resolve_design,
@@ -126,6 +129,14 @@ def sweep(
         int | None, typer.Option("--samples", help="Latin hypercube of N designs instead of a grid.")
     ] = None,
     seed: Annotated[int | None, typer.Option("--seed", help="Seed of the Latin hypercube.")] = None,
+    cable_min: Annotated[
+        float | None,
+        typer.Option("--cable-min", help="Shortest lateral cable along the modulation branch (m)."),
+    ] = None,
+    f_min: Annotated[
+        float | None,
+        typer.Option("--f-min", help="Smallest lateral force F = t_left the actuators control (N)."),
+    ] = None,
     workers: Annotated[
         int | None, typer.Option("--workers", help="Local processes (default all cores; 1 = here).")
     ] = None,
@@ -157,7 +168,7 @@ def sweep(
             spec = SweepSpec()
         spec = apply_cli_params(
             spec, params or (), base=base, grid=grid, samples=samples, seed=seed,
-            metrics=_metrics(metrics),
+            metrics=_metrics(metrics), cable_min=cable_min, f_min=f_min,
         )
         the_plan = plan(spec, spec_base(spec.base, spec_file))
         bar = Progress(quiet=quiet)
@@ -205,22 +216,26 @@ def evaluate(
     metrics: MetricsOpt = None,
     ratio: Annotated[float, typer.Option("--ratio", help="Modulation force ratio t_left/t_right.")] = 2.0,
     delta: Annotated[float, typer.Option("--delta", help="Modulation drift allowance [m].")] = 1e-3,
+    cable_min: CableMinOpt = 5e-3,
+    f_min: FMinOpt = 1.0,
     sets: SetOpt = None,
     json_path: JsonOpt = None,
 ) -> None:
     """Figures of merit of one design: workspace and stiffness modulation (the sweep's row)."""
     with cli_errors():
         from tdesign.io import provenance, write_json
-        from tdesign.metrics import METRIC_GROUPS
+        from tdesign.metrics import METRIC_GROUPS, check_metrics
         from tdesign.metrics import evaluate as evaluate_design
-
+        groups = check_metrics(_metrics(metrics) or tuple(METRIC_GROUPS))
+        check_modulation_options(ratio, delta, cable_min, f_min)
         d = resolve_design(design, sets)
-        groups = _metrics(metrics) or tuple(METRIC_GROUPS)
-        record = evaluate_design(d, grid=grid, metrics=groups, ratio=ratio, delta=delta)
+        record = evaluate_design(d, grid=grid, metrics=groups, ratio=ratio, delta=delta,
+                                 cable_min=cable_min, f_min=f_min)
         for key, value in record.items():
             typer.echo(f"{key:28s} {value:.10g}" if isinstance(value, float) else f"{key:28s} {value}")
         if json_path is not None:
-            meta = provenance(d, "auto", grid=grid, metrics=list(groups), ratio=ratio, delta=delta)
+            meta = provenance(d, "auto", grid=grid, metrics=list(groups), ratio=ratio, delta=delta,
+                              cable_min=cable_min, f_min=f_min)
             write_json(json_path, {**meta, **record})
 
 

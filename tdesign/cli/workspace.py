@@ -41,7 +41,8 @@ def workspace(
         data["seconds"] = time.perf_counter() - start
         typer.echo(
             f"{d.name}: grid {grid}x{grid} ({method}), joint fraction {data['joint_fraction']:.5f} "
-            f"(narrow {data['narrow_joint_fraction']:.5f}), {data['n_components']} components, "
+            f"(narrow {data['narrow_joint_fraction']:.5f}), {data['n_components']} components "
+            f"after the cut at {len(data['indeterminate_poses'])} indeterminate poses, "
             f"Cartesian area {data['cartesian_area_m2']:.4e} m^2 "
             f"(narrow {data['narrow_cartesian_area_m2']:.4e} m^2), "
             f"classified in {data['classify_seconds']:.3f} s"
@@ -69,14 +70,15 @@ def workspace(
                 "y": p[..., 1].ravel(), "t_central": t[..., 0].ravel(),
                 "t_left": t[..., 1].ravel(), "t_right": t[..., 2].ravel(),
                 "feasible": g.feasible.ravel(),
-                "region": region_labels(g.feasible, g.antagonistic).ravel(),
+                "region": region_labels(summary.regions).ravel(),
+                "antagonistic": g.antagonistic.ravel(),
             })
             write_csv(csv_path, frame, provenance(d, method, grid=grid))
         if plot_path is not None:
             from tdesign.io import write_figure
             from tdesign.plots.workspace import plot_workspace
 
-            fig = plot_workspace(d, summary.grid, summary.cartesian)
+            fig = plot_workspace(d, summary.grid, summary.cartesian, summary.regions)
             write_figure(plot_path, fig, provenance(d, method, grid=grid))
         if json_path is not None:
             data["seconds"] = time.perf_counter() - start

@@ -168,7 +168,7 @@ def result_score(result: OptimiseResult, row: dict[str, Any]) -> float:
     from tdesign.optimise import score
 
     spec = result.spec
-    return score(row, spec.objective, spec.min_narrow_theta_span, spec.min_cable_length)[0]
+    return score(row, spec.objective, spec.min_narrow_theta_span)[0]
 
 
 def _rectangle(x: float, y: float, w: float, h: float) -> Any:

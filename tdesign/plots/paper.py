@@ -20,6 +20,7 @@ if TYPE_CHECKING:
     from tdesign.curves import CurveSet
     from tdesign.design import Design
     from tdesign.modulation import ModulationResult
+    from tdesign.regions import IndeterminatePose, Regions
     from tdesign.workspace import CartesianWorkspace, GridClassification
 
 __all__ = [
@@ -149,9 +150,23 @@ def fig2(curves: CurveSet, space: str = "joint") -> Figure:
 _FIG3_KINDS = ("t_central_min", "t_left_min", "t_right_min", "parallel")
 
 
+def _draw_indeterminate(ax: Any, poses: Sequence[IndeterminatePose], space: str) -> Any:
+    from matplotlib.lines import Line2D
+
+    u = [z.theta if space == "joint" else z.x for z in poses]
+    v = [z.phi if space == "joint" else z.y for z in poses]
+    style: dict[str, Any] = dict(marker="x", color="k", ls="none", mew=1.3)
+    ax.plot(u, v, ms=6, zorder=6, **style)
+    return Line2D([], [], ms=6, label="indeterminate poses (Z)", **style)
+
+
 def fig3(curves: CurveSet, workspace: GridClassification | CartesianWorkspace,
-         space: str = "joint") -> Figure:
-    """Fig 3: static workspace (green) with the parallel singularity and ``t_i = 0`` curves."""
+         space: str = "joint", regions: Regions | None = None) -> Figure:
+    """Fig 3: static workspace (green) with the parallel singularity and ``t_i = 0`` curves.
+
+    With ``regions`` the narrow region is highlighted and the indeterminate poses, where
+    the regions touch, are marked.
+    """
     from matplotlib.patches import Patch
 
     fig, axes = new_figure(1, width=5.2, height=5.0)
@@ -160,10 +175,17 @@ def fig3(curves: CurveSet, workspace: GridClassification | CartesianWorkspace,
     if space == "joint":
         grid: Any = workspace
         _fill_joint(ax, grid, grid.feasible, COLORS["workspace"])
+        if regions is not None:
+            _fill_joint(ax, grid, regions.narrow, COLORS["narrow"])
     else:
         cart: Any = workspace
         _fill_cartesian(ax, cart, cart.feasible, COLORS["workspace"])
+        if regions is not None:
+            _fill_cartesian(ax, cart, cart.narrow, COLORS["narrow"])
     handles: list[Any] = [Patch(color=COLORS["workspace"], label="static workspace")]
+    if regions is not None:
+        handles.append(Patch(color=COLORS["narrow"], label="narrow region"))
+        handles.append(_draw_indeterminate(ax, regions.poses, space))
     handles += _draw_curves(ax, curves, _FIG3_KINDS, space, width=1.2)
     if space != "joint":
         handles.append(_draw_serial(ax, d, space, width=1.0))
@@ -222,7 +244,8 @@ def fig4(design: Design, scan_xy: np.ndarray, curves: CurveSet, scan_n: int) -> 
 
 def fig5(design: Design, cart: CartesianWorkspace, curves: CurveSet,
          poses: Sequence[tuple[str, float, float]], zoom: CartesianWorkspace,
-         rigid: Sequence[tuple[float, float]] = ()) -> Figure:
+         rigid: Sequence[tuple[float, float]] = (),
+         indeterminate: Sequence[IndeterminatePose] = ()) -> Figure:
     """Fig 5: the congruent design's static workspace in (x, y) with the §5 poses marked.
 
     Parameters
@@ -233,6 +256,8 @@ def fig5(design: Design, cart: CartesianWorkspace, curves: CurveSet,
         The workspace on the window of the right panel (finer cells).
     rigid : sequence of (x, y)
         Where each pose's angles put P with a rigid central cable [m] (small dots).
+    indeterminate : sequence of IndeterminatePose
+        Marked with crosses (where the regions touch).
     """
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
@@ -249,6 +274,8 @@ def fig5(design: Design, cart: CartesianWorkspace, curves: CurveSet,
         h = _draw_curves(a, curves, _FIG3_KINDS, "cartesian", width=0.9)
         h.append(_draw_serial(a, design, "cartesian", width=0.9))
     handles += h
+    if indeterminate:
+        handles.append(_draw_indeterminate(ax, indeterminate, "cartesian"))
     markers = ("o", "s", "^", "D")
     for k, (label, x, y) in enumerate(poses):
         style: dict[str, Any] = dict(marker=markers[k % len(markers)], color=COLORS["pose"], ls="none",
@@ -284,7 +311,10 @@ def fig5(design: Design, cart: CartesianWorkspace, curves: CurveSet,
 
 def modulation_overview(result: ModulationResult, cart: CartesianWorkspace | None,
                         paper: Sequence[tuple[float, float, float, float]] = ()) -> Figure:
-    """Stiffness ``k2(F)``, drift and the path ``P(F)`` along a force ratio (beyond the paper).
+    """Stiffness ``k_perp(F)`` at P, drift and the path ``P(F)`` along a force ratio (beyond the paper).
+
+    The left panel shows the stiffness felt at P perpendicular to the central cable
+    (``k_perp``, the design figure) and, dashed, the paper's eigenvalue ``k2``.
 
     Parameters
     ----------
@@ -294,7 +324,8 @@ def modulation_overview(result: ModulationResult, cart: CartesianWorkspace | Non
         The static workspace on the window of the path panel (drawn under the path, the
         narrow region highlighted); the window is its extent.
     paper : sequence of (F, k2, x, y)
-        The paper's §5 points at their force level ``F = t_left`` [N, N/m, m, m].
+        The paper's §5 points at their force level ``F = t_left`` [N, N/m, m, m] (``k2``
+        drawn on the dashed eigenvalue curve).
 
     Raises
     ------
@@ -309,7 +340,8 @@ def modulation_overview(result: ModulationResult, cart: CartesianWorkspace | Non
     fig, (ax_k, ax_d, ax_p) = new_figure(3, width=4.3, height=4.0)
     f = result.curve_f
     line: dict[str, Any] = dict(color=COLORS["t_right"], lw=1.6)
-    ax_k.plot(f, result.curve_k2, **line)
+    ax_k.plot(f, result.curve_k_perp, **line)
+    ax_k.plot(f, result.curve_k2, color=COLORS["t_right"], lw=1.0, ls="--", alpha=0.7)
     ax_d.plot(f, result.curve_drift * 1e3, **line)
     ax_d.axhline(result.delta * 1e3, color="0.4", ls="--", lw=1.0)
     ax_d.annotate(rf"$\delta$ = {result.delta * 1e3:g} mm", (f[0], result.delta * 1e3),
@@ -320,13 +352,14 @@ def modulation_overview(result: ModulationResult, cart: CartesianWorkspace | Non
         ax.axvspan(result.f_lo, result.f_max, color=COLORS["narrow"], alpha=0.15, lw=0)
         ax.grid(True, which="both", alpha=0.3, lw=0.5)
     ax_k.set_yscale("log")
-    ax_k.set_ylabel(r"perpendicular stiffness $k_2$ [N/m]")
+    ax_k.set_ylabel(r"$k_\perp$ at P (solid), eigenvalue $k_2$ (dashed) [N/m]")
     ax_d.set_ylabel(r"drift $|P(F) - P(F_{max})|$ [mm]")
     ax_d.set_ylim(bottom=0.0)
-    ax_k.plot([result.f_lo, result.f_max], [result.k2_lo, result.k2_max], "o",
+    ax_k.plot([result.f_lo, result.f_max], [result.k_perp_lo, result.k_perp_max], "o",
               color=COLORS["narrow"], ms=5)
-    ax_k.set_title(rf"$k_2$: x{result.modulation_range:.3g} over "
-                   rf"[$F_{{lo}}$, $F_{{max}}$] = [{result.f_lo:.3g}, {result.f_max:.3g}] N",
+    ax_k.set_title(rf"M = x{result.modulation_range:.3g} ($M_{{eig}}$ = x"
+                   rf"{result.modulation_range_eig:.3g}) over "
+                   rf"[{result.f_lo:.3g}, {result.f_max:.3g}] N",
                    fontsize=9)
     ax_d.set_title("drift of the end point P", fontsize=9)
     # the path P(F) over the workspace, zoomed on the narrow region

@@ -31,7 +31,7 @@ DEFAULT_METRICS: tuple[str, ...] = (
     "modulation_range",
     "f_lo",
     "f_max",
-    "k2_max",
+    "k_perp_max",
 )
 
 

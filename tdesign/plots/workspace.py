@@ -8,9 +8,10 @@ import numpy as np
 
 from tdesign.design import Design
 from tdesign.plots.style import COLORS, new_figure
+from tdesign.regions import Regions
 from tdesign.workspace import CartesianWorkspace, GridClassification
 
-__all__ = ["draw_cartesian", "draw_joint", "plot_workspace"]
+__all__ = ["draw_cartesian", "draw_indeterminate", "draw_joint", "plot_workspace"]
 
 
 def _rgba(mask: np.ndarray, color: str) -> np.ndarray:
@@ -21,17 +22,22 @@ def _rgba(mask: np.ndarray, color: str) -> np.ndarray:
     return img
 
 
-def draw_joint(ax: Any, grid: GridClassification, narrow: bool = True) -> None:
-    """Fill the feasible cells of ``grid`` on ``ax`` (theta horizontal, phi vertical)."""
+def draw_joint(ax: Any, grid: GridClassification, regions: Regions | None = None) -> None:
+    """Fill the feasible cells of ``grid`` on ``ax`` (theta horizontal, phi vertical).
+
+    With ``regions``, the narrow region is drawn in its own colour and the
+    indeterminate poses are marked.
+    """
     ax.imshow(
         _rgba(grid.feasible.T, COLORS["workspace"]), origin="lower",
         extent=(-np.pi, np.pi, -np.pi, np.pi), interpolation="nearest", aspect="auto",
     )
-    if narrow:
+    if regions is not None:
         ax.imshow(
-            _rgba((grid.feasible & grid.antagonistic).T, COLORS["narrow"]), origin="lower",
+            _rgba(regions.narrow.T, COLORS["narrow"]), origin="lower",
             extent=(-np.pi, np.pi, -np.pi, np.pi), interpolation="nearest", aspect="auto",
         )
+        draw_indeterminate(ax, regions, space="joint")
     ticks = np.linspace(-np.pi, np.pi, 5)
     labels = ["$-\\pi$", "$-\\pi/2$", "0", "$\\pi/2$", "$\\pi$"]
     ax.set_xticks(ticks, labels)
@@ -54,18 +60,37 @@ def draw_cartesian(ax: Any, cart: CartesianWorkspace, narrow: bool = True) -> No
     ax.set_ylabel("y [m]")
 
 
-def plot_workspace(design: Design, grid: GridClassification, cart: CartesianWorkspace) -> Any:
-    """Figure with the static workspace in (theta, phi) and in (x, y)."""
+def draw_indeterminate(ax: Any, regions: Regions, space: str = "joint") -> None:
+    """Mark the indeterminate poses (``space`` ``"joint"``: theta, phi; ``"cartesian"``: x, y)."""
+    if not regions.poses:
+        return
+    if space == "joint":
+        u = [z.theta for z in regions.poses]
+        v = [z.phi for z in regions.poses]
+    else:
+        u = [z.x for z in regions.poses]
+        v = [z.y for z in regions.poses]
+    ax.plot(u, v, linestyle="none", marker="x", color="k", markersize=6, mew=1.2,
+            label="indeterminate poses", zorder=5)
+
+
+def plot_workspace(
+    design: Design, grid: GridClassification, cart: CartesianWorkspace, regions: Regions
+) -> Any:
+    """Figure with the static workspace in (theta, phi) and in (x, y), regions and Z marked."""
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
     fig, (ax_j, ax_c) = new_figure(2)
-    draw_joint(ax_j, grid)
+    draw_joint(ax_j, grid, regions)
     draw_cartesian(ax_c, cart)
+    draw_indeterminate(ax_c, regions, space="cartesian")
     ax_j.set_title(f"{design.name}: static workspace in joint space")
     ax_c.set_title(f"{design.name}: static workspace in the plane")
     handles = [
         Patch(color=COLORS["workspace"], label="suspended region"),
         Patch(color=COLORS["narrow"], label="narrow region"),
+        Line2D([], [], linestyle="none", marker="x", color="k", label="indeterminate poses"),
     ]
     ax_c.legend(handles=handles, loc="upper right", fontsize=8)
     ax_j.legend(handles=handles, loc="upper right", fontsize=8)

@@ -1,0 +1,412 @@
+"""Indeterminate poses and the regions of the static workspace (paper §5; the model guide).
+
+The static workspace on the torus of angles falls into pieces that touch one another
+only at *indeterminate poses* ``Z``: poses where ``det W = 0`` and every Cramer numerator
+``N_i`` vanishes too, so that the three cable lines meet in one point on the vertical
+through P and a whole line of tension vectors balances the weight. They are isolated
+points of the torus; ``Q* = (0, -pi/2)`` is one for every design (mirror symmetry).
+
+Whether two grid cells on either side of such a contact are 4-neighbours is a matter of
+the grid, so regions are taken after *cutting* there: the cells within
+``eps = max(3 cells, 0.01 rad)`` of a point of ``Z`` are removed, the rest of the feasible
+set is joined into components (4-connectivity, across both seams of the torus), and
+
+- the *narrow region* is the union of the components that enter the disc of radius
+  :data:`NARROW_RADIUS` about ``Q*``, plus the feasible cells inside ``Q*``'s own cut disc;
+- every other feasible pose is the *suspended region*.
+
+*Antagonistic* (both lateral moving attachments above the base line) is a descriptive
+property of a pose, reported as a share; it does not define a region.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from tdesign.design import Design
+from tdesign.geometry import FloatArray, forward, wrap_angle
+from tdesign.statics import cramer_numerators, wrench_matrix
+
+__all__ = [
+    "NARROW",
+    "NARROW_RADIUS",
+    "NONE",
+    "Q_STAR",
+    "REGION_NAMES",
+    "SUSPENDED",
+    "IndeterminatePose",
+    "Regions",
+    "cut_radius",
+    "indeterminate_poses",
+    "label_torus",
+    "regions",
+    "torus_distance",
+]
+
+#: ``(theta, phi)`` of the indeterminate pose every design has, where the narrow bands meet [rad].
+Q_STAR: tuple[float, float] = (0.0, -math.pi / 2.0)
+#: A component belongs to the narrow region when it enters this disc about ``Q*`` [rad].
+NARROW_RADIUS = 0.1
+#: Smallest cut radius about a point of ``Z`` [rad].
+MIN_CUT_RADIUS = 0.01
+#: Cut radius in cells of the grid.
+CUT_CELLS = 3
+
+#: Region codes of :attr:`Regions.labels`.
+NONE, NARROW, SUSPENDED = 0, 1, 2
+REGION_NAMES: tuple[str, str, str] = ("none", "narrow", "suspended")
+
+_START_GRID = 128  # grid whose local minima start the search for Z (a test checks 384 finds no more)
+_GN_ITER = 40
+_Z_TOL = 1e-10  # converged when every residual is below this times the design's size [m]
+_SAME_POSE = 1e-6  # [rad]
+
+
+@dataclass(frozen=True)
+class IndeterminatePose:
+    """A point of ``Z``: ``det W = 0`` and ``adj(W) w_p = 0``.
+
+    Attributes
+    ----------
+    theta, phi : float
+        Angles, on ``[-pi, pi)`` [rad].
+    x, y : float
+        Output point P [m].
+    self_stress : tuple of float
+        Unit null vector ``s`` of ``W`` (``W s = 0``), cables (central, left, right),
+        signed so that its largest component is positive [1]. The tensions balancing
+        the weight there form the line ``t_p + lambda s``.
+    """
+
+    theta: float
+    phi: float
+    x: float
+    y: float
+    self_stress: tuple[float, float, float]
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-Python view for JSON."""
+        return {
+            "theta": self.theta,
+            "phi": self.phi,
+            "x": self.x,
+            "y": self.y,
+            "self_stress": list(self.self_stress),
+        }
+
+
+def torus_distance(
+    theta_a: npt.ArrayLike, phi_a: npt.ArrayLike, theta_b: npt.ArrayLike, phi_b: npt.ArrayLike
+) -> FloatArray:
+    """Euclidean distance on the flat torus ``[-pi, pi)^2`` [rad], broadcast."""
+    dt = np.abs(wrap_angle(np.subtract(theta_a, theta_b)))
+    dp = np.abs(wrap_angle(np.subtract(phi_a, phi_b)))
+    return np.asarray(np.hypot(dt, dp))
+
+
+def _z_residual(design: Design, theta: FloatArray, phi: FloatArray) -> FloatArray:
+    """``(N_0, N_1, N_2) / (m g)`` and ``det W``, shape ``(..., 4)`` [m]."""
+    num, det = cramer_numerators(design, theta, phi)
+    return np.concatenate([num / design.weight, det[..., None]], axis=-1)
+
+
+def _gauss_newton(design: Design, z: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Batched Gauss-Newton on the four residuals of :func:`_z_residual`; ``z`` is ``(k, 2)``."""
+    step = 1e-7
+    for _ in range(_GN_ITER):
+        r = _z_residual(design, z[:, 0], z[:, 1])
+        jac = np.empty((len(z), 4, 2))
+        for c in range(2):
+            dz = np.zeros(2)
+            dz[c] = step
+            hi = _z_residual(design, z[:, 0] + dz[0], z[:, 1] + dz[1])
+            lo = _z_residual(design, z[:, 0] - dz[0], z[:, 1] - dz[1])
+            jac[:, :, c] = (hi - lo) / (2.0 * step)
+        jtj = np.einsum("kij,kil->kjl", jac, jac)
+        jtr = np.einsum("kij,ki->kj", jac, r)
+        with np.errstate(all="ignore"):
+            det = jtj[:, 0, 0] * jtj[:, 1, 1] - jtj[:, 0, 1] * jtj[:, 1, 0]
+            d0 = (jtj[:, 1, 1] * jtr[:, 0] - jtj[:, 0, 1] * jtr[:, 1]) / det
+            d1 = (jtj[:, 0, 0] * jtr[:, 1] - jtj[:, 1, 0] * jtr[:, 0]) / det
+        delta = np.stack([d0, d1], axis=-1)
+        delta = np.where(np.isfinite(delta), delta, 0.0)
+        norm = np.abs(delta).max(axis=-1, keepdims=True)
+        delta *= np.minimum(1.0, 0.2 / np.maximum(norm, 1e-300))  # at most 0.2 rad a step
+        z = z - delta
+        if float(np.abs(delta).max()) < 1e-15:
+            break
+    return z, _z_residual(design, z[:, 0], z[:, 1])
+
+
+def _self_stress(design: Design, theta: float, phi: float) -> tuple[float, float, float]:
+    w = wrench_matrix(design, theta, phi)
+    _, _, vt = np.linalg.svd(w)
+    s = vt[-1]
+    s = s * np.sign(s[int(np.argmax(np.abs(s)))])
+    return (float(s[0]), float(s[1]), float(s[2]))
+
+
+def indeterminate_poses(design: Design, start_grid: int = _START_GRID) -> tuple[IndeterminatePose, ...]:
+    """Every indeterminate pose of a design on the torus, ``Q*`` among them.
+
+    The local minima of ``|det W| + sum_i |N_i| / (m g)`` on a ``start_grid`` x
+    ``start_grid`` grid (default 128) start a
+    batched Gauss-Newton on the four residuals ``(N_0, N_1, N_2) / (m g)`` and ``det W``
+    [m] in the two angles; the starts that converge to residuals below
+    ``1e-10 * max(b0, b1, h0, h1, l0)`` are kept, de-duplicated to 1e-6 rad.
+
+    Returns
+    -------
+    tuple of IndeterminatePose
+        Sorted by ``theta`` then ``phi``.
+    """
+    axis = -np.pi + (np.arange(start_grid) + 0.5) * (2.0 * np.pi / start_grid)
+    th, ph = np.meshgrid(axis, axis, indexing="ij")
+    res = _z_residual(design, th, ph)
+    f = np.abs(res).sum(axis=-1)
+    is_min = np.ones(f.shape, dtype=bool)
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            if di or dj:
+                is_min &= f <= np.roll(f, (di, dj), axis=(0, 1))
+    i, j = np.nonzero(is_min)
+    starts = np.concatenate([np.stack([axis[i], axis[j]], axis=-1), np.array([Q_STAR])])
+    z, r = _gauss_newton(design, starts)
+    size = max(design.b0, design.b1, design.h0, design.h1, design.l0)
+    ok = np.abs(r).max(axis=-1) <= _Z_TOL * size
+    found: list[tuple[float, float]] = []
+    # angles within rounding of pi map to -pi, so that a point is reported once, the same way
+    for t, p in wrap_angle(np.round(z[ok], 12)):
+        if not any(float(torus_distance(t, p, a, b)) < _SAME_POSE for a, b in found):
+            found.append((float(t), float(p)))
+    out = []
+    for t, p in sorted(found, key=lambda a: (round(a[0], 9), round(a[1], 9))):
+        pt = forward(design, t, p)
+        out.append(IndeterminatePose(t, p, float(pt[0]), float(pt[1]), _self_stress(design, t, p)))
+    return tuple(out)
+
+
+def cut_radius(n: int) -> float:
+    """Radius of the disc cut about each indeterminate pose on an ``n x n`` grid [rad]."""
+    return max(CUT_CELLS * 2.0 * math.pi / n, MIN_CUT_RADIUS)
+
+
+def label_torus(mask: npt.NDArray[np.bool_]) -> tuple[npt.NDArray[np.int32], int]:
+    """Connected components (4-neighbour) of a mask on the torus, joined across both seams.
+
+    Returns
+    -------
+    labels : ndarray of int32, shape of ``mask``
+        ``0`` outside the mask, ``1..count`` for the components, numbered by their first
+        cell in row-major order (reproducible).
+    count : int
+    """
+    from scipy import ndimage
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    labels, count = ndimage.label(mask)
+    if count == 0:
+        return labels.astype(np.int32), 0
+    pairs = []
+    for a, b in ((labels[0, :], labels[-1, :]), (labels[:, 0], labels[:, -1])):
+        both = (a > 0) & (b > 0)
+        pairs.append(np.stack([a[both], b[both]], axis=1))
+    edges = np.concatenate(pairs, axis=0) - 1
+    graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(count, count))
+    n_comp, merged = connected_components(graph, directed=False)
+    # renumber by first appearance so the labels do not depend on scipy's order
+    first = np.full(n_comp, labels.size, dtype=np.int64)
+    flat = labels.ravel()
+    occupied = np.flatnonzero(flat)
+    np.minimum.at(first, merged[flat[occupied] - 1], occupied)
+    rank = np.empty(n_comp, dtype=np.int32)
+    rank[np.argsort(first, kind="stable")] = np.arange(1, n_comp + 1, dtype=np.int32)
+    out = np.zeros(labels.shape, dtype=np.int32)
+    out.ravel()[occupied] = rank[merged[flat[occupied] - 1]]
+    return out, int(n_comp)
+
+
+@dataclass(frozen=True)
+class Regions:
+    """Narrow and suspended regions of a feasibility grid of the torus.
+
+    Attributes
+    ----------
+    theta, phi : ndarray, shape (n,)
+        Cell centres of the grid [rad].
+    labels : ndarray of int8, shape (n, n)
+        :data:`NONE`, :data:`NARROW` or :data:`SUSPENDED` per cell, indexed ``[i_theta, j_phi]``.
+    components : ndarray of int32, shape (n, n)
+        Component of each feasible cell after the cut (``0``: infeasible, or inside a cut disc).
+    n_components : int
+    narrow_components : tuple of int
+        Labels of the components that make up the narrow region.
+    poses : tuple of IndeterminatePose
+        The points of ``Z`` the grid was cut at.
+    eps : float
+        Cut radius [rad].
+    """
+
+    theta: FloatArray
+    phi: FloatArray
+    labels: npt.NDArray[np.int8]
+    components: npt.NDArray[np.int32]
+    n_components: int
+    narrow_components: tuple[int, ...]
+    poses: tuple[IndeterminatePose, ...]
+    eps: float
+
+    @property
+    def narrow(self) -> npt.NDArray[np.bool_]:
+        """Narrow cells, shape ``(n, n)``."""
+        return np.asarray(self.labels == NARROW)
+
+    @property
+    def suspended(self) -> npt.NDArray[np.bool_]:
+        """Suspended cells, shape ``(n, n)``."""
+        return np.asarray(self.labels == SUSPENDED)
+
+    @property
+    def n(self) -> int:
+        """Cells per axis."""
+        return int(self.theta.size)
+
+    def cell_index(self, theta: npt.ArrayLike, phi: npt.ArrayLike) -> tuple[npt.NDArray[np.intp], ...]:
+        """Grid cell ``(i, j)`` of poses of any shape [rad]."""
+        n = self.n
+        step = 2.0 * np.pi / n
+        i = np.floor((wrap_angle(theta) + np.pi) / step).astype(np.intp) % n
+        j = np.floor((wrap_angle(phi) + np.pi) / step).astype(np.intp) % n
+        return i, j
+
+    @cached_property
+    def _narrow_distance(self) -> FloatArray:
+        from scipy import ndimage
+
+        step = 2.0 * np.pi / self.n
+        pad = math.ceil(2.0 * self.eps / step) + 2
+        padded = np.pad(self.narrow, pad, mode="wrap")
+        dist = ndimage.distance_transform_edt(~padded) * step
+        return np.asarray(np.where(dist <= (pad - 1) * step, dist, np.inf)[pad:-pad, pad:-pad])
+
+    def region_of(self, theta: npt.ArrayLike, phi: npt.ArrayLike, feasible: npt.ArrayLike) -> npt.NDArray[np.int8]:
+        """Region code of poses whose feasibility is known, shape of the broadcast inputs.
+
+        A feasible pose takes the region of its cell; when its cell is infeasible on the
+        grid (a pose on the boundary), that of the nearest feasible cell within
+        :data:`CUT_CELLS` + 2 cells, else suspended. A pose within ``eps`` of a point of
+        ``Z`` takes narrow for ``Q*`` and suspended otherwise, as the cells there do.
+        """
+        th, ph, ok = np.broadcast_arrays(
+            np.asarray(theta, dtype=float), np.asarray(phi, dtype=float), np.asarray(feasible, dtype=bool)
+        )
+        nearest = self._nearest_labels
+        i, j = self.cell_index(th, ph)
+        out = np.where(ok, nearest[i, j], NONE).astype(np.int8)
+        for z in self.poses:
+            inside = ok & (torus_distance(th, ph, z.theta, z.phi) <= self.eps)
+            code = NARROW if _is_q_star(z) else SUSPENDED
+            out = np.where(inside, code, out).astype(np.int8)
+        return out
+
+    @cached_property
+    def _nearest_labels(self) -> npt.NDArray[np.int8]:
+        from scipy import ndimage
+
+        pad = CUT_CELLS + 2
+        padded = np.pad(self.labels, pad, mode="wrap")
+        _, (ii, jj) = ndimage.distance_transform_edt(padded == NONE, return_indices=True)
+        dist = np.hypot(ii - np.arange(padded.shape[0])[:, None], jj - np.arange(padded.shape[1])[None, :])
+        near = np.where(dist <= pad, padded[ii, jj], SUSPENDED).astype(np.int8)
+        return near[pad:-pad, pad:-pad]
+
+    def distance_to_narrow(self, theta: npt.ArrayLike, phi: npt.ArrayLike) -> FloatArray:
+        """Distance from poses to the nearest narrow cell centre on the torus [rad]; 0 inside.
+
+        Exact for distances up to ``2 eps`` (the grid is padded periodically by that much);
+        ``inf`` beyond.
+        """
+        i, j = self.cell_index(theta, phi)
+        return np.asarray(self._narrow_distance[i, j])
+
+    def contacts(self) -> list[tuple[IndeterminatePose, tuple[int, ...]]]:
+        """Components that touch at each point of ``Z``: those with a cell within ``eps`` +
+        2 cells of it (the rim of its cut disc), as ``(pose, labels)`` pairs."""
+        step = 2.0 * np.pi / self.n
+        reach = self.eps + 2.0 * step
+        th, ph = np.meshgrid(self.theta, self.phi, indexing="ij")
+        out = []
+        for z in self.poses:
+            near = (torus_distance(th, ph, z.theta, z.phi) <= reach) & (self.components > 0)
+            out.append((z, tuple(int(k) for k in np.unique(self.components[near]))))
+        return out
+
+    def summary_poses(self) -> list[dict[str, Any]]:
+        """The points of ``Z`` as plain dictionaries (``theta``, ``phi``, ``x``, ``y``, ``self_stress``)."""
+        return [z.to_dict() for z in self.poses]
+
+
+def _is_q_star(z: IndeterminatePose) -> bool:
+    return float(torus_distance(z.theta, z.phi, *Q_STAR)) < _SAME_POSE
+
+
+def regions(
+    feasible: npt.NDArray[np.bool_],
+    axis: FloatArray,
+    poses: tuple[IndeterminatePose, ...],
+) -> Regions:
+    """Cut a feasibility grid at the indeterminate poses and label its regions.
+
+    Parameters
+    ----------
+    feasible : ndarray of bool, shape (n, n)
+        Feasible cells, indexed ``[i_theta, j_phi]``.
+    axis : ndarray, shape (n,)
+        Cell centres on both axes [rad].
+    poses : tuple of IndeterminatePose
+        From :func:`indeterminate_poses`.
+
+    Returns
+    -------
+    Regions
+    """
+    n = axis.size
+    eps = cut_radius(n)
+    cut = np.zeros((n, n), dtype=bool)
+    q_disc = np.zeros((n, n), dtype=bool)
+    step = 2.0 * np.pi / n
+    span = math.ceil(eps / step) + 1
+    local = np.arange(-span, span + 1)
+    for z in poses:
+        i0 = int(np.floor((wrap_angle(z.theta) + np.pi) / step))
+        j0 = int(np.floor((wrap_angle(z.phi) + np.pi) / step))
+        ii = (i0 + local) % n
+        jj = (j0 + local) % n
+        d = torus_distance(axis[ii][:, None], axis[jj][None, :], z.theta, z.phi)
+        disc = d <= eps
+        cut[np.ix_(ii, jj)] |= disc
+        if _is_q_star(z):
+            q_disc[np.ix_(ii, jj)] |= disc
+    comps, count = label_torus(feasible & ~cut)
+    near_q = torus_distance(axis[:, None], axis[None, :], *Q_STAR) <= NARROW_RADIUS
+    narrow_ids = tuple(int(k) for k in np.unique(comps[near_q & (comps > 0)]))
+    labels = np.where(feasible, SUSPENDED, NONE).astype(np.int8)
+    labels[np.isin(comps, narrow_ids) & (comps > 0)] = NARROW
+    labels[feasible & q_disc] = NARROW
+    return Regions(
+        theta=axis,
+        phi=axis.copy(),
+        labels=labels,
+        components=comps,
+        n_components=count,
+        narrow_components=narrow_ids,
+        poses=poses,
+        eps=eps,
+    )
