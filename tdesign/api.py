@@ -13,7 +13,7 @@ command                function                               returns
 ``tdesign workspace``  :func:`static_workspace`               ``WorkspaceSummary``
 ``tdesign curves``     :func:`trace_curves`                   ``CurveSet``
 ``tdesign polynomial`` :func:`implicit_polynomial`            ``ImplicitPolynomial``
-``tdesign stiffness``  :func:`stiffness`                      tuple of ``Equilibrium``
+``tdesign stiffness``  :func:`stiffness`                      ``pandas.DataFrame``
 ``tdesign modulation`` :func:`modulation_range`               ``ModulationResult``
 ``tdesign evaluate``   :func:`evaluate`                       dict
 ``tdesign sweep``      :func:`sweep_designs`                  ``pandas.DataFrame``
@@ -28,7 +28,7 @@ attribute of the package.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -39,13 +39,13 @@ if TYPE_CHECKING:
 
     from tdesign.algebra import ImplicitPolynomial
     from tdesign.curves import CurveSet
-    from tdesign.kinetostatics import Equilibrium
     from tdesign.modulation import ModulationResult
     from tdesign.optimise import OptimiseResult, OptimiseSpec
     from tdesign.sweep import SweepSpec
     from tdesign.workspace import WorkspaceSummary
 
 __all__ = [
+    "STIFFNESS_COLUMNS",
     "as_design",
     "evaluate",
     "implicit_polynomial",
@@ -169,27 +169,66 @@ def implicit_polynomial(design: DesignLike, curve: str = "parallel") -> Implicit
 
 
 def stiffness(
-    design: DesignLike, t_left: float, t_right: float, rigid: bool = False
-) -> tuple[Equilibrium, ...]:
+    design: DesignLike,
+    forces: Sequence[tuple[float, float]] | tuple[float, float],
+    rigid: bool = False,
+) -> pd.DataFrame:
     """Every equilibrium under the lateral forces, with its stiffness (``tdesign stiffness``).
 
     Parameters
     ----------
     design : Design, str or Path
-    t_left, t_right : float
-        Forces of the left and right cables [N].
+    forces : (float, float) or sequence of them
+        Lateral forces ``(t_left, t_right)`` [N], one pair or several.
     rigid : bool
         Rigid central cable instead of the linear spring.
 
     Returns
     -------
-    tuple of Equilibrium
-        Pose, tensions, region, stability and the stiffness matrix ``K`` with its
-        eigenvalues ``k`` [N/m, N m/rad].
-    """
-    from tdesign.kinetostatics import equilibria
+    pandas.DataFrame
+        One row per force pair and equilibrium, the columns of the CLI's CSV: pose
+        ``x, y`` [m], ``theta, phi`` [rad], tensions [N], ``region`` (of the rigid-cable
+        static workspace on a 1200 grid), ``stable``, ``stable_force_control``, the
+        paper's eigenvalues ``k1, k2, k3`` with their eigenvectors, the stiffness felt at
+        P ``kp_max, kp_min, k_perp`` [N/m] and ``k_theta`` [N m/rad], and ``admissible``.
 
-    return equilibria(as_design(design), float(t_left), float(t_right), rigid=rigid)
+    Examples
+    --------
+    >>> import tdesign
+    >>> table = tdesign.stiffness("fig5", (20.0, 10.0))
+    >>> paper = table[(table["region"] == "narrow") & table["stable"]].iloc[0]
+    >>> print(f"P = ({paper['x']:.4f}, {paper['y']:.4f}) m, k_perp = {paper['k_perp']:.0f} N/m")
+    P = (0.0226, 0.1049) m, k_perp = 2396 N/m
+    """
+    import numpy as np
+    import pandas as pd
+
+    from tdesign.kinetostatics import equilibria
+    from tdesign.regions import REGION_NAMES
+    from tdesign.workspace import classify_poses, design_regions
+
+    d = as_design(design)
+    one = len(forces) == 2 and not isinstance(forces[0], tuple | list)
+    pairs: list[tuple[float, float]] = [forces] if one else list(forces)  # type: ignore[list-item, arg-type]
+    region_grid = design_regions(d)[1]
+    rows: list[dict[str, Any]] = []
+    for left, right in pairs:
+        found = equilibria(d, float(left), float(right), rigid=rigid)
+        if not found:
+            continue
+        th = np.array([e.theta for e in found])
+        ph = np.array([e.phi for e in found])
+        codes = region_grid.region_of(th, ph, classify_poses(d, th, ph))
+        for e, code in zip(found, codes, strict=True):
+            rows.append({**e.to_dict(), "region": REGION_NAMES[int(code)], "admissible": e.admissible(d)})
+    return pd.DataFrame(rows, columns=None if rows else list(STIFFNESS_COLUMNS))
+
+
+#: The columns of :func:`stiffness` that matter most (the CLI prints these; an empty table has them).
+STIFFNESS_COLUMNS: tuple[str, ...] = (
+    "t_left", "t_right", "region", "stable", "stable_force_control", "x", "y", "theta", "phi",
+    "t_central", "k1", "k2", "k3", "kp_max", "kp_min", "k_perp", "k_theta", "admissible",
+)
 
 
 def modulation_range(

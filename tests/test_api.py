@@ -75,12 +75,19 @@ def test_api_and_cli_give_the_same_workspace(tmp_path: Path) -> None:
     assert api["n_components"] == cli["n_components"]
 
 
-def test_stiffness_reproduces_the_paper_position() -> None:
-    eqs = tdesign.stiffness("fig5", 20.0, 10.0)
-    narrow = [e for e in eqs if e.region == "narrow" and e.stable]
-    assert narrow
-    assert narrow[0].x == pytest.approx(0.02263, abs=2e-5)
-    assert narrow[0].y == pytest.approx(0.10486, abs=2e-5)
+def test_stiffness_reproduces_the_paper_position_and_the_cli_table(tmp_path: Path) -> None:
+    table = tdesign.stiffness("fig5", [(20.0, 10.0), (100.0, 50.0)])
+    narrow = table[(table["region"] == "narrow") & table["stable"]]
+    assert list(narrow["t_left"]) == [20.0, 100.0]
+    assert narrow["x"].tolist() == pytest.approx([0.02263, 0.02309], abs=2e-5)
+    assert narrow["y"].tolist() == pytest.approx([0.10486, 0.10454], abs=2e-5)
+    assert narrow["k_perp"].tolist() == pytest.approx([2396.2, 5133.4], rel=5e-4)
+    out = tmp_path / "k.csv"
+    result = runner.invoke(app, ["stiffness", "fig5", "--forces", "20,10", "--forces", "100,50", "--csv", str(out)])
+    assert result.exit_code == 0, result.output
+    import pandas as pd
+
+    pd.testing.assert_frame_equal(pd.read_csv(out), table, check_exact=False, rtol=1e-11, check_dtype=False)
 
 
 def test_pose_takes_a_design_object() -> None:
@@ -96,7 +103,7 @@ def test_sweep_and_optimise_from_mappings(tmp_path: Path) -> None:
     assert list(frame["l0"]) == [0.01, 0.02]
     assert (tmp_path / "s.csv.meta.json").is_file()
     result = tdesign.optimise_design({
-        "base": "fig5", "grid": 30, "objective": "joint_fraction", "min_narrow_theta_span": 0.0, "seed": 2,
+        "base": "fig5", "grid": 600, "objective": "joint_fraction", "min_narrow_theta_span": 0.0, "seed": 2,
         "params": {"l0": {"min": 0.008, "max": 0.012}}, "search": {"popsize": 2, "maxiter": 1, "polish": False},
     })
     assert 0.008 <= result.best_design.l0 <= 0.012

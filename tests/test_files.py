@@ -38,7 +38,7 @@ l0 = [0.01, 0.02]
 
 OPTIMISE = """
 base = "fig5"
-grid = 40
+grid = 600
 objective = "joint_fraction"
 congruent = true
 min_narrow_theta_span = 0.0
@@ -137,7 +137,8 @@ def test_every_cli_csv_reads_with_plain_pandas(tmp_path: Path) -> None:
 
 
 PIPELINES = {
-    "section5_stiffness": (["--out", "{d}/t.csv"], "t.csv", {"t_left", "t_right", "quantity", "paper", "pass"}),
+    "section5_stiffness": (["--out", "{d}/t.csv"], "t.csv",
+                           {"t_left", "t_right", "source", "quantity", "reference", "computed", "pass"}),
     "workspace_metrics": (["--grid", "60", "--out", "{d}/t.csv"], "t.csv",
                           {"design", "grid", "joint_fraction", "narrow_joint_fraction"}),
     "polynomials": (["--out", "{d}/t.csv"], "t.csv", {"design", "curve", "factor_degrees", "degree"}),

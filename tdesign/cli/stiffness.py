@@ -8,11 +8,14 @@ from typing import Annotated, Any
 import typer
 
 from tdesign.cli._common import (
+    CableMinOpt,
     CsvOpt,
     DesignArg,
+    FMinOpt,
     JsonOpt,
     PlotOpt,
     SetOpt,
+    check_modulation_options,
     cli_errors,
     resolve_design,
 )
@@ -29,12 +32,6 @@ ForcesOpt = Annotated[
         metavar="LEFT,RIGHT",
     ),
 ]
-
-_COLUMNS = (
-    "t_left", "t_right", "region", "stable", "x", "y", "theta", "phi", "t_central",
-    "k1", "k2", "k3",
-)
-
 
 def parse_forces(items: list[str] | None) -> list[tuple[float, float]]:
     """Parse ``LEFT,RIGHT`` strings into pairs of finite forces [N]."""
@@ -71,39 +68,41 @@ def stiffness(
     ] = False,
     sets: SetOpt = None,
     csv_path: CsvOpt = None,
+    quiet: QuietOpt = False,
 ) -> None:
-    """Every equilibrium under given lateral forces, with its stiffness eigenvalues.
+    """Every equilibrium under given lateral forces, with its stiffness.
 
-    One row per force pair and equilibrium: pose x, y [m], theta, phi [rad], central
-    tension [N], region, stability and k1 >= k2 >= k3 (N/m; the rotational one in N m)
-    with eigenvectors in (x, y, theta). With --rigid, K is the same formula with the
-    design's k_central at the rigid equilibrium.
+    One row per force pair and equilibrium: pose x, y (m), theta, phi (rad), central
+    tension (N), region (of the rigid-cable static workspace on a 1200 grid), stability
+    with held free lengths and with pure force sources, the paper's eigenvalues
+    k1 >= k2 >= k3 of K (N/m; the rotational one in N m, unit-dependent) with
+    eigenvectors in (x, y, theta), and the stiffness felt at P with the rotation free:
+    kp_max >= kp_min, k_perp perpendicular to the central cable (N/m) and k_theta
+    (N m/rad). With --rigid, K is the same formula with the design's k_central at the
+    rigid equilibrium.
     """
     with cli_errors():
         pairs = parse_forces(forces)
         d = resolve_design(design, sets)
-        from tdesign.kinetostatics import equilibria
+        from tdesign.api import STIFFNESS_COLUMNS
+        from tdesign.api import stiffness as table_of
 
-        rows: list[dict[str, Any]] = []
-        for left, right in pairs:
-            for e in equilibria(d, left, right, rigid=rigid):
-                rows.append({**e.to_dict(), "admissible": e.admissible(d)})
+        with spinner(f"stiffness {d.name}: equilibria of {len(pairs)} force pair(s)", quiet):
+            frame = table_of(d, pairs, rigid=rigid)
+        rows = frame.to_dict("records")
         model = "rigid central cable" if rigid else "elastic central cable"
         typer.echo(
             f"design {d.name}, {model}: {len(rows)} equilibria for {len(pairs)} force pair(s)"
         )
-        cols = (*_COLUMNS, "admissible")
+        cols = STIFFNESS_COLUMNS
         cells = [[_fmt(r[c]) for c in cols] for r in rows]
         widths = [max([len(c)] + [len(row[j]) for row in cells]) for j, c in enumerate(cols)]
         typer.echo("  ".join(c.rjust(w) for c, w in zip(cols, widths, strict=True)))
         for row in cells:
             typer.echo("  ".join(v.rjust(w) for v, w in zip(row, widths, strict=True)))
         if csv_path is not None:
-            import pandas as pd
-
             from tdesign.io import provenance, write_csv
 
-            frame = pd.DataFrame(rows, columns=None if rows else [*_COLUMNS, "admissible"])
             method = "multi-start Newton; rigid" if rigid else "multi-start Newton; elastic"
             write_csv(csv_path, frame, meta=provenance(d, method, forces=pairs))
             typer.echo(f"wrote {csv_path}")
@@ -117,35 +116,42 @@ def modulation(
     delta: Annotated[
         float, typer.Option("--delta", help="Allowed drift of P from its place at F_max [m].")
     ] = 1e-3,
+    cable_min: CableMinOpt = 5e-3,
+    f_min: FMinOpt = 1.0,
     sets: SetOpt = None,
     json_path: JsonOpt = None,
     plot_path: PlotOpt = None,
     quiet: QuietOpt = False,
 ) -> None:
-    """Stiffness modulation range: F_lo, F_max, drift, k2 at both ends and M = k2_max / k2_lo."""
+    """Stiffness modulation range: F_lo, F_max, drift, k_perp at both ends, M and M_eig.
+
+    M = k_perp(F_max) / k_perp(F_lo) with k_perp the stiffness felt at P perpendicular to
+    the central cable (N/m); M_eig is the same ratio of the paper's eigenvalue k2. Each
+    end names the condition that sets it.
+    """
     with cli_errors():
-        if not (math.isfinite(ratio) and ratio > 0):
-            raise InputError("--ratio", f"must be a positive number, got {ratio!r}")
-        if not (math.isfinite(delta) and delta > 0):
-            raise InputError("--delta", f"must be a positive length in m, got {delta!r}")
+        check_modulation_options(ratio, delta, cable_min, f_min)
         d = resolve_design(design, sets)
         from tdesign.modulation import modulation as analyse
 
         with spinner(f"modulation {d.name}: following the narrow branch", quiet):
-            result = analyse(d, ratio=ratio, delta=delta)
+            result = analyse(d, ratio=ratio, delta=delta, cable_min=cable_min, f_min=f_min)
         typer.echo(f"design {d.name}  ratio {ratio:g}  delta {delta:g} m  status: {result.status}")
         if result.ok:
             typer.echo(
                 f"F_lo  = {result.f_lo:.6g} N  (limit: {result.f_lo_limit})  "
-                f"k2 = {result.k2_lo:.6g} N/m  "
+                f"k_perp = {result.k_perp_lo:.6g} N/m  k2 = {result.k2_lo:.6g} N/m  "
                 f"P = ({result.p_lo[0]:.6g}, {result.p_lo[1]:.6g}) m"
             )
             typer.echo(
                 f"F_max = {result.f_max:.6g} N  (limit: {result.f_max_limit})  "
-                f"k2 = {result.k2_max:.6g} N/m  "
+                f"k_perp = {result.k_perp_max:.6g} N/m  k2 = {result.k2_max:.6g} N/m  "
                 f"P = ({result.p_max[0]:.6g}, {result.p_max[1]:.6g}) m"
             )
-            typer.echo(f"drift = {result.drift:.6g} m   M = {result.modulation_range:.6g}")
+            typer.echo(
+                f"drift = {result.drift:.6g} m   M = {result.modulation_range:.6g}   "
+                f"M_eig = {result.modulation_range_eig:.6g}"
+            )
         else:
             typer.echo(result.reason)
         meta = {"design": d.name, "ratio": ratio, "delta": delta}
