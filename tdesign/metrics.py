@@ -34,8 +34,6 @@ import math
 from collections.abc import Iterable, Mapping
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from tdesign.design import Design
 from tdesign.errors import InputError
 
@@ -51,7 +49,6 @@ __all__ = [
     "evaluate",
     "metric_names",
     "modulation_record",
-    "narrow_extent",
     "workspace_record",
 ]
 
@@ -117,44 +114,11 @@ def metric_names(metrics: Iterable[str]) -> tuple[str, ...]:
     return tuple(k for m in check_metrics(metrics) for k in METRIC_GROUPS[m])
 
 
-def narrow_extent(
-    narrow: np.ndarray[Any, np.dtype[np.bool_]],
-) -> tuple[float, float]:
-    """Theta span and mean phi-width of a narrow set on an ``n x n`` torus grid [rad].
-
-    Parameters
-    ----------
-    narrow : ndarray of bool, shape (n, n)
-        Narrow cells, indexed ``[i_theta, j_phi]`` as in
-        :class:`~tdesign.workspace.GridClassification`.
-
-    Returns
-    -------
-    theta_span : float
-        Measure of the union of the theta columns that hold a narrow cell, i.e. the
-        number of such columns times the cell width [rad]. On the torus this is the
-        union of every narrow component's theta coverage, so two components side by
-        side in theta add up and one crossing the seam is not cut.
-    mean_width : float
-        Mean, over those columns, of the measure of the narrow set in the column
-        (narrow cells times the cell width) [rad]; ``0.0`` when the set is empty.
-    """
-    n = narrow.shape[0]
-    step = 2.0 * math.pi / n
-    per_column = narrow.sum(axis=1)
-    occupied = per_column > 0
-    count = int(occupied.sum())
-    if count == 0:
-        return 0.0, 0.0
-    return float(count * step), float(per_column[occupied].mean() * step)
-
-
 def workspace_record(summary: WorkspaceSummary) -> dict[str, float | int]:
     """The ``workspace`` group of :func:`evaluate` from a workspace summary."""
     data = summary.to_dict()
-    span, width = narrow_extent(summary.regions.narrow)
-    data["narrow_theta_span"] = span
-    data["narrow_mean_width"] = width
+    data["narrow_theta_span"] = data["narrow_theta_span_rad"]
+    data["narrow_mean_width"] = data["narrow_mean_width_rad"]
     data["n_indeterminate_poses"] = len(summary.regions.poses)
     out: dict[str, float | int] = {}
     for key in WORKSPACE_KEYS:

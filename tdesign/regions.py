@@ -45,6 +45,7 @@ __all__ = [
     "cut_radius",
     "indeterminate_poses",
     "label_torus",
+    "narrow_extent",
     "regions",
     "torus_distance",
 ]
@@ -410,3 +411,35 @@ def regions(
         poses=poses,
         eps=eps,
     )
+
+
+def narrow_extent(
+    narrow: np.ndarray[Any, np.dtype[np.bool_]],
+) -> tuple[float, float]:
+    """Theta span and mean phi-width of a narrow set on an ``n x n`` torus grid [rad].
+
+    Parameters
+    ----------
+    narrow : ndarray of bool, shape (n, n)
+        Narrow cells, indexed ``[i_theta, j_phi]`` as in
+        :class:`~tdesign.workspace.GridClassification`.
+
+    Returns
+    -------
+    theta_span : float
+        Measure of the union of the theta columns that hold a narrow cell, i.e. the
+        number of such columns times the cell width [rad]. On the torus this is the
+        union of every narrow component's theta coverage, so two components side by
+        side in theta add up and one crossing the seam is not cut.
+    mean_width : float
+        Mean, over those columns, of the measure of the narrow set in the column
+        (narrow cells times the cell width) [rad]; ``0.0`` when the set is empty.
+    """
+    n = narrow.shape[0]
+    step = 2.0 * math.pi / n
+    per_column = narrow.sum(axis=1)
+    occupied = per_column > 0
+    count = int(occupied.sum())
+    if count == 0:
+        return 0.0, 0.0
+    return float(count * step), float(per_column[occupied].mean() * step)

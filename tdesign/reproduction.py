@@ -162,7 +162,7 @@ def workspace_metric_rows(
     Joint fractions and areas [rad^2], Cartesian areas [m^2], component counts (all, and
     those above 1 % of the workspace), and the extent of the narrow region [rad].
     """
-    from tdesign.metrics import narrow_extent
+    from tdesign.regions import narrow_extent
     from tdesign.workspace import summarize
 
     rows = []

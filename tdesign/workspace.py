@@ -38,6 +38,7 @@ from tdesign.regions import (
     IndeterminatePose,
     Regions,
     indeterminate_poses,
+    narrow_extent,
     regions,
 )
 from tdesign.statics import det_w, hadamard_ratio, tensions
@@ -626,6 +627,7 @@ class WorkspaceSummary:
         narrow = self.regions.narrow
         n_narrow = int(narrow.sum())
         narrow_comps = self.narrow_components
+        span, width = narrow_extent(narrow)
         return {
             "grid": g.n,
             "method": g.method,
@@ -634,6 +636,8 @@ class WorkspaceSummary:
             "narrow_joint_fraction": float(n_narrow / total),
             "narrow_joint_area_rad2": float(n_narrow * g.cell_area),
             "suspended_joint_area_rad2": float(self.regions.suspended.sum() * g.cell_area),
+            "narrow_theta_span_rad": span,
+            "narrow_mean_width_rad": width,
             "narrow_antagonistic_share": float((narrow & g.antagonistic).sum() / n_narrow)
             if n_narrow
             else 0.0,

@@ -15,8 +15,8 @@ from tdesign.metrics import (
     check_metrics,
     evaluate,
     metric_names,
-    narrow_extent,
 )
+from tdesign.regions import narrow_extent
 from tdesign.workspace import summarize
 
 
