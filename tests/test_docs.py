@@ -92,3 +92,10 @@ def test_cli_reference_has_every_command() -> None:
         assert f"``tdesign {name}``" in text
     assert "[rad]" in text
     assert "--version" in text
+
+
+def test_the_package_points_nowhere_outside_the_repository() -> None:
+    for path in (ROOT / "tdesign").rglob("*.py"):
+        text = path.read_text(encoding="utf-8")
+        for word in ("shared/", "MODEL.md", "paper.txt"):
+            assert word not in text, f"{path}: {word}"
