@@ -28,7 +28,14 @@ from tdesign.design import Design
 from tdesign.geometry import FloatArray
 from tdesign.statics import gravity_wrench, wrench_matrix
 
-__all__ = ["FeasibilityResult", "feasibility", "feasibility_from_wrench", "slack_tolerance"]
+__all__ = [
+    "FeasibilityResult",
+    "block_diagonal",
+    "feasibility",
+    "feasibility_from_wrench",
+    "solver_settings",
+    "slack_tolerance",
+]
 
 _ROWS_PER_POSE = 13
 _RHO = 1e-3  # balance residual allowed per unit of slack
@@ -65,7 +72,8 @@ def slack_tolerance(design: Design) -> float:
     return 1e-10 * max(1.0, abs(design.t_max), design.weight)
 
 
-def _settings() -> clarabel.DefaultSettings:
+def solver_settings() -> clarabel.DefaultSettings:
+    """Clarabel settings of every tdesign program: quiet, tight tolerances, no presolve."""
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.tol_gap_abs = 1e-11
@@ -73,6 +81,16 @@ def _settings() -> clarabel.DefaultSettings:
     settings.tol_feas = 1e-11
     settings.presolve_enable = False
     return settings
+
+
+def block_diagonal(block: FloatArray) -> sp.csc_matrix:
+    """The block-diagonal sparse matrix of ``n`` dense blocks, ``block`` of shape ``(n, r, v)``."""
+    n, r, v = block.shape
+    rows = np.arange(n)[:, None, None] * r + np.arange(r)[None, :, None]
+    cols = np.arange(n)[:, None, None] * v + np.arange(v)[None, None, :]
+    rows_b, cols_b = np.broadcast_arrays(rows, cols)
+    keep = block != 0.0
+    return sp.csc_matrix((block[keep], (rows_b[keep], cols_b[keep])), shape=(n * r, n * v))
 
 
 def _block_problem(
@@ -93,14 +111,7 @@ def _block_problem(
     block[:, 9:12, 0:3] = -eye3
     block[:, 9:12, 3] = -1.0
     block[:, 12, 3] = -1.0
-    rows = (np.arange(n)[:, None, None] * _ROWS_PER_POSE + np.arange(_ROWS_PER_POSE)[None, :, None])
-    cols = (np.arange(n)[:, None, None] * _VARS_PER_POSE + np.arange(_VARS_PER_POSE)[None, None, :])
-    rows_b, cols_b = np.broadcast_arrays(rows, cols)
-    keep = block != 0.0
-    a = sp.csc_matrix(
-        (block[keep], (rows_b[keep], cols_b[keep])),
-        shape=(n * _ROWS_PER_POSE, n * _VARS_PER_POSE),
-    )
+    a = block_diagonal(block)
     h_block = np.concatenate([-w_p, w_p, t_max * ones3, -t_min * ones3, [0.0]])
     b = np.tile(h_block, n)
     q = np.tile(np.array([0.0, 0.0, 0.0, 1.0]), n)
@@ -127,7 +138,7 @@ def feasibility_from_wrench(
     witness = np.zeros((n, 3))
     slack = np.full(n, np.inf)
     status = np.empty(n, dtype="<U24")
-    settings = _settings()
+    settings = solver_settings()
     w_p = np.asarray(w_p, dtype=float)
 
     def solve(index: npt.NDArray[np.intp]) -> None:
