@@ -33,8 +33,8 @@ __all__ = [
     "block_diagonal",
     "feasibility",
     "feasibility_from_wrench",
-    "solver_settings",
     "slack_tolerance",
+    "solver_settings",
 ]
 
 _ROWS_PER_POSE = 13

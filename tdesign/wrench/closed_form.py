@@ -31,7 +31,7 @@ import numpy.typing as npt
 from tdesign.design import Design
 from tdesign.geometry import FloatArray
 from tdesign.workspace import _condition_scale
-from tdesign.wrench.sets import ForceDisc, WrenchBox, WrenchSet
+from tdesign.wrench.sets import WrenchBox, WrenchSet
 
 __all__ = [
     "Sensitivity",
@@ -133,13 +133,14 @@ def sensitivity(design: Design, theta: npt.ArrayLike, phi: npt.ArrayLike) -> Sen
 def tension_range(sens: Sensitivity, wrench_set: WrenchSet) -> tuple[FloatArray, FloatArray]:
     """Smallest and largest tension of each cable over the set, each shape ``(..., 3)`` [N]."""
     s = sens.inverse
-    if isinstance(wrench_set, WrenchBox):
-        centre = sens.tensions - s @ wrench_set.centre
-        spread = np.abs(s) @ wrench_set.half_width
-    else:
-        centre = sens.tensions
-        spread = wrench_set.rho * np.hypot(s[..., 0], s[..., 1])
-    return centre - spread, centre + spread
+    with np.errstate(invalid="ignore", over="ignore"):  # inf and NaN at exactly singular poses
+        if isinstance(wrench_set, WrenchBox):
+            centre = sens.tensions - s @ wrench_set.centre
+            spread = np.abs(s) @ wrench_set.half_width
+        else:
+            centre = sens.tensions
+            spread = wrench_set.rho * np.hypot(s[..., 0], s[..., 1])
+        return centre - spread, centre + spread
 
 
 def feasible(sens: Sensitivity, wrench_set: WrenchSet, t_min: float, t_max: float) -> npt.NDArray[np.bool_]:
@@ -165,21 +166,17 @@ def capacity(sens: Sensitivity, t_min: float, t_max: float) -> FloatArray:
     margin = np.minimum(t0 - t_min, t_max - t0)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = margin / np.hypot(s[..., 0], s[..., 1])
-    return _positive_min(np.where(margin == 0.0, 0.0, ratio), axis=-1)
-
-
-def _positive_min(ratios: FloatArray, axis: int) -> FloatArray:
-    """``max(0, min(ratios))`` along ``axis``, NaN ignored."""
-    out = np.fmin.reduce(ratios, axis=axis)
+    out = np.fmin.reduce(np.where(margin == 0.0, 0.0, ratio), axis=-1)
     return np.asarray(np.where(out > 0.0, out, 0.0))
 
 
 def capacity_trig(
     design: Design, ct: FloatArray, st: FloatArray, cp: FloatArray, sp: FloatArray
 ) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
-    """Capacity margin [N] and the ``well`` flag from ``cos/sin`` of the angles, shape ``(...)``.
+    """Signed capacity margin [N] and the ``well`` flag from ``cos/sin`` of the angles, shape ``(...)``.
 
-    The fused form of :func:`capacity` of :func:`sensitivity_trig` for maps: only the
+    The margin where the pose is statically feasible, ``-1`` where it is not (so a map
+    gives the static workspace too); the fused form of :func:`capacity` of :func:`sensitivity_trig` for maps: only the
     force columns of ``S`` are formed, ``||(S_i0, S_i1)|| = L_i ||adj(V)_i[:2]|| / |det V|``.
     """
     parts = _parts(design, ct, st, cp, sp)
@@ -191,4 +188,8 @@ def capacity_trig(
             margin = np.minimum(t0 - design.t_min, design.t_max - t0)
             ratio = margin * abs_det / (parts.lengths[i] * np.sqrt(x * x + y * y))
             ratios.append(np.where(margin == 0.0, 0.0, ratio))
-    return _positive_min(np.stack(ratios), axis=0), np.asarray(parts.well)
+    signed = np.fmin.reduce(np.stack(ratios), axis=0)
+    static = (parts.tensions[0] >= design.t_min) & (parts.tensions[0] <= design.t_max)
+    for t0 in parts.tensions[1:]:
+        static &= (t0 >= design.t_min) & (t0 <= design.t_max)
+    return np.where(static, np.where(signed > 0.0, signed, 0.0), -1.0), np.asarray(parts.well)

@@ -272,10 +272,11 @@ def _disc_program(design: Design, flat: FloatArray, disc: ForceDisc, batch: int)
     settings = solver_settings()
     slack, solved = _solve_batches(flat.shape[0], build, batch, settings)
     if batch > 1:
+        # as in tdesign.lp: a block's accuracy is relative to its whole objective
         ambiguous = np.nonzero((slack > tol) & (slack < _AMBIGUOUS * tol))[0]
-        for k in ambiguous:
-            one, one_status = _solve_batches(1, lambda _, k=k: build(np.array([k])), 1, settings)
-            slack[k], solved[k] = one[0], one_status[0]
+        if ambiguous.size:
+            slack[ambiguous], solved[ambiguous] = _solve_batches(
+                ambiguous.size, lambda index: build(ambiguous[index]), 1, settings)
     slack = np.maximum(slack, 0.0)
     status = np.where(solved == "solved", np.where(slack <= tol, "feasible", "infeasible"), solved)
     return ConicResult(status == "feasible", slack, status)
