@@ -28,16 +28,35 @@ def workspace(
     json_path: JsonOpt = None,
     csv_path: CsvOpt = None,
     plot_path: PlotOpt = None,
+    wrench: Annotated[str | None, typer.Option(
+        "--wrench", help="Also the wrench-feasible workspace for the box fx=A:B,fy=C:D[,mz=E:F] "
+        "[N, N, N m] at P (left-out components 0).", metavar="BOX")] = None,
+    force_disc: Annotated[str | None, typer.Option(
+        "--force-disc", help="Also the wrench-feasible workspace for every force at P up to RHO [N].",
+        metavar="RHO")] = None,
 ) -> None:
-    """Static workspace on an N x N grid of the torus and in (x, y): areas, components, regions."""
+    """Static workspace on an N x N grid of the torus and in (x, y): areas, components, regions.
+
+    With --wrench or --force-disc the poses that also balance every wrench of the set are
+    found (wrench-feasible workspace): the JSON gains wrench_feasible_fraction, the CSV a
+    wrench_feasible column, and the plot shows them over the static workspace.
+    """
     with cli_errors():
         start = time.perf_counter()
         from tdesign.io import provenance, write_json
         from tdesign.workspace import summarize
+        from tdesign.wrench.summary import wrench_set_option
 
+        wrench_set = wrench_set_option(wrench, force_disc)
         d = resolve_design(design, sets)
         summary = summarize(d, grid, method)
         data = summary.to_dict()
+        loaded = None
+        if wrench_set is not None:
+            from tdesign.wrench.summary import wrench_workspace
+
+            loaded = wrench_workspace(d, summary.grid, wrench_set, method)
+            data.update(loaded.to_dict())
         data["seconds"] = time.perf_counter() - start
         typer.echo(
             f"{d.name}: grid {grid}x{grid} ({method}), joint fraction {data['joint_fraction']:.5f} "
@@ -46,6 +65,12 @@ def workspace(
             f"(narrow {data['narrow_cartesian_area_m2']:.4e} m^2), "
             f"classified in {data['classify_seconds']:.3f} s"
         )
+        if loaded is not None:
+            typer.echo(
+                f"  wrench-feasible ({loaded.label}): joint fraction {data['wrench_feasible_fraction']:.5f} "
+                f"(narrow {data['wrench_narrow_fraction']:.5f}), Cartesian area "
+                f"{data['wrench_cartesian_area_m2']:.4e} m^2"
+            )
         for comp in data["components"][:8]:
             typer.echo(
                 f"  component {comp['region']:9s} area {comp['area_rad2']:.4f} rad^2  "
@@ -71,12 +96,20 @@ def workspace(
                 "feasible": g.feasible.ravel(),
                 "region": region_labels(g.feasible, g.antagonistic).ravel(),
             })
+            if loaded is not None:
+                frame["wrench_feasible"] = loaded.joint.ravel()
             write_csv(csv_path, frame, provenance(d, method, grid=grid))
         if plot_path is not None:
             from tdesign.io import write_figure
             from tdesign.plots.workspace import plot_workspace
 
-            fig = plot_workspace(d, summary.grid, summary.cartesian)
+            if loaded is None:
+                fig = plot_workspace(d, summary.grid, summary.cartesian)
+            else:
+                from tdesign.plots.capacity import plot_wrench_workspace
+
+                fig = plot_wrench_workspace(d, summary.grid, summary.cartesian, loaded.joint, loaded.plane,
+                                            loaded.label)
             write_figure(plot_path, fig, provenance(d, method, grid=grid))
         if json_path is not None:
             data["seconds"] = time.perf_counter() - start

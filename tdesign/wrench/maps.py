@@ -39,6 +39,7 @@ __all__ = [
     "capacity_grid",
     "capacity_map",
     "capacity_poses",
+    "narrow_mask",
     "wrench_cartesian",
     "wrench_feasible_poses",
     "wrench_grid",
@@ -68,6 +69,12 @@ class PoseMap:
     lp_poses: int
     method: str
     seconds: float
+
+
+def narrow_mask(design: Design, grid: GridClassification) -> npt.NDArray[np.bool_]:
+    """The narrow region of the static workspace on a torus grid, shape ``(n, n)``."""
+    del design
+    return np.asarray(grid.feasible & grid.antagonistic)
 
 
 def _evaluate(

@@ -1,0 +1,88 @@
+"""Capacity-margin maps and the wrench-feasible workspace, in (theta, phi) and in (x, y)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from tdesign.design import Design
+from tdesign.plots.style import COLORS, new_figure
+from tdesign.plots.workspace import _rgba, draw_cartesian, draw_joint
+from tdesign.workspace import CartesianWorkspace, GridClassification
+from tdesign.wrench.maps import CapacityMap
+
+__all__ = ["draw_capacity", "plot_capacity", "plot_wrench_workspace"]
+
+_TORUS = (-np.pi, np.pi, -np.pi, np.pi)
+
+
+def _plane_extent(x: npt.NDArray[np.float64], y: npt.NDArray[np.float64]) -> tuple[float, float, float, float]:
+    dx, dy = x[1] - x[0], y[1] - y[0]
+    return (float(x[0] - dx / 2), float(x[-1] + dx / 2), float(y[0] - dy / 2), float(y[-1] + dy / 2))
+
+
+def draw_capacity(
+    ax: Any, values: npt.NDArray[np.float64], feasible: npt.NDArray[np.bool_],
+    extent: tuple[float, float, float, float], vmax: float, narrow: npt.NDArray[np.bool_] | None = None,
+) -> Any:
+    """Colour the capacity margin [N] of the feasible cells (``[i_x, j_y]`` arrays); return the image."""
+    shown = np.ma.masked_where(~feasible.T, values.T)
+    image = ax.imshow(shown, origin="lower", extent=extent, interpolation="nearest", aspect="auto",
+                      cmap="viridis", vmin=0.0, vmax=vmax)
+    if narrow is not None and narrow.any():
+        nx, ny = narrow.shape
+        xs = np.linspace(extent[0], extent[1], nx + 1)
+        ys = np.linspace(extent[2], extent[3], ny + 1)
+        ax.contour((xs[:-1] + xs[1:]) / 2, (ys[:-1] + ys[1:]) / 2, narrow.T.astype(float), levels=[0.5],
+                   colors=COLORS["pose"], linewidths=0.8)
+    return image
+
+
+def plot_capacity(design: Design, cmap: CapacityMap, narrow: npt.NDArray[np.bool_] | None = None) -> Any:
+    """Capacity margin over the static workspace: joint space left, the plane of P right.
+
+    ``narrow`` (the narrow region on the torus grid) is outlined in the joint panel.
+    """
+    fig, (ax_j, ax_c) = new_figure(2, width=5.4)
+    vmax = float(max(cmap.joint.max(), cmap.plane.max(), 1e-12))
+    draw_capacity(ax_j, cmap.joint, cmap.grid.feasible, _TORUS, vmax, narrow)
+    image = draw_capacity(ax_c, cmap.plane, cmap.plane_feasible, _plane_extent(cmap.x, cmap.y), vmax)
+    ticks = np.linspace(-np.pi, np.pi, 5)
+    labels = ["$-\\pi$", "$-\\pi/2$", "0", "$\\pi/2$", "$\\pi$"]
+    ax_j.set_xticks(ticks, labels)
+    ax_j.set_yticks(ticks, labels)
+    ax_j.set_xlabel(r"$\theta$ [rad]")
+    ax_j.set_ylabel(r"$\phi$ [rad]")
+    ax_c.set_aspect("equal")
+    ax_c.set_xlabel("x [m]")
+    ax_c.set_ylabel("y [m]")
+    ax_j.set_title("joint space")
+    ax_c.set_title("plane of P (better branch)")
+    fig.suptitle(f"{design.name}: capacity margin (narrow region outlined)")
+    fig.colorbar(image, ax=[ax_j, ax_c], label="largest force radius resisted [N]", shrink=0.9)
+    return fig
+
+
+def plot_wrench_workspace(
+    design: Design, grid: GridClassification, cart: CartesianWorkspace,
+    joint: npt.NDArray[np.bool_], plane: npt.NDArray[np.bool_], label: str,
+) -> Any:
+    """The static workspace (light) with its wrench-feasible part for the set ``label`` (dark)."""
+    from matplotlib.patches import Patch
+
+    fig, (ax_j, ax_c) = new_figure(2)
+    draw_joint(ax_j, grid, narrow=False)
+    draw_cartesian(ax_c, cart, narrow=False)
+    ax_j.imshow(_rgba(joint.T, COLORS["narrow"]), origin="lower", extent=_TORUS, interpolation="nearest",
+                aspect="auto")
+    ax_c.imshow(_rgba(plane.T, COLORS["narrow"]), origin="lower", extent=_plane_extent(cart.x, cart.y),
+                interpolation="nearest")
+    ax_j.set_title(f"{design.name}: wrench-feasible workspace, joint space")
+    ax_c.set_title(f"{design.name}: wrench-feasible workspace, plane")
+    handles = [Patch(color=COLORS["workspace"], label="static workspace"),
+               Patch(color=COLORS["narrow"], label=f"wrench-feasible, {label}")]
+    ax_c.legend(handles=handles, loc="upper right", fontsize=8)
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,108 @@
+"""Figures of a capacity map and of a wrench-feasible workspace, as plain records."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from tdesign.design import Design
+from tdesign.errors import InputError
+from tdesign.geometry import FloatArray
+from tdesign.workspace import GridClassification
+from tdesign.wrench.maps import CapacityMap, narrow_mask, wrench_cartesian, wrench_grid
+from tdesign.wrench.sets import WrenchSet, parse_box, parse_disc
+
+__all__ = ["WrenchWorkspace", "capacity_summary", "median_max", "wrench_set_option", "wrench_workspace"]
+
+
+def median_max(values: FloatArray, mask: npt.NDArray[np.bool_]) -> tuple[float, float]:
+    """Median and maximum of ``values`` over ``mask`` [N]; ``(0.0, 0.0)`` for an empty mask."""
+    picked = values[mask]
+    if picked.size == 0:
+        return 0.0, 0.0
+    return float(np.median(picked)), float(picked.max())
+
+
+def capacity_summary(cmap: CapacityMap, narrow: npt.NDArray[np.bool_]) -> dict[str, Any]:
+    """The JSON summary of ``tdesign capacity``: margins [N] over the static workspace and the narrow region."""
+    g = cmap.grid
+    median, top = median_max(cmap.joint, g.feasible)
+    narrow_median, narrow_top = median_max(cmap.joint, narrow)
+    plane_median, plane_top = median_max(cmap.plane, cmap.plane_feasible)
+    return {
+        "grid": g.n,
+        "method": g.method,
+        "capacity_median": median,
+        "capacity_max": top,
+        "capacity_narrow_median": narrow_median,
+        "capacity_narrow_max": narrow_top,
+        "capacity_plane_median": plane_median,
+        "capacity_plane_max": plane_top,
+        "joint_fraction": float(g.feasible.mean()),
+        "narrow_joint_fraction": float(narrow.mean()),
+        "lp_poses": cmap.lp_poses,
+        "map_seconds": cmap.seconds,
+    }
+
+
+def wrench_set_option(box: str | None, rho: float | str | None) -> WrenchSet | None:
+    """The wrench set of the ``--wrench`` / ``--force-disc`` options (at most one), validated."""
+    if box is not None and rho is not None:
+        raise InputError("wrench", "give --wrench or --force-disc, not both")
+    if box is not None:
+        return parse_box(box)
+    if rho is not None:
+        return parse_disc(rho)
+    return None
+
+
+@dataclass(frozen=True)
+class WrenchWorkspace:
+    """The wrench-feasible part of a static workspace, on its torus grid and in the plane.
+
+    Attributes
+    ----------
+    label : str
+        The wrench set, e.g. ``fx=-1:1,fy=-1:1,mz=0:0`` or ``|f|<=0.5``.
+    joint, narrow : ndarray of bool, shape (n, n)
+        Wrench-feasible poses, and those of them in the static narrow region.
+    plane : ndarray of bool, shape (n, n)
+        Wrench-feasible points P (some branch), ``[i_x, j_y]``.
+    cell_area : float
+        Area of a plane cell [m^2].
+    lp_poses : int
+        Torus poses decided by Clarabel.
+    """
+
+    label: str
+    joint: npt.NDArray[np.bool_]
+    narrow: npt.NDArray[np.bool_]
+    plane: npt.NDArray[np.bool_]
+    cell_area: float
+    lp_poses: int
+
+    def to_dict(self) -> dict[str, Any]:
+        """The keys ``tdesign workspace --wrench`` adds to its JSON."""
+        total = self.joint.size
+        return {
+            "wrench_set": self.label,
+            "wrench_feasible_fraction": float(self.joint.sum() / total),
+            "wrench_narrow_fraction": float(self.narrow.sum() / total),
+            "wrench_cartesian_area_m2": float(self.plane.sum() * self.cell_area),
+            "wrench_lp_poses": self.lp_poses,
+        }
+
+
+def wrench_workspace(design: Design, grid: GridClassification, wrench_set: WrenchSet, method: str) -> WrenchWorkspace:
+    """Wrench-feasible poses of the grid of ``grid`` and of the plane box of the same size.
+
+    The narrow part is the wrench-feasible part of the static narrow region.
+    """
+    joint = wrench_grid(design, grid.n, wrench_set, method)
+    x, y, plane = wrench_cartesian(design, grid.n, wrench_set, method)
+    narrow = joint.values & narrow_mask(design, grid)
+    cell = float((x[1] - x[0]) * (y[1] - y[0]))
+    return WrenchWorkspace(wrench_set.label(), joint.values, narrow, plane, cell, joint.lp_poses)
