@@ -2,7 +2,8 @@
 
 Writes ``reports/bench.csv``: poses per second of a naive per-pose cvxpy loop, a
 parametrised cvxpy problem, a direct Clarabel loop, the batched LP, the closed form
-and ``auto`` on the same random poses; ``auto`` on a 2000 x 2000 grid; the agreement
+and ``auto`` on the same random poses; ``auto`` on a 2000 x 2000 grid; the capacity-margin
+map (joint and plane, :mod:`tdesign.wrench`) at 1200 beside the static maps; the agreement
 of each path with the batched LP; and the closed form's time over the sin/cos floor.
 
 Usage: ``python pipelines/bench.py [--out reports/bench.csv] [--poses N]``
@@ -23,7 +24,8 @@ from tdesign.design import BUILTIN_DESIGNS, Design
 from tdesign.io import provenance, write_csv
 from tdesign.lp import feasibility
 from tdesign.statics import gravity_wrench, wrench_matrix
-from tdesign.workspace import classify_grid, classify_poses
+from tdesign.workspace import cartesian_workspace, classify_grid, classify_poses
+from tdesign.wrench.maps import capacity_map
 
 
 def best_time(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
@@ -74,6 +76,7 @@ def main() -> None:
     parser.add_argument("--poses", type=int, default=2000, help="random poses for the LP paths")
     parser.add_argument("--fast-poses", type=int, default=4_000_000, help="poses for closed form")
     parser.add_argument("--grid", type=int, default=2000)
+    parser.add_argument("--capacity-grid", type=int, default=1200, help="grid of the capacity-map row")
     args = parser.parse_args()
 
     design = BUILTIN_DESIGNS["fig1a"]
@@ -116,6 +119,17 @@ def main() -> None:
     record("auto", n_fast, sec, float(np.mean(out[:n_lp] == reference)), "random poses")
     sec, grid = best_time(lambda: classify_grid(design, args.grid, "auto"), 5)
     record(f"auto_grid_{args.grid}", args.grid**2, grid.seconds, None, "classify_seconds of a grid")
+
+    # Capacity margin map (joint grid + plane of P) against the static maps of the same size.
+    n_cap = args.capacity_grid
+    sec_cap, cmap = best_time(lambda: capacity_map(design, n_cap), 3)
+    record(f"capacity_map_{n_cap}", 2 * n_cap**2, sec_cap, None,
+           f"tdesign.wrench.maps.capacity_map, joint and plane, {cmap.lp_poses} poses by Clarabel; target < 2 s")
+    sec_static, _ = best_time(lambda: (classify_grid(design, n_cap), cartesian_workspace(design, n_cap)), 3)
+    record(f"static_maps_{n_cap}", 2 * n_cap**2, sec_static, None, "classify_grid + cartesian_workspace")
+    rows.append({"case": "ratio_capacity_map_over_static_maps", "poses": 2 * n_cap**2,
+                 "seconds": sec_cap / sec_static, "poses_per_second": 0.0, "agreement_with_lp": "",
+                 "note": "same grids, one run"})
 
     rows.append({"case": "ratio_closed_form_over_floor", "poses": n_fast, "seconds": sec_cf / sec_floor,
                  "poses_per_second": 0.0, "agreement_with_lp": "", "note": "target <= 2.5"})

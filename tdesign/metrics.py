@@ -14,6 +14,10 @@ Groups of metrics
     Stiffness modulation along a force ratio (MODEL.md, "Stiffness modulation"),
     from :func:`tdesign.modulation.modulation`: ``f_lo``, ``f_max``,
     ``modulation_range``, ``drift``, ``k2_lo``, ``k2_max`` and ``modulation_status``.
+``capacity``
+    Loads at P (:mod:`tdesign.wrench`): ``wrench_feasible_fraction`` of the torus grid
+    for a wrench set (the static fraction without one), and ``capacity_narrow_median``,
+    ``capacity_narrow_max``, the capacity margin [N] over the narrow region.
 
 Missing values
 --------------
@@ -37,8 +41,10 @@ from tdesign.errors import InputError
 
 if TYPE_CHECKING:
     from tdesign.modulation import ModulationResult
+    from tdesign.wrench.sets import WrenchSet
 
 __all__ = [
+    "CAPACITY_KEYS",
     "METRIC_GROUPS",
     "MODULATION_KEYS",
     "WORKSPACE_KEYS",
@@ -79,10 +85,14 @@ MODULATION_KEYS: tuple[str, ...] = (
 
 _MODULATION_NUMERIC: tuple[str, ...] = MODULATION_KEYS[:-1]
 
+#: Load figures (:func:`tdesign.wrench.summary.capacity_record`), in column order.
+CAPACITY_KEYS: tuple[str, ...] = ("wrench_feasible_fraction", "capacity_narrow_median", "capacity_narrow_max")
+
 #: The metric groups :func:`evaluate` knows, with their keys.
 METRIC_GROUPS: dict[str, tuple[str, ...]] = {
     "workspace": WORKSPACE_KEYS,
     "modulation": MODULATION_KEYS,
+    "capacity": CAPACITY_KEYS,
 }
 
 
@@ -176,6 +186,7 @@ def evaluate(
     ratio: float = 2.0,
     delta: float = 1e-3,
     method: str = "auto",
+    wrench: WrenchSet | None = None,
 ) -> dict[str, float | int | str]:
     """Figures of merit of one design, as a flat record.
 
@@ -184,7 +195,7 @@ def evaluate(
     design : Design
     grid : int
         Cells per axis of the workspace grid (joint torus and Cartesian box).
-    metrics : iterable of {"workspace", "modulation"}
+    metrics : iterable of {"workspace", "modulation", "capacity"}
         Groups to compute; the keys are :func:`metric_names` of them, in that order.
     ratio : float
         Force ratio ``t_left / t_right`` of the modulation [-].
@@ -192,6 +203,8 @@ def evaluate(
         Allowed drift of the end point for ``f_lo`` [m].
     method : {"auto", "closed-form", "lp"}
         Workspace classification method.
+    wrench : WrenchBox or ForceDisc, optional
+        Wrench set of ``wrench_feasible_fraction`` (``capacity`` group); none: the static workspace.
 
     Returns
     -------
@@ -207,6 +220,10 @@ def evaluate(
         from tdesign.modulation import modulation
 
         out.update(modulation_record(modulation(design, ratio=float(ratio), delta=float(delta))))
+    if "capacity" in groups:
+        from tdesign.wrench.summary import capacity_record
+
+        out.update(capacity_record(design, int(grid), method, wrench))
     for key, value in out.items():
         if isinstance(value, float) and not math.isfinite(value):
             raise ValueError(f"metric {key} is not finite ({value!r})")

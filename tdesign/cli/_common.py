@@ -16,9 +16,11 @@ from tdesign.errors import InputError
 __all__ = [
     "CsvOpt",
     "DesignArg",
+    "ForceDiscOpt",
     "JsonOpt",
     "PlotOpt",
     "SetOpt",
+    "WrenchOpt",
     "cli_errors",
     "read_spec",
     "resolve_design",
@@ -35,6 +37,11 @@ SetOpt = Annotated[
 JsonOpt = Annotated[Path | None, typer.Option("--json", help="Write a JSON summary here.")]
 CsvOpt = Annotated[Path | None, typer.Option("--csv", help="Write a CSV table here.")]
 PlotOpt = Annotated[Path | None, typer.Option("--plot", help="Write a figure here (.png or .pdf).")]
+WrenchOpt = Annotated[str | None, typer.Option(
+    "--wrench", help="Wrench set at P: the box fx=A:B,fy=C:D[,mz=E:F] [N, N, N m] (left-out components 0).",
+    metavar="BOX")]
+ForceDiscOpt = Annotated[str | None, typer.Option(
+    "--force-disc", help="Wrench set at P: every force up to RHO [N], any direction.", metavar="RHO")]
 
 
 def resolve_design(design: str, sets: list[str] | None) -> Design:

@@ -11,9 +11,11 @@ import typer
 
 from tdesign.cli._common import (
     DesignArg,
+    ForceDiscOpt,
     JsonOpt,
     PlotOpt,
     SetOpt,
+    WrenchOpt,
     cli_errors,
     read_spec,
     resolve_design,
@@ -25,7 +27,8 @@ __all__ = ["Progress", "register"]
 MetricsOpt = Annotated[
     str | None,
     typer.Option(
-        "--metrics", help="Metric groups, comma separated: workspace, modulation.", metavar="LIST"
+        "--metrics", help="Metric groups, comma separated: workspace, modulation, capacity.",
+        metavar="LIST"
     ),
 ]
 
@@ -207,20 +210,28 @@ def evaluate(
     delta: Annotated[float, typer.Option("--delta", help="Modulation drift allowance [m].")] = 1e-3,
     sets: SetOpt = None,
     json_path: JsonOpt = None,
+    wrench: WrenchOpt = None,
+    force_disc: ForceDiscOpt = None,
 ) -> None:
-    """Figures of merit of one design: workspace and stiffness modulation (the sweep's row)."""
+    """Figures of merit of one design: workspace, stiffness modulation and loads (the sweep's row).
+
+    --wrench or --force-disc sets the wrench set of wrench_feasible_fraction (capacity group).
+    """
     with cli_errors():
         from tdesign.io import provenance, write_json
         from tdesign.metrics import METRIC_GROUPS
         from tdesign.metrics import evaluate as evaluate_design
+        from tdesign.wrench.summary import wrench_set_option
 
+        wrench_set = wrench_set_option(wrench, force_disc)
         d = resolve_design(design, sets)
         groups = _metrics(metrics) or tuple(METRIC_GROUPS)
-        record = evaluate_design(d, grid=grid, metrics=groups, ratio=ratio, delta=delta)
+        record = evaluate_design(d, grid=grid, metrics=groups, ratio=ratio, delta=delta, wrench=wrench_set)
         for key, value in record.items():
             typer.echo(f"{key:28s} {value:.10g}" if isinstance(value, float) else f"{key:28s} {value}")
         if json_path is not None:
-            meta = provenance(d, "auto", grid=grid, metrics=list(groups), ratio=ratio, delta=delta)
+            meta = provenance(d, "auto", grid=grid, metrics=list(groups), ratio=ratio, delta=delta,
+                              wrench_set=None if wrench_set is None else wrench_set.label())
             write_json(json_path, {**meta, **record})
 
 

@@ -10,9 +10,11 @@ import typer
 from tdesign.cli._common import (
     CsvOpt,
     DesignArg,
+    ForceDiscOpt,
     JsonOpt,
     PlotOpt,
     SetOpt,
+    WrenchOpt,
     cli_errors,
     resolve_design,
 )
@@ -28,12 +30,8 @@ def workspace(
     json_path: JsonOpt = None,
     csv_path: CsvOpt = None,
     plot_path: PlotOpt = None,
-    wrench: Annotated[str | None, typer.Option(
-        "--wrench", help="Also the wrench-feasible workspace for the box fx=A:B,fy=C:D[,mz=E:F] "
-        "[N, N, N m] at P (left-out components 0).", metavar="BOX")] = None,
-    force_disc: Annotated[str | None, typer.Option(
-        "--force-disc", help="Also the wrench-feasible workspace for every force at P up to RHO [N].",
-        metavar="RHO")] = None,
+    wrench: WrenchOpt = None,
+    force_disc: ForceDiscOpt = None,
 ) -> None:
     """Static workspace on an N x N grid of the torus and in (x, y): areas, components, regions.
 

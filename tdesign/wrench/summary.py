@@ -11,11 +11,18 @@ import numpy.typing as npt
 from tdesign.design import Design
 from tdesign.errors import InputError
 from tdesign.geometry import FloatArray
-from tdesign.workspace import GridClassification
-from tdesign.wrench.maps import CapacityMap, narrow_mask, wrench_cartesian, wrench_grid
+from tdesign.workspace import GridClassification, classify_grid
+from tdesign.wrench.maps import CapacityMap, capacity_grid, narrow_mask, wrench_cartesian, wrench_grid
 from tdesign.wrench.sets import WrenchSet, parse_box, parse_disc
 
-__all__ = ["WrenchWorkspace", "capacity_summary", "median_max", "wrench_set_option", "wrench_workspace"]
+__all__ = [
+    "WrenchWorkspace",
+    "capacity_record",
+    "capacity_summary", 
+    "median_max",
+    "wrench_set_option",
+    "wrench_workspace",
+]
 
 
 def median_max(values: FloatArray, mask: npt.NDArray[np.bool_]) -> tuple[float, float]:
@@ -106,3 +113,18 @@ def wrench_workspace(design: Design, grid: GridClassification, wrench_set: Wrenc
     narrow = joint.values & narrow_mask(design, grid)
     cell = float((x[1] - x[0]) * (y[1] - y[0]))
     return WrenchWorkspace(wrench_set.label(), joint.values, narrow, plane, cell, joint.lp_poses)
+
+
+def capacity_record(design: Design, grid: int, method: str, wrench_set: WrenchSet | None) -> dict[str, float]:
+    """The ``capacity`` metric group (keys :data:`tdesign.metrics.CAPACITY_KEYS`): wrench-feasible fraction of the torus grid for ``wrench_set``
+    (the zero set, i.e. the static fraction, when ``None``) and the median and maximum
+    capacity margin [N] over the narrow region (0 when it is empty)."""
+    static = classify_grid(design, grid, method)
+    narrow = narrow_mask(design, static)
+    margin = capacity_grid(design, grid, method).values
+    median, top = median_max(margin, narrow)
+    if wrench_set is None or wrench_set.is_zero:
+        fraction = float(static.feasible.mean())
+    else:
+        fraction = float(wrench_grid(design, grid, wrench_set, method).values.mean())
+    return {"wrench_feasible_fraction": fraction, "capacity_narrow_median": median, "capacity_narrow_max": top}
