@@ -68,8 +68,14 @@ MODULATION := $(FIGS)/modulation.png $(FIGS)/modulation.pdf $(TABS)/modulation_f
 $(MODULATION) &: $(DEPS_modulation) | $(VENV_STAMP)
 	$(PY) pipelines/modulation.py --out-dir $(FIGS) --table $(TABS)/modulation_fig5.csv
 
+# Loads (tdesign.wrench): capacity-margin maps of fig1a and fig5 and their table.
+CAPACITY := $(foreach f,capacity_fig1a capacity_fig5,$(FIGS)/$(f).png $(FIGS)/$(f).pdf) \
+	$(TABS)/capacity.csv
+$(CAPACITY) &: $(DEPS_capacity) | $(VENV_STAMP)
+	$(PY) pipelines/capacity.py --out-dir $(FIGS) --table $(TABS)/capacity.csv
+
 FIGURES := $(FIG_AB) $(FIG3_AB) $(foreach f,fig4 fig5,$(FIGS)/$(f).png $(FIGS)/$(f).pdf) \
-	$(MODULATION)
+	$(MODULATION) $(CAPACITY)
 
 # The optimisation (pipelines/optimise.py, another step): reruns only when its spec or code
 # changes; wired in only once the script exists.

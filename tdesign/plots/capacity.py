@@ -45,7 +45,10 @@ def plot_capacity(design: Design, cmap: CapacityMap, narrow: npt.NDArray[np.bool
 
     ``narrow`` (the narrow region on the torus grid) is outlined in the joint panel.
     """
+    from matplotlib.ticker import MaxNLocator
+
     fig, (ax_j, ax_c) = new_figure(2, width=5.4)
+    fig.set_layout_engine("constrained")
     vmax = float(max(cmap.joint.max(), cmap.plane.max(), 1e-12))
     draw_capacity(ax_j, cmap.joint, cmap.grid.feasible, _TORUS, vmax, narrow)
     image = draw_capacity(ax_c, cmap.plane, cmap.plane_feasible, _plane_extent(cmap.x, cmap.y), vmax)
@@ -56,6 +59,7 @@ def plot_capacity(design: Design, cmap: CapacityMap, narrow: npt.NDArray[np.bool
     ax_j.set_xlabel(r"$\theta$ [rad]")
     ax_j.set_ylabel(r"$\phi$ [rad]")
     ax_c.set_aspect("equal")
+    ax_c.xaxis.set_major_locator(MaxNLocator(5))
     ax_c.set_xlabel("x [m]")
     ax_c.set_ylabel("y [m]")
     ax_j.set_title("joint space")

@@ -1,0 +1,52 @@
+"""The ``capacity`` metric group of :func:`tdesign.metrics.evaluate`."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from tdesign.cli import app
+from tdesign.design import BUILTIN_DESIGNS, Design
+from tdesign.metrics import CAPACITY_KEYS, evaluate, metric_names
+from tdesign.wrench.maps import capacity_grid, narrow_mask
+from tdesign.wrench.sets import ForceDisc, WrenchBox
+
+
+def test_capacity_group_keys_and_the_zero_set(fig5: Design) -> None:
+    assert metric_names(["capacity"]) == CAPACITY_KEYS
+    record = evaluate(fig5, grid=120, metrics=["workspace", "capacity"])
+    assert tuple(record)[-3:] == CAPACITY_KEYS
+    assert record["wrench_feasible_fraction"] == record["joint_fraction"]
+    assert 0.0 < record["capacity_narrow_median"] <= record["capacity_narrow_max"] < fig5.weight
+
+
+def test_capacity_figures_come_from_the_capacity_map_over_the_narrow_region(fig1a: Design) -> None:
+    from tdesign.workspace import classify_grid
+
+    record = evaluate(fig1a, grid=150, metrics=["capacity"])
+    margin = capacity_grid(fig1a, 150).values[narrow_mask(fig1a, classify_grid(fig1a, 150))]
+    assert record["capacity_narrow_median"] == pytest.approx(float(np.median(margin)), rel=1e-12)
+    assert record["capacity_narrow_max"] == pytest.approx(float(margin.max()), rel=1e-12)
+
+
+def test_a_larger_wrench_set_never_enlarges_the_fraction(fig1a: Design) -> None:
+    fractions = [evaluate(fig1a, grid=100, metrics=["capacity"], wrench=s)["wrench_feasible_fraction"]
+                 for s in (None, ForceDisc(0.05), ForceDisc(0.2), WrenchBox(fx=(-0.2, 0.2), fy=(-0.2, 0.2)))]
+    assert fractions == sorted(fractions, reverse=True)
+    assert fractions[-1] < fractions[0]
+
+
+def test_evaluate_cli_takes_the_wrench_set(tmp_path: Path) -> None:
+    out = tmp_path / "e.json"
+    res = CliRunner().invoke(app, ["evaluate", "fig1a", "--grid", "100", "--metrics", "capacity",
+                                   "--force-disc", "0.2", "--json", str(out)])
+    assert res.exit_code == 0, res.output
+    data = json.loads(out.read_text())
+    assert data["wrench_set"] == "|f|<=0.2"
+    expected = evaluate(BUILTIN_DESIGNS["fig1a"], grid=100, metrics=["capacity"], wrench=ForceDisc(0.2))
+    for key in CAPACITY_KEYS:
+        assert data[key] == expected[key]
