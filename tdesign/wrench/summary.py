@@ -18,7 +18,7 @@ from tdesign.wrench.sets import WrenchSet, parse_box, parse_disc
 __all__ = [
     "WrenchWorkspace",
     "capacity_record",
-    "capacity_summary", 
+    "capacity_summary",
     "median_max",
     "wrench_set_option",
     "wrench_workspace",
@@ -116,9 +116,12 @@ def wrench_workspace(design: Design, grid: GridClassification, wrench_set: Wrenc
 
 
 def capacity_record(design: Design, grid: int, method: str, wrench_set: WrenchSet | None) -> dict[str, float]:
-    """The ``capacity`` metric group (keys :data:`tdesign.metrics.CAPACITY_KEYS`): wrench-feasible fraction of the torus grid for ``wrench_set``
-    (the zero set, i.e. the static fraction, when ``None``) and the median and maximum
-    capacity margin [N] over the narrow region (0 when it is empty)."""
+    """The ``capacity`` metric group (keys :data:`tdesign.metrics.CAPACITY_KEYS`).
+
+    The wrench-feasible fraction of the torus grid for ``wrench_set`` (the zero set, i.e.
+    the static fraction, when ``None``) and the median and maximum capacity margin [N]
+    over the narrow region (0 when it is empty).
+    """
     static = classify_grid(design, grid, method)
     narrow = narrow_mask(design, static)
     margin = capacity_grid(design, grid, method).values
