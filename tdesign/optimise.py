@@ -37,7 +37,15 @@ Every objective is maximised; each is a key of :func:`tdesign.metrics.evaluate`:
                               design, so it does not just push every length to its bound.
 ``joint_fraction``            share of the torus in the static workspace [1]
 ``narrow_theta_span``         theta span of the narrow region [rad]
+``capacity_narrow_median``    median capacity margin over the narrow region [N]: the
+                              largest force at P, any direction, a pose resists
+``capacity_narrow_max``       its maximum over the narrow region [N]
+``wrench_feasible_fraction``  share of the torus balancing every wrench of the spec's
+                              ``wrench = "fx=A:B,..."`` or ``force_disc = RHO`` set [1]
 ============================  =================================================
+
+``min_capacity_narrow_median = RHO`` [N] adds the constraint that the narrow region's
+median capacity margin be at least ``RHO``.
 
 Feasibility
 -----------
@@ -82,6 +90,7 @@ from tdesign.design import DESIGN_FIELDS, Design, DesignError
 from tdesign.errors import InputError
 from tdesign.metrics import metric_names
 from tdesign.spec import boolean, check_keys, common_keys, integer, load_toml, number, positive
+from tdesign.wrench.sets import WrenchSet
 
 __all__ = [
     "EXTRA_KEYS",
@@ -112,7 +121,13 @@ OBJECTIVES: dict[str, str] = {
     "narrow_area": "narrow_joint_area_rad2",
     "joint_fraction": "joint_fraction",
     "narrow_theta_span": "narrow_theta_span",
+    "capacity_narrow_median": "capacity_narrow_median",
+    "capacity_narrow_max": "capacity_narrow_max",
+    "wrench_feasible_fraction": "wrench_feasible_fraction",
 }
+
+#: Objectives of the ``capacity`` metric group (computed only when a spec uses them).
+_CAPACITY_OBJECTIVES = ("capacity_narrow_median", "capacity_narrow_max", "wrench_feasible_fraction")
 
 #: Score of an infeasible design is this plus its violation; feasible scores are <= 0.
 INFEASIBLE_OFFSET = 100.0
@@ -125,6 +140,7 @@ _ERROR_VIOLATION = 10.0
 _TOP_KEYS = (
     "base", "grid", "ratio", "delta", "method", "objective", "congruent",
     "min_narrow_theta_span", "min_cable_length", "seed", "workers", "params", "search", "pareto",
+    "wrench", "force_disc", "min_capacity_narrow_median",
 )
 _SEARCH_KEYS = ("popsize", "maxiter", "tol", "mutation", "recombination", "polish", "polish_maxfev")
 _TIED = {"b1": "b0", "h1": "h0"}
@@ -188,10 +204,18 @@ class OptimiseSpec:
     workers: int | None = None
     search: Search = field(default_factory=Search)
     pareto: Pareto | None = None
+    wrench: WrenchSet | None = None
+    min_capacity_narrow_median: float = 0.0
 
     def param_names(self) -> tuple[str, ...]:
         """Names of the searched fields, in spec order."""
         return tuple(b.name for b in self.params)
+
+    @property
+    def uses_capacity(self) -> bool:
+        """True when an objective or a constraint needs the ``capacity`` metric group."""
+        keys = (self.objective, self.pareto.objective if self.pareto else "")
+        return self.min_capacity_narrow_median > 0.0 or any(k in _CAPACITY_OBJECTIVES for k in keys)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-Python view (TOML-like), for provenance and hashing."""
@@ -219,6 +243,10 @@ class OptimiseSpec:
         }
         if self.pareto is not None:
             out["pareto"] = {"objective": self.pareto.objective, "levels": list(self.pareto.levels)}
+        if self.wrench is not None:
+            out["wrench"] = self.wrench.label()
+        if self.min_capacity_narrow_median > 0.0:
+            out["min_capacity_narrow_median"] = self.min_capacity_narrow_median
         return out
 
     def digest(self) -> str:
@@ -332,6 +360,11 @@ def spec_from_mapping(data: Mapping[str, Any]) -> OptimiseSpec:
         if length < 0.0:
             raise InputError("min_cable_length", f"must be non-negative, got {length!r}")
         kw["min_cable_length"] = length
+    if "min_capacity_narrow_median" in data:
+        rho = number("min_capacity_narrow_median", data["min_capacity_narrow_median"])
+        if rho < 0.0:
+            raise InputError("min_capacity_narrow_median", f"must be non-negative, got {rho!r}")
+        kw["min_capacity_narrow_median"] = rho
     if "workers" in data:
         kw["workers"] = integer("workers", data["workers"], 1)
     if "search" in data:
@@ -388,6 +421,7 @@ def score(
     min_span: float,
     min_cable_length: float = 0.0,
     epsilon: tuple[str, float] | None = None,
+    min_capacity: float = 0.0,
 ) -> tuple[float, bool, float]:
     """``(objective, feasible, violation)`` of a metrics record (smaller objective is better).
 
@@ -401,7 +435,8 @@ def score(
       admissible, stable narrow equilibrium);
     - ``(min_cable_length - cable_length_min) / min_cable_length`` when a lateral cable
       at ``F_max`` is shorter than allowed;
-    - for an epsilon constraint ``(key, level)``: ``(level - value) / |level|`` when short.
+    - for an epsilon constraint ``(key, level)``: ``(level - value) / |level|`` when short;
+    - ``(min_capacity - capacity_narrow_median) / min_capacity`` when short.
     """
     violation = 0.0
     span = float(metrics["narrow_theta_span"])
@@ -415,6 +450,8 @@ def score(
     elif min_cable_length > 0.0:
         length = float(metrics.get("cable_length_min", math.inf))
         violation += max(0.0, min_cable_length - length) / min_cable_length
+    if min_capacity > 0.0:
+        violation += max(0.0, min_capacity - float(metrics["capacity_narrow_median"])) / min_capacity
     if epsilon is not None:
         key, level = epsilon
         value = float(metrics[OBJECTIVES[key]])
@@ -472,6 +509,14 @@ class Problem:
     delta: float = 1e-3
     method: str = "auto"
     epsilon: tuple[str, float] | None = None
+    wrench: WrenchSet | None = None
+    min_capacity: float = 0.0
+    capacity: bool = False
+
+    @property
+    def groups(self) -> tuple[str, ...]:
+        """Metric groups of the record: the capacity group when the specification uses it."""
+        return (*_METRICS, "capacity") if self.capacity else _METRICS
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -496,13 +541,14 @@ class Problem:
 
     def score(self, metrics: Mapping[str, Any]) -> tuple[float, bool, float]:
         """:func:`score` under this problem's constraints."""
-        return score(metrics, self.objective, self.min_span, self.min_cable_length, self.epsilon)
+        return score(metrics, self.objective, self.min_span, self.min_cable_length, self.epsilon,
+                     self.min_capacity)
 
     def evaluate(self, x: Sequence[float]) -> Evaluation:
         """Metrics and score of ``x``; never raises for a point inside the bounds.
 
-        The record holds the keys of :func:`tdesign.metrics.evaluate` (workspace and
-        modulation groups) and :data:`EXTRA_KEYS`.
+        The record holds the keys of :func:`tdesign.metrics.evaluate` (the groups of
+        :attr:`groups`) and :data:`EXTRA_KEYS`.
         """
         from tdesign.metrics import evaluate
 
@@ -512,6 +558,9 @@ class Problem:
             metrics = evaluate(
                 design, grid=self.grid, metrics=("workspace",), method=self.method
             )
+            if "capacity" in self.groups:
+                metrics.update(evaluate(design, grid=self.grid, metrics=("capacity",), method=self.method,
+                                        wrench=self.wrench))
             short = self.min_span > 0.0 and float(metrics["narrow_theta_span"]) < self.min_span
             if short or float(metrics["narrow_joint_area_rad2"]) <= 0.0:
                 skipped: dict[str, float | int | str] = dict.fromkeys(
@@ -523,7 +572,7 @@ class Problem:
             else:
                 metrics.update(modulation_record(design, self.ratio, self.delta))
         except (DesignError, ValueError, ArithmeticError, RuntimeError) as exc:
-            metrics = _error_record(exc)
+            metrics = _error_record(exc, self.groups)
             return Evaluation(point, INFEASIBLE_OFFSET + _ERROR_VIOLATION, False,
                               _ERROR_VIOLATION, metrics)
         objective, feasible, violation = self.score(metrics)
@@ -533,8 +582,8 @@ class Problem:
         return self.evaluate(x).objective
 
 
-def _error_record(exc: BaseException) -> dict[str, float | int | str]:
-    names = metric_names(_METRICS)
+def _error_record(exc: BaseException, groups: tuple[str, ...] = _METRICS) -> dict[str, float | int | str]:
+    names = metric_names(groups)
     out: dict[str, float | int | str] = {
         k: (0 if k.startswith(("n_", "lp_")) else 0.0) for k in names
     }
@@ -895,6 +944,9 @@ def optimise(
         ratio=spec.ratio,
         delta=spec.delta,
         method=spec.method,
+        wrench=spec.wrench,
+        min_capacity=spec.min_capacity_narrow_median,
+        capacity=spec.uses_capacity,
     )
     history: list[dict[str, Any]] = []
     pool: ProcessPoolExecutor | None = None
@@ -930,7 +982,7 @@ def optimise(
             best_row = min(rows, key=lambda r: r["objective"])
             runs.append({"epsilon": problem.epsilon[1] if problem.epsilon else 0.0,
                          **{k: best_row[k] for k in ("evaluation", *GEOMETRY, "objective",
-                                                     "feasible", *metric_names(_METRICS),
+                                                     "feasible", *metric_names(problem.groups),
                                                      *EXTRA_KEYS)}})
     finally:
         if pool is not None:
@@ -943,7 +995,7 @@ def optimise(
     best_row = history[best_index]
     best_x = tuple(float(best_row[n]) for n in base_problem.names)
     best_design = base_problem.design(best_x, name=f"{base.name}-optimum")
-    metric_keys = (*metric_names(_METRICS), *EXTRA_KEYS)
+    metric_keys = (*metric_names(base_problem.groups), *EXTRA_KEYS)
     best_metrics = {k: best_row[k] for k in metric_keys}
     active = _active(spec, base_problem, best_row)
     front: list[dict[str, Any]] = []

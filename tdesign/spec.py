@@ -13,7 +13,16 @@ from typing import Any
 
 from tdesign.errors import InputError
 
-__all__ = ["boolean", "check_keys", "common_keys", "integer", "load_toml", "number", "positive"]
+__all__ = [
+    "boolean",
+    "check_keys",
+    "common_keys",
+    "integer",
+    "load_toml",
+    "number",
+    "positive",
+    "wrench_keys",
+]
 
 
 def number(key: str, value: Any) -> float:
@@ -65,8 +74,24 @@ def check_keys(data: Mapping[str, Any], known: Iterable[str]) -> None:
         raise InputError(unknown[0], f"unknown key (known: {', '.join(allowed)})")
 
 
+def wrench_keys(data: Mapping[str, Any]) -> dict[str, Any]:
+    """``wrench = "fx=A:B,fy=C:D[,mz=E:F]"`` or ``force_disc = RHO`` as ``{"wrench": WrenchSet}``."""
+    from tdesign.wrench.sets import parse_box, parse_disc
+
+    if "wrench" in data and "force_disc" in data:
+        raise InputError("wrench", "give wrench or force_disc, not both")
+    if "wrench" in data:
+        if not isinstance(data["wrench"], str):
+            raise InputError("wrench", f"must be a string like \"fx=-1:1,fy=-1:1\", got {data['wrench']!r}")
+        return {"wrench": parse_box(data["wrench"])}
+    if "force_disc" in data:
+        return {"wrench": parse_disc(number("force_disc", data["force_disc"]))}
+    return {}
+
+
 def common_keys(data: Mapping[str, Any]) -> dict[str, Any]:
-    """The validated keys both specifications share: base, grid, ratio, delta, seed, congruent."""
+    """The validated keys both specifications share: base, grid, ratio, delta, seed, congruent
+    and the wrench set (:func:`wrench_keys`)."""
     kw: dict[str, Any] = {}
     if "base" in data:
         if not isinstance(data["base"], str) or not data["base"]:
@@ -81,4 +106,5 @@ def common_keys(data: Mapping[str, Any]) -> dict[str, Any]:
         kw["seed"] = integer("seed", data["seed"], 0)
     if "congruent" in data:
         kw["congruent"] = boolean("congruent", data["congruent"])
+    kw.update(wrench_keys(data))
     return kw

@@ -10,6 +10,8 @@ A sweep is a TOML table::
     seed = 1
     ratio = 2.0                   # optional: modulation force ratio [1]
     delta = 1e-3                  # optional: modulation drift allowance [m]
+    wrench = "fx=-0.1:0.1,fy=-0.1:0.1"  # optional, capacity group: a wrench box at P [N, N, N m]
+    # or force_disc = 0.1         # every force at P up to 0.1 N
 
     [params]
     l0 = {min = 0.005, max = 0.03, num = 6}   # a range: num points from min to max
@@ -44,6 +46,7 @@ from tdesign.design import DESIGN_FIELDS, Design
 from tdesign.errors import InputError
 from tdesign.metrics import check_metrics
 from tdesign.spec import check_keys, common_keys, integer, load_toml, number
+from tdesign.wrench.sets import WrenchSet
 
 __all__ = [
     "SWEEPABLE",
@@ -59,7 +62,8 @@ __all__ = [
 #: Design fields a sweep may vary (every numeric field).
 SWEEPABLE: tuple[str, ...] = tuple(f for f in DESIGN_FIELDS if f != "name")
 
-_TOP_KEYS = ("base", "grid", "metrics", "params", "congruent", "samples", "seed", "ratio", "delta")
+_TOP_KEYS = ("base", "grid", "metrics", "params", "congruent", "samples", "seed", "ratio", "delta", "wrench",
+             "force_disc")
 _TIED = {"b1": "b0", "h1": "h0"}
 
 
@@ -111,6 +115,7 @@ class SweepSpec:
     seed: int = 0
     ratio: float = 2.0
     delta: float = 1e-3
+    wrench: WrenchSet | None = None
 
     def param_names(self) -> tuple[str, ...]:
         """Names of the swept parameters, in spec order."""
@@ -276,6 +281,7 @@ class SweepPlan:
             "grid": self.spec.grid,
             "ratio": self.spec.ratio,
             "delta": self.spec.delta,
+            **({} if self.spec.wrench is None else {"wrench": self.spec.wrench.label()}),
         }
 
     def digest(self) -> str:

@@ -43,6 +43,7 @@ from tdesign.design import Design
 from tdesign.errors import InputError
 from tdesign.metrics import evaluate, metric_names
 from tdesign.sweep import SweepPlan
+from tdesign.wrench.sets import WrenchSet
 
 __all__ = [
     "JOURNAL_FORMAT",
@@ -88,6 +89,7 @@ def evaluate_chunk(
     metrics: Sequence[str],
     ratio: float,
     delta: float,
+    wrench: WrenchSet | None = None,
 ) -> list[Row]:
     """Evaluate designs ``base.replace(**point)``; one row per item, errors caught.
 
@@ -100,7 +102,7 @@ def evaluate_chunk(
         row: Row = {"index": int(index), **point}
         try:
             design = base.replace(name=f"{base.name}-{index}", **point)
-            row.update(evaluate(design, grid=grid, metrics=metrics, ratio=ratio, delta=delta))
+            row.update(evaluate(design, grid=grid, metrics=metrics, ratio=ratio, delta=delta, wrench=wrench))
             row["error"] = ""
         except Exception as exc:
             row = {"index": int(index), **point, "error": _message(exc)}
@@ -271,7 +273,7 @@ def _ignore_sigint() -> None:
 def _run_local(
     plan: SweepPlan, chunks: list[list[Item]], workers: int, sink: Callable[[list[Row]], None]
 ) -> None:
-    args = (plan.spec.grid, plan.spec.metrics, plan.spec.ratio, plan.spec.delta)
+    args = (plan.spec.grid, plan.spec.metrics, plan.spec.ratio, plan.spec.delta, plan.spec.wrench)
     if workers == 1:
         for chunk in chunks:
             sink(evaluate_chunk(plan.base, chunk, *args))
@@ -320,7 +322,7 @@ def _run_dask(
     except (OSError, TimeoutError) as exc:
         raise InputError("--scheduler", f"cannot reach {scheduler}: {exc}") from None
     try:
-        args = (plan.spec.grid, list(plan.spec.metrics), plan.spec.ratio, plan.spec.delta)
+        args = (plan.spec.grid, list(plan.spec.metrics), plan.spec.ratio, plan.spec.delta, plan.spec.wrench)
         base = client.scatter(plan.base, broadcast=True)
         futures = [
             client.submit(evaluate_chunk, base, chunk, *args, pure=False) for chunk in chunks

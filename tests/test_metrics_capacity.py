@@ -50,3 +50,44 @@ def test_evaluate_cli_takes_the_wrench_set(tmp_path: Path) -> None:
     expected = evaluate(BUILTIN_DESIGNS["fig1a"], grid=100, metrics=["capacity"], wrench=ForceDisc(0.2))
     for key in CAPACITY_KEYS:
         assert data[key] == expected[key]
+
+
+def test_sweep_spec_takes_a_wrench_set_and_refuses_bad_ones() -> None:
+    from tdesign.errors import InputError
+    from tdesign.sweep import plan, spec_from_mapping
+
+    base = {"base": "fig5", "metrics": ["capacity"], "params": {"l0": [0.01]}}
+    spec = spec_from_mapping({**base, "force_disc": 0.1})
+    assert spec.wrench == ForceDisc(0.1)
+    assert spec_from_mapping({**base, "wrench": "fy=-1:1"}).wrench == WrenchBox(fy=(-1.0, 1.0))
+    plain = plan(spec_from_mapping(base), BUILTIN_DESIGNS["fig5"])
+    loaded = plan(spec, BUILTIN_DESIGNS["fig5"])
+    assert "wrench" not in plain.canonical()
+    assert plain.digest() != loaded.digest()
+    for bad, field in (({"wrench": "fy=1:0"}, "fy"), ({"force_disc": -1.0}, "force-disc"),
+                       ({"wrench": 3}, "wrench"), ({"wrench": "fx=0:1", "force_disc": 1.0}, "wrench")):
+        with pytest.raises(InputError) as info:
+            spec_from_mapping({**base, **bad})
+        assert info.value.field == field
+
+
+def test_optimiser_uses_the_capacity_group_only_when_asked(fig5: Design) -> None:
+    from tdesign.optimise import Problem, score, spec_from_mapping
+
+    params = {"params": {"l0": {"min": 0.008, "max": 0.012}}}
+    assert not spec_from_mapping(params).uses_capacity
+    spec = spec_from_mapping({**params, "objective": "capacity_narrow_median", "force_disc": 0.05,
+                              "min_capacity_narrow_median": 0.5})
+    assert spec.uses_capacity
+    problem = Problem(base=fig5, bounds=spec.params, objective=spec.objective, grid=80, wrench=spec.wrench,
+                      min_capacity=spec.min_capacity_narrow_median, capacity=True)
+    result = problem.evaluate(problem.point(fig5))
+    expected = evaluate(fig5, grid=80, metrics=["capacity"], wrench=ForceDisc(0.05))
+    for key in CAPACITY_KEYS:
+        assert result.metrics[key] == expected[key]
+    # the narrow median (about 0.07 N) falls short of 0.5 N: infeasible, by the shortfall
+    assert not result.feasible
+    relaxed = score(result.metrics, spec.objective, 0.0)
+    assert relaxed == (-expected["capacity_narrow_median"], True, 0.0)
+    short = (0.5 - expected["capacity_narrow_median"]) / 0.5
+    assert score(result.metrics, spec.objective, 0.0, min_capacity=0.5)[2] == pytest.approx(short, rel=1e-12)
