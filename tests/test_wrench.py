@@ -237,3 +237,22 @@ def test_capacity_map_lives_on_the_static_workspace_and_is_mirror_symmetric(fig1
     np.testing.assert_array_equal(capacity_cartesian(fig1a, 240)[2], cmap.plane)
     # both maps sample the same poses: their largest margins agree to the grid's resolution
     assert cmap.joint.max() == pytest.approx(cmap.plane.max(), rel=0.05)
+
+
+def test_capacity_from_any_wrench_matrix_matches_the_angle_form_and_elastic_equilibria(fig5: Design) -> None:
+    from tdesign.kinetostatics import cable_kinematics, equilibria
+    from tdesign.wrench.maps import capacity_from_wrench
+
+    th, ph = reference_poses(fig5, 150)
+    np.testing.assert_allclose(capacity_from_wrench(fig5, wrench_matrix(fig5, th, ph)),
+                               capacity_poses(fig5, th, ph), rtol=1e-9, atol=1e-12)
+    # at an elastic equilibrium (central cable stretched) W = -grad L^T balances the weight
+    # with the equilibrium's own tensions
+    eq = next(e for e in equilibria(fig5, 20.0, 10.0) if e.narrow and e.stable)
+    _, grad, _, _ = cable_kinematics(fig5, eq.q)
+    w = -np.swapaxes(grad, -1, -2)
+    sens = closed_form.sensitivity_from_wrench(fig5, w)
+    np.testing.assert_allclose(sens.tensions, [eq.t_central, eq.t_left, eq.t_right], rtol=1e-7)
+    margin = capacity_from_wrench(fig5, w[None])[0]
+    assert 0.0 < margin < fig5.weight
+    assert margin == pytest.approx(capacity_from_wrench(fig5, w[None], "lp")[0], rel=1e-6, abs=1e-6)

@@ -30,6 +30,7 @@ import numpy.typing as npt
 
 from tdesign.design import Design
 from tdesign.geometry import FloatArray
+from tdesign.statics import gravity_wrench
 from tdesign.workspace import _condition_scale
 from tdesign.wrench.sets import WrenchBox, WrenchSet
 
@@ -39,6 +40,7 @@ __all__ = [
     "capacity_trig",
     "feasible",
     "sensitivity",
+    "sensitivity_from_wrench",
     "sensitivity_trig",
     "tension_range",
 ]
@@ -121,6 +123,22 @@ def sensitivity_trig(
     t0 = np.stack(np.broadcast_arrays(*parts.tensions), axis=-1)
     return Sensitivity(tensions=t0, inverse=np.stack(rows, axis=-2),
                        well=np.asarray(np.broadcast_to(parts.well, t0.shape[:-1])))
+
+
+def sensitivity_from_wrench(design: Design, wrench: npt.ArrayLike) -> Sensitivity:
+    """:class:`Sensitivity` of wrench matrices ``W`` of shape ``(..., 3, 3)`` (unit cable columns).
+
+    For a platform geometry the angles do not describe, e.g. an elastic equilibrium whose
+    central cable is stretched (``W = -grad L^T`` of :func:`tdesign.kinetostatics.cable_kinematics`).
+    ``well`` is ``|det W|`` above the threshold of the grid kernels.
+    """
+    w = np.asarray(wrench, dtype=float)
+    det = np.linalg.det(w)
+    well = np.abs(det) > _condition_scale(design)
+    inverse = np.full(w.shape, np.nan)
+    inverse[well] = np.linalg.inv(w[well])
+    t0 = inverse @ -gravity_wrench(design)
+    return Sensitivity(tensions=np.asarray(t0), inverse=inverse, well=np.asarray(well))
 
 
 def sensitivity(design: Design, theta: npt.ArrayLike, phi: npt.ArrayLike) -> Sensitivity:

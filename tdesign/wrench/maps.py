@@ -36,6 +36,7 @@ __all__ = [
     "CapacityMap",
     "PoseMap",
     "capacity_cartesian",
+    "capacity_from_wrench",
     "capacity_grid",
     "capacity_map",
     "capacity_poses",
@@ -188,6 +189,21 @@ def capacity_poses(
     """Capacity margin [N] of poses ``(theta, phi)`` [rad]: the largest force radius they resist."""
     signed = _poses(_angle_trig(theta, phi), _capacity_kernels(design), method, float).values
     return np.asarray(np.maximum(signed, 0.0), dtype=float)
+
+
+def capacity_from_wrench(design: Design, wrench: npt.ArrayLike, method: Method | str = "auto") -> FloatArray:
+    """Capacity margin [N] of wrench matrices ``W`` of shape ``(..., 3, 3)``, any platform geometry.
+
+    The closed form where ``W`` is well conditioned, the Clarabel SOCP elsewhere (``auto``).
+    """
+    _check_method(method)
+    w = np.asarray(wrench, dtype=float)
+    sens = closed_form.sensitivity_from_wrench(design, w)
+    margin = closed_form.capacity(sens, design.t_min, design.t_max)
+    exact = np.ones(margin.shape, dtype=bool) if method == "lp" else ~sens.well if method == "auto" else None
+    if exact is not None and exact.any():
+        margin[exact] = conic.capacity_margin(design, w[exact]).value
+    return np.asarray(margin)
 
 
 def wrench_grid(design: Design, n: int, wrench_set: WrenchSet, method: Method | str = "auto") -> PoseMap:
