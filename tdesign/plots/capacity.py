@@ -8,7 +8,7 @@ import numpy as np
 import numpy.typing as npt
 
 from tdesign.design import Design
-from tdesign.plots.style import COLORS, new_figure
+from tdesign.plots.style import COLORS, new_figure, torus_axes
 from tdesign.plots.workspace import _rgba, draw_cartesian, draw_joint
 from tdesign.workspace import CartesianWorkspace, GridClassification
 from tdesign.wrench.maps import CapacityMap
@@ -52,12 +52,7 @@ def plot_capacity(design: Design, cmap: CapacityMap, narrow: npt.NDArray[np.bool
     vmax = float(max(cmap.joint.max(), cmap.plane.max(), 1e-12))
     draw_capacity(ax_j, cmap.joint, cmap.grid.feasible, _TORUS, vmax, narrow)
     image = draw_capacity(ax_c, cmap.plane, cmap.plane_feasible, _plane_extent(cmap.x, cmap.y), vmax)
-    ticks = np.linspace(-np.pi, np.pi, 5)
-    labels = ["$-\\pi$", "$-\\pi/2$", "0", "$\\pi/2$", "$\\pi$"]
-    ax_j.set_xticks(ticks, labels)
-    ax_j.set_yticks(ticks, labels)
-    ax_j.set_xlabel(r"$\theta$ [rad]")
-    ax_j.set_ylabel(r"$\phi$ [rad]")
+    torus_axes(ax_j)
     ax_c.set_aspect("equal")
     ax_c.xaxis.set_major_locator(MaxNLocator(5))
     ax_c.set_xlabel("x [m]")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["COLORS", "LINESTYLES", "new_figure"]
+__all__ = ["COLORS", "LINESTYLES", "new_figure", "torus_axes"]
 
 #: Colours of the paper's figures (Fig 2-5).
 COLORS: dict[str, str] = {
@@ -38,3 +38,15 @@ def new_figure(ncols: int = 1, width: float = 5.0, height: float = 4.2) -> tuple
 
     fig, axes = plt.subplots(1, ncols, figsize=(width * ncols, height), squeeze=False)
     return fig, axes[0]
+
+
+def torus_axes(ax: Any) -> None:
+    """Ticks in multiples of pi/2 and the angle labels of a (theta, phi) panel."""
+    import numpy as np
+
+    ticks = np.linspace(-np.pi, np.pi, 5)
+    labels = ["$-\\pi$", "$-\\pi/2$", "0", "$\\pi/2$", "$\\pi$"]
+    ax.set_xticks(ticks, labels)
+    ax.set_yticks(ticks, labels)
+    ax.set_xlabel(r"$\theta$ [rad]")
+    ax.set_ylabel(r"$\phi$ [rad]")

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from tdesign.design import Design
-from tdesign.plots.style import COLORS, new_figure
+from tdesign.plots.style import COLORS, new_figure, torus_axes
 from tdesign.workspace import CartesianWorkspace, GridClassification
 
 __all__ = ["draw_cartesian", "draw_joint", "plot_workspace"]
@@ -32,12 +32,7 @@ def draw_joint(ax: Any, grid: GridClassification, narrow: bool = True) -> None:
             _rgba((grid.feasible & grid.antagonistic).T, COLORS["narrow"]), origin="lower",
             extent=(-np.pi, np.pi, -np.pi, np.pi), interpolation="nearest", aspect="auto",
         )
-    ticks = np.linspace(-np.pi, np.pi, 5)
-    labels = ["$-\\pi$", "$-\\pi/2$", "0", "$\\pi/2$", "$\\pi$"]
-    ax.set_xticks(ticks, labels)
-    ax.set_yticks(ticks, labels)
-    ax.set_xlabel(r"$\theta$ [rad]")
-    ax.set_ylabel(r"$\phi$ [rad]")
+    torus_axes(ax)
 
 
 def draw_cartesian(ax: Any, cart: CartesianWorkspace, narrow: bool = True) -> None:
