@@ -74,8 +74,13 @@ CAPACITY := $(foreach f,capacity_fig1a capacity_fig5,$(FIGS)/$(f).png $(FIGS)/$(
 $(CAPACITY) &: $(DEPS_capacity) | $(VENV_STAMP)
 	$(PY) pipelines/capacity.py --out-dir $(FIGS) --table $(TABS)/capacity.csv
 
+# ... and the capacity margin against k_perp along fig5's modulation branch.
+CAPACITY_BRANCH := $(FIGS)/capacity_branch.png $(FIGS)/capacity_branch.pdf $(TABS)/capacity_branch_fig5.csv
+$(CAPACITY_BRANCH) &: $(DEPS_capacity_branch) | $(VENV_STAMP)
+	$(PY) pipelines/capacity_branch.py --out-dir $(FIGS) --table $(TABS)/capacity_branch_fig5.csv
+
 FIGURES := $(FIG_AB) $(FIG3_AB) $(foreach f,fig4 fig5,$(FIGS)/$(f).png $(FIGS)/$(f).pdf) \
-	$(MODULATION) $(CAPACITY)
+	$(MODULATION) $(CAPACITY) $(CAPACITY_BRANCH)
 
 # The optimisation (pipelines/optimise.py, another step): reruns only when its spec or code
 # changes; wired in only once the script exists.

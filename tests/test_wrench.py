@@ -256,3 +256,18 @@ def test_capacity_from_any_wrench_matrix_matches_the_angle_form_and_elastic_equi
     margin = capacity_from_wrench(fig5, w[None])[0]
     assert 0.0 < margin < fig5.weight
     assert margin == pytest.approx(capacity_from_wrench(fig5, w[None], "lp")[0], rel=1e-6, abs=1e-6)
+
+
+def test_capacity_along_the_modulation_branch_vanishes_where_a_tension_reaches_its_bound(fig5: Design) -> None:
+    from tdesign.wrench.branch import capacity_along_branch
+
+    branch = capacity_along_branch(fig5, levels=10)
+    assert branch is not None
+    assert np.all(np.diff(branch.force) > 0)
+    assert np.all(np.diff(branch.k_perp) > 0)
+    assert np.all(branch.capacity >= 0)
+    assert 0.05 < branch.capacity.max() < fig5.weight
+    # F_max is set by the central tension reaching t_max: nothing is left for a load there
+    assert branch.t_central[-1] == pytest.approx(fig5.t_max, rel=1e-6)
+    assert branch.capacity[-1] == pytest.approx(0.0, abs=1e-6)
+    np.testing.assert_allclose(branch.to_dict()["t_right"], branch.force / 2.0, rtol=1e-15)

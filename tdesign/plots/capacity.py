@@ -11,9 +11,10 @@ from tdesign.design import Design
 from tdesign.plots.style import COLORS, new_figure, torus_axes
 from tdesign.plots.workspace import _rgba, draw_cartesian, draw_joint
 from tdesign.workspace import CartesianWorkspace, GridClassification
+from tdesign.wrench.branch import BranchCapacity
 from tdesign.wrench.maps import CapacityMap
 
-__all__ = ["draw_capacity", "plot_capacity", "plot_wrench_workspace"]
+__all__ = ["draw_capacity", "plot_branch_capacity", "plot_capacity", "plot_wrench_workspace"]
 
 _TORUS = (-np.pi, np.pi, -np.pi, np.pi)
 
@@ -83,5 +84,23 @@ def plot_wrench_workspace(
     handles = [Patch(color=COLORS["workspace"], label="static workspace"),
                Patch(color=COLORS["narrow"], label=f"wrench-feasible, {label}")]
     ax_c.legend(handles=handles, loc="upper right", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def plot_branch_capacity(design: Design, branch: BranchCapacity) -> Any:
+    """Capacity margin [N] against the stiffness felt at P [N/m] along a modulation branch."""
+    fig, (ax,) = new_figure(1, width=5.6)
+    ax.plot(branch.k_perp, branch.capacity, color=COLORS["workspace_edge"], marker=".", ms=4)
+    ax.axhline(design.weight, color="0.5", ls=":", lw=1)
+    ax.text(branch.k_perp[0], design.weight, " weight m g", va="bottom", fontsize=8, color="0.4")
+    for f, label in ((branch.f_lo, "F_lo"), (branch.f_max, "F_max")):
+        k = float(np.interp(f, branch.force, branch.k_perp))
+        ax.axvline(k, color="0.7", lw=0.8)
+        ax.text(k, 0.75 * design.weight, f" {label} = {f:.3g} N", rotation=90, va="top", fontsize=8, color="0.4")
+    ax.set_xlabel(r"$k_\perp$ at P [N/m]")
+    ax.set_ylabel("capacity margin [N]")
+    ax.set_ylim(0.0, 1.1 * design.weight)
+    ax.set_title(f"{design.name}: load capacity along the modulation branch (ratio {branch.ratio:g})")
     fig.tight_layout()
     return fig
