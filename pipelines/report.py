@@ -106,6 +106,56 @@ def _optimisation_account(frame: pd.DataFrame, meta: dict[str, str]) -> list[str
     ]
 
 
+def _loads_section(reports: Path) -> list[str]:
+    """Loads at P (tdesign.wrench): capacity maps and the capacity along fig5's modulation branch.
+
+    Every number is read from ``capacity.csv`` and ``capacity_branch_fig5.csv``; empty
+    when they have not been made.
+    """
+    tables = reports / "tables"
+    if not (tables / "capacity.csv").is_file():
+        return []
+    cap, cap_meta = _read(tables / "capacity.csv")
+    rows = {str(r["design"]): r for _, r in cap.iterrows()}
+    out = ["## Beyond the paper: loads at P", "",
+           "The capacity margin of a pose is the largest external force at P, in any direction, that "
+           "tensions within [t_min, t_max] balance besides the weight (closed form where the wrench "
+           "matrix is regular, a Clarabel second-order cone program where it is singular; "
+           f"`tdesign capacity DESIGN`; {cap_meta.get('method', '')}).", ""]
+    for name in rows:
+        out += [_figure(f"capacity_{name}", f"Capacity margin of {name} over its static workspace in "
+                        "(theta, phi) and in (x, y) (better assembly branch); narrow region outlined."), ""]
+    out += [_table(cap, ["design", "weight_n", "capacity_median", "capacity_max", "capacity_narrow_median",
+                         "capacity_narrow_max"]), ""]
+    branch_path = tables / "capacity_branch_fig5.csv"
+    if branch_path.is_file():
+        br, _ = _read(branch_path)
+        top = br.loc[br["capacity"].idxmax()]
+        lo, hi = br.iloc[0], br.iloc[-1]
+        half = br[br["capacity"] >= top["capacity"] / 2]["k_perp"].max()
+        out += [_figure("capacity_branch", "Capacity margin of fig5 against k_perp along its modulation "
+                        "branch, F_lo to F_max (`tables/capacity_branch_fig5.csv`)."), "",
+                f"Along fig5's modulation branch the capacity is {lo['capacity']:.3g} N at F_lo "
+                f"(k_perp {lo['k_perp']:.4g} N/m), at most {top['capacity']:.3g} N (k_perp "
+                f"{top['k_perp']:.4g} N/m), still half of that up to k_perp {half:.4g} N/m, and "
+                f"{hi['capacity']:.3g} N at F_max (k_perp {hi['k_perp']:.4g} N/m), where the central "
+                f"tension reaches {hi['t_central']:.4g} N.", ""]
+    fig1a, fig5 = rows.get("fig1a"), rows.get("fig5")
+    if fig1a is not None and fig5 is not None:
+        out += [f"*For a designer.* The narrow region, where the stiffness is tunable, is the weak part "
+                f"of the workspace: its median pose resists {fig1a['capacity_narrow_median']:.3g} N "
+                f"(fig1a) and {fig5['capacity_narrow_median']:.3g} N (fig5), "
+                f"{100 * fig1a['capacity_narrow_median'] / fig1a['weight_n']:.0f} % and "
+                f"{100 * fig5['capacity_narrow_median'] / fig5['weight_n']:.0f} % of the payload's weight, "
+                f"against {fig1a['capacity_median']:.3g} N and {fig5['capacity_median']:.3g} N over the "
+                "whole static workspace, because it hugs the parallel singularity. Stiffening by a "
+                "common scale-up of the lateral forces does not buy load capacity: the top of the "
+                "modulation range leaves no tension margin, so a joint that must take an external "
+                "force rho should be tuned only up to the stiffness where its capacity curve crosses rho.",
+                ""]
+    return out
+
+
 def build(reports: Path) -> str:
     """The Markdown text of the report from the files under ``reports``."""
     tables = reports / "tables"
@@ -197,6 +247,7 @@ def build(reports: Path) -> str:
         "(`tables/modulation_fig5.csv`, `tdesign modulation fig5`)",
         "",
     ]
+    out += _loads_section(reports)
     best = tables / "optimise_best.csv"
     if best.is_file():
         frame, best_meta = _read(best)
