@@ -24,13 +24,27 @@ def test_capacity_group_keys_and_the_zero_set(fig5: Design) -> None:
     assert 0.0 < record["capacity_narrow_median"] <= record["capacity_narrow_max"] < fig5.weight
 
 
-def test_capacity_figures_come_from_the_capacity_map_over_the_narrow_region(fig1a: Design) -> None:
-    from tdesign.workspace import classify_grid
+def test_capacity_figures_come_from_the_capacity_map_over_the_resolved_narrow_region(fig1a: Design) -> None:
+    from tdesign.workspace import MIN_REGION_GRID, resolving_regions
 
+    # grid 150 does not resolve the narrow bands: the figures use the 600 grid's regions
     record = evaluate(fig1a, grid=150, metrics=["capacity"])
-    margin = capacity_grid(fig1a, 150).values[narrow_mask(fig1a, classify_grid(fig1a, 150))]
+    reg = resolving_regions(fig1a)
+    assert reg.n == MIN_REGION_GRID
+    margin = capacity_grid(fig1a, reg.n).values[reg.narrow]
     assert record["capacity_narrow_median"] == pytest.approx(float(np.median(margin)), rel=1e-12)
     assert record["capacity_narrow_max"] == pytest.approx(float(margin.max()), rel=1e-12)
+
+
+def test_narrow_mask_of_a_coarse_grid_takes_the_resolved_regions(fig1a: Design) -> None:
+    from tdesign.workspace import classify_grid, grid_regions
+
+    fine = classify_grid(fig1a, 600)
+    np.testing.assert_array_equal(narrow_mask(fig1a, fine), grid_regions(fig1a, fine).narrow)
+    coarse = classify_grid(fig1a, 300)
+    mask = narrow_mask(fig1a, coarse)
+    assert not np.any(mask & ~coarse.feasible)
+    assert mask.mean() == pytest.approx(grid_regions(fig1a, fine).narrow.mean(), rel=0.15)
 
 
 def test_a_larger_wrench_set_never_enlarges_the_fraction(fig1a: Design) -> None:

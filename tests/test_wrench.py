@@ -248,7 +248,7 @@ def test_capacity_from_any_wrench_matrix_matches_the_angle_form_and_elastic_equi
                                capacity_poses(fig5, th, ph), rtol=1e-9, atol=1e-12)
     # at an elastic equilibrium (central cable stretched) W = -grad L^T balances the weight
     # with the equilibrium's own tensions
-    eq = next(e for e in equilibria(fig5, 20.0, 10.0) if e.narrow and e.stable)
+    eq = next(e for e in equilibria(fig5, 20.0, 10.0) if e.antagonistic and e.stable)
     _, grad, _, _ = cable_kinematics(fig5, eq.q)
     w = -np.swapaxes(grad, -1, -2)
     sens = closed_form.sensitivity_from_wrench(fig5, w)

@@ -53,12 +53,13 @@ def workspace(
         if wrench_set is not None:
             from tdesign.wrench.summary import wrench_workspace
 
-            loaded = wrench_workspace(d, summary.grid, wrench_set, method)
+            loaded = wrench_workspace(d, summary, wrench_set, method)
             data.update(loaded.to_dict())
         data["seconds"] = time.perf_counter() - start
         typer.echo(
             f"{d.name}: grid {grid}x{grid} ({method}), joint fraction {data['joint_fraction']:.5f} "
-            f"(narrow {data['narrow_joint_fraction']:.5f}), {data['n_components']} components, "
+            f"(narrow {data['narrow_joint_fraction']:.5f}), {data['n_components']} components "
+            f"after the cut at {len(data['indeterminate_poses'])} indeterminate poses, "
             f"Cartesian area {data['cartesian_area_m2']:.4e} m^2 "
             f"(narrow {data['narrow_cartesian_area_m2']:.4e} m^2), "
             f"classified in {data['classify_seconds']:.3f} s"
@@ -92,7 +93,8 @@ def workspace(
                 "y": p[..., 1].ravel(), "t_central": t[..., 0].ravel(),
                 "t_left": t[..., 1].ravel(), "t_right": t[..., 2].ravel(),
                 "feasible": g.feasible.ravel(),
-                "region": region_labels(g.feasible, g.antagonistic).ravel(),
+                "region": region_labels(summary.regions).ravel(),
+                "antagonistic": g.antagonistic.ravel(),
             })
             if loaded is not None:
                 frame["wrench_feasible"] = loaded.joint.ravel()
@@ -102,7 +104,7 @@ def workspace(
             from tdesign.plots.workspace import plot_workspace
 
             if loaded is None:
-                fig = plot_workspace(d, summary.grid, summary.cartesian)
+                fig = plot_workspace(d, summary.grid, summary.cartesian, summary.regions)
             else:
                 from tdesign.plots.capacity import plot_wrench_workspace
 

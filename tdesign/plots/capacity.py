@@ -73,7 +73,7 @@ def plot_wrench_workspace(
     from matplotlib.patches import Patch
 
     fig, (ax_j, ax_c) = new_figure(2)
-    draw_joint(ax_j, grid, narrow=False)
+    draw_joint(ax_j, grid)
     draw_cartesian(ax_c, cart, narrow=False)
     ax_j.imshow(_rgba(joint.T, COLORS["narrow"]), origin="lower", extent=_TORUS, interpolation="nearest",
                 aspect="auto")

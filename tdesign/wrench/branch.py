@@ -17,7 +17,7 @@ import numpy as np
 
 from tdesign.design import Design
 from tdesign.geometry import FloatArray
-from tdesign.kinetostatics import Equilibrium, cable_kinematics, equilibria, refine_equilibrium
+from tdesign.kinetostatics import cable_kinematics, equilibria, refine_equilibrium
 from tdesign.wrench.maps import capacity_from_wrench
 
 __all__ = ["BranchCapacity", "capacity_along_branch"]
@@ -62,12 +62,8 @@ class BranchCapacity:
                 "k_perp": self.k_perp, "capacity": self.capacity, "x": self.x, "y": self.y}
 
 
-def _k_perp(e: Equilibrium) -> float:
-    return e.k_of("perpendicular")
-
-
 def capacity_along_branch(
-    design: Design, ratio: float = 2.0, delta: float = 1e-3, levels: int = 80
+    design: Design, ratio: float = 2.0, delta: float = 1e-3, levels: int = 80, **options: Any
 ) -> BranchCapacity | None:
     """Capacity margin along the modulation branch of ``design``; ``None`` when it has none.
 
@@ -80,10 +76,13 @@ def capacity_along_branch(
         Drift allowance of the modulation [m].
     levels : int
         Levels, geometric from ``F_lo`` to ``F_max``.
+    **options
+        Further keywords of :func:`tdesign.modulation.modulation` (``cable_min``,
+        ``f_min``, ``region``).
     """
     from tdesign.modulation import modulation
 
-    result = modulation(design, ratio=ratio, delta=delta)
+    result = modulation(design, ratio=ratio, delta=delta, **options)
     if not result.ok:
         return None
     f_max = float(result.f_max)
@@ -102,7 +101,7 @@ def capacity_along_branch(
     margin = capacity_from_wrench(design, -np.swapaxes(grad, -1, -2))
     return BranchCapacity(
         force=forces,
-        k_perp=np.array([_k_perp(e) for e in chain]),
+        k_perp=np.array([e.k_perp for e in chain]),
         capacity=margin,
         x=q[:, 0],
         y=q[:, 1],

@@ -19,15 +19,19 @@ import numpy.typing as npt
 
 from tdesign.design import Design
 from tdesign.geometry import FloatArray, inverse_trig
+from tdesign.regions import NARROW
 from tdesign.statics import wrench_matrix
 from tdesign.workspace import (
     _CHUNK_ELEMENTS,
+    MIN_REGION_GRID,
     GridClassification,
     Method,
     _check_method,
     _run_chunks,
     classify_grid,
+    design_regions,
     grid_axis,
+    grid_regions,
 )
 from tdesign.wrench import closed_form, conic
 from tdesign.wrench.sets import WrenchSet
@@ -73,9 +77,17 @@ class PoseMap:
 
 
 def narrow_mask(design: Design, grid: GridClassification) -> npt.NDArray[np.bool_]:
-    """The narrow region of the static workspace on a torus grid, shape ``(n, n)``."""
-    del design
-    return np.asarray(grid.feasible & grid.antagonistic)
+    """The narrow region (:mod:`tdesign.regions`) on a classified torus grid, shape ``(n, n)``.
+
+    The grid's own regions when it resolves the narrow bands (at least
+    :data:`tdesign.workspace.MIN_REGION_GRID` cells), else each feasible cell takes the
+    region of its pose on the cached grid that does.
+    """
+    if grid.n >= MIN_REGION_GRID:
+        return np.asarray(grid_regions(design, grid).narrow)
+    reg = design_regions(design, MIN_REGION_GRID)[1]
+    th, ph = np.meshgrid(grid.theta, grid.phi, indexing="ij")
+    return np.asarray(reg.region_of(th, ph, grid.feasible) == NARROW)
 
 
 def _evaluate(

@@ -11,8 +11,8 @@ import numpy.typing as npt
 from tdesign.design import Design
 from tdesign.errors import InputError
 from tdesign.geometry import FloatArray
-from tdesign.workspace import GridClassification, classify_grid
-from tdesign.wrench.maps import CapacityMap, capacity_grid, narrow_mask, wrench_cartesian, wrench_grid
+from tdesign.workspace import WorkspaceSummary, resolving_regions
+from tdesign.wrench.maps import CapacityMap, capacity_grid, wrench_cartesian, wrench_grid
 from tdesign.wrench.sets import WrenchSet, parse_box, parse_disc
 
 __all__ = [
@@ -103,31 +103,34 @@ class WrenchWorkspace:
         }
 
 
-def wrench_workspace(design: Design, grid: GridClassification, wrench_set: WrenchSet, method: str) -> WrenchWorkspace:
-    """Wrench-feasible poses of the grid of ``grid`` and of the plane box of the same size.
+def wrench_workspace(design: Design, summary: WorkspaceSummary, wrench_set: WrenchSet, method: str) -> WrenchWorkspace:
+    """Wrench-feasible poses of ``summary``'s torus grid and of the plane box of the same size.
 
-    The narrow part is the wrench-feasible part of the static narrow region.
+    The narrow part is the wrench-feasible part of the summary's narrow region.
     """
-    joint = wrench_grid(design, grid.n, wrench_set, method)
-    x, y, plane = wrench_cartesian(design, grid.n, wrench_set, method)
-    narrow = joint.values & narrow_mask(design, grid)
+    n = summary.grid.n
+    joint = wrench_grid(design, n, wrench_set, method)
+    x, y, plane = wrench_cartesian(design, n, wrench_set, method)
+    narrow = joint.values & summary.regions.narrow
     cell = float((x[1] - x[0]) * (y[1] - y[0]))
     return WrenchWorkspace(wrench_set.label(), joint.values, narrow, plane, cell, joint.lp_poses)
 
 
-def capacity_record(design: Design, grid: int, method: str, wrench_set: WrenchSet | None) -> dict[str, float]:
+def capacity_record(
+    design: Design, summary: WorkspaceSummary, method: str, wrench_set: WrenchSet | None
+) -> dict[str, float]:
     """The ``capacity`` metric group (keys :data:`tdesign.metrics.CAPACITY_KEYS`).
 
-    The wrench-feasible fraction of the torus grid for ``wrench_set`` (the zero set, i.e.
-    the static fraction, when ``None``) and the median and maximum capacity margin [N]
-    over the narrow region (0 when it is empty).
+    The wrench-feasible fraction of ``summary``'s torus grid for ``wrench_set`` (the zero
+    set, i.e. the static fraction, when ``None``) and the median and maximum capacity
+    margin [N] over the narrow region (0 when it is empty), on the grid that resolves it
+    (:func:`tdesign.workspace.resolving_regions`, as the modulation's region check).
     """
-    static = classify_grid(design, grid, method)
-    narrow = narrow_mask(design, static)
-    margin = capacity_grid(design, grid, method).values
-    median, top = median_max(margin, narrow)
+    reg = resolving_regions(design, summary)
+    margin = capacity_grid(design, reg.n, method).values
+    median, top = median_max(margin, reg.narrow)
     if wrench_set is None or wrench_set.is_zero:
-        fraction = float(static.feasible.mean())
+        fraction = float(summary.grid.feasible.mean())
     else:
-        fraction = float(wrench_grid(design, grid, wrench_set, method).values.mean())
+        fraction = float(wrench_grid(design, summary.grid.n, wrench_set, method).values.mean())
     return {"wrench_feasible_fraction": fraction, "capacity_narrow_median": median, "capacity_narrow_max": top}
