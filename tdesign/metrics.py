@@ -18,6 +18,11 @@ Groups of metrics
     stiffness felt at P), ``modulation_range_eig`` (with the paper's eigenvalue),
     ``drift``, ``k_perp_lo``, ``k_perp_max``, ``k2_lo``, ``k2_max``, the limits that set
     both ends (``f_lo_limit``, ``f_max_limit``) and ``modulation_status``.
+``capacity``
+    Loads at P (:mod:`tdesign.wrench`): ``wrench_feasible_fraction`` of the torus grid
+    for a wrench set (the static fraction without one), and ``capacity_narrow_median``,
+    ``capacity_narrow_max``, the capacity margin [N] over the narrow region (of the
+    grid that resolves it, as for the modulation).
 
 Missing values
 --------------
@@ -40,8 +45,10 @@ from tdesign.errors import InputError
 if TYPE_CHECKING:
     from tdesign.modulation import ModulationResult
     from tdesign.workspace import WorkspaceSummary
+    from tdesign.wrench.sets import WrenchSet
 
 __all__ = [
+    "CAPACITY_KEYS",
     "METRIC_GROUPS",
     "MODULATION_KEYS",
     "WORKSPACE_KEYS",
@@ -89,10 +96,14 @@ MODULATION_KEYS: tuple[str, ...] = (
 
 _MODULATION_NUMERIC: tuple[str, ...] = MODULATION_KEYS[:-3]
 
+#: Load figures (:func:`tdesign.wrench.summary.capacity_record`), in column order.
+CAPACITY_KEYS: tuple[str, ...] = ("wrench_feasible_fraction", "capacity_narrow_median", "capacity_narrow_max")
+
 #: The metric groups :func:`evaluate` knows, with their keys.
 METRIC_GROUPS: dict[str, tuple[str, ...]] = {
     "workspace": WORKSPACE_KEYS,
     "modulation": MODULATION_KEYS,
+    "capacity": CAPACITY_KEYS,
 }
 
 
@@ -156,6 +167,7 @@ def evaluate(
     method: str = "auto",
     cable_min: float = 5e-3,
     f_min: float = 1.0,
+    wrench: WrenchSet | None = None,
 ) -> dict[str, float | int | str]:
     """Figures of merit of one design, as a flat record.
 
@@ -167,7 +179,7 @@ def evaluate(
         bands are resolved from 600 cells on (coarser grids report no narrow region); the
         modulation's region check uses this grid's regions when it is at least 600, else
         those of a 600 grid (:func:`tdesign.workspace.resolving_regions`).
-    metrics : iterable of {"workspace", "modulation"}
+    metrics : iterable of {"workspace", "modulation", "capacity"}
         Groups to compute; the keys are :func:`metric_names` of them, in that order.
     ratio : float
         Force ratio ``t_left / t_right`` of the modulation [-].
@@ -179,6 +191,8 @@ def evaluate(
         Shortest admissible lateral cable along the modulation branch [m].
     f_min : float
         Smallest lateral force of the modulation branch [N].
+    wrench : WrenchBox or ForceDisc, optional
+        Wrench set of ``wrench_feasible_fraction`` (``capacity`` group); none: the static workspace.
 
     Returns
     -------
@@ -204,6 +218,10 @@ def evaluate(
             f_min=float(f_min), region=resolving_regions(design, summary),
         )
         out.update(modulation_record(result))
+    if "capacity" in groups:
+        from tdesign.wrench.summary import capacity_record
+
+        out.update(capacity_record(design, summary, method, wrench))
     for key, value in out.items():
         if isinstance(value, float) and not math.isfinite(value):
             raise ValueError(f"metric {key} is not finite ({value!r})")

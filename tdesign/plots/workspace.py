@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from tdesign.design import Design
-from tdesign.plots.style import COLORS, new_figure
+from tdesign.plots.style import COLORS, new_figure, torus_axes
 from tdesign.regions import Regions
 from tdesign.workspace import CartesianWorkspace, GridClassification
 
@@ -38,12 +38,7 @@ def draw_joint(ax: Any, grid: GridClassification, regions: Regions | None = None
             extent=(-np.pi, np.pi, -np.pi, np.pi), interpolation="nearest", aspect="auto",
         )
         draw_indeterminate(ax, regions, space="joint")
-    ticks = np.linspace(-np.pi, np.pi, 5)
-    labels = ["$-\\pi$", "$-\\pi/2$", "0", "$\\pi/2$", "$\\pi$"]
-    ax.set_xticks(ticks, labels)
-    ax.set_yticks(ticks, labels)
-    ax.set_xlabel(r"$\theta$ [rad]")
-    ax.set_ylabel(r"$\phi$ [rad]")
+    torus_axes(ax)
 
 
 def draw_cartesian(ax: Any, cart: CartesianWorkspace, narrow: bool = True) -> None:
