@@ -17,10 +17,7 @@ both seams of the torus; each is labelled narrow, suspended or mixed (MODEL.md).
 
 from __future__ import annotations
 
-import os
-import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -55,26 +52,7 @@ METHODS: tuple[str, ...] = ("auto", "closed-form", "lp")
 #: Below this conditioning proxy ``|det W| / (1 + arm^2)^(3/2)`` (a lower bound of the
 #: Hadamard ratio of ``W``) the closed form is not trusted and the LP decides.
 CONDITION_THRESHOLD = 1e-7
-_CHUNK_ELEMENTS = 1 << 15
-
-
-def _threads() -> int:
-    """Threads for the closed-form kernel: ``TDESIGN_THREADS`` if set, else the cores (at most 4)."""
-    try:
-        return max(1, int(os.environ.get("TDESIGN_THREADS", "0")) or min(4, os.cpu_count() or 1))
-    except ValueError:
-        return 1
-
-
-def _run_chunks(work: Any, chunks: list[slice]) -> None:
-    """Run ``work`` on every chunk: inline for one chunk or one thread, else on a pool."""
-    threads = min(_threads(), len(chunks))
-    if threads <= 1:
-        for chunk in chunks:
-            work(chunk)
-        return
-    with ThreadPoolExecutor(threads) as pool:
-        list(pool.map(work, chunks))
+_CHUNK_POSES = 1 << 16
 
 
 def grid_axis(n: int) -> FloatArray:
@@ -87,102 +65,11 @@ def _condition_scale(design: Design) -> float:
     return float(CONDITION_THRESHOLD * (1.0 + arm * arm) ** 1.5)
 
 
-_scratch = threading.local()
+def _parallel() -> bool:
+    """True when the kernels of this thread may use more than one thread."""
+    from tdesign.kernels import kernel_threads
 
-
-def _buffers(shape: tuple[int, int]) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
-    """Per-thread scratch arrays, reused across chunks (no allocation in the hot loop)."""
-    size = shape[0] * shape[1]
-    have = getattr(_scratch, "floats", None)
-    if have is None or have.shape[1] < size:
-        _scratch.floats = np.empty((9, size))
-        _scratch.bools = np.empty(size, dtype=bool)
-    floats = _scratch.floats[:, :size].reshape(9, *shape)
-    return floats, _scratch.bools[:size].reshape(shape)
-
-
-def _grid_kernel_into(
-    design: Design,
-    ct: FloatArray,
-    st: FloatArray,
-    cp: FloatArray,
-    sp: FloatArray,
-    ok: npt.NDArray[np.bool_],
-    well: npt.NDArray[np.bool_],
-) -> None:
-    """Closed-form feasibility from ``cos/sin`` of theta and phi, written into ``ok`` and ``well``.
-
-    Cramer's rule on unnormalised cable vectors ``v_i = fixed_i - moving_i``: with
-    ``s_i = t_i / L_i`` the balance is ``[v_i; r_i x v_i] s = (0, m g, 0)``, solved with the
-    2x2 minors of the force-x and moment rows; ``t_i = L_i s_i`` (``L_0 = l0``). ``well``
-    marks poses whose ``W`` is well conditioned (:data:`CONDITION_THRESHOLD`).
-
-    ``ct, st`` and ``cp, sp`` broadcast to the shape of ``ok``: ``(m, 1)`` theta rows and
-    ``(1, n)`` phi columns on a grid, so phi-only and theta-only terms are computed once per
-    row or column; every per-pose operation writes into per-thread scratch buffers.
-    """
-    b0h, b1h = design.b0 / 2.0, design.b1 / 2.0
-    h0, h1, l0, mg = design.h0, design.h1, design.l0, design.weight
-    lo, hi = design.t_min, design.t_max
-    v0x, v0y = -l0 * cp, -l0 * sp
-    vy_phi = -h0 - l0 * sp
-    bc, bs = b1h * ct, b1h * st
-    buf, flag = _buffers(ok.shape)
-    v1x, v1y, v2x, v2y, m1, m2, m0, w1, w2 = buf
-    np.add(-b0h - l0 * cp, h1 * st + bc, out=v1x)
-    np.add(b0h - l0 * cp, h1 * st - bc, out=v2x)
-    np.add(vy_phi, bs - h1 * ct, out=v1y)
-    np.subtract(vy_phi, bs + h1 * ct, out=v2y)
-    np.multiply(bs, v1x, out=m1)
-    np.multiply(bc, v1y, out=w1)
-    np.subtract(m1, w1, out=m1)
-    np.multiply(bc, v2y, out=m2)
-    np.multiply(bs, v2x, out=w1)
-    np.subtract(m2, w1, out=m2)
-    np.multiply((-h1 * l0) * ct, cp, out=m0)
-    np.multiply((-h1 * l0) * st, sp, out=w1)
-    np.add(m0, w1, out=m0)
-    # minor0 -> w1, minor1 -> m2, minor2 -> m1 (order matters: each input used before reuse)
-    np.multiply(v1x, m2, out=w1)
-    np.multiply(v2x, m1, out=w2)
-    np.subtract(w1, w2, out=w1)
-    np.multiply(v0x, m2, out=m2)
-    np.multiply(v2x, m0, out=w2)
-    np.subtract(m2, w2, out=m2)
-    np.multiply(v0x, m1, out=m1)
-    np.multiply(v1x, m0, out=w2)
-    np.subtract(m1, w2, out=m1)
-    # det -> m0
-    np.multiply(v1y, m2, out=m0)
-    np.multiply(v0y, w1, out=w2)
-    np.subtract(m0, w2, out=m0)
-    np.multiply(v2y, m1, out=w2)
-    np.subtract(m0, w2, out=m0)
-    # cable lengths -> v1x, v2x
-    for vx, vy in ((v1x, v1y), (v2x, v2y)):
-        np.multiply(vx, vx, out=vx)
-        np.multiply(vy, vy, out=vy)
-        np.add(vx, vy, out=vx)
-        np.sqrt(vx, out=vx)
-    np.multiply(v1x, v2x, out=w2)
-    np.multiply(w2, _condition_scale(design) * l0, out=w2)
-    np.abs(m0, out=v1y)
-    np.greater(v1y, w2, out=well)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        np.divide(mg, m0, out=m0)
-        np.multiply(w1, m0, out=w1)
-        np.multiply(w1, -l0, out=w1)  # t0
-        np.multiply(m2, m0, out=m2)
-        np.multiply(m2, v1x, out=m2)  # t1
-        np.multiply(m1, m0, out=m1)
-        np.multiply(m1, v2x, out=m1)
-        np.negative(m1, out=m1)  # t2
-    np.greater_equal(w1, lo, out=ok)
-    for t, bound, cmp in ((w1, hi, np.less_equal), (m2, lo, np.greater_equal),
-                          (m2, hi, np.less_equal), (m1, lo, np.greater_equal),
-                          (m1, hi, np.less_equal)):
-        cmp(t, bound, out=flag)
-        np.logical_and(ok, flag, out=ok)
+    return kernel_threads() > 1
 
 
 @dataclass(frozen=True)
@@ -250,93 +137,71 @@ def classify_grid(design: Design, n: int, method: Method | str = "auto") -> Grid
         from tdesign.errors import InputError
 
         raise InputError("grid", f"must be at least 2, got {n}")
+    from tdesign.kernels import design_params
+    from tdesign.kernels import grid as kg
+
     start = time.perf_counter()
     axis = grid_axis(n)
-    ct, st = np.cos(axis)[:, None], np.sin(axis)[:, None]
-    cp, sp = np.cos(axis)[None, :], np.sin(axis)[None, :]
-    feasible = np.empty((n, n), dtype=bool)
+    cos, sin = np.cos(axis), np.sin(axis)
+    state = np.empty((n, n), dtype=np.uint8)
     antagonistic = np.empty((n, n), dtype=bool)
-    lp_needed = np.zeros((n, n), dtype=bool)
-    py_phi = design.h0 + design.l0 * sp
-    b1h = design.b1 / 2.0
     # Mirror symmetry x -> -x of every design: (theta, phi) -> (-theta, pi - phi) with
     # the lateral cables swapped maps feasible poses to feasible poses. On an even grid
     # it maps cell (i, j) to (n-1-i, n/2-1-j mod n), so half the rows suffice.
     mirror = n % 2 == 0
     first_row = n // 2 if mirror else 0
-
-    def block(rows: slice) -> None:
-        c, s = ct[rows], st[rows]
-        antagonistic[rows] = (py_phi + design.h1 * c) > b1h * np.abs(s)
-        if method == "lp":
-            lp_needed[rows] = True
-            return
-        _grid_kernel_into(design, c, s, cp, sp, feasible[rows], lp_needed[rows])
-        if method == "auto":
-            np.logical_not(lp_needed[rows], out=lp_needed[rows])
-        else:
-            lp_needed[rows] = False
-
-    rows_per_chunk = max(1, _CHUNK_ELEMENTS // n)
-    chunks = [slice(i, min(n, i + rows_per_chunk)) for i in range(first_row, n, rows_per_chunk)]
-    _run_chunks(block, chunks)
+    parallel = _parallel()
+    rows = kg.grid_rows if parallel else kg.grid_rows_serial
+    counts = np.zeros(n, dtype=np.int64)
+    rows(design_params(design), _condition_scale(design), cos, sin, cos, sin, first_row,
+         method == "closed-form", state, antagonistic, counts)
     if mirror:
-        half = n // 2
-        cols = (half - 1 - np.arange(n)) % n
-        for arr in (feasible, antagonistic, lp_needed):
-            arr[:half] = arr[half:][::-1][:, cols]
-    idx = np.nonzero(lp_needed)
-    if idx[0].size:
-        result = feasibility(design, axis[idx[0]], axis[idx[1]])
-        feasible[idx] = result.feasible
+        cols = (n // 2 - 1 - np.arange(n)) % n
+        mirror_rows = kg.mirror_rows if parallel else kg.mirror_rows_serial
+        mirror_rows(state, cols)
+        mirror_rows(antagonistic, cols)
+        counts[: n // 2] = counts[n // 2 :][::-1]
+    if method == "lp":
+        state.fill(kg.UNDECIDED)
+        counts.fill(n)
+    idx = kg.undecided(state, counts)
+    if idx.size:
+        result = feasibility(design, axis[idx // n], axis[idx % n])
+        state.reshape(-1)[idx] = result.feasible
     seconds = time.perf_counter() - start
     return GridClassification(
         theta=axis,
         phi=axis.copy(),
-        feasible=feasible,
+        feasible=state.view(np.bool_),
         antagonistic=antagonistic,
-        lp_poses=int(idx[0].size),
+        lp_poses=int(idx.size),
         method=str(method),
         seconds=seconds,
     )
 
 
-def _classify_chunks(
-    design: Design,
-    size: int,
-    trig: Any,
-    method: str,
-) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
-    """Feasibility of ``size`` poses whose cosines and sines ``trig(part)`` yields per chunk.
+def _classify_trig(
+    design: Design, ct: FloatArray, st: FloatArray, cp: FloatArray, sp: FloatArray, method: str
+) -> npt.NDArray[np.bool_]:
+    """Feasibility of flat poses given by their cosines and sines (NaN: no pose, infeasible).
 
-    Returns ``(feasible, lp_used)``, flat. The closed form runs chunk by chunk on the
-    thread pool; the LP then decides the ill-conditioned poses (``auto``) or all (``lp``).
+    The closed form decides the well-conditioned poses (``auto``) or all (``closed-form``);
+    the LP the others, or every finite pose (``lp``).
     """
     _check_method(method)
-    feasible = np.zeros(size, dtype=bool)
-    lp_needed = np.zeros(size, dtype=bool)
-    finite = np.ones(size, dtype=bool)
+    from tdesign.kernels import design_params
+    from tdesign.kernels import grid as kg
 
-    def block(part: slice) -> None:
-        ct, st, cp, sp = (a[None, :] for a in trig(part))
-        finite[part] = np.isfinite(ct[0]) & np.isfinite(cp[0])
-        if method == "lp":
-            return
-        well = np.empty(ct.shape, dtype=bool)
-        _grid_kernel_into(design, ct, st, cp, sp, feasible[None, part], well)
-        if method == "auto":
-            lp_needed[part] = ~well[0] & finite[part]
-
-    parts = [slice(i, min(size, i + _CHUNK_ELEMENTS)) for i in range(0, size, _CHUNK_ELEMENTS)]
-    _run_chunks(block, parts)
-    feasible &= finite
+    state = np.empty(ct.size, dtype=np.uint8)
+    kg.flat_states(design_params(design), _condition_scale(design), ct, st, cp, sp,
+                   method == "closed-form", state)
     if method == "lp":
-        lp_needed = finite
-    idx = np.nonzero(lp_needed)[0]
+        state[np.isfinite(ct) & np.isfinite(cp)] = kg.UNDECIDED
+    idx = kg.undecided(state[None, :], np.array([ct.size]))
     if idx.size:
-        ct, st, cp, sp = (np.asarray(a) for a in trig(idx))
-        feasible[idx] = feasibility(design, np.arctan2(st, ct), np.arctan2(sp, cp)).feasible
-    return feasible, lp_needed
+        angles = (np.arctan2(st[idx], ct[idx]), np.arctan2(sp[idx], cp[idx]))
+        state[idx] = feasibility(design, *angles).feasible
+    return state.view(np.bool_)
 
 
 def classify_poses(
@@ -355,16 +220,14 @@ def classify_poses(
     -------
     ndarray of bool, shape (...)
     """
+    _check_method(method)
     th, ph = np.broadcast_arrays(np.asarray(theta, dtype=float), np.asarray(phi, dtype=float))
-    shape = th.shape
     th_flat, ph_flat = th.ravel(), ph.ravel()
-
-    def trig(part: Any) -> tuple[FloatArray, ...]:
-        t, p = th_flat[part], ph_flat[part]
-        return np.cos(t), np.sin(t), np.cos(p), np.sin(p)
-
-    ok, _ = _classify_chunks(design, th_flat.size, trig, method)
-    return ok.reshape(shape)
+    out = np.empty(th_flat.size, dtype=bool)
+    for lo in range(0, th_flat.size, _CHUNK_POSES):
+        t, p = th_flat[lo : lo + _CHUNK_POSES], ph_flat[lo : lo + _CHUNK_POSES]
+        out[lo : lo + t.size] = _classify_trig(design, np.cos(t), np.sin(t), np.cos(p), np.sin(p), method)
+    return out.reshape(th.shape)
 
 
 def region_labels(
@@ -536,29 +399,38 @@ def cartesian_workspace(
         raise InputError("window", f"must be increasing ranges, got {window!r}")
     x = np.asarray(x0 + (np.arange(n) + 0.5) * ((x1 - x0) / n), dtype=float)
     y = np.asarray(y0 + (np.arange(n) + 0.5) * ((y1 - y0) / n), dtype=float)
+    _check_method(method)
+    from tdesign.kernels import cartesian as kc
+    from tdesign.kernels import design_params
+
     half = n // 2 if x0 == -x1 else 0
-    ct, st, cp, sp, valid = inverse_trig(design, x[half:, None], y[None, :])
-    inside = np.flatnonzero(valid)
-    flat = [a.reshape(-1)[inside] for a in (ct, st, cp, sp)]
-    ok_inside, _ = _classify_chunks(design, inside.size, lambda part: [a[part] for a in flat], method)
-    ok_flat = np.zeros(valid.size, dtype=bool)
-    ok_flat[inside] = ok_inside
-    ok = ok_flat.reshape(valid.shape)
-    with np.errstate(invalid="ignore"):
-        antag = y[None, :, None] > (design.b1 / 2.0) * np.abs(st)
-
-    def mirrored(right: Any) -> npt.NDArray[np.bool_]:
-        full = np.empty((n, n), dtype=bool)
-        full[half:] = right
-        full[:half] = full[::-1][:half]
-        return full
-
+    params = design_params(design)
+    parallel = _parallel()
+    code = np.empty((n, n), dtype=np.uint8)
+    (kc.codes if parallel else kc.codes_serial)(
+        params, _condition_scale(design), x, y, half, method == "closed-form", code
+    )
+    if method == "lp":
+        both = (kc.FEAS | kc.UNDEC) * 3  # the FEAS and UNDEC bits of both branches
+        reach = code[half:] & kc.REACHABLE
+        code[half:] = (code[half:] & np.uint8(0xFF ^ both)) | reach * np.uint8(kc.UNDEC * 3)
+    todo = kc.undecided_branches(code, half)
+    if len(todo):
+        ct, st, cp, sp, _ = inverse_trig(design, x[todo[:, 0]], y[todo[:, 1]])
+        b = todo[:, 2]
+        rows = np.arange(len(todo))
+        angles = (np.arctan2(st[rows, b], ct[rows, b]), np.arctan2(sp[rows, b], cp[rows, b]))
+        ok = feasibility(design, *angles).feasible
+        np.bitwise_or.at(code, (todo[ok, 0], todo[ok, 1]), (kc.FEAS << todo[ok, 2]).astype(np.uint8))
+    narrow = np.empty((n, n), dtype=bool)
+    reachable = np.empty((n, n), dtype=bool)
+    (kc.finish if parallel else kc.finish_serial)(code, half, narrow, reachable)
     return CartesianWorkspace(
         x=x,
         y=y,
-        feasible=mirrored(ok.any(axis=-1)),
-        narrow=mirrored((ok & antag).any(axis=-1)),
-        reachable=mirrored(valid.any(axis=-1)),
+        feasible=code.view(np.bool_),
+        narrow=narrow,
+        reachable=reachable,
         cell_area=float((x1 - x0) * (y1 - y0) / (n * n)),
     )
 

@@ -1,0 +1,55 @@
+"""Compiled numerical core (numba): one kernel per formula, on plain floats and arrays.
+
+The kernels know nothing of :class:`tdesign.design.Design`: a design comes in as the flat
+parameter vector of :func:`design_params`. The checked, batch-first wrappers live in the
+modules that own each concept (:mod:`tdesign.workspace`, :mod:`tdesign.kinetostatics`);
+tests compare every kernel with a slow, obvious version.
+
+Kernels are compiled on first use and cached on disk (``cache=True``), so a fresh
+install compiles each once. Parallel kernels (``prange`` over grid rows) come with a
+serial twin that is used when one kernel thread is asked for (:func:`limit_threads`),
+as the sweep workers do: they share the cores between processes instead.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+import numpy as np
+
+from tdesign.geometry import FloatArray
+
+__all__ = ["PARAMS", "design_params", "kernel_threads", "limit_threads"]
+
+#: Order of the entries of :func:`design_params`.
+PARAMS: tuple[str, ...] = (
+    "b0", "b1", "h0", "h1", "l0", "weight", "t_min", "t_max", "k_central", "k_lateral",
+)
+
+
+def design_params(design: object) -> FloatArray:
+    """The design as the flat float vector the kernels take, in the order of :data:`PARAMS`."""
+    return np.array([float(getattr(design, name)) for name in PARAMS], dtype=float)
+
+
+def limit_threads(n: int) -> None:
+    """Run the compiled kernels of this thread on at most ``n`` threads.
+
+    Sets ``NUMBA_NUM_THREADS`` when numba is not imported yet (a fresh worker process),
+    else :func:`numba.set_num_threads` for the calling thread.
+    """
+    n = max(1, int(n))
+    if "numba" not in sys.modules:
+        os.environ["NUMBA_NUM_THREADS"] = str(n)
+        return
+    import numba
+
+    numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
+
+
+def kernel_threads() -> int:
+    """Threads the parallel kernels of the calling thread use."""
+    import numba
+
+    return int(numba.get_num_threads())

@@ -1,0 +1,114 @@
+"""Static workspace in the plane of P: inverse of Eq 1 and the closed form, per grid point.
+
+For each point of an ``x`` by ``y`` grid both assembly branches are found as cosines and
+sines (the operations of :func:`tdesign.geometry.inverse_trig`, in the same order) and
+classified by :func:`tdesign.kernels.grid.pose_state`. One ``uint8`` code per point holds
+the bits :data:`REACHABLE`, and per branch ``b`` the bits ``FEAS << b``, ``UNDEC << b``
+(for the LP) and ``ANTAG << b``, so the grid costs one byte a point while it is built.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numba import prange
+
+from tdesign.kernels.grid import FEASIBLE, UNDECIDED, pose_state
+
+REACHABLE, FEAS, UNDEC, ANTAG = 1, 2, 8, 32
+
+_opts = {"cache": True, "error_model": "numpy", "nogil": True}
+
+
+@numba.njit(inline="always", **_opts)
+def branch_trig(p, px, py, branch):  # type: ignore[no-untyped-def]
+    """``(ok, cos theta, sin theta, cos phi, sin phi)`` of one branch at P = (px, py)."""
+    h0, h1, l0 = p[2], p[3], p[4]
+    sign = 1.0 if branch == 0 else -1.0
+    dx = px
+    dy = py - h0
+    d2 = dx * dx + dy * dy
+    d = np.sqrt(d2)
+    ok = (d >= abs(l0 - h1) * (1 - 1e-12)) and (d <= (l0 + h1) * (1 + 1e-12)) and (d > 0)
+    if not ok:
+        return False, np.nan, np.nan, np.nan, np.nan
+    a = (l0 * l0 - h1 * h1 + d2) / (2.0 * d)
+    hgt = np.sqrt(max(l0 * l0 - a * a, 0.0))
+    ex = dx / d
+    ey = dy / d
+    c1x = a * ex - (sign * hgt) * ey
+    c1y = a * ey + (sign * hgt) * ex
+    return True, (dy - c1y) / h1, -(dx - c1x) / h1, c1x / l0, c1y / l0
+
+
+def _codes(p, scale, x, y, first_row, decide, code):  # type: ignore[no-untyped-def]
+    """Codes of the rows ``first_row..`` of the ``(x, y)`` grid."""
+    b1h = p[1] / 2.0
+    for i in prange(first_row, x.size):
+        for j in range(y.size):
+            c = 0
+            for b in range(2):
+                ok, ct, st, cp, sp = branch_trig(p, x[i], y[j], b)
+                if not ok:
+                    continue
+                c |= REACHABLE
+                s = pose_state(p, scale, ct, st, cp, sp, decide)
+                if s == FEASIBLE:
+                    c |= FEAS << b
+                elif s == UNDECIDED:
+                    c |= UNDEC << b
+                if y[j] > b1h * np.abs(st):
+                    c |= ANTAG << b
+            code[i, j] = c
+
+
+codes = numba.njit(parallel=True, **_opts)(_codes)
+codes_serial = numba.njit(**_opts)(_codes)
+
+
+@numba.njit(**_opts)
+def undecided_branches(code, first_row):  # type: ignore[no-untyped-def]
+    """``(i, j, branch)`` of every branch left to the LP, shape ``(k, 3)``."""
+    count = 0
+    for i in range(first_row, code.shape[0]):
+        for j in range(code.shape[1]):
+            for b in range(2):
+                if code[i, j] & (UNDEC << b):
+                    count += 1
+    out = np.empty((count, 3), dtype=np.int64)
+    count = 0
+    for i in range(first_row, code.shape[0]):
+        for j in range(code.shape[1]):
+            for b in range(2):
+                if code[i, j] & (UNDEC << b):
+                    out[count, 0] = i
+                    out[count, 1] = j
+                    out[count, 2] = b
+                    count += 1
+    return out
+
+
+def _finish(code, first_row, narrow, reachable):  # type: ignore[no-untyped-def]
+    """Split the codes: ``narrow``, ``reachable``, and ``code`` itself becomes 0/1 feasible.
+
+    Rows below ``first_row`` are the mirror images ``n-1-i`` of the computed ones.
+    """
+    n = code.shape[0]
+    for i in prange(first_row, n):
+        for j in range(code.shape[1]):
+            c = code[i, j]
+            f0 = (c & FEAS) != 0
+            f1 = (c & (FEAS << 1)) != 0
+            narrow[i, j] = (f0 and (c & ANTAG) != 0) or (f1 and (c & (ANTAG << 1)) != 0)
+            reachable[i, j] = (c & REACHABLE) != 0
+            code[i, j] = 1 if (f0 or f1) else 0
+    for i in prange(first_row):
+        src = n - 1 - i
+        for j in range(code.shape[1]):
+            code[i, j] = code[src, j]
+            narrow[i, j] = narrow[src, j]
+            reachable[i, j] = reachable[src, j]
+
+
+finish = numba.njit(parallel=True, **_opts)(_finish)
+finish_serial = numba.njit(**_opts)(_finish)

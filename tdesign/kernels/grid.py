@@ -1,0 +1,121 @@
+"""Closed-form static feasibility of poses given by the cosines and sines of their angles.
+
+Cramer's rule on unnormalised cable vectors ``v_i = fixed_i - moving_i``: with
+``s_i = t_i / L_i`` the balance is ``[v_i; r_i x v_i] s = (0, m g, 0)``, solved with the
+2x2 minors of the force-x and moment rows; ``t_i = L_i s_i`` (``L_0 = l0``). A pose is
+*well conditioned* when ``|det| > scale l0 L_1 L_2`` (``scale`` from
+:data:`tdesign.workspace.CONDITION_THRESHOLD`); elsewhere the LP decides.
+
+Every kernel writes a state per pose, :data:`INFEASIBLE`, :data:`FEASIBLE` or
+:data:`UNDECIDED` (for the LP), straight into a ``uint8`` array: no per-pose temporaries.
+The operations are those of the numpy kernel they replace, in the same order, so the
+feasible set is the same bit for bit.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numba import prange
+
+INFEASIBLE, FEASIBLE, UNDECIDED = 0, 1, 2
+
+_opts = {"cache": True, "error_model": "numpy", "nogil": True}
+
+
+@numba.njit(inline="always", **_opts)
+def pose_state(p, scale, ct, st, cp, sp, decide):  # type: ignore[no-untyped-def]
+    """State of one pose; ``decide`` True: closed form everywhere (never UNDECIDED)."""
+    b0h = p[0] / 2.0
+    b1h = p[1] / 2.0
+    h0, h1, l0, mg, lo, hi = p[2], p[3], p[4], p[5], p[6], p[7]
+    v0x = -l0 * cp
+    v0y = -l0 * sp
+    vy_phi = -h0 - l0 * sp
+    bc = b1h * ct
+    bs = b1h * st
+    v1x = (-b0h - l0 * cp) + (h1 * st + bc)
+    v2x = (b0h - l0 * cp) + (h1 * st - bc)
+    v1y = vy_phi + (bs - h1 * ct)
+    v2y = vy_phi - (bs + h1 * ct)
+    m1 = bs * v1x - bc * v1y
+    m2 = bc * v2y - bs * v2x
+    m0 = ((-h1 * l0) * ct) * cp + ((-h1 * l0) * st) * sp
+    minor0 = v1x * m2 - v2x * m1
+    minor1 = v0x * m2 - v2x * m0
+    minor2 = v0x * m1 - v1x * m0
+    det = (v1y * minor1 - v0y * minor0) - v2y * minor2
+    len1 = np.sqrt(v1x * v1x + v1y * v1y)
+    len2 = np.sqrt(v2x * v2x + v2y * v2y)
+    well = np.abs(det) > (len1 * len2) * (scale * l0)
+    inv = mg / det
+    t0 = (minor0 * inv) * (-l0)
+    t1 = (minor1 * inv) * len1
+    t2 = -((minor2 * inv) * len2)
+    ok = (t0 >= lo) & (t0 <= hi) & (t1 >= lo) & (t1 <= hi) & (t2 >= lo) & (t2 <= hi)
+    # branch-free, so that the loops over poses vectorise
+    undec = np.uint8(not (well or decide))
+    return np.uint8(ok) * (np.uint8(1) - undec) + np.uint8(UNDECIDED) * undec
+
+
+def _grid_rows(p, scale, ct, st, cp, sp, first_row, decide, state, antagonistic, counts):  # type: ignore[no-untyped-def]
+    """Rows ``first_row..n`` of a grid: theta rows ``(ct, st)``, phi columns ``(cp, sp)``.
+
+    ``counts[i]``: UNDECIDED poses in row ``i``.
+    """
+    b1h = p[1] / 2.0
+    h0, h1, l0 = p[2], p[3], p[4]
+    m = cp.size
+    for i in prange(first_row, ct.size):
+        c = ct[i]
+        s = st[i]
+        arm = b1h * np.abs(s)
+        undecided = 0
+        for j in range(m):
+            v = pose_state(p, scale, c, s, cp[j], sp[j], decide)
+            state[i, j] = v
+            undecided += v >> np.uint8(1)
+            antagonistic[i, j] = ((h0 + l0 * sp[j]) + h1 * c) > arm
+        counts[i] = undecided
+
+
+grid_rows = numba.njit(parallel=True, **_opts)(_grid_rows)
+grid_rows_serial = numba.njit(**_opts)(_grid_rows)
+
+
+def _mirror_rows(a, cols):  # type: ignore[no-untyped-def]
+    """``a[i, j] = a[n-1-i, cols[j]]`` for the first half of the rows (mirror symmetry)."""
+    n = a.shape[0]
+    for i in prange(n // 2):
+        src = n - 1 - i
+        for j in range(cols.size):
+            a[i, j] = a[src, cols[j]]
+
+
+mirror_rows = numba.njit(parallel=True, **_opts)(_mirror_rows)
+mirror_rows_serial = numba.njit(**_opts)(_mirror_rows)
+
+
+@numba.njit(**_opts)
+def flat_states(p, scale, ct, st, cp, sp, decide, state):  # type: ignore[no-untyped-def]
+    """State of arbitrary poses, flat arrays; NaN cosines (no pose) give INFEASIBLE."""
+    for k in range(ct.size):
+        if np.isfinite(ct[k]) and np.isfinite(cp[k]):
+            state[k] = pose_state(p, scale, ct[k], st[k], cp[k], sp[k], decide)
+        else:
+            state[k] = INFEASIBLE
+
+
+@numba.njit(**_opts)
+def undecided(state, counts):  # type: ignore[no-untyped-def]
+    """Flat indices of the UNDECIDED entries of a state array of rows, ``counts`` per row."""
+    out = np.empty(counts.sum(), dtype=np.int64)
+    k = 0
+    for i in range(state.shape[0]):
+        if counts[i] == 0:
+            continue
+        for j in range(state.shape[1]):
+            if state[i, j] == UNDECIDED:
+                out[k] = i * state.shape[1] + j
+                k += 1
+    return out[:k]

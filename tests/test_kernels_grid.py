@@ -1,0 +1,103 @@
+"""The compiled grid kernels give exactly the feasible sets of the numpy kernel they replaced."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from legacy import cartesian_numpy, classify_grid_numpy, classify_trig_numpy
+
+from tdesign.design import BUILTIN_DESIGNS, Design
+from tdesign.kernels import limit_threads
+from tdesign.statics import gravity_wrench, wrench_matrix
+from tdesign.workspace import (
+    CONDITION_THRESHOLD,
+    cartesian_workspace,
+    classify_grid,
+    classify_poses,
+)
+
+
+def random_designs(count: int, seed: int) -> list[Design]:
+    """Designs around the built-in ones (sizes 0.3x to 3x, bounds and mass varied)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for k in range(count):
+        size = rng.uniform(0.01, 0.09, 5)
+        out.append(Design(name=f"random{k}", b0=size[0], b1=size[1], h0=size[2], h1=size[3],
+                          l0=size[4], mass=rng.uniform(0.01, 0.5), t_min=rng.choice([0.0, 1.0]),
+                          t_max=rng.uniform(20.0, 300.0)))
+    return out
+
+
+DESIGNS = [BUILTIN_DESIGNS["fig1a"], BUILTIN_DESIGNS["fig5"], *random_designs(6, 12)]
+
+
+@pytest.mark.parametrize("design", DESIGNS, ids=lambda d: d.name)
+@pytest.mark.parametrize("n", [240, 301])
+def test_grid_feasible_set_is_that_of_the_numpy_kernel(design: Design, n: int) -> None:
+    for method in ("auto", "closed-form"):
+        new = classify_grid(design, n, method)
+        old = classify_grid_numpy(design, n, method)
+        assert np.array_equal(new.feasible, old), f"{method}: {int((new.feasible != old).sum())} poses differ"
+
+
+def test_serial_and_parallel_kernels_agree(fig1a: Design) -> None:
+    parallel = classify_grid(fig1a, 400)
+    limit_threads(1)
+    try:
+        serial = classify_grid(fig1a, 400)
+    finally:
+        limit_threads(64)
+    assert np.array_equal(parallel.feasible, serial.feasible)
+    assert np.array_equal(parallel.antagonistic, serial.antagonistic)
+
+
+@pytest.mark.parametrize("design", DESIGNS[:4], ids=lambda d: d.name)
+def test_random_poses_match_the_numpy_kernel(design: Design) -> None:
+    rng = np.random.default_rng(5)
+    th, ph = rng.uniform(-np.pi, np.pi, (2, 150_000))
+    th[:10] = np.nan
+    for method in ("auto", "closed-form"):
+        new = classify_poses(design, th, ph, method)
+        old = classify_trig_numpy(design, np.cos(th), np.sin(th), np.cos(ph), np.sin(ph), method)
+        assert np.array_equal(new, old)
+    assert not new[:10].any()
+
+
+@pytest.mark.parametrize("design", DESIGNS[:4], ids=lambda d: d.name)
+@pytest.mark.parametrize("method", ["auto", "closed-form"])
+def test_cartesian_grids_match_the_numpy_path(design: Design, method: str) -> None:
+    new = cartesian_workspace(design, 250, method)
+    old = cartesian_numpy(design, 250, method)
+    for key, ref in old.items():
+        assert np.array_equal(getattr(new, key), ref), key
+
+
+def test_lp_method_gives_the_lp_verdict_everywhere(fig5: Design) -> None:
+    auto = cartesian_workspace(fig5, 60, "auto")
+    lp = cartesian_workspace(fig5, 60, "lp")
+    assert lp.feasible.sum() > 0
+    assert np.array_equal(lp.reachable, auto.reachable)
+    assert (lp.feasible != auto.feasible).mean() < 0.01
+
+
+def test_kernel_agrees_with_a_per_pose_linear_solve(fig1a: Design) -> None:
+    # The slow, obvious version: solve W t = -w_p pose by pose and check the bounds.
+    rng = np.random.default_rng(3)
+    th, ph = rng.uniform(-np.pi, np.pi, (2, 3000))
+    fast = classify_poses(fig1a, th, ph, "closed-form")
+    w_all = wrench_matrix(fig1a, th, ph)
+    slow = np.zeros(th.size, dtype=bool)
+    margin = np.zeros(th.size)
+    for k in range(th.size):
+        w = w_all[k]
+        if abs(np.linalg.det(w)) < CONDITION_THRESHOLD:
+            margin[k] = 0.0
+            continue
+        t = np.linalg.solve(w, -gravity_wrench(fig1a))
+        slow[k] = bool(np.all(t >= fig1a.t_min) and np.all(t <= fig1a.t_max))
+        margin[k] = np.abs(np.concatenate([t - fig1a.t_min, fig1a.t_max - t])).min()
+    clear = np.abs(margin) > 1e-6
+    assert clear.sum() > 2900
+    assert np.array_equal(fast[clear], slow[clear])
+    assert 0.05 < slow.mean() < 0.5
