@@ -24,8 +24,10 @@ With ``rigid=True`` the central cable keeps the length ``l0`` (the paper's §4 m
 the unknowns are ``(theta, phi, t_central)``; the stiffness reported there is the same
 formula with the design's ``k_central`` at the rigid equilibrium.
 
-The numerical core is batch-first: poses ``(..., 3)``, tensions ``(..., 3)`` (cable order
-central, left, right), and the multi-start Newton solves all starts at once.
+The public functions are batch-first: poses ``(..., 3)``, tensions ``(..., 3)`` (cable
+order central, left, right). The numbers come from the compiled kernels of
+:mod:`tdesign.kernels.equilibrium` (one pose or one Newton start at a time, no Python
+loop over poses).
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ import numpy as np
 import numpy.typing as npt
 
 from tdesign.design import Design
-from tdesign.geometry import FloatArray, fixed_points, wrap_angle
+from tdesign.geometry import FloatArray, wrap_angle
 
 __all__ = [
     "Equilibrium",
@@ -55,7 +57,6 @@ __all__ = [
 MODE_KINDS: tuple[str, str, str] = ("along", "perpendicular", "rotational")
 
 _MAX_ITER = 60
-_RES_TOL = 1e-11  # [N], [N m]; tighter than the 1e-9 N promised
 _DEFAULT_GRID = 16
 
 
@@ -65,8 +66,19 @@ def body_points(design: Design) -> FloatArray:
     return np.array([[0.0, -design.h1], [-half, 0.0], [half, 0.0]], dtype=float)
 
 
-def _cross(a0: FloatArray, a1: FloatArray, b0: FloatArray, b1: FloatArray) -> FloatArray:
-    return np.asarray(a0 * b1 - a1 * b0)
+def _batch(design: Design, q: npt.ArrayLike) -> tuple[FloatArray, FloatArray, tuple[int, ...]]:
+    """Design parameters, poses as a C-contiguous ``(n, 3)`` array, and the batch shape."""
+    from tdesign.kernels import design_params
+
+    qa = np.asarray(q, dtype=float)
+    if qa.shape[-1:] != (3,):
+        raise ValueError(f"q must have a trailing axis of length 3, got shape {qa.shape}")
+    return design_params(design), np.ascontiguousarray(qa.reshape(-1, 3)), qa.shape[:-1]
+
+
+def _tensions(tension: npt.ArrayLike, shape: tuple[int, ...]) -> FloatArray:
+    t = np.broadcast_to(np.asarray(tension, dtype=float), (*shape, 3))
+    return np.ascontiguousarray(t.reshape(-1, 3))
 
 
 def cable_kinematics(
@@ -91,27 +103,15 @@ def cable_kinematics(
     unit : ndarray, shape (..., 3, 2)
         Unit vectors from the moving to the fixed end of each cable [1].
     """
-    qa = np.asarray(q, dtype=float)
-    th = qa[..., 2:3]
-    ct, st = np.cos(th), np.sin(th)
-    body = body_points(design)
-    rx = ct * body[:, 0] - st * body[:, 1]  # (..., 3)
-    ry = st * body[:, 0] + ct * body[:, 1]
-    fixed = fixed_points(design)
-    dx = fixed[:, 0] - (qa[..., 0:1] + rx)
-    dy = fixed[:, 1] - (qa[..., 1:2] + ry)
-    length = np.hypot(dx, dy)
-    ux, uy = dx / length, dy / length
-    nx, ny = -uy, ux
-    r_cross_u = _cross(rx, ry, ux, uy)
-    r_cross_n = _cross(rx, ry, nx, ny)
-    u_dot_r = ux * rx + uy * ry
-    grad = -np.stack([ux, uy, r_cross_u], axis=-1)
-    a = np.stack([nx, ny, r_cross_n], axis=-1)
-    hess = a[..., :, None] * a[..., None, :] / length[..., None, None]
-    hess[..., 2, 2] += u_dot_r
-    unit = np.stack([ux, uy], axis=-1)
-    return length, grad, hess, unit
+    from tdesign.kernels import equilibrium as ke
+
+    p, qa, shape = _batch(design, q)
+    n = len(qa)
+    length, grad = np.empty((n, 3)), np.empty((n, 3, 3))
+    hess, unit = np.empty((n, 3, 3, 3)), np.empty((n, 3, 2))
+    ke.cables_batch(p, qa, length, grad, hess, unit)
+    return (length.reshape(*shape, 3), grad.reshape(*shape, 3, 3),
+            hess.reshape(*shape, 3, 3, 3), unit.reshape(*shape, 3, 2))
 
 
 def _weight_gradient(design: Design) -> FloatArray:
@@ -157,17 +157,12 @@ def stiffness_matrix(design: Design, q: npt.ArrayLike, tension: npt.ArrayLike) -
     ndarray, shape (..., 3, 3)
         Symmetric; blocks [N/m] (translation), [N] (coupling), [N m] (rotation).
     """
-    _, grad, hess, _ = cable_kinematics(design, q)
-    t = np.asarray(tension, dtype=float)
-    return _stiffness(design, grad, hess, t)
+    from tdesign.kernels import equilibrium as ke
 
-
-def _stiffness(design: Design, grad: FloatArray, hess: FloatArray, t: FloatArray) -> FloatArray:
-    k = np.array([design.k_central, design.k_lateral, design.k_lateral])
-    kk = np.einsum("i,...ij,...ik->...jk", k, grad, grad)
-    kt = np.einsum("...i,...ijk->...jk", t, hess)
-    out = kk + kt
-    return np.asarray(0.5 * (out + np.swapaxes(out, -1, -2)))
+    p, qa, shape = _batch(design, q)
+    out = np.empty((len(qa), 3, 3))
+    ke.stiffness_batch(p, qa, _tensions(tension, shape), out)
+    return out.reshape(*shape, 3, 3)
 
 
 @dataclass(frozen=True)
@@ -199,30 +194,6 @@ class StiffnessModes:
         return np.asarray(np.take_along_axis(self.values, pos[..., None], axis=-1)[..., 0])
 
 
-_PERMS = np.array(
-    [(0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0)], dtype=int
-)
-
-
-def _modes(stiffness: FloatArray, unit_central: FloatArray) -> StiffnessModes:
-    w, v = np.linalg.eigh(stiffness)
-    w = w[..., ::-1]
-    v = v[..., :, ::-1]
-    big = np.argmax(np.abs(v), axis=-2)
-    sign = np.sign(np.take_along_axis(v, big[..., None, :], axis=-2))
-    v = v * np.where(sign == 0, 1.0, sign)
-    ux, uy = unit_central[..., 0:1], unit_central[..., 1:2]
-    along = (v[..., 0, :] * ux + v[..., 1, :] * uy) ** 2
-    perp = (-v[..., 0, :] * uy + v[..., 1, :] * ux) ** 2
-    rot = v[..., 2, :] ** 2
-    score = np.stack([along, perp, rot], axis=-1)  # (..., mode, kind)
-    modes_idx = np.arange(3)
-    totals = score[..., modes_idx, _PERMS].sum(axis=-1)  # (..., 6)
-    best = np.argmax(totals, axis=-1)
-    kind = _PERMS[best]
-    return StiffnessModes(values=np.asarray(w), vectors=np.asarray(v), kind=kind)
-
-
 def stiffness_modes(design: Design, q: npt.ArrayLike, tension: npt.ArrayLike) -> StiffnessModes:
     """Eigenvalues (descending), eigenvectors and directions of the stiffness matrix.
 
@@ -233,9 +204,15 @@ def stiffness_modes(design: Design, q: npt.ArrayLike, tension: npt.ArrayLike) ->
     tension : array_like, shape (..., 3)
         Tensions (central, left, right) [N].
     """
-    _, grad, hess, unit = cable_kinematics(design, q)
-    k = _stiffness(design, grad, hess, np.asarray(tension, dtype=float))
-    return _modes(k, unit[..., 0, :])
+    from tdesign.kernels import equilibrium as ke
+
+    p, qa, shape = _batch(design, q)
+    n = len(qa)
+    kmat, values, vectors = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 3, 3))
+    kind = np.empty((n, 3), dtype=np.int64)
+    ke.modes_batch(p, qa, _tensions(tension, shape), kmat, values, vectors, kind)
+    return StiffnessModes(values=values.reshape(*shape, 3), vectors=vectors.reshape(*shape, 3, 3),
+                          kind=kind.reshape(*shape, 3))
 
 
 # --------------------------------------------------------------------------------------
@@ -335,33 +312,15 @@ class Equilibrium:
         return out
 
 
-def _pose_from_angles(design: Design, z: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """``q`` and ``dq/dz`` for ``z = (theta, phi, rho)``, ``rho = |C0 C1|``."""
-    th, ph, rho = z[..., 0], z[..., 1], z[..., 2]
-    ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(ph), np.sin(ph)
-    h1 = design.h1
-    q = np.stack([rho * cp - h1 * st, design.h0 + rho * sp + h1 * ct, th], axis=-1)
-    zero, one = np.zeros_like(th), np.ones_like(th)
-    dq = np.stack(
-        [
-            np.stack([-h1 * ct, -rho * sp, cp], axis=-1),
-            np.stack([-h1 * st, rho * cp, sp], axis=-1),
-            np.stack([one, zero, zero], axis=-1),
-        ],
-        axis=-2,
-    )
-    return q, dq
-
-
 def _newton(
     design: Design,
     z0: FloatArray,
-    t_left: FloatArray,
-    t_right: FloatArray,
+    t_left: float,
+    t_right: float,
     rigid: bool,
     max_iter: int = _MAX_ITER,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Damped Newton on a batch of starts.
+    """Damped Newton (:func:`tdesign.kernels.equilibrium.newton`) from every row of ``z0``.
 
     Elastic: unknowns ``z = (theta, phi, rho)``; rigid: ``z = (theta, phi, t_central)``
     with ``rho = l0``. Coordinates in which the stiff central spring is a plain
@@ -369,80 +328,14 @@ def _newton(
 
     Returns ``z``, the residual (gradient of U) ``(n, 3)`` and the tensions ``(n, 3)``.
     """
-    z = z0.copy()
-    weight = _weight_gradient(design)
-    kc, l0 = design.k_central, design.l0
-    max_angle_step = 0.3
-    max_len_step = 0.25 * max(design.l0, design.h1, design.b1)
+    from tdesign.kernels import design_params
+    from tdesign.kernels import equilibrium as ke
 
-    def evaluate(
-        zz: FloatArray, tl: FloatArray, tr: FloatArray
-    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        if rigid:
-            zq = np.stack([zz[:, 0], zz[:, 1], np.full(len(zz), l0)], axis=-1)
-            tc = zz[:, 2]
-        else:
-            zq = zz
-            tc = kc * (zz[:, 2] - l0)
-        q, dq = _pose_from_angles(design, zq)
-        _, grad, hess, _ = cable_kinematics(design, q)
-        t = np.stack([tc, tl, tr], axis=-1)
-        res = weight + np.einsum("ni,nij->nj", t, grad)
-        jq = np.einsum("ni,nijk->njk", t, hess)
-        if rigid:
-            jac = np.empty((len(zz), 3, 3))
-            jac[:, :, :2] = np.einsum("njk,nkl->njl", jq, dq[:, :, :2])
-            jac[:, :, 2] = grad[:, 0, :]
-        else:
-            # t_central depends on rho only: d(t_c g_c)/dq = k_c g_c g_c^T + t_c H_c
-            jq = jq + kc * grad[:, 0, :, None] * grad[:, 0, None, :]
-            jac = np.einsum("njk,nkl->njl", jq, dq)
-        return res, jac, t, q
-
-    res, jac, t, _ = evaluate(z, t_left, t_right)
-    norm = np.abs(res).max(axis=-1)
-    active = np.ones(len(z), dtype=bool)
-    history = [norm.copy()]
-    for it in range(max_iter):
-        active &= norm > _RES_TOL
-        if it >= 10:
-            # drop starts that stopped converging (Newton near a root gains far more)
-            active &= norm < 0.5 * history[-6]
-        if not active.any():
-            break
-        idx = np.nonzero(active)[0]
-        with np.errstate(all="ignore"):
-            try:
-                step = -np.linalg.solve(jac[idx], res[idx][..., None])[..., 0]
-            except np.linalg.LinAlgError:
-                step = -np.einsum("nij,nj->ni", np.linalg.pinv(jac[idx]), res[idx])
-        step = np.where(np.isfinite(step), step, 0.0)
-        ang = np.abs(step[:, :2]).max(axis=-1)
-        scale = np.minimum(1.0, max_angle_step / np.maximum(ang, 1e-300))
-        if not rigid:
-            scale = np.minimum(scale, max_len_step / np.maximum(np.abs(step[:, 2]), 1e-300))
-        step *= scale[:, None]
-        # backtracking: accept the first of step, step/2, ... that lowers the residual
-        accepted = np.zeros(len(idx), dtype=bool)
-        best_z = z[idx].copy()
-        lam = 1.0
-        for _ in range(8):
-            trial = z[idx] + lam * step
-            r_t, j_t, t_t, _ = evaluate(trial, t_left[idx], t_right[idx])
-            n_t = np.abs(r_t).max(axis=-1)
-            take = ~accepted & (n_t < norm[idx])
-            if take.any():
-                sel = idx[take]
-                best_z[take] = trial[take]
-                res[sel], jac[sel], t[sel], norm[sel] = r_t[take], j_t[take], t_t[take], n_t[take]
-                accepted |= take
-            if accepted.all():
-                break
-            lam *= 0.5
-        z[idx] = best_z
-        stalled = idx[~accepted]
-        active[stalled] = False
-        history.append(norm.copy())
+    z = np.array(z0, dtype=float, order="C")
+    n = len(z)
+    res, t, norm = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
+    ke.newton_batch(design_params(design), z, np.full(n, t_left), np.full(n, t_right), rigid,
+                    max_iter, res, t, norm)
     return z, res, t
 
 
@@ -452,27 +345,18 @@ def _angle_starts(n: int) -> FloatArray:
     return np.stack([th.ravel(), ph.ravel()], axis=-1)
 
 
-def _rigid_tc_guess(
-    design: Design, angles: FloatArray, t_left: float, t_right: float
-) -> FloatArray:
-    """Least-squares central tension at poses on ``rho = l0``."""
-    z = np.concatenate([angles, np.full((len(angles), 1), design.l0)], axis=-1)
-    q, _ = _pose_from_angles(design, z)
-    _, grad, _, _ = cable_kinematics(design, q)
-    rest = _weight_gradient(design) + t_left * grad[:, 1, :] + t_right * grad[:, 2, :]
-    gc = grad[:, 0, :]
-    return np.asarray(-np.einsum("ni,ni->n", gc, rest) / np.einsum("ni,ni->n", gc, gc))
-
-
 def _finish(
     design: Design, z: FloatArray, res: FloatArray, t: FloatArray, rigid: bool
 ) -> list[Equilibrium]:
-    rho = np.full(len(z), design.l0) if rigid else z[:, 2]
-    zq = np.stack([z[:, 0], z[:, 1], rho], axis=-1)
-    q, _ = _pose_from_angles(design, zq)
-    _, grad, hess, unit = cable_kinematics(design, q)
-    kmat = _stiffness(design, grad, hess, t)
-    modes = _modes(kmat, unit[:, 0, :])
+    from tdesign.kernels import design_params
+    from tdesign.kernels import equilibrium as ke
+
+    n = len(z)
+    q, kmat, values, vectors = np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 3, 3))
+    kind = np.empty((n, 3), dtype=np.int64)
+    ke.finish(design_params(design), np.ascontiguousarray(z), np.ascontiguousarray(t), rigid,
+              q, kmat, values, vectors, kind, np.empty((n, 2)))
+    rho = np.full(n, design.l0) if rigid else z[:, 2]
     half = design.b1 / 2.0
     y_a = q[:, 1] - half * np.sin(q[:, 2])
     y_b = q[:, 1] + half * np.sin(q[:, 2])
@@ -480,7 +364,7 @@ def _finish(
     theta = wrap_angle(z[:, 0])
     phi = wrap_angle(z[:, 1])
     out = []
-    for i in range(len(z)):
+    for i in range(n):
         out.append(
             Equilibrium(
                 x=float(q[i, 0]),
@@ -492,29 +376,16 @@ def _finish(
                 t_right=float(t[i, 2]),
                 central_length=float(rho[i]),
                 narrow=bool(narrow[i]),
-                stable=bool(modes.values[i, 2] > 0.0),
+                stable=bool(values[i, 2] > 0.0),
                 residual=float(np.abs(res[i]).max()),
                 stiffness=kmat[i],
-                k=modes.values[i],
-                vectors=modes.vectors[i],
-                kind=tuple(MODE_KINDS[j] for j in modes.kind[i]),  # type: ignore[arg-type]
+                k=values[i],
+                vectors=vectors[i],
+                kind=tuple(MODE_KINDS[j] for j in kind[i]),  # type: ignore[arg-type]
                 rigid=rigid,
             )
         )
     return out
-
-
-def _dedupe(eqs: list[Equilibrium], tol: float = 1e-7) -> list[Equilibrium]:
-    kept: list[Equilibrium] = []
-    for e in eqs:
-        if any(
-            abs(math.remainder(e.theta - k.theta, 2 * math.pi)) < tol
-            and abs(math.remainder(e.phi - k.phi, 2 * math.pi)) < tol
-            for k in kept
-        ):
-            continue
-        kept.append(e)
-    return kept
 
 
 def _sort_key(e: Equilibrium) -> tuple[int, int, float, float]:
@@ -564,9 +435,12 @@ def equilibria(
     tl, tr = _check_forces(t_left, t_right)
     angles = _angle_starts(grid)
     n = len(angles)
-    tc0 = _rigid_tc_guess(design, angles, tl, tr)
+    from tdesign.kernels import design_params
+    from tdesign.kernels import equilibrium as ke
+
+    tc0 = ke.rigid_tension_guesses(design_params(design), angles, tl, tr)
     z0 = np.concatenate([angles, tc0[:, None]], axis=-1)
-    z, res, t = _newton(design, z0, np.full(n, tl), np.full(n, tr), rigid=True)
+    z, res, t = _newton(design, z0, tl, tr, rigid=True)
     ok = np.abs(res).max(axis=-1) <= tol
     if not rigid:
         rigid_z = z[ok]
@@ -576,11 +450,12 @@ def equilibria(
             # a soft central cable: its equilibria may be far from the rigid ones
             grid_starts = np.concatenate([angles, np.full((n, 1), design.l0)], axis=-1)
             starts = np.concatenate([starts, grid_starts])
-        m = len(starts)
-        z, res, t = _newton(design, starts, np.full(m, tl), np.full(m, tr), rigid=False)
+        z, res, t = _newton(design, starts, tl, tr, rigid=False)
         ok = (np.abs(res).max(axis=-1) <= tol) & (z[:, 2] > 0.0)
-    found = _finish(design, z[ok], res[ok], t[ok], rigid)
-    return tuple(sorted(_dedupe(found), key=_sort_key))
+    z, res, t = z[ok], res[ok], t[ok]
+    keep = ke.distinct(wrap_angle(z[:, 0]), wrap_angle(z[:, 1]), 1e-7)
+    found = _finish(design, z[keep], res[keep], t[keep], rigid)
+    return tuple(sorted(found, key=_sort_key))
 
 
 def refine_equilibrium(
@@ -607,7 +482,7 @@ def refine_equilibrium(
     z0 = np.array([[start.theta, start.phi, third]])
     # from a nearby equilibrium Newton converges in a few steps; failing fast keeps
     # continuation cheap near folds
-    z, res, t = _newton(design, z0, np.array([tl]), np.array([tr]), rigid=rigid, max_iter=15)
+    z, res, t = _newton(design, z0, tl, tr, rigid=rigid, max_iter=15)
     if not (np.abs(res[0]).max() <= tol) or (not rigid and z[0, 2] <= 0.0):
         return None
     # stay on the same branch: a jump in the angles means Newton left it

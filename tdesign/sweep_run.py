@@ -264,8 +264,18 @@ def _chunks(items: Sequence[Item], size: int) -> Iterator[list[Item]]:
 
 def _ignore_sigint() -> None:
     """Worker set-up: the parent handles Ctrl-C; one kernel thread each (the processes share the cores)."""
+    from tdesign.kernels import limit_threads
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    os.environ["TDESIGN_THREADS"] = "1"
+    limit_threads(1)
+
+
+def _evaluate_single_threaded(*args: Any) -> list[Row]:
+    """:func:`evaluate_chunk` on one kernel thread (a Dask worker thread shares its cores)."""
+    from tdesign.kernels import limit_threads
+
+    limit_threads(1)  # per calling thread, so set it in the task
+    return evaluate_chunk(*args)
 
 
 def _run_local(
@@ -323,7 +333,8 @@ def _run_dask(
         args = (plan.spec.grid, list(plan.spec.metrics), plan.spec.ratio, plan.spec.delta)
         base = client.scatter(plan.base, broadcast=True)
         futures = [
-            client.submit(evaluate_chunk, base, chunk, *args, pure=False) for chunk in chunks
+            client.submit(_evaluate_single_threaded, base, chunk, *args, pure=False)
+            for chunk in chunks
         ]
         try:
             for future in dist.as_completed(futures):

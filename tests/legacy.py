@@ -6,13 +6,27 @@ Used by the tests (the kernels must give the same feasible sets and solutions) a
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from tdesign.design import Design
-from tdesign.geometry import FloatArray, inverse_trig
+from tdesign.geometry import FloatArray, fixed_points, inverse_trig, wrap_angle
+from tdesign.kernels.equilibrium import MAX_ITER as _MAX_ITER
+from tdesign.kernels.equilibrium import RES_TOL as _RES_TOL
+from tdesign.kinetostatics import (
+    _DEFAULT_GRID,
+    MODE_KINDS,
+    Equilibrium,
+    StiffnessModes,
+    _angle_starts,
+    _check_forces,
+    _sort_key,
+    _weight_gradient,
+    body_points,
+)
 from tdesign.lp import feasibility
 from tdesign.workspace import _condition_scale, grid_axis
 
@@ -188,3 +202,359 @@ def cartesian_numpy(design: Design, n: int, method: str = "auto") -> dict[str, A
 
     return {"feasible": mirrored(ok.any(axis=-1)), "narrow": mirrored((ok & antag).any(axis=-1)),
             "reachable": mirrored(valid.any(axis=-1))}
+
+
+# ---- the numpy kinetostatics (old tdesign.kinetostatics) ----
+
+def _cross(a0: FloatArray, a1: FloatArray, b0: FloatArray, b1: FloatArray) -> FloatArray:
+    return np.asarray(a0 * b1 - a1 * b0)
+
+
+def cable_kinematics_numpy(
+    design: Design, q: npt.ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Cable lengths and their analytic gradient and Hessian in ``q = (x, y, theta)``.
+
+    Parameters
+    ----------
+    design : Design
+    q : array_like, shape (..., 3)
+        Pose of P: ``x``, ``y`` [m] and ``theta`` [rad].
+
+    Returns
+    -------
+    length : ndarray, shape (..., 3)
+        ``L_i`` [m], cables (central, left, right).
+    grad : ndarray, shape (..., 3, 3)
+        ``grad[..., i, :] = dL_i/dq`` [1, 1, m].
+    hess : ndarray, shape (..., 3, 3, 3)
+        ``hess[..., i, :, :] = d^2 L_i / dq^2`` [1/m, 1/m, 1; ...; 1, 1, m].
+    unit : ndarray, shape (..., 3, 2)
+        Unit vectors from the moving to the fixed end of each cable [1].
+    """
+    qa = np.asarray(q, dtype=float)
+    th = qa[..., 2:3]
+    ct, st = np.cos(th), np.sin(th)
+    body = body_points(design)
+    rx = ct * body[:, 0] - st * body[:, 1]  # (..., 3)
+    ry = st * body[:, 0] + ct * body[:, 1]
+    fixed = fixed_points(design)
+    dx = fixed[:, 0] - (qa[..., 0:1] + rx)
+    dy = fixed[:, 1] - (qa[..., 1:2] + ry)
+    length = np.hypot(dx, dy)
+    ux, uy = dx / length, dy / length
+    nx, ny = -uy, ux
+    r_cross_u = _cross(rx, ry, ux, uy)
+    r_cross_n = _cross(rx, ry, nx, ny)
+    u_dot_r = ux * rx + uy * ry
+    grad = -np.stack([ux, uy, r_cross_u], axis=-1)
+    a = np.stack([nx, ny, r_cross_n], axis=-1)
+    hess = a[..., :, None] * a[..., None, :] / length[..., None, None]
+    hess[..., 2, 2] += u_dot_r
+    unit = np.stack([ux, uy], axis=-1)
+    return length, grad, hess, unit
+
+
+
+def _stiffness(design: Design, grad: FloatArray, hess: FloatArray, t: FloatArray) -> FloatArray:
+    k = np.array([design.k_central, design.k_lateral, design.k_lateral])
+    kk = np.einsum("i,...ij,...ik->...jk", k, grad, grad)
+    kt = np.einsum("...i,...ijk->...jk", t, hess)
+    out = kk + kt
+    return np.asarray(0.5 * (out + np.swapaxes(out, -1, -2)))
+
+
+
+_PERMS = np.array(
+    [(0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0)], dtype=int
+)
+
+
+def _modes(stiffness: FloatArray, unit_central: FloatArray) -> StiffnessModes:
+    w, v = np.linalg.eigh(stiffness)
+    w = w[..., ::-1]
+    v = v[..., :, ::-1]
+    big = np.argmax(np.abs(v), axis=-2)
+    sign = np.sign(np.take_along_axis(v, big[..., None, :], axis=-2))
+    v = v * np.where(sign == 0, 1.0, sign)
+    ux, uy = unit_central[..., 0:1], unit_central[..., 1:2]
+    along = (v[..., 0, :] * ux + v[..., 1, :] * uy) ** 2
+    perp = (-v[..., 0, :] * uy + v[..., 1, :] * ux) ** 2
+    rot = v[..., 2, :] ** 2
+    score = np.stack([along, perp, rot], axis=-1)  # (..., mode, kind)
+    modes_idx = np.arange(3)
+    totals = score[..., modes_idx, _PERMS].sum(axis=-1)  # (..., 6)
+    best = np.argmax(totals, axis=-1)
+    kind = _PERMS[best]
+    return StiffnessModes(values=np.asarray(w), vectors=np.asarray(v), kind=kind)
+
+
+
+def _pose_from_angles(design: Design, z: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``q`` and ``dq/dz`` for ``z = (theta, phi, rho)``, ``rho = |C0 C1|``."""
+    th, ph, rho = z[..., 0], z[..., 1], z[..., 2]
+    ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(ph), np.sin(ph)
+    h1 = design.h1
+    q = np.stack([rho * cp - h1 * st, design.h0 + rho * sp + h1 * ct, th], axis=-1)
+    zero, one = np.zeros_like(th), np.ones_like(th)
+    dq = np.stack(
+        [
+            np.stack([-h1 * ct, -rho * sp, cp], axis=-1),
+            np.stack([-h1 * st, rho * cp, sp], axis=-1),
+            np.stack([one, zero, zero], axis=-1),
+        ],
+        axis=-2,
+    )
+    return q, dq
+
+
+def _newton(
+    design: Design,
+    z0: FloatArray,
+    t_left: FloatArray,
+    t_right: FloatArray,
+    rigid: bool,
+    max_iter: int = _MAX_ITER,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Damped Newton on a batch of starts.
+
+    Elastic: unknowns ``z = (theta, phi, rho)``; rigid: ``z = (theta, phi, t_central)``
+    with ``rho = l0``. Coordinates in which the stiff central spring is a plain
+    quadratic (``rho``) make the iteration robust for any ``k_central``.
+
+    Returns ``z``, the residual (gradient of U) ``(n, 3)`` and the tensions ``(n, 3)``.
+    """
+    z = z0.copy()
+    weight = _weight_gradient(design)
+    kc, l0 = design.k_central, design.l0
+    max_angle_step = 0.3
+    max_len_step = 0.25 * max(design.l0, design.h1, design.b1)
+
+    def evaluate(
+        zz: FloatArray, tl: FloatArray, tr: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        if rigid:
+            zq = np.stack([zz[:, 0], zz[:, 1], np.full(len(zz), l0)], axis=-1)
+            tc = zz[:, 2]
+        else:
+            zq = zz
+            tc = kc * (zz[:, 2] - l0)
+        q, dq = _pose_from_angles(design, zq)
+        _, grad, hess, _ = cable_kinematics_numpy(design, q)
+        t = np.stack([tc, tl, tr], axis=-1)
+        res = weight + np.einsum("ni,nij->nj", t, grad)
+        jq = np.einsum("ni,nijk->njk", t, hess)
+        if rigid:
+            jac = np.empty((len(zz), 3, 3))
+            jac[:, :, :2] = np.einsum("njk,nkl->njl", jq, dq[:, :, :2])
+            jac[:, :, 2] = grad[:, 0, :]
+        else:
+            # t_central depends on rho only: d(t_c g_c)/dq = k_c g_c g_c^T + t_c H_c
+            jq = jq + kc * grad[:, 0, :, None] * grad[:, 0, None, :]
+            jac = np.einsum("njk,nkl->njl", jq, dq)
+        return res, jac, t, q
+
+    res, jac, t, _ = evaluate(z, t_left, t_right)
+    norm = np.abs(res).max(axis=-1)
+    active = np.ones(len(z), dtype=bool)
+    history = [norm.copy()]
+    for it in range(max_iter):
+        active &= norm > _RES_TOL
+        if it >= 10:
+            # drop starts that stopped converging (Newton near a root gains far more)
+            active &= norm < 0.5 * history[-6]
+        if not active.any():
+            break
+        idx = np.nonzero(active)[0]
+        with np.errstate(all="ignore"):
+            try:
+                step = -np.linalg.solve(jac[idx], res[idx][..., None])[..., 0]
+            except np.linalg.LinAlgError:
+                step = -np.einsum("nij,nj->ni", np.linalg.pinv(jac[idx]), res[idx])
+        step = np.where(np.isfinite(step), step, 0.0)
+        ang = np.abs(step[:, :2]).max(axis=-1)
+        scale = np.minimum(1.0, max_angle_step / np.maximum(ang, 1e-300))
+        if not rigid:
+            scale = np.minimum(scale, max_len_step / np.maximum(np.abs(step[:, 2]), 1e-300))
+        step *= scale[:, None]
+        # backtracking: accept the first of step, step/2, ... that lowers the residual
+        accepted = np.zeros(len(idx), dtype=bool)
+        best_z = z[idx].copy()
+        lam = 1.0
+        for _ in range(8):
+            trial = z[idx] + lam * step
+            r_t, j_t, t_t, _ = evaluate(trial, t_left[idx], t_right[idx])
+            n_t = np.abs(r_t).max(axis=-1)
+            take = ~accepted & (n_t < norm[idx])
+            if take.any():
+                sel = idx[take]
+                best_z[take] = trial[take]
+                res[sel], jac[sel], t[sel], norm[sel] = r_t[take], j_t[take], t_t[take], n_t[take]
+                accepted |= take
+            if accepted.all():
+                break
+            lam *= 0.5
+        z[idx] = best_z
+        stalled = idx[~accepted]
+        active[stalled] = False
+        history.append(norm.copy())
+    return z, res, t
+
+
+
+def _dedupe(eqs: list[Equilibrium], tol: float = 1e-7) -> list[Equilibrium]:
+    kept: list[Equilibrium] = []
+    for e in eqs:
+        if any(
+            abs(math.remainder(e.theta - k.theta, 2 * math.pi)) < tol
+            and abs(math.remainder(e.phi - k.phi, 2 * math.pi)) < tol
+            for k in kept
+        ):
+            continue
+        kept.append(e)
+    return kept
+
+
+def _rigid_tc_guess(
+    design: Design, angles: FloatArray, t_left: float, t_right: float
+) -> FloatArray:
+    """Least-squares central tension at poses on ``rho = l0``."""
+    z = np.concatenate([angles, np.full((len(angles), 1), design.l0)], axis=-1)
+    q, _ = _pose_from_angles(design, z)
+    _, grad, _, _ = cable_kinematics_numpy(design, q)
+    rest = _weight_gradient(design) + t_left * grad[:, 1, :] + t_right * grad[:, 2, :]
+    gc = grad[:, 0, :]
+    return np.asarray(-np.einsum("ni,ni->n", gc, rest) / np.einsum("ni,ni->n", gc, gc))
+
+
+def _finish(
+    design: Design, z: FloatArray, res: FloatArray, t: FloatArray, rigid: bool
+) -> list[Equilibrium]:
+    rho = np.full(len(z), design.l0) if rigid else z[:, 2]
+    zq = np.stack([z[:, 0], z[:, 1], rho], axis=-1)
+    q, _ = _pose_from_angles(design, zq)
+    _, grad, hess, unit = cable_kinematics_numpy(design, q)
+    kmat = _stiffness(design, grad, hess, t)
+    modes = _modes(kmat, unit[:, 0, :])
+    half = design.b1 / 2.0
+    y_a = q[:, 1] - half * np.sin(q[:, 2])
+    y_b = q[:, 1] + half * np.sin(q[:, 2])
+    narrow = (y_a > 0.0) & (y_b > 0.0)
+    theta = wrap_angle(z[:, 0])
+    phi = wrap_angle(z[:, 1])
+    out = []
+    for i in range(len(z)):
+        out.append(
+            Equilibrium(
+                x=float(q[i, 0]),
+                y=float(q[i, 1]),
+                theta=float(theta[i]),
+                phi=float(phi[i]),
+                t_central=float(t[i, 0]),
+                t_left=float(t[i, 1]),
+                t_right=float(t[i, 2]),
+                central_length=float(rho[i]),
+                narrow=bool(narrow[i]),
+                stable=bool(modes.values[i, 2] > 0.0),
+                residual=float(np.abs(res[i]).max()),
+                stiffness=kmat[i],
+                k=modes.values[i],
+                vectors=modes.vectors[i],
+                kind=tuple(MODE_KINDS[j] for j in modes.kind[i]),  # type: ignore[arg-type]
+                rigid=rigid,
+            )
+        )
+    return out
+
+
+
+def equilibria_numpy(
+    design: Design,
+    t_left: float,
+    t_right: float,
+    *,
+    rigid: bool = False,
+    grid: int = _DEFAULT_GRID,
+    tol: float = 1e-9,
+) -> tuple[Equilibrium, ...]:
+    """Every equilibrium found under the lateral forces ``(t_left, t_right)``.
+
+    Multi-start Newton: the rigid model (unknowns ``theta, phi, t_central``) is solved
+    from a ``grid x grid`` set of starts over the torus of angles; for the elastic model
+    its solutions and the same grid (on ``|C0 C1| = l0``) start a Newton in
+    ``(theta, phi, |C0 C1|)``. Converged solutions are de-duplicated.
+
+    Parameters
+    ----------
+    design : Design
+    t_left, t_right : float
+        Forces of the left and right cables [N] (force sources).
+    rigid : bool
+        Keep ``|C0 C1| = l0`` (paper §4) instead of the elastic central cable.
+    grid : int
+        Starts per angle.
+    tol : float
+        Largest accepted residual (infinity norm of the net wrench) [N, N m].
+
+    Returns
+    -------
+    tuple of Equilibrium
+        Narrow stable ones first, then by ``theta`` and ``phi``; empty if none.
+    """
+    tl, tr = _check_forces(t_left, t_right)
+    angles = _angle_starts(grid)
+    n = len(angles)
+    tc0 = _rigid_tc_guess(design, angles, tl, tr)
+    z0 = np.concatenate([angles, tc0[:, None]], axis=-1)
+    z, res, t = _newton(design, z0, np.full(n, tl), np.full(n, tr), rigid=True)
+    ok = np.abs(res).max(axis=-1) <= tol
+    if not rigid:
+        rigid_z = z[ok]
+        stretch = rigid_z[:, 2] / design.k_central
+        starts = np.stack([rigid_z[:, 0], rigid_z[:, 1], design.l0 + stretch], axis=-1)
+        if len(starts) == 0 or np.abs(stretch).max() > 0.05 * design.l0:
+            # a soft central cable: its equilibria may be far from the rigid ones
+            grid_starts = np.concatenate([angles, np.full((n, 1), design.l0)], axis=-1)
+            starts = np.concatenate([starts, grid_starts])
+        m = len(starts)
+        z, res, t = _newton(design, starts, np.full(m, tl), np.full(m, tr), rigid=False)
+        ok = (np.abs(res).max(axis=-1) <= tol) & (z[:, 2] > 0.0)
+    found = _finish(design, z[ok], res[ok], t[ok], rigid)
+    return tuple(sorted(_dedupe(found), key=_sort_key))
+
+
+def refine_equilibrium_numpy(
+    design: Design,
+    t_left: float,
+    t_right: float,
+    start: Equilibrium,
+    *,
+    rigid: bool = False,
+    tol: float = 1e-9,
+) -> Equilibrium | None:
+    """Newton from a nearby equilibrium (continuation in the forces); None if it fails.
+
+    Parameters
+    ----------
+    t_left, t_right : float
+        New lateral forces [N].
+    start : Equilibrium
+        Equilibrium at nearby forces; its ``theta``, ``phi`` and central length (or
+        tension, when ``rigid``) start the iteration.
+    """
+    tl, tr = _check_forces(t_left, t_right)
+    third = start.t_central if rigid else start.central_length
+    z0 = np.array([[start.theta, start.phi, third]])
+    # from a nearby equilibrium Newton converges in a few steps; failing fast keeps
+    # continuation cheap near folds
+    z, res, t = _newton(design, z0, np.array([tl]), np.array([tr]), rigid=rigid, max_iter=15)
+    if not (np.abs(res[0]).max() <= tol) or (not rigid and z[0, 2] <= 0.0):
+        return None
+    # stay on the same branch: a jump in the angles means Newton left it
+    jump = max(
+        abs(math.remainder(z[0, 0] - start.theta, 2 * math.pi)),
+        abs(math.remainder(z[0, 1] - start.phi, 2 * math.pi)),
+    )
+    if jump > 0.5:
+        return None
+    return _finish(design, z, res, t, rigid)[0]

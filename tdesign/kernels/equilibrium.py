@@ -1,0 +1,363 @@
+"""Elastic kinetostatics on plain floats: cable kinematics, stiffness, damped Newton.
+
+The formulas are those documented in :mod:`tdesign.kinetostatics` (its wrappers check the
+inputs and shape the outputs). Poses ``q = (x, y, theta)``; Newton unknowns
+``z = (theta, phi, rho)`` (elastic, ``rho = |C0 C1|``) or ``(theta, phi, t_central)``
+(rigid, ``rho = l0``). ``p`` is :func:`tdesign.kernels.design_params`.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+_opts = {"cache": True, "error_model": "numpy", "nogil": True}
+
+MAX_ITER = 60
+RES_TOL = 1e-11  # [N], [N m]
+MAX_ANGLE_STEP = 0.3  # [rad]
+BACKTRACKS = 8
+
+
+@numba.njit(**_opts)
+def cables(p, q, length, grad, hess, unit):  # type: ignore[no-untyped-def]
+    """Lengths ``(3,)``, gradients ``(3, 3)``, Hessians ``(3, 3, 3)`` and unit vectors ``(3, 2)``.
+
+    Cable ``i`` from its moving end ``P + R(theta) m_i`` to its fixed end; see
+    :func:`tdesign.kinetostatics.cable_kinematics`.
+    """
+    b0h, b1h, h0, h1 = p[0] / 2.0, p[1] / 2.0, p[2], p[3]
+    ct = np.cos(q[2])
+    st = np.sin(q[2])
+    for i in range(3):
+        if i == 0:
+            bx, by, fx, fy = 0.0, -h1, 0.0, h0
+        elif i == 1:
+            bx, by, fx, fy = -b1h, 0.0, -b0h, 0.0
+        else:
+            bx, by, fx, fy = b1h, 0.0, b0h, 0.0
+        rx = ct * bx - st * by
+        ry = st * bx + ct * by
+        dx = fx - (q[0] + rx)
+        dy = fy - (q[1] + ry)
+        ell = np.hypot(dx, dy)
+        ux = dx / ell
+        uy = dy / ell
+        nx = -uy
+        ny = ux
+        length[i] = ell
+        unit[i, 0] = ux
+        unit[i, 1] = uy
+        grad[i, 0] = -ux
+        grad[i, 1] = -uy
+        grad[i, 2] = -(rx * uy - ry * ux)
+        a0, a1, a2 = nx, ny, rx * ny - ry * nx
+        hess[i, 0, 0] = a0 * a0 / ell
+        hess[i, 0, 1] = a0 * a1 / ell
+        hess[i, 0, 2] = a0 * a2 / ell
+        hess[i, 1, 0] = a1 * a0 / ell
+        hess[i, 1, 1] = a1 * a1 / ell
+        hess[i, 1, 2] = a1 * a2 / ell
+        hess[i, 2, 0] = a2 * a0 / ell
+        hess[i, 2, 1] = a2 * a1 / ell
+        hess[i, 2, 2] = a2 * a2 / ell + (ux * rx + uy * ry)
+
+
+@numba.njit(**_opts)
+def stiffness(p, grad, hess, t, out):  # type: ignore[no-untyped-def]
+    """``K = sum_i (k_i g_i g_i^T + t_i H_i)``, symmetrised, into ``out`` ``(3, 3)``."""
+    k = (p[8], p[9], p[9])
+    for r in range(3):
+        for c in range(3):
+            out[r, c] = 0.0
+    for i in range(3):
+        for r in range(3):
+            for c in range(3):
+                out[r, c] += k[i] * grad[i, r] * grad[i, c] + t[i] * hess[i, r, c]
+    for r in range(3):
+        for c in range(r + 1, 3):
+            s = 0.5 * (out[r, c] + out[c, r])
+            out[r, c] = s
+            out[c, r] = s
+
+
+@numba.njit(**_opts)
+def pose(p, theta, phi, rho, q, dq):  # type: ignore[no-untyped-def]
+    """``q`` and ``dq/dz`` for ``z = (theta, phi, rho)``."""
+    h0, h1 = p[2], p[3]
+    ct, st, cp, sp = np.cos(theta), np.sin(theta), np.cos(phi), np.sin(phi)
+    q[0] = rho * cp - h1 * st
+    q[1] = h0 + rho * sp + h1 * ct
+    q[2] = theta
+    dq[0, 0], dq[0, 1], dq[0, 2] = -h1 * ct, -rho * sp, cp
+    dq[1, 0], dq[1, 1], dq[1, 2] = -h1 * st, rho * cp, sp
+    dq[2, 0], dq[2, 1], dq[2, 2] = 1.0, 0.0, 0.0
+
+
+@numba.njit(**_opts)
+def evaluate(p, z, t_left, t_right, rigid, res, jac, t, work):  # type: ignore[no-untyped-def]
+    """Residual (gradient of U), its Jacobian in ``z`` and the tensions at ``z``.
+
+    Returns the infinity norm of the residual.
+    """
+    l0, mg, kc = p[4], p[5], p[8]
+    q, dq, length, grad, hess, unit, jq = work
+    rho = l0 if rigid else z[2]
+    t[0] = z[2] if rigid else kc * (z[2] - l0)
+    t[1] = t_left
+    t[2] = t_right
+    pose(p, z[0], z[1], rho, q, dq)
+    cables(p, q, length, grad, hess, unit)
+    norm = 0.0
+    for j in range(3):
+        r = mg if j == 1 else 0.0
+        r += t[0] * grad[0, j] + t[1] * grad[1, j] + t[2] * grad[2, j]
+        res[j] = r
+        a = abs(r)
+        norm = a if (a > norm or a != a) else norm
+    for j in range(3):
+        for k in range(3):
+            jq[j, k] = t[0] * hess[0, j, k] + t[1] * hess[1, j, k] + t[2] * hess[2, j, k]
+            if not rigid:
+                # t_central depends on rho only: d(t_c g_c)/dq = k_c g_c g_c^T + t_c H_c
+                jq[j, k] += kc * grad[0, j] * grad[0, k]
+    ncol = 2 if rigid else 3
+    for j in range(3):
+        for c in range(ncol):
+            jac[j, c] = jq[j, 0] * dq[0, c] + jq[j, 1] * dq[1, c] + jq[j, 2] * dq[2, c]
+        if rigid:
+            jac[j, 2] = grad[0, j]
+    return norm
+
+
+@numba.njit(**_opts)
+def solve3(a, b, x):  # type: ignore[no-untyped-def]
+    """``x = a^-1 b`` by Gaussian elimination with partial pivoting; False if singular."""
+    m = a.copy()
+    v = b.copy()
+    for col in range(3):
+        piv = col
+        for r in range(col + 1, 3):
+            if abs(m[r, col]) > abs(m[piv, col]):
+                piv = r
+        if m[piv, col] == 0.0:
+            return False
+        if piv != col:
+            for c in range(3):
+                m[col, c], m[piv, c] = m[piv, c], m[col, c]
+            v[col], v[piv] = v[piv], v[col]
+        for r in range(col + 1, 3):
+            f = m[r, col] / m[col, col]
+            for c in range(col, 3):
+                m[r, c] -= f * m[col, c]
+            v[r] -= f * v[col]
+    for r in range(2, -1, -1):
+        s = v[r]
+        for c in range(r + 1, 3):
+            s -= m[r, c] * x[c]
+        x[r] = s / m[r, r]
+    return True
+
+
+def _work():  # type: ignore[no-untyped-def]
+    return (np.empty(3), np.empty((3, 3)), np.empty(3), np.empty((3, 3)),
+            np.empty((3, 3, 3)), np.empty((3, 2)), np.empty((3, 3)))
+
+
+work_buffers = numba.njit(**_opts)(_work)
+
+
+@numba.njit(**_opts)
+def newton(p, z, t_left, t_right, rigid, max_iter, res, t):  # type: ignore[no-untyped-def]
+    """Damped Newton from ``z`` (updated in place); ``res``, ``t`` at the final ``z``.
+
+    Steps capped at :data:`MAX_ANGLE_STEP` in the angles and ``0.25 max(l0, h1, b1)`` in
+    ``rho``; backtracking halves a step up to :data:`BACKTRACKS` times until the residual
+    drops, else the start stalls. A start also stops once it converged
+    (:data:`RES_TOL`) or, after 10 iterations, when its residual no longer halves in 5.
+    Returns the final residual norm.
+    """
+    work = work_buffers()
+    jac = np.empty((3, 3))
+    r_t = np.empty(3)
+    j_t = np.empty((3, 3))
+    t_t = np.empty(3)
+    step = np.empty(3)
+    trial = np.empty(3)
+    max_len_step = 0.25 * max(p[4], max(p[3], p[1]))
+    norm = evaluate(p, z, t_left, t_right, rigid, res, jac, t, work)
+    history = np.empty(max_iter + 1)
+    history[0] = norm
+    for it in range(max_iter):
+        if not norm > RES_TOL:
+            break
+        if it >= 10 and not norm < 0.5 * history[it - 5]:
+            break
+        if not solve3(jac, res, step):
+            pinv = np.linalg.pinv(jac)
+            for j in range(3):
+                step[j] = pinv[j, 0] * res[0] + pinv[j, 1] * res[1] + pinv[j, 2] * res[2]
+        for j in range(3):
+            step[j] = -step[j] if np.isfinite(step[j]) else 0.0
+        ang = max(abs(step[0]), abs(step[1]))
+        scale = min(1.0, MAX_ANGLE_STEP / max(ang, 1e-300))
+        if not rigid:
+            scale = min(scale, max_len_step / max(abs(step[2]), 1e-300))
+        for j in range(3):
+            step[j] *= scale
+        lam = 1.0
+        accepted = False
+        for _ in range(BACKTRACKS):
+            for j in range(3):
+                trial[j] = z[j] + lam * step[j]
+            n_t = evaluate(p, trial, t_left, t_right, rigid, r_t, j_t, t_t, work)
+            if n_t < norm:
+                z[:] = trial
+                res[:] = r_t
+                jac[:, :] = j_t
+                t[:] = t_t
+                norm = n_t
+                accepted = True
+                break
+            lam *= 0.5
+        if not accepted:
+            break
+        history[it + 1] = norm
+    return norm
+
+
+def _newton_batch(p, z, t_left, t_right, rigid, max_iter, res, t, norm):  # type: ignore[no-untyped-def]
+    """:func:`newton` on every row of ``z`` ``(n, 3)`` (in place), forces per row."""
+    for k in numba.prange(z.shape[0]):
+        norm[k] = newton(p, z[k], t_left[k], t_right[k], rigid, max_iter, res[k], t[k])
+
+
+newton_batch = numba.njit(**_opts)(_newton_batch)
+
+
+@numba.njit(**_opts)
+def rigid_tension_guess(p, theta, phi, t_left, t_right):  # type: ignore[no-untyped-def]
+    """Least-squares central tension at the pose ``(theta, phi)`` on ``rho = l0``."""
+    q = np.empty(3)
+    dq = np.empty((3, 3))
+    length, grad, hess, unit = np.empty(3), np.empty((3, 3)), np.empty((3, 3, 3)), np.empty((3, 2))
+    pose(p, theta, phi, p[4], q, dq)
+    cables(p, q, length, grad, hess, unit)
+    num = 0.0
+    den = 0.0
+    for j in range(3):
+        rest = (p[5] if j == 1 else 0.0) + t_left * grad[1, j] + t_right * grad[2, j]
+        num += grad[0, j] * rest
+        den += grad[0, j] * grad[0, j]
+    return -num / den
+
+
+_PERMS = np.array([(0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0)])
+
+
+@numba.njit(**_opts)
+def modes(kmat, unit_central, values, vectors, kind):  # type: ignore[no-untyped-def]
+    """Eigenvalues (descending), eigenvectors (largest component positive), direction kinds.
+
+    ``kind[j]``: 0 along the central cable, 1 perpendicular, 2 rotational, the assignment
+    of modes to directions maximising the squared eigenvector components.
+    """
+    w, v = np.linalg.eigh(kmat)
+    ux, uy = unit_central[0], unit_central[1]
+    score = np.empty((3, 3))
+    for j in range(3):
+        src = 2 - j
+        values[j] = w[src]
+        big = 0
+        for r in range(1, 3):
+            if abs(v[r, src]) > abs(v[big, src]):
+                big = r
+        sign = -1.0 if v[big, src] < 0.0 else 1.0
+        for r in range(3):
+            vectors[r, j] = v[r, src] * sign
+        a = vectors[0, j] * ux + vectors[1, j] * uy
+        b = -vectors[0, j] * uy + vectors[1, j] * ux
+        score[j, 0] = a * a
+        score[j, 1] = b * b
+        score[j, 2] = vectors[2, j] ** 2
+    best = 0
+    best_total = -1.0
+    for k in range(6):
+        total = score[0, _PERMS[k, 0]] + score[1, _PERMS[k, 1]] + score[2, _PERMS[k, 2]]
+        if total > best_total:
+            best_total = total
+            best = k
+    for j in range(3):
+        kind[j] = _PERMS[best, j]
+
+
+@numba.njit(**_opts)
+def finish(p, z, t, rigid, q, kmat, values, vectors, kind, unit_central):  # type: ignore[no-untyped-def]
+    """Pose, stiffness matrix and modes at the solutions ``z`` ``(n, 3)`` with tensions ``t``."""
+    dq = np.empty((3, 3))
+    length, grad, hess, unit = np.empty(3), np.empty((3, 3)), np.empty((3, 3, 3)), np.empty((3, 2))
+    for k in range(z.shape[0]):
+        rho = p[4] if rigid else z[k, 2]
+        pose(p, z[k, 0], z[k, 1], rho, q[k], dq)
+        cables(p, q[k], length, grad, hess, unit)
+        stiffness(p, grad, hess, t[k], kmat[k])
+        unit_central[k, 0] = unit[0, 0]
+        unit_central[k, 1] = unit[0, 1]
+        modes(kmat[k], unit[0], values[k], vectors[k], kind[k])
+
+
+@numba.njit(**_opts)
+def cables_batch(p, q, length, grad, hess, unit):  # type: ignore[no-untyped-def]
+    """:func:`cables` for every row of ``q`` ``(n, 3)``."""
+    for k in range(q.shape[0]):
+        cables(p, q[k], length[k], grad[k], hess[k], unit[k])
+
+
+@numba.njit(**_opts)
+def stiffness_batch(p, q, t, out):  # type: ignore[no-untyped-def]
+    """:func:`stiffness` at every row of ``q`` ``(n, 3)`` with tensions ``t`` ``(n, 3)``."""
+    length, grad, hess, unit = np.empty(3), np.empty((3, 3)), np.empty((3, 3, 3)), np.empty((3, 2))
+    for k in range(q.shape[0]):
+        cables(p, q[k], length, grad, hess, unit)
+        stiffness(p, grad, hess, t[k], out[k])
+
+
+@numba.njit(**_opts)
+def modes_batch(p, q, t, kmat, values, vectors, kind):  # type: ignore[no-untyped-def]
+    """Stiffness matrix and :func:`modes` at every row of ``q`` with tensions ``t``."""
+    length, grad, hess, unit = np.empty(3), np.empty((3, 3)), np.empty((3, 3, 3)), np.empty((3, 2))
+    for k in range(q.shape[0]):
+        cables(p, q[k], length, grad, hess, unit)
+        stiffness(p, grad, hess, t[k], kmat[k])
+        modes(kmat[k], unit[0], values[k], vectors[k], kind[k])
+
+
+@numba.njit(**_opts)
+def rigid_tension_guesses(p, angles, t_left, t_right):  # type: ignore[no-untyped-def]
+    """:func:`rigid_tension_guess` at every row ``(theta, phi)`` of ``angles``."""
+    out = np.empty(angles.shape[0])
+    for k in range(angles.shape[0]):
+        out[k] = rigid_tension_guess(p, angles[k, 0], angles[k, 1], t_left, t_right)
+    return out
+
+
+@numba.njit(**_opts)
+def distinct(theta, phi, tol):  # type: ignore[no-untyped-def]
+    """Indices of the first of every group of poses within ``tol`` in both angles (on the torus)."""
+    keep = np.empty(theta.size, dtype=np.int64)
+    count = 0
+    two_pi = 2.0 * np.pi
+    for i in range(theta.size):
+        new = True
+        for k in range(count):
+            j = keep[k]
+            dt = theta[i] - theta[j]
+            dp = phi[i] - phi[j]
+            if (abs(dt - two_pi * np.round(dt / two_pi)) < tol
+                    and abs(dp - two_pi * np.round(dp / two_pi)) < tol):
+                new = False
+                break
+        if new:
+            keep[count] = i
+            count += 1
+    return keep[:count]
