@@ -62,3 +62,30 @@ def test_modes_of_a_batch_are_the_modes_of_each_pose(fig5: Design) -> None:
         np.testing.assert_allclose(modes.values[i], e.k)
         w = np.linalg.eigvalsh(stiffness_matrix(fig5, e.q, t[i]))[::-1]
         np.testing.assert_allclose(modes.values[i], w, rtol=1e-10, atol=1e-9 * np.abs(w).max())
+
+
+def test_jacobi_eigh_matches_lapack_on_stiffness_like_matrices() -> None:
+    from tdesign.kernels.equilibrium import eigh3
+
+    rng = np.random.default_rng(2)
+    for spread in (1.0, 1e3, 1e6, 1e9):
+        for _ in range(50):
+            basis, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+            a = basis @ np.diag(rng.uniform(-1, 1, 3) * np.array([spread, 1.0, 1e-2])) @ basis.T
+            w, v = np.empty(3), np.empty((3, 3))
+            eigh3(a, w, v)
+            np.testing.assert_allclose(w, np.linalg.eigvalsh(a), rtol=0, atol=1e-13 * np.abs(a).max())
+            np.testing.assert_allclose(a @ v, v * w, rtol=0, atol=1e-13 * np.abs(a).max())
+            np.testing.assert_allclose(v.T @ v, np.eye(3), atol=1e-14)
+
+
+def test_least_squares_fallback_is_the_pseudo_inverse() -> None:
+    from tdesign.kernels.equilibrium import lstsq3
+
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        a = rng.normal(size=(3, 2)) @ rng.normal(size=(2, 3))  # rank 2
+        b = rng.normal(size=3)
+        x = np.empty(3)
+        lstsq3(a, b, x)
+        np.testing.assert_allclose(x, np.linalg.pinv(a) @ b, rtol=1e-6, atol=1e-9)

@@ -194,9 +194,7 @@ def newton(p, z, t_left, t_right, rigid, max_iter, res, t):  # type: ignore[no-u
         if it >= 10 and not norm < 0.5 * history[it - 5]:
             break
         if not solve3(jac, res, step):
-            pinv = np.linalg.pinv(jac)
-            for j in range(3):
-                step[j] = pinv[j, 0] * res[0] + pinv[j, 1] * res[1] + pinv[j, 2] * res[2]
+            lstsq3(jac, res, step)
         for j in range(3):
             step[j] = -step[j] if np.isfinite(step[j]) else 0.0
         ang = max(abs(step[0]), abs(step[1]))
@@ -252,6 +250,80 @@ def rigid_tension_guess(p, theta, phi, t_left, t_right):  # type: ignore[no-unty
     return -num / den
 
 
+@numba.njit(**_opts)
+def eigh3(a, w, v):  # type: ignore[no-untyped-def]
+    """Eigenvalues ``w`` (ascending) and eigenvectors (columns of ``v``) of a symmetric 3x3.
+
+    Cyclic Jacobi rotations until the off-diagonal part vanishes to rounding: accurate to
+    a few ulps of ``|a|``, and no LAPACK (keeps scipy out of a one-shot command).
+    """
+    m = a.copy()
+    for r in range(3):
+        for c in range(3):
+            v[r, c] = 1.0 if r == c else 0.0
+    for _ in range(50):
+        off = m[0, 1] * m[0, 1] + m[0, 2] * m[0, 2] + m[1, 2] * m[1, 2]
+        scale = m[0, 0] * m[0, 0] + m[1, 1] * m[1, 1] + m[2, 2] * m[2, 2] + 2.0 * off
+        if off <= 1e-36 * scale:
+            break
+        for pp in range(2):
+            for qq in range(pp + 1, 3):
+                apq = m[pp, qq]
+                if apq == 0.0:
+                    continue
+                theta = (m[qq, qq] - m[pp, pp]) / (2.0 * apq)
+                t = (1.0 if theta >= 0.0 else -1.0) / (abs(theta) + np.sqrt(theta * theta + 1.0))
+                c = 1.0 / np.sqrt(t * t + 1.0)
+                s = t * c
+                for k in range(3):
+                    mkp = m[k, pp]
+                    mkq = m[k, qq]
+                    m[k, pp] = c * mkp - s * mkq
+                    m[k, qq] = s * mkp + c * mkq
+                for k in range(3):
+                    mpk = m[pp, k]
+                    mqk = m[qq, k]
+                    m[pp, k] = c * mpk - s * mqk
+                    m[qq, k] = s * mpk + c * mqk
+                for k in range(3):
+                    vkp = v[k, pp]
+                    vkq = v[k, qq]
+                    v[k, pp] = c * vkp - s * vkq
+                    v[k, qq] = s * vkp + c * vkq
+    for k in range(3):
+        w[k] = m[k, k]
+    # sort ascending (insertion sort on three entries), columns of v along
+    for i in range(1, 3):
+        j = i
+        while j > 0 and w[j - 1] > w[j]:
+            w[j - 1], w[j] = w[j], w[j - 1]
+            for r in range(3):
+                v[r, j - 1], v[r, j] = v[r, j], v[r, j - 1]
+            j -= 1
+
+
+@numba.njit(**_opts)
+def lstsq3(a, b, x):  # type: ignore[no-untyped-def]
+    """Minimum-norm least-squares ``x`` of ``a x = b`` (the pseudo-inverse, for singular ``a``)."""
+    ata = np.empty((3, 3))
+    atb = np.empty(3)
+    for r in range(3):
+        atb[r] = a[0, r] * b[0] + a[1, r] * b[1] + a[2, r] * b[2]
+        for c in range(3):
+            ata[r, c] = a[0, r] * a[0, c] + a[1, r] * a[1, c] + a[2, r] * a[2, c]
+    w = np.empty(3)
+    v = np.empty((3, 3))
+    eigh3(ata, w, v)
+    cut = 1e-12 * max(abs(w[2]), 1e-300)  # rounding of a^T a is ~1e-16 |a|^2
+    for r in range(3):
+        x[r] = 0.0
+    for k in range(3):
+        if w[k] > cut:
+            coef = (v[0, k] * atb[0] + v[1, k] * atb[1] + v[2, k] * atb[2]) / w[k]
+            for r in range(3):
+                x[r] += coef * v[r, k]
+
+
 _PERMS = np.array([(0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0)])
 
 
@@ -262,7 +334,9 @@ def modes(kmat, unit_central, values, vectors, kind):  # type: ignore[no-untyped
     ``kind[j]``: 0 along the central cable, 1 perpendicular, 2 rotational, the assignment
     of modes to directions maximising the squared eigenvector components.
     """
-    w, v = np.linalg.eigh(kmat)
+    w = np.empty(3)
+    v = np.empty((3, 3))
+    eigh3(kmat, w, v)
     ux, uy = unit_central[0], unit_central[1]
     score = np.empty((3, 3))
     for j in range(3):
