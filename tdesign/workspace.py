@@ -266,21 +266,13 @@ class Component:
         }
 
 
-def _circular_range(occupied: npt.NDArray[np.bool_], axis: FloatArray) -> tuple[float, float]:
-    """Shortest arc of cell edges covering the occupied cells of a periodic axis."""
-    n = occupied.size
-    step = 2.0 * np.pi / n
-    if occupied.all():
+def _arc(first: int, gap: int, axis: FloatArray) -> tuple[float, float]:
+    """The arc of cell edges from cell ``first`` over all but ``gap`` cells of the axis."""
+    if gap == 0:
         return (-np.pi, np.pi)
-    # The arc is the complement of the longest circular run of empty cells.
-    start = int(np.argmax(occupied))  # rotate so that the sequence starts occupied
-    rolled = np.roll(occupied, -start)
-    occ = np.flatnonzero(rolled)
-    gaps = np.diff(np.append(occ, occ[0] + n)) - 1  # empty cells after each occupied one
-    k = int(np.argmax(gaps))
-    first = (start + occ[(k + 1) % occ.size]) % n
+    step = 2.0 * np.pi / axis.size
     lo = float(axis[first] - step / 2.0)
-    return (lo, lo + float((n - gaps[k]) * step))
+    return (lo, lo + float((axis.size - gap) * step))
 
 
 def components(
@@ -289,35 +281,32 @@ def components(
     """Connected components (4-neighbour) of the feasible set, joined across both seams.
 
     Sorted by decreasing area; ties by their first cell, so the order is reproducible.
+    Found from the runs of the mask (:mod:`tdesign.kernels.labels`): no label image.
     """
-    from scipy import ndimage
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
+    from tdesign.kernels import labels as kl
 
-    feasible = grid.feasible if mask is None else mask
-    labels, count = ndimage.label(feasible)
-    if count == 0:
+    feasible = np.ascontiguousarray(grid.feasible if mask is None else mask)
+    n, m = feasible.shape
+    parallel = _parallel()
+    counts = np.empty(n, dtype=np.int64)
+    (kl.row_runs if parallel else kl.row_runs_serial)(feasible, counts)
+    offsets = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(counts, out=offsets[1:])
+    start = np.empty(offsets[-1], dtype=np.int64)
+    stop = np.empty(offsets[-1], dtype=np.int64)
+    (kl.fill_runs if parallel else kl.fill_runs_serial)(feasible, offsets, start, stop)
+    comp, n_comp = kl.components_of_runs(offsets, start, stop, m)
+    if n_comp == 0:
         return []
-    pairs = []
-    for a, b in ((labels[0, :], labels[-1, :]), (labels[:, 0], labels[:, -1])):
-        both = (a > 0) & (b > 0)
-        pairs.append(np.stack([a[both], b[both]], axis=1))
-    edges = np.concatenate(pairs, axis=0) - 1
-    graph = coo_matrix(
-        (np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(count, count)
-    )
-    _, merged = connected_components(graph, directed=False)
-    comp = np.where(labels > 0, merged[np.maximum(labels - 1, 0)] + 1, 0)
-    n_comp = int(merged.max()) + 1
-    flat = comp.ravel()
-    cells = np.bincount(flat, minlength=n_comp + 1)[1:]
-    narrow = np.bincount(flat, weights=grid.antagonistic.ravel(), minlength=n_comp + 1)[1:]
-    first = np.full(n_comp + 1, flat.size)
-    np.minimum.at(first, flat, np.arange(flat.size))
-    order = sorted(range(n_comp), key=lambda k: (-cells[k], first[k + 1]))
+    cells, narrow, first = kl.run_stats(offsets, start, stop, comp, n_comp, grid.antagonistic, m)
+    rows = np.repeat(np.arange(n), counts)
+    by_row = np.lexsort((rows, comp))  # runs are in row order: sorted by (comp, row)
+    theta_arc = kl.circular_arcs(comp[by_row], rows[by_row], rows[by_row] + 1, n_comp, n)
+    by_col = np.lexsort((start, comp))
+    phi_arc = kl.circular_arcs(comp[by_col], start[by_col], stop[by_col], n_comp, m)
+    order = sorted(range(n_comp), key=lambda k: (-cells[k], first[k]))
     out = []
     for k in order:
-        member = comp == k + 1
         share = float(narrow[k] / cells[k])
         region = "narrow" if share == 1.0 else "suspended" if share == 0.0 else "mixed"
         out.append(
@@ -326,8 +315,8 @@ def components(
                 cells=int(cells[k]),
                 region=region,
                 narrow_share=share,
-                theta_range=_circular_range(member.any(axis=1), grid.theta),
-                phi_range=_circular_range(member.any(axis=0), grid.phi),
+                theta_range=_arc(int(theta_arc[0][k]), int(theta_arc[1][k]), grid.theta),
+                phi_range=_arc(int(phi_arc[0][k]), int(phi_arc[1][k]), grid.phi),
             )
         )
     return out

@@ -28,7 +28,7 @@ from tdesign.kinetostatics import (
     body_points,
 )
 from tdesign.lp import feasibility
-from tdesign.workspace import _condition_scale, grid_axis
+from tdesign.workspace import Component, GridClassification, _condition_scale, grid_axis
 
 _CHUNK_ELEMENTS = 1 << 15
 
@@ -558,3 +558,74 @@ def refine_equilibrium_numpy(
     if jump > 0.5:
         return None
     return _finish(design, z, res, t, rigid)[0]
+
+
+# ---- the scipy components (old tdesign.workspace.components) ----
+
+def _circular_range(occupied: npt.NDArray[np.bool_], axis: FloatArray) -> tuple[float, float]:
+    """Shortest arc of cell edges covering the occupied cells of a periodic axis."""
+    n = occupied.size
+    step = 2.0 * np.pi / n
+    if occupied.all():
+        return (-np.pi, np.pi)
+    # The arc is the complement of the longest circular run of empty cells.
+    start = int(np.argmax(occupied))  # rotate so that the sequence starts occupied
+    rolled = np.roll(occupied, -start)
+    occ = np.flatnonzero(rolled)
+    gaps = np.diff(np.append(occ, occ[0] + n)) - 1  # empty cells after each occupied one
+    k = int(np.argmax(gaps))
+    first = (start + occ[(k + 1) % occ.size]) % n
+    lo = float(axis[first] - step / 2.0)
+    return (lo, lo + float((n - gaps[k]) * step))
+
+
+def components_numpy(
+    grid: GridClassification, mask: npt.NDArray[np.bool_] | None = None
+) -> list[Component]:
+    """Connected components (4-neighbour) of the feasible set, joined across both seams.
+
+    Sorted by decreasing area; ties by their first cell, so the order is reproducible.
+    """
+    from scipy import ndimage
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    feasible = grid.feasible if mask is None else mask
+    labels, count = ndimage.label(feasible)
+    if count == 0:
+        return []
+    pairs = []
+    for a, b in ((labels[0, :], labels[-1, :]), (labels[:, 0], labels[:, -1])):
+        both = (a > 0) & (b > 0)
+        pairs.append(np.stack([a[both], b[both]], axis=1))
+    edges = np.concatenate(pairs, axis=0) - 1
+    graph = coo_matrix(
+        (np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(count, count)
+    )
+    _, merged = connected_components(graph, directed=False)
+    comp = np.where(labels > 0, merged[np.maximum(labels - 1, 0)] + 1, 0)
+    n_comp = int(merged.max()) + 1
+    flat = comp.ravel()
+    cells = np.bincount(flat, minlength=n_comp + 1)[1:]
+    narrow = np.bincount(flat, weights=grid.antagonistic.ravel(), minlength=n_comp + 1)[1:]
+    first = np.full(n_comp + 1, flat.size)
+    np.minimum.at(first, flat, np.arange(flat.size))
+    order = sorted(range(n_comp), key=lambda k: (-cells[k], first[k + 1]))
+    out = []
+    for k in order:
+        member = comp == k + 1
+        share = float(narrow[k] / cells[k])
+        region = "narrow" if share == 1.0 else "suspended" if share == 0.0 else "mixed"
+        out.append(
+            Component(
+                area_rad2=float(cells[k] * grid.cell_area),
+                cells=int(cells[k]),
+                region=region,
+                narrow_share=share,
+                theta_range=_circular_range(member.any(axis=1), grid.theta),
+                phi_range=_circular_range(member.any(axis=0), grid.phi),
+            )
+        )
+    return out
+
+

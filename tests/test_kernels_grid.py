@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from legacy import cartesian_numpy, classify_grid_numpy, classify_trig_numpy
+from legacy import cartesian_numpy, classify_grid_numpy, classify_trig_numpy, components_numpy
 
 from tdesign.design import BUILTIN_DESIGNS, Design
 from tdesign.kernels import limit_threads
@@ -14,6 +14,7 @@ from tdesign.workspace import (
     cartesian_workspace,
     classify_grid,
     classify_poses,
+    components,
 )
 
 
@@ -101,3 +102,44 @@ def test_kernel_agrees_with_a_per_pose_linear_solve(fig1a: Design) -> None:
     assert clear.sum() > 2900
     assert np.array_equal(fast[clear], slow[clear])
     assert 0.05 < slow.mean() < 0.5
+
+
+@pytest.mark.parametrize("design", DESIGNS, ids=lambda d: d.name)
+def test_components_are_those_of_the_label_image_path(design: Design) -> None:
+    grid = classify_grid(design, 300)
+    for mask in (None, grid.feasible & grid.antagonistic, grid.feasible & ~grid.antagonistic):
+        assert components(grid, mask) == components_numpy(grid, mask)
+
+
+def _flood_fill_sizes(mask: np.ndarray) -> list[int]:
+    """The slow, obvious version: breadth-first search on the torus."""
+    n, m = mask.shape
+    seen = np.zeros_like(mask)
+    sizes = []
+    for i in range(n):
+        for j in range(m):
+            if not mask[i, j] or seen[i, j]:
+                continue
+            seen[i, j] = True
+            todo, size = [(i, j)], 0
+            while todo:
+                a, b = todo.pop()
+                size += 1
+                for da, db in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+                    c, d = (a + da) % n, (b + db) % m
+                    if mask[c, d] and not seen[c, d]:
+                        seen[c, d] = True
+                        todo.append((c, d))
+            sizes.append(size)
+    return sorted(sizes, reverse=True)
+
+
+@pytest.mark.parametrize("density", [0.3, 0.5, 0.6])
+def test_components_of_random_masks_match_a_flood_fill(fig1a: Design, density: float) -> None:
+    rng = np.random.default_rng(int(density * 10))
+    grid = classify_grid(fig1a, 40)
+    for _ in range(5):
+        mask = rng.random((40, 40)) < density
+        comps = components(grid, mask)
+        assert [c.cells for c in comps] == _flood_fill_sizes(mask)
+        assert comps == components_numpy(grid, mask)

@@ -1,0 +1,162 @@
+"""Connected components of a mask on the torus, from its runs (no label image).
+
+A row's *runs* are its maximal stretches of set cells. Two runs of neighbouring rows
+(row 0 and row n-1 included: the theta seam) touch when they share a column; the first
+and the last run of a row touch when they reach column 0 and column m-1 (the phi seam).
+Union-find over the runs gives the components with memory in the number of runs, not of
+cells, so masks of 20000 x 20000 cells are labelled in a few hundred megabytes.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+from numba import prange
+
+_opts = {"cache": True, "nogil": True}
+
+
+def _row_runs(mask, counts):  # type: ignore[no-untyped-def]
+    for i in prange(mask.shape[0]):
+        c = 0
+        prev = False
+        for j in range(mask.shape[1]):
+            cur = mask[i, j]
+            if cur and not prev:
+                c += 1
+            prev = cur
+        counts[i] = c
+
+
+row_runs = numba.njit(parallel=True, **_opts)(_row_runs)
+row_runs_serial = numba.njit(**_opts)(_row_runs)
+
+
+def _fill_runs(mask, offsets, start, stop):  # type: ignore[no-untyped-def]
+    for i in prange(mask.shape[0]):
+        k = offsets[i]
+        prev = False
+        for j in range(mask.shape[1]):
+            cur = mask[i, j]
+            if cur and not prev:
+                start[k] = j
+            elif prev and not cur:
+                stop[k] = j
+                k += 1
+            prev = cur
+        if prev:
+            stop[k] = mask.shape[1]
+
+
+fill_runs = numba.njit(parallel=True, **_opts)(_fill_runs)
+fill_runs_serial = numba.njit(**_opts)(_fill_runs)
+
+
+@numba.njit(inline="always", **_opts)
+def _find(parent, a):  # type: ignore[no-untyped-def]
+    while parent[a] != a:
+        parent[a] = parent[parent[a]]
+        a = parent[a]
+    return a
+
+
+@numba.njit(inline="always", **_opts)
+def _union(parent, a, b):  # type: ignore[no-untyped-def]
+    ra = _find(parent, a)
+    rb = _find(parent, b)
+    if ra < rb:
+        parent[rb] = ra
+    elif rb < ra:
+        parent[ra] = rb
+
+
+@numba.njit(**_opts)
+def _join_rows(parent, offsets, start, stop, i, j):  # type: ignore[no-untyped-def]
+    a, a_end = offsets[i], offsets[i + 1]
+    b, b_end = offsets[j], offsets[j + 1]
+    while a < a_end and b < b_end:
+        if start[a] < stop[b] and start[b] < stop[a]:
+            _union(parent, a, b)
+        if stop[a] < stop[b]:
+            a += 1
+        else:
+            b += 1
+
+
+@numba.njit(**_opts)
+def components_of_runs(offsets, start, stop, width):  # type: ignore[no-untyped-def]
+    """Component of every run, numbered 0.. in the order of their first run (row-major)."""
+    n = offsets.size - 1
+    runs = start.size
+    parent = np.arange(runs)
+    for i in range(n):
+        if i > 0:
+            _join_rows(parent, offsets, start, stop, i, i - 1)
+        elif n > 1:
+            _join_rows(parent, offsets, start, stop, 0, n - 1)
+        first, last = offsets[i], offsets[i + 1] - 1
+        if last > first and start[first] == 0 and stop[last] == width:
+            _union(parent, first, last)
+    comp = np.empty(runs, dtype=np.int64)
+    count = 0
+    for r in range(runs):
+        root = _find(parent, r)
+        if root == r:
+            comp[r] = count
+            count += 1
+        else:
+            comp[r] = comp[root]  # a root precedes its members (unions keep the smaller)
+    return comp, count
+
+
+@numba.njit(**_opts)
+def run_stats(offsets, start, stop, comp, count, weight, width):  # type: ignore[no-untyped-def]
+    """Cells, cells with ``weight`` set, and first cell (row-major) of every component."""
+    cells = np.zeros(count, dtype=np.int64)
+    weighted = np.zeros(count, dtype=np.int64)
+    first = np.full(count, -1, dtype=np.int64)
+    for i in range(offsets.size - 1):
+        for r in range(offsets[i], offsets[i + 1]):
+            c = comp[r]
+            cells[c] += stop[r] - start[r]
+            for j in range(start[r], stop[r]):
+                weighted[c] += weight[i, j]
+            if first[c] < 0:
+                first[c] = i * width + start[r]
+    return cells, weighted, first
+
+
+@numba.njit(**_opts)
+def circular_arcs(comp, lo, hi, count, n):  # type: ignore[no-untyped-def]
+    """Shortest arc covering the cells ``[lo, hi)`` of each component on a circle of ``n``.
+
+    ``comp``, ``lo``, ``hi`` sorted by ``(comp, lo)``. Returns ``(first, empty)``: the cell
+    after the longest circular gap and that gap's length (0: the whole circle); the first
+    longest gap after the lowest occupied cell wins ties.
+    """
+    first_out = np.zeros(count, dtype=np.int64)
+    gap_out = np.zeros(count, dtype=np.int64)
+    k = 0
+    total = comp.size
+    while k < total:
+        c = comp[k]
+        lowest = lo[k]
+        cover = hi[k]
+        best_gap = -1
+        best_first = lowest
+        k += 1
+        while k < total and comp[k] == c:
+            if lo[k] > cover:
+                gap = lo[k] - cover
+                if gap > best_gap:
+                    best_gap = gap
+                    best_first = lo[k]
+            cover = max(cover, hi[k])
+            k += 1
+        wrap = lowest + n - cover
+        if wrap > best_gap:
+            best_gap = wrap
+            best_first = lowest
+        first_out[c] = best_first
+        gap_out[c] = best_gap
+    return first_out, gap_out
