@@ -5,7 +5,10 @@ parametrised cvxpy problem, a direct Clarabel loop, the batched LP, the closed f
 and ``auto`` on the same random poses; ``auto`` on a 2000 x 2000 grid; the agreement
 of each path with the batched LP; and the closed form's time over the sin/cos floor.
 
-Usage: ``python pipelines/bench.py [--out reports/bench.csv] [--poses N]``
+Then the rows of :mod:`bench_kernels` (compiled kernels next to the numpy code they
+replaced, CLI wall times, first-run compile time, peak memory).
+
+Usage: ``python pipelines/bench.py [--out reports/bench.csv] [--poses N] [--kernels-only]``
 """
 
 from __future__ import annotations
@@ -74,7 +77,17 @@ def main() -> None:
     parser.add_argument("--poses", type=int, default=2000, help="random poses for the LP paths")
     parser.add_argument("--fast-poses", type=int, default=4_000_000, help="poses for closed form")
     parser.add_argument("--grid", type=int, default=2000)
+    parser.add_argument("--memory-grids", default="2000,8000,20000",
+                        help="grids of the peak-memory rows (comma separated; empty for none)")
+    parser.add_argument("--kernels-only", action="store_true", help="only the compiled-kernel rows")
     args = parser.parse_args()
+    from bench_kernels import in_process_rows, subprocess_rows
+
+    kernel_rows = in_process_rows(args.grid)
+    kernel_rows += subprocess_rows([int(g) for g in args.memory_grids.split(",") if g])
+    if args.kernels_only:
+        write_csv(args.out, pd.DataFrame(kernel_rows), provenance(BUILTIN_DESIGNS["fig1a"], "bench"))
+        return
 
     design = BUILTIN_DESIGNS["fig1a"]
     rng = np.random.default_rng(20261211)
@@ -122,7 +135,7 @@ def main() -> None:
     rows.append({"case": "ratio_lp_batched_over_clarabel_loop", "poses": n_lp,
                  "seconds": batched_rate / loop_rate, "poses_per_second": 0.0,
                  "agreement_with_lp": "", "note": "speed-up, target >= 3"})
-    frame = pd.DataFrame(rows)
+    frame = pd.DataFrame(rows + kernel_rows)
     write_csv(args.out, frame, provenance(design, "bench", machine_cores=2))
     print(f"closed form / floor = {sec_cf / sec_floor:.2f}; "
           f"batched LP / Clarabel loop = {batched_rate / loop_rate:.1f}x")

@@ -41,8 +41,9 @@ def cables(p, q, length, grad, hess, unit):  # type: ignore[no-untyped-def]
         dx = fx - (q[0] + rx)
         dy = fy - (q[1] + ry)
         ell = np.hypot(dx, dy)
-        ux = dx / ell
-        uy = dy / ell
+        inv = 1.0 / ell
+        ux = dx * inv
+        uy = dy * inv
         nx = -uy
         ny = ux
         length[i] = ell
@@ -52,15 +53,15 @@ def cables(p, q, length, grad, hess, unit):  # type: ignore[no-untyped-def]
         grad[i, 1] = -uy
         grad[i, 2] = -(rx * uy - ry * ux)
         a0, a1, a2 = nx, ny, rx * ny - ry * nx
-        hess[i, 0, 0] = a0 * a0 / ell
-        hess[i, 0, 1] = a0 * a1 / ell
-        hess[i, 0, 2] = a0 * a2 / ell
-        hess[i, 1, 0] = a1 * a0 / ell
-        hess[i, 1, 1] = a1 * a1 / ell
-        hess[i, 1, 2] = a1 * a2 / ell
-        hess[i, 2, 0] = a2 * a0 / ell
-        hess[i, 2, 1] = a2 * a1 / ell
-        hess[i, 2, 2] = a2 * a2 / ell + (ux * rx + uy * ry)
+        hess[i, 0, 0] = a0 * a0 * inv
+        hess[i, 0, 1] = a0 * a1 * inv
+        hess[i, 0, 2] = a0 * a2 * inv
+        hess[i, 1, 0] = a1 * a0 * inv
+        hess[i, 1, 1] = a1 * a1 * inv
+        hess[i, 1, 2] = a1 * a2 * inv
+        hess[i, 2, 0] = a2 * a0 * inv
+        hess[i, 2, 1] = a2 * a1 * inv
+        hess[i, 2, 2] = a2 * a2 * inv + (ux * rx + uy * ry)
 
 
 @numba.njit(**_opts)
@@ -167,8 +168,23 @@ def _work():  # type: ignore[no-untyped-def]
 work_buffers = numba.njit(**_opts)(_work)
 
 
+def _scratch(max_iter):  # type: ignore[no-untyped-def]
+    return (np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty(3), np.empty(3),
+            np.empty(3), np.empty(max_iter + 1))
+
+
+scratch_buffers = numba.njit(**_opts)(_scratch)
+
+
 @numba.njit(**_opts)
 def newton(p, z, t_left, t_right, rigid, max_iter, res, t):  # type: ignore[no-untyped-def]
+    """:func:`newton_into` with its own buffers."""
+    return newton_into(p, z, t_left, t_right, rigid, max_iter, res, t, work_buffers(),
+                       scratch_buffers(max_iter))
+
+
+@numba.njit(**_opts)
+def newton_into(p, z, t_left, t_right, rigid, max_iter, res, t, work, scratch):  # type: ignore[no-untyped-def]
     """Damped Newton from ``z`` (updated in place); ``res``, ``t`` at the final ``z``.
 
     Steps capped at :data:`MAX_ANGLE_STEP` in the angles and ``0.25 max(l0, h1, b1)`` in
@@ -177,16 +193,9 @@ def newton(p, z, t_left, t_right, rigid, max_iter, res, t):  # type: ignore[no-u
     (:data:`RES_TOL`) or, after 10 iterations, when its residual no longer halves in 5.
     Returns the final residual norm.
     """
-    work = work_buffers()
-    jac = np.empty((3, 3))
-    r_t = np.empty(3)
-    j_t = np.empty((3, 3))
-    t_t = np.empty(3)
-    step = np.empty(3)
-    trial = np.empty(3)
+    jac, r_t, j_t, t_t, step, trial, history = scratch
     max_len_step = 0.25 * max(p[4], max(p[3], p[1]))
     norm = evaluate(p, z, t_left, t_right, rigid, res, jac, t, work)
-    history = np.empty(max_iter + 1)
     history[0] = norm
     for it in range(max_iter):
         if not norm > RES_TOL:
@@ -226,8 +235,10 @@ def newton(p, z, t_left, t_right, rigid, max_iter, res, t):  # type: ignore[no-u
 
 def _newton_batch(p, z, t_left, t_right, rigid, max_iter, res, t, norm):  # type: ignore[no-untyped-def]
     """:func:`newton` on every row of ``z`` ``(n, 3)`` (in place), forces per row."""
-    for k in numba.prange(z.shape[0]):
-        norm[k] = newton(p, z[k], t_left[k], t_right[k], rigid, max_iter, res[k], t[k])
+    work = work_buffers()
+    scratch = scratch_buffers(max_iter)
+    for k in range(z.shape[0]):
+        norm[k] = newton_into(p, z[k], t_left[k], t_right[k], rigid, max_iter, res[k], t[k], work, scratch)
 
 
 newton_batch = numba.njit(**_opts)(_newton_batch)
