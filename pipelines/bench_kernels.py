@@ -50,13 +50,13 @@ def row(case: str, count: int, seconds: float, note: str, unit: str = "poses") -
     rate = count / seconds if seconds > 0 else 0.0
     print(f"{case:36s} {seconds * 1e3:10.2f} ms  {rate:14.4g} {unit}/s  {note}")
     return {"case": case, "poses": count, "seconds": seconds, "poses_per_second": rate,
-            "agreement_with_lp": "", "note": note}
+            "agreement_with_lp": "", "note": note, "peak_rss_mb": ""}
 
 
 def ratio(case: str, value: float, note: str) -> Row:
     print(f"{case:36s} {value:10.2f}x  {note}")
     return {"case": case, "poses": 0, "seconds": value, "poses_per_second": 0.0,
-            "agreement_with_lp": "", "note": note}
+            "agreement_with_lp": "", "note": note, "peak_rss_mb": ""}
 
 
 @contextmanager

@@ -65,11 +65,15 @@ def _condition_scale(design: Design) -> float:
     return float(CONDITION_THRESHOLD * (1.0 + arm * arm) ** 1.5)
 
 
-def _parallel() -> bool:
-    """True when the kernels of this thread may use more than one thread."""
+#: Grids smaller than this run the serial kernels: starting threads costs more than it saves.
+_PARALLEL_CELLS = 1 << 20
+
+
+def _parallel(cells: int) -> bool:
+    """True when a kernel over ``cells`` grid cells should use the kernel threads."""
     from tdesign.kernels import kernel_threads
 
-    return kernel_threads() > 1
+    return cells >= _PARALLEL_CELLS and kernel_threads() > 1
 
 
 @dataclass(frozen=True)
@@ -150,7 +154,7 @@ def classify_grid(design: Design, n: int, method: Method | str = "auto") -> Grid
     # it maps cell (i, j) to (n-1-i, n/2-1-j mod n), so half the rows suffice.
     mirror = n % 2 == 0
     first_row = n // 2 if mirror else 0
-    parallel = _parallel()
+    parallel = _parallel(n * n)
     rows = kg.grid_rows if parallel else kg.grid_rows_serial
     counts = np.zeros(n, dtype=np.int64)
     rows(design_params(design), _condition_scale(design), cos, sin, cos, sin, first_row,
@@ -287,7 +291,7 @@ def components(
 
     feasible = np.ascontiguousarray(grid.feasible if mask is None else mask)
     n, m = feasible.shape
-    parallel = _parallel()
+    parallel = _parallel(n * m)
     counts = np.empty(n, dtype=np.int64)
     (kl.row_runs if parallel else kl.row_runs_serial)(feasible, counts)
     offsets = np.zeros(n + 1, dtype=np.int64)
@@ -394,7 +398,7 @@ def cartesian_workspace(
 
     half = n // 2 if x0 == -x1 else 0
     params = design_params(design)
-    parallel = _parallel()
+    parallel = _parallel(n * n)
     code = np.empty((n, n), dtype=np.uint8)
     (kc.codes if parallel else kc.codes_serial)(
         params, _condition_scale(design), x, y, half, method == "closed-form", code

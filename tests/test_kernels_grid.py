@@ -43,14 +43,21 @@ def test_grid_feasible_set_is_that_of_the_numpy_kernel(design: Design, n: int) -
 
 
 def test_serial_and_parallel_kernels_agree(fig1a: Design) -> None:
-    parallel = classify_grid(fig1a, 400)
-    limit_threads(1)
-    try:
-        serial = classify_grid(fig1a, 400)
-    finally:
-        limit_threads(64)
-    assert np.array_equal(parallel.feasible, serial.feasible)
-    assert np.array_equal(parallel.antagonistic, serial.antagonistic)
+    n = 1100  # above the size where the parallel kernels take over
+    runs = []
+    for threads in (64, 1):
+        limit_threads(threads)
+        try:
+            grid = classify_grid(fig1a, n)
+            runs.append((grid, components(grid), cartesian_workspace(fig1a, n)))
+        finally:
+            limit_threads(64)
+    (g_par, c_par, x_par), (g_ser, c_ser, x_ser) = runs
+    assert np.array_equal(g_par.feasible, g_ser.feasible)
+    assert np.array_equal(g_par.antagonistic, g_ser.antagonistic)
+    assert c_par == c_ser
+    for key in ("feasible", "narrow", "reachable"):
+        assert np.array_equal(getattr(x_par, key), getattr(x_ser, key))
 
 
 @pytest.mark.parametrize("design", DESIGNS[:4], ids=lambda d: d.name)

@@ -41,29 +41,39 @@ def branch_trig(p, px, py, branch):  # type: ignore[no-untyped-def]
     return True, (dy - c1y) / h1, -(dx - c1x) / h1, c1x / l0, c1y / l0
 
 
-def _codes(p, scale, x, y, first_row, decide, code):  # type: ignore[no-untyped-def]
-    """Codes of the rows ``first_row..`` of the ``(x, y)`` grid."""
+@numba.njit(inline="always", **_opts)
+def _code_row(p, scale, x, y, decide, code, i):  # type: ignore[no-untyped-def]
+    """Codes of row ``i`` of the ``(x, y)`` grid."""
     b1h = p[1] / 2.0
+    for j in range(y.size):
+        c = 0
+        for b in range(2):
+            ok, ct, st, cp, sp = branch_trig(p, x[i], y[j], b)
+            if not ok:
+                continue
+            c |= REACHABLE
+            s = pose_state(p, scale, ct, st, cp, sp, decide)
+            if s == FEASIBLE:
+                c |= FEAS << b
+            elif s == UNDECIDED:
+                c |= UNDEC << b
+            if y[j] > b1h * np.abs(st):
+                c |= ANTAG << b
+        code[i, j] = c
+
+
+@numba.njit(parallel=True, **_opts)
+def codes(p, scale, x, y, first_row, decide, code):  # type: ignore[no-untyped-def]
+    """Codes of the rows ``first_row..``, in parallel (a separate twin for the cache)."""
     for i in prange(first_row, x.size):
-        for j in range(y.size):
-            c = 0
-            for b in range(2):
-                ok, ct, st, cp, sp = branch_trig(p, x[i], y[j], b)
-                if not ok:
-                    continue
-                c |= REACHABLE
-                s = pose_state(p, scale, ct, st, cp, sp, decide)
-                if s == FEASIBLE:
-                    c |= FEAS << b
-                elif s == UNDECIDED:
-                    c |= UNDEC << b
-                if y[j] > b1h * np.abs(st):
-                    c |= ANTAG << b
-            code[i, j] = c
+        _code_row(p, scale, x, y, decide, code, i)
 
 
-codes = numba.njit(parallel=True, **_opts)(_codes)
-codes_serial = numba.njit(**_opts)(_codes)
+@numba.njit(**_opts)
+def codes_serial(p, scale, x, y, first_row, decide, code):  # type: ignore[no-untyped-def]
+    """Codes of the rows ``first_row..``."""
+    for i in range(first_row, x.size):
+        _code_row(p, scale, x, y, decide, code, i)
 
 
 @numba.njit(**_opts)
@@ -88,27 +98,42 @@ def undecided_branches(code, first_row):  # type: ignore[no-untyped-def]
     return out
 
 
-def _finish(code, first_row, narrow, reachable):  # type: ignore[no-untyped-def]
+@numba.njit(inline="always", **_opts)
+def _finish_row(code, narrow, reachable, i):  # type: ignore[no-untyped-def]
+    for j in range(code.shape[1]):
+        c = code[i, j]
+        f0 = (c & FEAS) != 0
+        f1 = (c & (FEAS << 1)) != 0
+        narrow[i, j] = (f0 and (c & ANTAG) != 0) or (f1 and (c & (ANTAG << 1)) != 0)
+        reachable[i, j] = (c & REACHABLE) != 0
+        code[i, j] = 1 if (f0 or f1) else 0
+
+
+@numba.njit(inline="always", **_opts)
+def _mirror_row(code, narrow, reachable, i):  # type: ignore[no-untyped-def]
+    src = code.shape[0] - 1 - i
+    for j in range(code.shape[1]):
+        code[i, j] = code[src, j]
+        narrow[i, j] = narrow[src, j]
+        reachable[i, j] = reachable[src, j]
+
+
+@numba.njit(parallel=True, **_opts)
+def finish(code, first_row, narrow, reachable):  # type: ignore[no-untyped-def]
     """Split the codes: ``narrow``, ``reachable``, and ``code`` itself becomes 0/1 feasible.
 
     Rows below ``first_row`` are the mirror images ``n-1-i`` of the computed ones.
     """
-    n = code.shape[0]
-    for i in prange(first_row, n):
-        for j in range(code.shape[1]):
-            c = code[i, j]
-            f0 = (c & FEAS) != 0
-            f1 = (c & (FEAS << 1)) != 0
-            narrow[i, j] = (f0 and (c & ANTAG) != 0) or (f1 and (c & (ANTAG << 1)) != 0)
-            reachable[i, j] = (c & REACHABLE) != 0
-            code[i, j] = 1 if (f0 or f1) else 0
+    for i in prange(first_row, code.shape[0]):
+        _finish_row(code, narrow, reachable, i)
     for i in prange(first_row):
-        src = n - 1 - i
-        for j in range(code.shape[1]):
-            code[i, j] = code[src, j]
-            narrow[i, j] = narrow[src, j]
-            reachable[i, j] = reachable[src, j]
+        _mirror_row(code, narrow, reachable, i)
 
 
-finish = numba.njit(parallel=True, **_opts)(_finish)
-finish_serial = numba.njit(**_opts)(_finish)
+@numba.njit(**_opts)
+def finish_serial(code, first_row, narrow, reachable):  # type: ignore[no-untyped-def]
+    """:func:`finish` on one thread."""
+    for i in range(first_row, code.shape[0]):
+        _finish_row(code, narrow, reachable, i)
+    for i in range(first_row):
+        _mirror_row(code, narrow, reachable, i)

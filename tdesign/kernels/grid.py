@@ -58,42 +58,64 @@ def pose_state(p, scale, ct, st, cp, sp, decide):  # type: ignore[no-untyped-def
     return np.uint8(ok) * (np.uint8(1) - undec) + np.uint8(UNDECIDED) * undec
 
 
-def _grid_rows(p, scale, ct, st, cp, sp, first_row, decide, state, antagonistic, counts):  # type: ignore[no-untyped-def]
-    """Rows ``first_row..n`` of a grid: theta rows ``(ct, st)``, phi columns ``(cp, sp)``.
+@numba.njit(inline="always", **_opts)
+def _grid_row(p, scale, ct, st, cp, sp, decide, state, antagonistic, counts, i):  # type: ignore[no-untyped-def]
+    """Row ``i`` of a grid: theta rows ``(ct, st)``, phi columns ``(cp, sp)``.
 
-    ``counts[i]``: UNDECIDED poses in row ``i``.
+    ``counts[i]``: UNDECIDED poses in the row.
     """
     b1h = p[1] / 2.0
     h0, h1, l0 = p[2], p[3], p[4]
-    m = cp.size
+    c = ct[i]
+    s = st[i]
+    arm = b1h * np.abs(s)
+    undecided = 0
+    for j in range(cp.size):
+        v = pose_state(p, scale, c, s, cp[j], sp[j], decide)
+        state[i, j] = v
+        undecided += v >> np.uint8(1)
+        antagonistic[i, j] = ((h0 + l0 * sp[j]) + h1 * c) > arm
+    counts[i] = undecided
+
+
+# Each parallel kernel has a serial twin: a separate function (numba's cache tells
+# functions apart by name and line, not by their ``parallel`` flag).
+
+
+@numba.njit(parallel=True, **_opts)
+def grid_rows(p, scale, ct, st, cp, sp, first_row, decide, state, antagonistic, counts):  # type: ignore[no-untyped-def]
+    """:func:`_grid_row` for the rows ``first_row..``, in parallel."""
     for i in prange(first_row, ct.size):
-        c = ct[i]
-        s = st[i]
-        arm = b1h * np.abs(s)
-        undecided = 0
-        for j in range(m):
-            v = pose_state(p, scale, c, s, cp[j], sp[j], decide)
-            state[i, j] = v
-            undecided += v >> np.uint8(1)
-            antagonistic[i, j] = ((h0 + l0 * sp[j]) + h1 * c) > arm
-        counts[i] = undecided
+        _grid_row(p, scale, ct, st, cp, sp, decide, state, antagonistic, counts, i)
 
 
-grid_rows = numba.njit(parallel=True, **_opts)(_grid_rows)
-grid_rows_serial = numba.njit(**_opts)(_grid_rows)
+@numba.njit(**_opts)
+def grid_rows_serial(p, scale, ct, st, cp, sp, first_row, decide, state, antagonistic, counts):  # type: ignore[no-untyped-def]
+    """:func:`_grid_row` for the rows ``first_row..``."""
+    for i in range(first_row, ct.size):
+        _grid_row(p, scale, ct, st, cp, sp, decide, state, antagonistic, counts, i)
 
 
-def _mirror_rows(a, cols):  # type: ignore[no-untyped-def]
-    """``a[i, j] = a[n-1-i, cols[j]]`` for the first half of the rows (mirror symmetry)."""
-    n = a.shape[0]
-    for i in prange(n // 2):
-        src = n - 1 - i
-        for j in range(cols.size):
-            a[i, j] = a[src, cols[j]]
+@numba.njit(inline="always", **_opts)
+def _mirror_row(a, cols, i):  # type: ignore[no-untyped-def]
+    """``a[i, j] = a[n-1-i, cols[j]]`` (mirror symmetry)."""
+    src = a.shape[0] - 1 - i
+    for j in range(cols.size):
+        a[i, j] = a[src, cols[j]]
 
 
-mirror_rows = numba.njit(parallel=True, **_opts)(_mirror_rows)
-mirror_rows_serial = numba.njit(**_opts)(_mirror_rows)
+@numba.njit(parallel=True, **_opts)
+def mirror_rows(a, cols):  # type: ignore[no-untyped-def]
+    """:func:`_mirror_row` for the first half of the rows, in parallel."""
+    for i in prange(a.shape[0] // 2):
+        _mirror_row(a, cols, i)
+
+
+@numba.njit(**_opts)
+def mirror_rows_serial(a, cols):  # type: ignore[no-untyped-def]
+    """:func:`_mirror_row` for the first half of the rows."""
+    for i in range(a.shape[0] // 2):
+        _mirror_row(a, cols, i)
 
 
 @numba.njit(**_opts)

@@ -16,40 +16,60 @@ from numba import prange
 _opts = {"cache": True, "nogil": True}
 
 
-def _row_runs(mask, counts):  # type: ignore[no-untyped-def]
+@numba.njit(inline="always", **_opts)
+def _count_row(mask, counts, i):  # type: ignore[no-untyped-def]
+    c = 0
+    prev = False
+    for j in range(mask.shape[1]):
+        cur = mask[i, j]
+        if cur and not prev:
+            c += 1
+        prev = cur
+    counts[i] = c
+
+
+@numba.njit(parallel=True, **_opts)
+def row_runs(mask, counts):  # type: ignore[no-untyped-def]
+    """Runs per row, in parallel (a separate function from its serial twin for the cache)."""
     for i in prange(mask.shape[0]):
-        c = 0
-        prev = False
-        for j in range(mask.shape[1]):
-            cur = mask[i, j]
-            if cur and not prev:
-                c += 1
-            prev = cur
-        counts[i] = c
+        _count_row(mask, counts, i)
 
 
-row_runs = numba.njit(parallel=True, **_opts)(_row_runs)
-row_runs_serial = numba.njit(**_opts)(_row_runs)
+@numba.njit(**_opts)
+def row_runs_serial(mask, counts):  # type: ignore[no-untyped-def]
+    """Runs per row."""
+    for i in range(mask.shape[0]):
+        _count_row(mask, counts, i)
 
 
-def _fill_runs(mask, offsets, start, stop):  # type: ignore[no-untyped-def]
+@numba.njit(inline="always", **_opts)
+def _fill_row(mask, offsets, start, stop, i):  # type: ignore[no-untyped-def]
+    k = offsets[i]
+    prev = False
+    for j in range(mask.shape[1]):
+        cur = mask[i, j]
+        if cur and not prev:
+            start[k] = j
+        elif prev and not cur:
+            stop[k] = j
+            k += 1
+        prev = cur
+    if prev:
+        stop[k] = mask.shape[1]
+
+
+@numba.njit(parallel=True, **_opts)
+def fill_runs(mask, offsets, start, stop):  # type: ignore[no-untyped-def]
+    """``[start, stop)`` of every run, row by row from ``offsets``, in parallel."""
     for i in prange(mask.shape[0]):
-        k = offsets[i]
-        prev = False
-        for j in range(mask.shape[1]):
-            cur = mask[i, j]
-            if cur and not prev:
-                start[k] = j
-            elif prev and not cur:
-                stop[k] = j
-                k += 1
-            prev = cur
-        if prev:
-            stop[k] = mask.shape[1]
+        _fill_row(mask, offsets, start, stop, i)
 
 
-fill_runs = numba.njit(parallel=True, **_opts)(_fill_runs)
-fill_runs_serial = numba.njit(**_opts)(_fill_runs)
+@numba.njit(**_opts)
+def fill_runs_serial(mask, offsets, start, stop):  # type: ignore[no-untyped-def]
+    """``[start, stop)`` of every run, row by row from ``offsets``."""
+    for i in range(mask.shape[0]):
+        _fill_row(mask, offsets, start, stop, i)
 
 
 @numba.njit(inline="always", **_opts)
