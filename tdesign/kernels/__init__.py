@@ -13,6 +13,7 @@ as the sweep workers do: they share the cores between processes instead.
 
 from __future__ import annotations
 
+import functools
 import os
 import sys
 
@@ -28,9 +29,19 @@ PARAMS: tuple[str, ...] = (
 )
 
 
+@functools.lru_cache(maxsize=256)
+def _params(design: object) -> FloatArray:
+    out = np.array([float(getattr(design, name)) for name in PARAMS], dtype=float)
+    out.flags.writeable = False
+    return out
+
+
 def design_params(design: object) -> FloatArray:
-    """The design as the flat float vector the kernels take, in the order of :data:`PARAMS`."""
-    return np.array([float(getattr(design, name)) for name in PARAMS], dtype=float)
+    """The design as the flat float vector the kernels take, in the order of :data:`PARAMS`.
+
+    Read-only and cached per design (designs are frozen).
+    """
+    return _params(design)
 
 
 def limit_threads(n: int) -> None:

@@ -26,9 +26,13 @@ def cables(p, q, length, grad, hess, unit):  # type: ignore[no-untyped-def]
     Cable ``i`` from its moving end ``P + R(theta) m_i`` to its fixed end; see
     :func:`tdesign.kinetostatics.cable_kinematics`.
     """
+    _cables(p, q, np.cos(q[2]), np.sin(q[2]), length, grad, hess, unit)
+
+
+@numba.njit(inline="always", **_opts)
+def _cables(p, q, ct, st, length, grad, hess, unit):  # type: ignore[no-untyped-def]
+    """:func:`cables` given ``cos`` and ``sin`` of ``theta = q[2]``."""
     b0h, b1h, h0, h1 = p[0] / 2.0, p[1] / 2.0, p[2], p[3]
-    ct = np.cos(q[2])
-    st = np.sin(q[2])
     for i in range(3):
         if i == 0:
             bx, by, fx, fy = 0.0, -h1, 0.0, h0
@@ -82,9 +86,9 @@ def stiffness(p, grad, hess, t, out):  # type: ignore[no-untyped-def]
             out[c, r] = s
 
 
-@numba.njit(**_opts)
+@numba.njit(inline="always", **_opts)
 def pose(p, theta, phi, rho, q, dq):  # type: ignore[no-untyped-def]
-    """``q`` and ``dq/dz`` for ``z = (theta, phi, rho)``."""
+    """``q`` and ``dq/dz`` for ``z = (theta, phi, rho)``; returns ``cos`` and ``sin`` of theta."""
     h0, h1 = p[2], p[3]
     ct, st, cp, sp = np.cos(theta), np.sin(theta), np.cos(phi), np.sin(phi)
     q[0] = rho * cp - h1 * st
@@ -93,9 +97,10 @@ def pose(p, theta, phi, rho, q, dq):  # type: ignore[no-untyped-def]
     dq[0, 0], dq[0, 1], dq[0, 2] = -h1 * ct, -rho * sp, cp
     dq[1, 0], dq[1, 1], dq[1, 2] = -h1 * st, rho * cp, sp
     dq[2, 0], dq[2, 1], dq[2, 2] = 1.0, 0.0, 0.0
+    return ct, st
 
 
-@numba.njit(**_opts)
+@numba.njit(inline="always", **_opts)
 def evaluate(p, z, t_left, t_right, rigid, res, jac, t, work):  # type: ignore[no-untyped-def]
     """Residual (gradient of U), its Jacobian in ``z`` and the tensions at ``z``.
 
@@ -107,8 +112,8 @@ def evaluate(p, z, t_left, t_right, rigid, res, jac, t, work):  # type: ignore[n
     t[0] = z[2] if rigid else kc * (z[2] - l0)
     t[1] = t_left
     t[2] = t_right
-    pose(p, z[0], z[1], rho, q, dq)
-    cables(p, q, length, grad, hess, unit)
+    ct, st = pose(p, z[0], z[1], rho, q, dq)
+    _cables(p, q, ct, st, length, grad, hess, unit)
     norm = 0.0
     for j in range(3):
         r = mg if j == 1 else 0.0
