@@ -50,7 +50,7 @@ def brentq(
     def call(x: float) -> float:
         value = float(f(x))
         if math.isnan(value):
-            raise ValueError("The function value at x=%f is NaN; solver cannot continue." % x)
+            raise ValueError(f"The function value at x={x:f} is NaN; solver cannot continue.")
         return value
 
     xpre, xcur = float(a), float(b)

@@ -49,7 +49,8 @@ def test_refine_follows_the_numpy_refinement(fig5: Design) -> None:
     for level in (20.5, 24.0, 35.0):
         new = refine_equilibrium(fig5, level, level / 2.0, start)
         old = refine_equilibrium_numpy(fig5, level, level / 2.0, start)
-        assert new is not None and old is not None
+        assert new is not None
+        assert old is not None
         np.testing.assert_allclose([new.x, new.y, new.theta], [old.x, old.y, old.theta], rtol=0, atol=1e-12)
 
 

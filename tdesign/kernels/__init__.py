@@ -56,7 +56,7 @@ def limit_threads(n: int) -> None:
         return
     import numba
 
-    numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
+    numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
 
 
 def kernel_threads() -> int:

@@ -9,18 +9,17 @@ the bits :data:`REACHABLE`, and per branch ``b`` the bits ``FEAS << b``, ``UNDEC
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 from numba import prange
 
+from tdesign.kernels._jit import kernel
 from tdesign.kernels.grid import FEASIBLE, UNDECIDED, pose_state
 
 REACHABLE, FEAS, UNDEC, ANTAG = 1, 2, 8, 32
 
-_opts = {"cache": True, "error_model": "numpy", "nogil": True}
 
 
-@numba.njit(inline="always", **_opts)
+@kernel(inline=True)
 def branch_trig(p, px, py, branch):  # type: ignore[no-untyped-def]
     """``(ok, cos theta, sin theta, cos phi, sin phi)`` of one branch at P = (px, py)."""
     h0, h1, l0 = p[2], p[3], p[4]
@@ -41,7 +40,7 @@ def branch_trig(p, px, py, branch):  # type: ignore[no-untyped-def]
     return True, (dy - c1y) / h1, -(dx - c1x) / h1, c1x / l0, c1y / l0
 
 
-@numba.njit(inline="always", **_opts)
+@kernel(inline=True)
 def _code_row(p, scale, x, y, decide, code, i):  # type: ignore[no-untyped-def]
     """Codes of row ``i`` of the ``(x, y)`` grid."""
     b1h = p[1] / 2.0
@@ -62,21 +61,21 @@ def _code_row(p, scale, x, y, decide, code, i):  # type: ignore[no-untyped-def]
         code[i, j] = c
 
 
-@numba.njit(parallel=True, **_opts)
+@kernel(parallel=True)
 def codes(p, scale, x, y, first_row, decide, code):  # type: ignore[no-untyped-def]
     """Codes of the rows ``first_row..``, in parallel (a separate twin for the cache)."""
     for i in prange(first_row, x.size):
         _code_row(p, scale, x, y, decide, code, i)
 
 
-@numba.njit(**_opts)
+@kernel()
 def codes_serial(p, scale, x, y, first_row, decide, code):  # type: ignore[no-untyped-def]
     """Codes of the rows ``first_row..``."""
     for i in range(first_row, x.size):
         _code_row(p, scale, x, y, decide, code, i)
 
 
-@numba.njit(**_opts)
+@kernel()
 def undecided_branches(code, first_row):  # type: ignore[no-untyped-def]
     """``(i, j, branch)`` of every branch left to the LP, shape ``(k, 3)``."""
     count = 0
@@ -98,7 +97,7 @@ def undecided_branches(code, first_row):  # type: ignore[no-untyped-def]
     return out
 
 
-@numba.njit(inline="always", **_opts)
+@kernel(inline=True)
 def _finish_row(code, narrow, reachable, i):  # type: ignore[no-untyped-def]
     for j in range(code.shape[1]):
         c = code[i, j]
@@ -109,7 +108,7 @@ def _finish_row(code, narrow, reachable, i):  # type: ignore[no-untyped-def]
         code[i, j] = 1 if (f0 or f1) else 0
 
 
-@numba.njit(inline="always", **_opts)
+@kernel(inline=True)
 def _mirror_row(code, narrow, reachable, i):  # type: ignore[no-untyped-def]
     src = code.shape[0] - 1 - i
     for j in range(code.shape[1]):
@@ -118,7 +117,7 @@ def _mirror_row(code, narrow, reachable, i):  # type: ignore[no-untyped-def]
         reachable[i, j] = reachable[src, j]
 
 
-@numba.njit(parallel=True, **_opts)
+@kernel(parallel=True)
 def finish(code, first_row, narrow, reachable):  # type: ignore[no-untyped-def]
     """Split the codes: ``narrow``, ``reachable``, and ``code`` itself becomes 0/1 feasible.
 
@@ -130,7 +129,7 @@ def finish(code, first_row, narrow, reachable):  # type: ignore[no-untyped-def]
         _mirror_row(code, narrow, reachable, i)
 
 
-@numba.njit(**_opts)
+@kernel()
 def finish_serial(code, first_row, narrow, reachable):  # type: ignore[no-untyped-def]
     """:func:`finish` on one thread."""
     for i in range(first_row, code.shape[0]):

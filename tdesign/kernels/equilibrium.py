@@ -8,10 +8,9 @@ inputs and shape the outputs). Poses ``q = (x, y, theta)``; Newton unknowns
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
-_opts = {"cache": True, "error_model": "numpy", "nogil": True}
+from tdesign.kernels._jit import kernel
 
 MAX_ITER = 60
 RES_TOL = 1e-11  # [N], [N m]
@@ -19,7 +18,7 @@ MAX_ANGLE_STEP = 0.3  # [rad]
 BACKTRACKS = 8
 
 
-@numba.njit(**_opts)
+@kernel()
 def cables(p, q, length, grad, hess, unit):  # type: ignore[no-untyped-def]
     """Lengths ``(3,)``, gradients ``(3, 3)``, Hessians ``(3, 3, 3)`` and unit vectors ``(3, 2)``.
 
@@ -29,7 +28,7 @@ def cables(p, q, length, grad, hess, unit):  # type: ignore[no-untyped-def]
     _cables(p, q, np.cos(q[2]), np.sin(q[2]), length, grad, hess, unit)
 
 
-@numba.njit(inline="always", **_opts)
+@kernel(inline=True)
 def _cables(p, q, ct, st, length, grad, hess, unit):  # type: ignore[no-untyped-def]
     """:func:`cables` given ``cos`` and ``sin`` of ``theta = q[2]``."""
     b0h, b1h, h0, h1 = p[0] / 2.0, p[1] / 2.0, p[2], p[3]
@@ -68,7 +67,7 @@ def _cables(p, q, ct, st, length, grad, hess, unit):  # type: ignore[no-untyped-
         hess[i, 2, 2] = a2 * a2 * inv + (ux * rx + uy * ry)
 
 
-@numba.njit(**_opts)
+@kernel()
 def stiffness(p, grad, hess, t, out):  # type: ignore[no-untyped-def]
     """``K = sum_i (k_i g_i g_i^T + t_i H_i)``, symmetrised, into ``out`` ``(3, 3)``."""
     k = (p[8], p[9], p[9])
@@ -86,7 +85,7 @@ def stiffness(p, grad, hess, t, out):  # type: ignore[no-untyped-def]
             out[c, r] = s
 
 
-@numba.njit(inline="always", **_opts)
+@kernel(inline=True)
 def pose(p, theta, phi, rho, q, dq):  # type: ignore[no-untyped-def]
     """``q`` and ``dq/dz`` for ``z = (theta, phi, rho)``; returns ``cos`` and ``sin`` of theta."""
     h0, h1 = p[2], p[3]
@@ -100,7 +99,7 @@ def pose(p, theta, phi, rho, q, dq):  # type: ignore[no-untyped-def]
     return ct, st
 
 
-@numba.njit(inline="always", **_opts)
+@kernel(inline=True)
 def evaluate(p, z, t_left, t_right, rigid, res, jac, t, work):  # type: ignore[no-untyped-def]
     """Residual (gradient of U), its Jacobian in ``z`` and the tensions at ``z``.
 
@@ -136,7 +135,7 @@ def evaluate(p, z, t_left, t_right, rigid, res, jac, t, work):  # type: ignore[n
     return norm
 
 
-@numba.njit(**_opts)
+@kernel()
 def solve3(a, b, x):  # type: ignore[no-untyped-def]
     """``x = a^-1 b`` by Gaussian elimination with partial pivoting; False if singular."""
     m = a.copy()
@@ -170,7 +169,7 @@ def _work():  # type: ignore[no-untyped-def]
             np.empty((3, 3, 3)), np.empty((3, 2)), np.empty((3, 3)))
 
 
-work_buffers = numba.njit(**_opts)(_work)
+work_buffers = kernel()(_work)
 
 
 def _scratch(max_iter):  # type: ignore[no-untyped-def]
@@ -178,17 +177,17 @@ def _scratch(max_iter):  # type: ignore[no-untyped-def]
             np.empty(3), np.empty(max_iter + 1))
 
 
-scratch_buffers = numba.njit(**_opts)(_scratch)
+scratch_buffers = kernel()(_scratch)
 
 
-@numba.njit(**_opts)
+@kernel()
 def newton(p, z, t_left, t_right, rigid, max_iter, res, t):  # type: ignore[no-untyped-def]
     """:func:`newton_into` with its own buffers."""
     return newton_into(p, z, t_left, t_right, rigid, max_iter, res, t, work_buffers(),
                        scratch_buffers(max_iter))
 
 
-@numba.njit(**_opts)
+@kernel()
 def newton_into(p, z, t_left, t_right, rigid, max_iter, res, t, work, scratch):  # type: ignore[no-untyped-def]
     """Damped Newton from ``z`` (updated in place); ``res``, ``t`` at the final ``z``.
 
@@ -246,10 +245,10 @@ def _newton_batch(p, z, t_left, t_right, rigid, max_iter, res, t, norm):  # type
         norm[k] = newton_into(p, z[k], t_left[k], t_right[k], rigid, max_iter, res[k], t[k], work, scratch)
 
 
-newton_batch = numba.njit(**_opts)(_newton_batch)
+newton_batch = kernel()(_newton_batch)
 
 
-@numba.njit(**_opts)
+@kernel()
 def rigid_tension_guess(p, theta, phi, t_left, t_right):  # type: ignore[no-untyped-def]
     """Least-squares central tension at the pose ``(theta, phi)`` on ``rho = l0``."""
     q = np.empty(3)
@@ -266,7 +265,7 @@ def rigid_tension_guess(p, theta, phi, t_left, t_right):  # type: ignore[no-unty
     return -num / den
 
 
-@numba.njit(**_opts)
+@kernel()
 def eigh3(a, w, v):  # type: ignore[no-untyped-def]
     """Eigenvalues ``w`` (ascending) and eigenvectors (columns of ``v``) of a symmetric 3x3.
 
@@ -318,7 +317,7 @@ def eigh3(a, w, v):  # type: ignore[no-untyped-def]
             j -= 1
 
 
-@numba.njit(**_opts)
+@kernel()
 def lstsq3(a, b, x):  # type: ignore[no-untyped-def]
     """Minimum-norm least-squares ``x`` of ``a x = b`` (the pseudo-inverse, for singular ``a``)."""
     ata = np.empty((3, 3))
@@ -343,7 +342,7 @@ def lstsq3(a, b, x):  # type: ignore[no-untyped-def]
 _PERMS = np.array([(0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0)])
 
 
-@numba.njit(**_opts)
+@kernel()
 def modes(kmat, unit_central, values, vectors, kind):  # type: ignore[no-untyped-def]
     """Eigenvalues (descending), eigenvectors (largest component positive), direction kinds.
 
@@ -381,7 +380,7 @@ def modes(kmat, unit_central, values, vectors, kind):  # type: ignore[no-untyped
         kind[j] = _PERMS[best, j]
 
 
-@numba.njit(**_opts)
+@kernel()
 def finish(p, z, t, rigid, q, kmat, values, vectors, kind, unit_central):  # type: ignore[no-untyped-def]
     """Pose, stiffness matrix and modes at the solutions ``z`` ``(n, 3)`` with tensions ``t``."""
     dq = np.empty((3, 3))
@@ -396,14 +395,14 @@ def finish(p, z, t, rigid, q, kmat, values, vectors, kind, unit_central):  # typ
         modes(kmat[k], unit[0], values[k], vectors[k], kind[k])
 
 
-@numba.njit(**_opts)
+@kernel()
 def cables_batch(p, q, length, grad, hess, unit):  # type: ignore[no-untyped-def]
     """:func:`cables` for every row of ``q`` ``(n, 3)``."""
     for k in range(q.shape[0]):
         cables(p, q[k], length[k], grad[k], hess[k], unit[k])
 
 
-@numba.njit(**_opts)
+@kernel()
 def stiffness_batch(p, q, t, out):  # type: ignore[no-untyped-def]
     """:func:`stiffness` at every row of ``q`` ``(n, 3)`` with tensions ``t`` ``(n, 3)``."""
     length, grad, hess, unit = np.empty(3), np.empty((3, 3)), np.empty((3, 3, 3)), np.empty((3, 2))
@@ -412,7 +411,7 @@ def stiffness_batch(p, q, t, out):  # type: ignore[no-untyped-def]
         stiffness(p, grad, hess, t[k], out[k])
 
 
-@numba.njit(**_opts)
+@kernel()
 def modes_batch(p, q, t, kmat, values, vectors, kind):  # type: ignore[no-untyped-def]
     """Stiffness matrix and :func:`modes` at every row of ``q`` with tensions ``t``."""
     length, grad, hess, unit = np.empty(3), np.empty((3, 3)), np.empty((3, 3, 3)), np.empty((3, 2))
@@ -422,7 +421,7 @@ def modes_batch(p, q, t, kmat, values, vectors, kind):  # type: ignore[no-untype
         modes(kmat[k], unit[0], values[k], vectors[k], kind[k])
 
 
-@numba.njit(**_opts)
+@kernel()
 def rigid_tension_guesses(p, angles, t_left, t_right):  # type: ignore[no-untyped-def]
     """:func:`rigid_tension_guess` at every row ``(theta, phi)`` of ``angles``."""
     out = np.empty(angles.shape[0])
@@ -431,7 +430,7 @@ def rigid_tension_guesses(p, angles, t_left, t_right):  # type: ignore[no-untype
     return out
 
 
-@numba.njit(**_opts)
+@kernel()
 def distinct(theta, phi, tol):  # type: ignore[no-untyped-def]
     """Indices of the first of every group of poses within ``tol`` in both angles (on the torus)."""
     keep = np.empty(theta.size, dtype=np.int64)

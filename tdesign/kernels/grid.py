@@ -14,16 +14,16 @@ feasible set is the same bit for bit.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 from numba import prange
 
+from tdesign.kernels._jit import kernel
+
 INFEASIBLE, FEASIBLE, UNDECIDED = 0, 1, 2
 
-_opts = {"cache": True, "error_model": "numpy", "nogil": True}
 
 
-@numba.njit(inline="always", **_opts)
+@kernel(inline=True)
 def pose_state(p, scale, ct, st, cp, sp, decide):  # type: ignore[no-untyped-def]
     """State of one pose; ``decide`` True: closed form everywhere (never UNDECIDED)."""
     b0h = p[0] / 2.0
@@ -58,7 +58,7 @@ def pose_state(p, scale, ct, st, cp, sp, decide):  # type: ignore[no-untyped-def
     return np.uint8(ok) * (np.uint8(1) - undec) + np.uint8(UNDECIDED) * undec
 
 
-@numba.njit(inline="always", **_opts)
+@kernel(inline=True)
 def _grid_row(p, scale, ct, st, cp, sp, decide, state, antagonistic, counts, i):  # type: ignore[no-untyped-def]
     """Row ``i`` of a grid: theta rows ``(ct, st)``, phi columns ``(cp, sp)``.
 
@@ -82,21 +82,21 @@ def _grid_row(p, scale, ct, st, cp, sp, decide, state, antagonistic, counts, i):
 # functions apart by name and line, not by their ``parallel`` flag).
 
 
-@numba.njit(parallel=True, **_opts)
+@kernel(parallel=True)
 def grid_rows(p, scale, ct, st, cp, sp, first_row, decide, state, antagonistic, counts):  # type: ignore[no-untyped-def]
     """:func:`_grid_row` for the rows ``first_row..``, in parallel."""
     for i in prange(first_row, ct.size):
         _grid_row(p, scale, ct, st, cp, sp, decide, state, antagonistic, counts, i)
 
 
-@numba.njit(**_opts)
+@kernel()
 def grid_rows_serial(p, scale, ct, st, cp, sp, first_row, decide, state, antagonistic, counts):  # type: ignore[no-untyped-def]
     """:func:`_grid_row` for the rows ``first_row..``."""
     for i in range(first_row, ct.size):
         _grid_row(p, scale, ct, st, cp, sp, decide, state, antagonistic, counts, i)
 
 
-@numba.njit(inline="always", **_opts)
+@kernel(inline=True)
 def _mirror_row(a, cols, i):  # type: ignore[no-untyped-def]
     """``a[i, j] = a[n-1-i, cols[j]]`` (mirror symmetry)."""
     src = a.shape[0] - 1 - i
@@ -104,21 +104,21 @@ def _mirror_row(a, cols, i):  # type: ignore[no-untyped-def]
         a[i, j] = a[src, cols[j]]
 
 
-@numba.njit(parallel=True, **_opts)
+@kernel(parallel=True)
 def mirror_rows(a, cols):  # type: ignore[no-untyped-def]
     """:func:`_mirror_row` for the first half of the rows, in parallel."""
     for i in prange(a.shape[0] // 2):
         _mirror_row(a, cols, i)
 
 
-@numba.njit(**_opts)
+@kernel()
 def mirror_rows_serial(a, cols):  # type: ignore[no-untyped-def]
     """:func:`_mirror_row` for the first half of the rows."""
     for i in range(a.shape[0] // 2):
         _mirror_row(a, cols, i)
 
 
-@numba.njit(**_opts)
+@kernel()
 def flat_states(p, scale, ct, st, cp, sp, decide, state):  # type: ignore[no-untyped-def]
     """State of arbitrary poses, flat arrays; NaN cosines (no pose) give INFEASIBLE."""
     for k in range(ct.size):
@@ -128,7 +128,7 @@ def flat_states(p, scale, ct, st, cp, sp, decide, state):  # type: ignore[no-unt
             state[k] = INFEASIBLE
 
 
-@numba.njit(**_opts)
+@kernel()
 def undecided(state, counts):  # type: ignore[no-untyped-def]
     """Flat indices of the UNDECIDED entries of a state array of rows, ``counts`` per row."""
     out = np.empty(counts.sum(), dtype=np.int64)

@@ -9,14 +9,13 @@ cells, so masks of 20000 x 20000 cells are labelled in a few hundred megabytes.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 from numba import prange
 
-_opts = {"cache": True, "nogil": True}
+from tdesign.kernels._jit import kernel
 
 
-@numba.njit(inline="always", **_opts)
+@kernel(inline=True)
 def _count_row(mask, counts, i):  # type: ignore[no-untyped-def]
     c = 0
     prev = False
@@ -28,21 +27,21 @@ def _count_row(mask, counts, i):  # type: ignore[no-untyped-def]
     counts[i] = c
 
 
-@numba.njit(parallel=True, **_opts)
+@kernel(parallel=True)
 def row_runs(mask, counts):  # type: ignore[no-untyped-def]
     """Runs per row, in parallel (a separate function from its serial twin for the cache)."""
     for i in prange(mask.shape[0]):
         _count_row(mask, counts, i)
 
 
-@numba.njit(**_opts)
+@kernel()
 def row_runs_serial(mask, counts):  # type: ignore[no-untyped-def]
     """Runs per row."""
     for i in range(mask.shape[0]):
         _count_row(mask, counts, i)
 
 
-@numba.njit(inline="always", **_opts)
+@kernel(inline=True)
 def _fill_row(mask, offsets, start, stop, i):  # type: ignore[no-untyped-def]
     k = offsets[i]
     prev = False
@@ -58,21 +57,21 @@ def _fill_row(mask, offsets, start, stop, i):  # type: ignore[no-untyped-def]
         stop[k] = mask.shape[1]
 
 
-@numba.njit(parallel=True, **_opts)
+@kernel(parallel=True)
 def fill_runs(mask, offsets, start, stop):  # type: ignore[no-untyped-def]
     """``[start, stop)`` of every run, row by row from ``offsets``, in parallel."""
     for i in prange(mask.shape[0]):
         _fill_row(mask, offsets, start, stop, i)
 
 
-@numba.njit(**_opts)
+@kernel()
 def fill_runs_serial(mask, offsets, start, stop):  # type: ignore[no-untyped-def]
     """``[start, stop)`` of every run, row by row from ``offsets``."""
     for i in range(mask.shape[0]):
         _fill_row(mask, offsets, start, stop, i)
 
 
-@numba.njit(inline="always", **_opts)
+@kernel(inline=True)
 def _find(parent, a):  # type: ignore[no-untyped-def]
     while parent[a] != a:
         parent[a] = parent[parent[a]]
@@ -80,7 +79,7 @@ def _find(parent, a):  # type: ignore[no-untyped-def]
     return a
 
 
-@numba.njit(inline="always", **_opts)
+@kernel(inline=True)
 def _union(parent, a, b):  # type: ignore[no-untyped-def]
     ra = _find(parent, a)
     rb = _find(parent, b)
@@ -90,7 +89,7 @@ def _union(parent, a, b):  # type: ignore[no-untyped-def]
         parent[ra] = rb
 
 
-@numba.njit(**_opts)
+@kernel()
 def _join_rows(parent, offsets, start, stop, i, j):  # type: ignore[no-untyped-def]
     a, a_end = offsets[i], offsets[i + 1]
     b, b_end = offsets[j], offsets[j + 1]
@@ -103,7 +102,7 @@ def _join_rows(parent, offsets, start, stop, i, j):  # type: ignore[no-untyped-d
             b += 1
 
 
-@numba.njit(**_opts)
+@kernel()
 def components_of_runs(offsets, start, stop, width):  # type: ignore[no-untyped-def]
     """Component of every run, numbered 0.. in the order of their first run (row-major)."""
     n = offsets.size - 1
@@ -129,7 +128,7 @@ def components_of_runs(offsets, start, stop, width):  # type: ignore[no-untyped-
     return comp, count
 
 
-@numba.njit(**_opts)
+@kernel()
 def run_stats(offsets, start, stop, comp, count, weight, width):  # type: ignore[no-untyped-def]
     """Cells, cells with ``weight`` set, and first cell (row-major) of every component."""
     cells = np.zeros(count, dtype=np.int64)
@@ -146,7 +145,7 @@ def run_stats(offsets, start, stop, comp, count, weight, width):  # type: ignore
     return cells, weighted, first
 
 
-@numba.njit(**_opts)
+@kernel()
 def circular_arcs(comp, lo, hi, count, n):  # type: ignore[no-untyped-def]
     """Shortest arc covering the cells ``[lo, hi)`` of each component on a circle of ``n``.
 
