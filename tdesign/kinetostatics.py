@@ -345,47 +345,39 @@ def _angle_starts(n: int) -> FloatArray:
     return np.stack([th.ravel(), ph.ravel()], axis=-1)
 
 
+def _from_row(row: FloatArray, rigid: bool) -> Equilibrium:
+    """An :class:`Equilibrium` from a row of :data:`tdesign.kernels.equilibrium.FIELDS`."""
+    v = row.tolist()
+    return Equilibrium(
+        x=v[0],
+        y=v[1],
+        theta=(v[2] + math.pi) % (2.0 * math.pi) - math.pi,  # wrap_angle, on a float
+        phi=(v[3] + math.pi) % (2.0 * math.pi) - math.pi,
+        t_central=v[4],
+        t_left=v[5],
+        t_right=v[6],
+        central_length=v[7],
+        narrow=v[8] > 0.0,
+        stable=v[9] > 0.0,
+        residual=v[10],
+        stiffness=row[11:20].reshape(3, 3),
+        k=row[20:23],
+        vectors=row[23:32].reshape(3, 3),
+        kind=tuple(MODE_KINDS[int(j)] for j in v[32:35]),  # type: ignore[arg-type]
+        rigid=rigid,
+    )
+
+
 def _finish(
     design: Design, z: FloatArray, res: FloatArray, t: FloatArray, rigid: bool
 ) -> list[Equilibrium]:
     from tdesign.kernels import design_params
     from tdesign.kernels import equilibrium as ke
 
-    n = len(z)
-    q, kmat, values, vectors = np.empty((n, 3)), np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 3, 3))
-    kind = np.empty((n, 3), dtype=np.int64)
-    ke.finish(design_params(design), np.ascontiguousarray(z), np.ascontiguousarray(t), rigid,
-              q, kmat, values, vectors, kind, np.empty((n, 2)))
-    rho = np.full(n, design.l0) if rigid else z[:, 2]
-    half = design.b1 / 2.0
-    y_a = q[:, 1] - half * np.sin(q[:, 2])
-    y_b = q[:, 1] + half * np.sin(q[:, 2])
-    narrow = (y_a > 0.0) & (y_b > 0.0)
-    theta = wrap_angle(z[:, 0])
-    phi = wrap_angle(z[:, 1])
-    out = []
-    for i in range(n):
-        out.append(
-            Equilibrium(
-                x=float(q[i, 0]),
-                y=float(q[i, 1]),
-                theta=float(theta[i]),
-                phi=float(phi[i]),
-                t_central=float(t[i, 0]),
-                t_left=float(t[i, 1]),
-                t_right=float(t[i, 2]),
-                central_length=float(rho[i]),
-                narrow=bool(narrow[i]),
-                stable=bool(values[i, 2] > 0.0),
-                residual=float(np.abs(res[i]).max()),
-                stiffness=kmat[i],
-                k=values[i],
-                vectors=vectors[i],
-                kind=tuple(MODE_KINDS[j] for j in kind[i]),  # type: ignore[arg-type]
-                rigid=rigid,
-            )
-        )
-    return out
+    rows = np.empty((len(z), ke.N_FIELDS))
+    ke.describe(design_params(design), np.ascontiguousarray(z), np.ascontiguousarray(t),
+                np.ascontiguousarray(res), rigid, rows)
+    return [_from_row(row, rigid) for row in rows]
 
 
 def _sort_key(e: Equilibrium) -> tuple[int, int, float, float]:
@@ -477,19 +469,14 @@ def refine_equilibrium(
         Equilibrium at nearby forces; its ``theta``, ``phi`` and central length (or
         tension, when ``rigid``) start the iteration.
     """
+    from tdesign.kernels import design_params
+    from tdesign.kernels import equilibrium as ke
+
     tl, tr = _check_forces(t_left, t_right)
     third = start.t_central if rigid else start.central_length
-    z0 = np.array([[start.theta, start.phi, third]])
+    row = np.empty(ke.N_FIELDS)
     # from a nearby equilibrium Newton converges in a few steps; failing fast keeps
-    # continuation cheap near folds
-    z, res, t = _newton(design, z0, tl, tr, rigid=rigid, max_iter=15)
-    if not (np.abs(res[0]).max() <= tol) or (not rigid and z[0, 2] <= 0.0):
-        return None
-    # stay on the same branch: a jump in the angles means Newton left it
-    jump = max(
-        abs(math.remainder(z[0, 0] - start.theta, 2 * math.pi)),
-        abs(math.remainder(z[0, 1] - start.phi, 2 * math.pi)),
-    )
-    if jump > 0.5:
-        return None
-    return _finish(design, z, res, t, rigid)[0]
+    # continuation cheap near folds; a jump in the angles means Newton left the branch
+    ok = ke.refine(design_params(design), np.array([start.theta, start.phi, third]), tl, tr, rigid,
+                   15, tol, 0.5, row)
+    return _from_row(row, rigid) if ok else None

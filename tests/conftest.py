@@ -23,3 +23,28 @@ def fig1a() -> Design:
 def fig5() -> Design:
     """The paper's congruent §5 design."""
     return BUILTIN_DESIGNS["fig5"]
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """Compile (or load from numba's cache) every kernel once, before xdist starts its workers.
+
+    On a fresh clone this compiles each kernel in one process instead of once per worker.
+    """
+    if hasattr(session.config, "workerinput"):  # an xdist worker: the controller warmed up
+        return
+    import numpy as np
+
+    from tdesign.kinetostatics import cable_kinematics, stiffness_matrix, stiffness_modes
+    from tdesign.modulation import modulation
+    from tdesign.workspace import cartesian_workspace, classify_poses, summarize
+
+    design = BUILTIN_DESIGNS["fig5"]
+    for n in (1100, 40):  # the parallel and the serial kernels
+        summarize(design, n)
+    classify_poses(design, np.zeros(2), np.zeros(2))
+    cartesian_workspace(design, 40, "lp")
+    modulation(design)
+    q, t = np.zeros((2, 3)), np.ones(3)
+    stiffness_modes(design, q, t)
+    stiffness_matrix(design, q, t)
+    cable_kinematics(design, q)

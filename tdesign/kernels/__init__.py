@@ -13,7 +13,6 @@ as the sweep workers do: they share the cores between processes instead.
 
 from __future__ import annotations
 
-import functools
 import os
 import sys
 
@@ -29,19 +28,24 @@ PARAMS: tuple[str, ...] = (
 )
 
 
-@functools.lru_cache(maxsize=256)
-def _params(design: object) -> FloatArray:
-    out = np.array([float(getattr(design, name)) for name in PARAMS], dtype=float)
-    out.flags.writeable = False
-    return out
+_PARAMS_CACHE: dict[int, tuple[object, FloatArray]] = {}
 
 
 def design_params(design: object) -> FloatArray:
     """The design as the flat float vector the kernels take, in the order of :data:`PARAMS`.
 
-    Read-only and cached per design (designs are frozen).
+    Read-only and cached per design object (designs are frozen; the cache holds the design,
+    so its ``id`` stays its own).
     """
-    return _params(design)
+    hit = _PARAMS_CACHE.get(id(design))
+    if hit is not None and hit[0] is design:
+        return hit[1]
+    out = np.array([float(getattr(design, name)) for name in PARAMS], dtype=float)
+    out.flags.writeable = False
+    if len(_PARAMS_CACHE) >= 256:
+        _PARAMS_CACHE.clear()
+    _PARAMS_CACHE[id(design)] = (design, out)
+    return out
 
 
 def limit_threads(n: int) -> None:

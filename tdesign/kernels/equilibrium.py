@@ -450,3 +450,119 @@ def distinct(theta, phi, tol):  # type: ignore[no-untyped-def]
             keep[count] = i
             count += 1
     return keep[:count]
+
+
+@kernel(inline=True)
+def point_stiffness(k, ux, uy):  # type: ignore[no-untyped-def]
+    """``(kp_max, kp_min, k_perp, k_theta)``: the stiffness felt at P, rotation free.
+
+    ``K_P = K_tt - K_t theta K_theta t / K_theta theta`` [N/m], its eigenvalues, ``1 / (n^T
+    K_P^-1 n)`` with ``n = (-u_y, u_x)`` perpendicular to the central cable, and the moment
+    stiffness with P free ``K_theta theta - K_theta t K_tt^-1 K_t theta`` [N m/rad]. ``inf``
+    or NaN where a block is singular.
+    """
+    tr0, tr1, rr = k[0, 2], k[1, 2], k[2, 2]
+    a = k[0, 0] - tr0 * tr0 / rr
+    b = k[0, 1] - tr0 * tr1 / rr
+    c = k[1, 1] - tr1 * tr1 / rr
+    mean = 0.5 * (a + c)
+    half = np.hypot(0.5 * (a - c), b)
+    n0, n1 = -uy, ux
+    n_c_n = (c * n0 * n0 - 2.0 * b * n0 * n1 + a * n1 * n1) / (a * c - b * b)
+    det_tt = k[0, 0] * k[1, 1] - k[0, 1] * k[0, 1]
+    quad = (k[1, 1] * tr0 * tr0 - 2.0 * k[0, 1] * tr0 * tr1 + k[0, 0] * tr1 * tr1) / det_tt
+    return mean + half, mean - half, 1.0 / n_c_n, rr - quad
+
+
+@kernel()
+def point_stiffness_batch(k, unit, out):  # type: ignore[no-untyped-def]
+    """:func:`point_stiffness` of every ``k[i]`` ``(3, 3)`` with ``unit[i]``, into ``out[i, :4]``."""
+    for i in range(k.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = point_stiffness(k[i], unit[i, 0], unit[i, 1])
+
+
+#: Columns of the rows written by :func:`describe`.
+FIELDS = (
+    "x", "y", "theta", "phi", "t_central", "t_left", "t_right", "central_length",
+    "antagonistic", "stable", "residual",
+    "k00", "k01", "k02", "k10", "k11", "k12", "k20", "k21", "k22",
+    "k1", "k2", "k3", "v00", "v01", "v02", "v10", "v11", "v12", "v20", "v21", "v22",
+    "kind1", "kind2", "kind3", "length_left", "length_right", "stable_force_control",
+    "kp_max", "kp_min", "k_perp", "k_theta",
+)
+N_FIELDS = len(FIELDS)
+
+
+@kernel(inline=True)
+def _describe_one(p, z, t, res, rigid, out, buf):  # type: ignore[no-untyped-def]
+    q, dq, length, grad, hess, unit, kmat, kforce, values, vectors, kind, w = buf
+    rho = p[4] if rigid else z[2]
+    ct, st = pose(p, z[0], z[1], rho, q, dq)
+    _cables(p, q, ct, st, length, grad, hess, unit)
+    stiffness(p, grad, hess, t, kmat)
+    modes(kmat, unit[0], values, vectors, kind)
+    # pure force sources: the lateral spring terms dropped
+    for r in range(3):
+        for c in range(3):
+            kforce[r, c] = p[8] * grad[0, r] * grad[0, c] + (
+                t[0] * hess[0, r, c] + t[1] * hess[1, r, c] + t[2] * hess[2, r, c])
+    for r in range(3):
+        for c in range(r + 1, 3):
+            s = 0.5 * (kforce[r, c] + kforce[c, r])
+            kforce[r, c] = s
+            kforce[c, r] = s
+    eigh3(kforce, w, dq)  # dq reused as scratch for the eigenvectors
+    half = p[1] / 2.0
+    out[0], out[1], out[2], out[3] = q[0], q[1], z[0], z[1]
+    out[4], out[5], out[6], out[7] = t[0], t[1], t[2], rho
+    out[8] = 1.0 if (q[1] - half * st > 0.0 and q[1] + half * st > 0.0) else 0.0
+    out[9] = 1.0 if values[2] > 0.0 else 0.0
+    out[10] = max(abs(res[0]), max(abs(res[1]), abs(res[2])))
+    for r in range(3):
+        for c in range(3):
+            out[11 + 3 * r + c] = kmat[r, c]
+            out[23 + 3 * r + c] = vectors[r, c]
+        out[20 + r] = values[r]
+        out[32 + r] = kind[r]
+    out[35], out[36] = length[1], length[2]
+    out[37] = 1.0 if w[0] > 0.0 else 0.0
+    out[38], out[39], out[40], out[41] = point_stiffness(kmat, unit[0, 0], unit[0, 1])
+
+
+def _describe_buffers():  # type: ignore[no-untyped-def]
+    return (np.empty(3), np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty((3, 3, 3)),
+            np.empty((3, 2)), np.empty((3, 3)), np.empty((3, 3)), np.empty(3), np.empty((3, 3)),
+            np.empty(3, dtype=np.int64), np.empty(3))
+
+
+describe_buffers = kernel()(_describe_buffers)
+
+
+@kernel()
+def describe(p, z, t, res, rigid, out):  # type: ignore[no-untyped-def]
+    """Everything about the solutions ``z`` ``(n, 3)``: one row of :data:`FIELDS` each."""
+    buf = describe_buffers()
+    for k in range(z.shape[0]):
+        _describe_one(p, z[k], t[k], res[k], rigid, out[k], buf)
+
+
+@kernel()
+def refine(p, z0, t_left, t_right, rigid, max_iter, tol, max_jump, out):  # type: ignore[no-untyped-def]
+    """Newton from ``z0`` (a nearby equilibrium), described into ``out``; False if it fails.
+
+    It fails when the residual stays above ``tol``, the central length is not positive
+    (elastic) or an angle moved by more than ``max_jump`` (Newton left the branch).
+    """
+    z = z0.copy()
+    res = np.empty(3)
+    t = np.empty(3)
+    norm = newton(p, z, t_left, t_right, rigid, max_iter, res, t)
+    if not norm <= tol or (not rigid and z[2] <= 0.0):
+        return False
+    two_pi = 2.0 * np.pi
+    for j in range(2):
+        d = z[j] - z0[j]
+        if abs(d - two_pi * np.round(d / two_pi)) > max_jump:
+            return False
+    _describe_one(p, z, t, res, rigid, out, describe_buffers())
+    return True
