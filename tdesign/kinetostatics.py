@@ -43,12 +43,14 @@ from tdesign.geometry import FloatArray, wrap_angle
 
 __all__ = [
     "Equilibrium",
+    "PointStiffness",
     "StiffnessModes",
     "body_points",
     "cable_kinematics",
     "equilibria",
     "equilibrium_residual",
     "refine_equilibrium",
+    "stiffness_at_p",
     "stiffness_matrix",
     "stiffness_modes",
 ]
@@ -57,6 +59,8 @@ __all__ = [
 MODE_KINDS: tuple[str, str, str] = ("along", "perpendicular", "rotational")
 
 _MAX_ITER = 60
+#: Tolerance of :meth:`Equilibrium.admissible` on the tension bounds [N].
+TENSION_TOL = 1e-9
 _DEFAULT_GRID = 16
 
 
@@ -215,6 +219,66 @@ def stiffness_modes(design: Design, q: npt.ArrayLike, tension: npt.ArrayLike) ->
                           kind=kind.reshape(*shape, 3))
 
 
+@dataclass(frozen=True)
+class PointStiffness:
+    """The stiffness felt at P, rotation free (batch shape ``(...)``).
+
+    With the compliance ``C = K^-1`` and its translational block ``C_tt``:
+
+    Attributes
+    ----------
+    cartesian : ndarray, shape (..., 2, 2)
+        ``K_P = C_tt^-1 = K_tt - K_t theta K_theta theta^-1 K_theta t`` [N/m].
+    kp_max, kp_min : ndarray, shape (...)
+        Eigenvalues of ``K_P``, ``kp_max >= kp_min`` [N/m].
+    k_perp : ndarray, shape (...)
+        ``1 / (n^T C_tt n)``, ``n`` the unit vector perpendicular to the central cable [N/m].
+    k_theta : ndarray, shape (...)
+        ``1 / C_theta theta``: moment stiffness with P free [N m/rad].
+    """
+
+    cartesian: FloatArray
+    kp_max: FloatArray
+    kp_min: FloatArray
+    k_perp: FloatArray
+    k_theta: FloatArray
+
+
+def stiffness_at_p(stiffness: npt.ArrayLike, unit_central: npt.ArrayLike) -> PointStiffness:
+    """Stiffness felt at P from ``K`` in ``(x, y, theta)`` (unit-independent design figures).
+
+    Parameters
+    ----------
+    stiffness : array_like, shape (..., 3, 3)
+        ``K`` [N/m, N, N m].
+    unit_central : array_like, shape (..., 2)
+        Unit vector along the central cable [1].
+
+    Returns
+    -------
+    PointStiffness
+        NaN where ``K`` is singular.
+    """
+    from tdesign.kernels import equilibrium as ke
+
+    k = np.asarray(stiffness, dtype=float)
+    u = np.asarray(unit_central, dtype=float)
+    shape = np.broadcast_shapes(k.shape[:-2], u.shape[:-1])
+    k = np.ascontiguousarray(np.broadcast_to(k, (*shape, 3, 3)).reshape(-1, 3, 3))
+    u = np.ascontiguousarray(np.broadcast_to(u, (*shape, 2)).reshape(-1, 2))
+    out = np.empty((len(k), 7))
+    ke.point_stiffness_batch(k, u, out)
+    out = out.reshape(*shape, 7)
+    kp = np.stack([out[..., 4], out[..., 5], out[..., 5], out[..., 6]], axis=-1).reshape(*shape, 2, 2)
+    return PointStiffness(
+        cartesian=kp,
+        kp_max=out[..., 0],
+        kp_min=out[..., 1],
+        k_perp=out[..., 2],
+        k_theta=out[..., 3],
+    )
+
+
 # --------------------------------------------------------------------------------------
 # Equilibria
 
@@ -233,10 +297,16 @@ class Equilibrium:
         Cable tensions [N].
     central_length : float
         ``|C0 C1|`` [m] (``l0`` plus the elastic stretch).
-    narrow : bool
-        True when A1 and B1 lie above the base line (narrow region, MODEL.md "Regions").
+    lateral_lengths : tuple of float
+        Lengths of the left and right cables [m].
+    antagonistic : bool
+        True when A1 and B1 lie above the base line (descriptive; the region of a pose is
+        decided by :mod:`tdesign.regions`).
     stable : bool
-        True when the stiffness matrix is positive definite.
+        True when the stiffness matrix (every free length held) is positive definite.
+    stable_force_control : bool
+        True when it stays positive definite without the lateral spring terms (pure force
+        sources, the lateral free lengths not held).
     residual : float
         Infinity norm of the net wrench [N, N m].
     stiffness : ndarray, shape (3, 3)
@@ -247,6 +317,10 @@ class Equilibrium:
         Eigenvectors as columns, in ``(x, y, theta)``.
     kind : tuple of str
         Direction of each eigenvalue: ``"along"``, ``"perpendicular"``, ``"rotational"``.
+    kp_max, kp_min, k_perp : float
+        Stiffness felt at P, rotation free [N/m] (:func:`stiffness_at_p`).
+    k_theta : float
+        Moment stiffness with P free [N m/rad].
     rigid : bool
         True for the rigid-central-cable model.
     """
@@ -259,19 +333,20 @@ class Equilibrium:
     t_left: float
     t_right: float
     central_length: float
-    narrow: bool
+    lateral_lengths: tuple[float, float]
+    antagonistic: bool
     stable: bool
+    stable_force_control: bool
     residual: float
     stiffness: FloatArray
     k: FloatArray
     vectors: FloatArray
     kind: tuple[str, str, str]
+    kp_max: float
+    kp_min: float
+    k_perp: float
+    k_theta: float
     rigid: bool = False
-
-    @property
-    def region(self) -> str:
-        """``"narrow"`` or ``"suspended"``."""
-        return "narrow" if self.narrow else "suspended"
 
     @property
     def q(self) -> FloatArray:
@@ -282,18 +357,23 @@ class Equilibrium:
         """Eigenvalue of the mode of the given kind (``"perpendicular"``, ...)."""
         return float(self.k[self.kind.index(kind)])
 
-    def admissible(self, design: Design) -> bool:
-        """True when every tension lies within ``[t_min, t_max]``."""
+    def admissible(self, design: Design, tol: float = TENSION_TOL) -> bool:
+        """True when every tension lies within ``[t_min - tol, t_max + tol]`` [N].
+
+        ``tol`` (default :data:`TENSION_TOL`) absorbs the root-finding error of levels
+        that put a tension exactly on a bound, such as ``F_max``.
+        """
         t = (self.t_central, self.t_left, self.t_right)
-        return all(design.t_min <= ti <= design.t_max for ti in t)
+        return all(design.t_min - tol <= ti <= design.t_max + tol for ti in t)
 
     def to_dict(self) -> dict[str, float | str | bool]:
-        """Plain scalars: pose, tensions, region, stability, eigenvalues and eigenvectors."""
+        """Plain scalars: pose, tensions, stability, eigenvalues, eigenvectors, stiffness at P."""
         out: dict[str, float | str | bool] = {
             "t_left": self.t_left,
             "t_right": self.t_right,
-            "region": self.region,
+            "antagonistic": self.antagonistic,
             "stable": self.stable,
+            "stable_force_control": self.stable_force_control,
             "x": self.x,
             "y": self.y,
             "theta": self.theta,
@@ -309,6 +389,10 @@ class Equilibrium:
         for j in range(3):
             for c, name in enumerate(("x", "y", "theta")):
                 out[f"v{j + 1}_{name}"] = float(self.vectors[c, j])
+        out["kp_max"] = self.kp_max
+        out["kp_min"] = self.kp_min
+        out["k_perp"] = self.k_perp
+        out["k_theta"] = self.k_theta
         return out
 
 
@@ -357,13 +441,19 @@ def _from_row(row: FloatArray, rigid: bool) -> Equilibrium:
         t_left=v[5],
         t_right=v[6],
         central_length=v[7],
-        narrow=v[8] > 0.0,
+        lateral_lengths=(v[35], v[36]),
+        antagonistic=v[8] > 0.0,
         stable=v[9] > 0.0,
+        stable_force_control=v[37] > 0.0,
         residual=v[10],
         stiffness=row[11:20].reshape(3, 3),
         k=row[20:23],
         vectors=row[23:32].reshape(3, 3),
         kind=tuple(MODE_KINDS[int(j)] for j in v[32:35]),  # type: ignore[arg-type]
+        kp_max=v[38],
+        kp_min=v[39],
+        k_perp=v[40],
+        k_theta=v[41],
         rigid=rigid,
     )
 
@@ -381,7 +471,7 @@ def _finish(
 
 
 def _sort_key(e: Equilibrium) -> tuple[int, int, float, float]:
-    return (not e.narrow, not e.stable, e.theta, e.phi)
+    return (not e.antagonistic, not e.stable, e.theta, e.phi)
 
 
 def _check_forces(t_left: float, t_right: float) -> tuple[float, float]:
@@ -422,7 +512,7 @@ def equilibria(
     Returns
     -------
     tuple of Equilibrium
-        Narrow stable ones first, then by ``theta`` and ``phi``; empty if none.
+        Antagonistic stable ones first, then by ``theta`` and ``phi``; empty if none.
     """
     tl, tr = _check_forces(t_left, t_right)
     angles = _angle_starts(grid)

@@ -11,12 +11,14 @@ Three methods decide a pose:
 
 The closed-form kernel works on cosines and sines only, so on a grid the trigonometry
 is done once per row and per column, and the kernel runs in cache-sized chunks on a
-thread pool (numpy releases the GIL). Components of the workspace are joined across
-both seams of the torus; each is labelled narrow, suspended or mixed (MODEL.md).
+thread pool (numpy releases the GIL). Components and regions (narrow, suspended) come
+from :mod:`tdesign.regions`: the feasible set is cut at the indeterminate poses and
+joined across both seams of the torus.
 """
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -27,10 +29,21 @@ import numpy.typing as npt
 from tdesign.design import Design
 from tdesign.geometry import FloatArray, attachment_points, forward, inverse_trig
 from tdesign.lp import feasibility
+from tdesign.regions import (
+    NARROW,
+    REGION_NAMES,
+    IndeterminatePose,
+    Regions,
+    indeterminate_poses,
+    narrow_extent,
+    regions,
+)
 from tdesign.statics import det_w, hadamard_ratio, tensions
 
 __all__ = [
     "METHODS",
+    "MIN_REGION_GRID",
+    "REGION_GRID",
     "CartesianWorkspace",
     "Component",
     "GridClassification",
@@ -40,9 +53,12 @@ __all__ = [
     "classify_grid",
     "classify_poses",
     "components",
+    "design_regions",
     "grid_axis",
+    "grid_regions",
     "pose_report",
     "region_labels",
+    "resolving_regions",
     "summarize",
 ]
 
@@ -53,6 +69,12 @@ METHODS: tuple[str, ...] = ("auto", "closed-form", "lp")
 #: Hadamard ratio of ``W``) the closed form is not trusted and the LP decides.
 CONDITION_THRESHOLD = 1e-7
 _CHUNK_POSES = 1 << 16
+#: Grid on which the region of a single pose, or of a zoomed Cartesian window, is decided:
+#: fine enough to resolve the narrow bands (a few cells wide at 600).
+REGION_GRID = 1200
+#: Coarsest grid that resolves the narrow bands; the modulation's region check uses at least
+#: this grid (:func:`resolving_regions`).
+MIN_REGION_GRID = 600
 
 
 def grid_axis(n: int) -> FloatArray:
@@ -88,7 +110,8 @@ class GridClassification:
         Cell centres [rad].
     feasible : ndarray of bool, shape (n, n)
     antagonistic : ndarray of bool, shape (n, n)
-        Both lateral moving attachments above the base line (narrow-region poses).
+        Both lateral moving attachments above the base line (a descriptive property,
+        not the definition of a region).
     lp_poses : int
         Poses decided by the LP.
     method : str
@@ -234,25 +257,25 @@ def classify_poses(
     return out.reshape(th.shape)
 
 
-def region_labels(
-    feasible: npt.NDArray[np.bool_], antagonistic: npt.NDArray[np.bool_]
-) -> npt.NDArray[np.str_]:
-    """``"narrow"``, ``"suspended"`` or ``"none"`` (infeasible) per pose."""
-    return np.where(feasible, np.where(antagonistic, "narrow", "suspended"), "none")
+def region_labels(reg: Regions) -> npt.NDArray[np.str_]:
+    """``"narrow"``, ``"suspended"`` or ``"none"`` (infeasible) per cell of a region grid."""
+    return np.asarray(np.array(REGION_NAMES)[reg.labels])
 
 
 @dataclass(frozen=True)
 class Component:
-    """A connected component of the static workspace on the torus.
+    """A connected component of the static workspace on the torus, after the cut at ``Z``.
 
     ``theta_range`` and ``phi_range`` are the shortest arcs ``[lo, hi]`` covering the
     component [rad]; ``hi`` exceeds ``pi`` when the arc wraps across the seam.
+    ``antagonistic_share`` is the share of its cells whose lateral attachments are both
+    above the base line [1].
     """
 
     area_rad2: float
     cells: int
     region: str
-    narrow_share: float
+    antagonistic_share: float
     theta_range: tuple[float, float]
     phi_range: tuple[float, float]
 
@@ -262,7 +285,7 @@ class Component:
             "area_rad2": self.area_rad2,
             "cells": self.cells,
             "region": self.region,
-            "narrow_share": self.narrow_share,
+            "antagonistic_share": self.antagonistic_share,
             "theta_range": list(self.theta_range),
             "phi_range": list(self.phi_range),
             "theta_span": self.theta_range[1] - self.theta_range[0],
@@ -279,46 +302,36 @@ def _arc(first: int, gap: int, axis: FloatArray) -> tuple[float, float]:
     return (lo, lo + float((axis.size - gap) * step))
 
 
-def components(
-    grid: GridClassification, mask: npt.NDArray[np.bool_] | None = None
-) -> list[Component]:
-    """Connected components (4-neighbour) of the feasible set, joined across both seams.
+def components(grid: GridClassification, reg: Regions) -> list[Component]:
+    """Components of the static workspace after the cut at the indeterminate poses.
 
     Sorted by decreasing area; ties by their first cell, so the order is reproducible.
-    Found from the runs of the mask (:mod:`tdesign.kernels.labels`): no label image.
+    Cells inside the cut discs belong to no component (they still count in the regions).
+    Measured on the runs of the label image (:mod:`tdesign.kernels.labels`), one pass.
     """
     from tdesign.kernels import labels as kl
 
-    feasible = np.ascontiguousarray(grid.feasible if mask is None else mask)
-    n, m = feasible.shape
-    parallel = _parallel(n * m)
-    counts = np.empty(n, dtype=np.int64)
-    (kl.row_runs if parallel else kl.row_runs_serial)(feasible, counts)
-    offsets = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(counts, out=offsets[1:])
-    start = np.empty(offsets[-1], dtype=np.int64)
-    stop = np.empty(offsets[-1], dtype=np.int64)
-    (kl.fill_runs if parallel else kl.fill_runs_serial)(feasible, offsets, start, stop)
-    comp, n_comp = kl.components_of_runs(offsets, start, stop, m)
-    if n_comp == 0:
+    count = reg.n_components
+    if count == 0:
         return []
-    cells, narrow, first = kl.run_stats(offsets, start, stop, comp, n_comp, grid.antagonistic, m)
-    rows = np.repeat(np.arange(n), counts)
-    by_row = np.lexsort((rows, comp))  # runs are in row order: sorted by (comp, row)
-    theta_arc = kl.circular_arcs(comp[by_row], rows[by_row], rows[by_row] + 1, n_comp, n)
+    n, m = reg.components.shape
+    offsets, start, stop, comp = kl.label_runs(reg.components)
+    cells, antag, _ = kl.run_stats(offsets, start, stop, comp, count, grid.antagonistic, m)
+    rows = np.repeat(np.arange(n), np.diff(offsets))
+    by_row = np.lexsort((rows, comp))
+    theta_arc = kl.circular_arcs(comp[by_row], rows[by_row], rows[by_row] + 1, count, n)
     by_col = np.lexsort((start, comp))
-    phi_arc = kl.circular_arcs(comp[by_col], start[by_col], stop[by_col], n_comp, m)
-    order = sorted(range(n_comp), key=lambda k: (-cells[k], first[k]))
+    phi_arc = kl.circular_arcs(comp[by_col], start[by_col], stop[by_col], count, m)
+    order = sorted(range(count), key=lambda k: (-cells[k], k))
+    narrow = set(reg.narrow_components)
     out = []
     for k in order:
-        share = float(narrow[k] / cells[k])
-        region = "narrow" if share == 1.0 else "suspended" if share == 0.0 else "mixed"
         out.append(
             Component(
                 area_rad2=float(cells[k] * grid.cell_area),
                 cells=int(cells[k]),
-                region=region,
-                narrow_share=share,
+                region="narrow" if k + 1 in narrow else "suspended",
+                antagonistic_share=float(antag[k] / cells[k]),
                 theta_range=_arc(int(theta_arc[0][k]), int(theta_arc[1][k]), grid.theta),
                 phi_range=_arc(int(phi_arc[0][k]), int(phi_arc[1][k]), grid.phi),
             )
@@ -326,12 +339,36 @@ def components(
     return out
 
 
+def grid_regions(
+    design: Design, grid: GridClassification, poses: tuple[IndeterminatePose, ...] | None = None
+) -> Regions:
+    """Regions of a classified grid, cut at the design's indeterminate poses."""
+    z = indeterminate_poses(design) if poses is None else poses
+    return regions(grid.feasible, grid.theta, z)
+
+
+def resolving_regions(design: Design, summary: WorkspaceSummary | None = None) -> Regions:
+    """Regions on a grid that resolves the narrow bands: ``summary``'s own when its grid is
+    at least :data:`MIN_REGION_GRID`, else those of :func:`design_regions` on that grid."""
+    if summary is not None and summary.grid.n >= MIN_REGION_GRID:
+        return summary.regions
+    return design_regions(design, MIN_REGION_GRID)[1]
+
+
+@functools.lru_cache(maxsize=8)
+def design_regions(design: Design, n: int = REGION_GRID) -> tuple[GridClassification, Regions]:
+    """Classified ``n x n`` grid (method ``auto``) and its regions, cached per design."""
+    grid = classify_grid(design, n)
+    return grid, grid_regions(design, grid)
+
+
 @dataclass(frozen=True)
 class CartesianWorkspace:
     """Static workspace in the plane of P, on an ``n x n`` grid of the annulus' box.
 
     A point belongs when either assembly branch is feasible; it is narrow when a
-    feasible branch is antagonistic, suspended otherwise.
+    feasible branch lies in the narrow region of the joint torus
+    (:mod:`tdesign.regions`), suspended otherwise.
 
     Attributes
     ----------
@@ -365,6 +402,7 @@ def cartesian_workspace(
     n: int,
     method: Method | str = "auto",
     window: tuple[tuple[float, float], tuple[float, float]] | None = None,
+    region_grid: Regions | None = None,
 ) -> CartesianWorkspace:
     """Map the static workspace to (x, y) through both branches of the inverse of Eq 1.
 
@@ -376,6 +414,9 @@ def cartesian_workspace(
     method : {"auto", "closed-form", "lp"}
     window : ((x_min, x_max), (y_min, y_max)), optional
         The rectangle to grid [m]; default the square around the reachable annulus.
+    region_grid : Regions, optional
+        Regions of the joint torus that decide which feasible branch is narrow; default
+        those of :func:`design_regions` at :data:`REGION_GRID`.
 
     Notes
     -----
@@ -407,14 +448,17 @@ def cartesian_workspace(
         both = (kc.FEAS | kc.UNDEC) * 3  # the FEAS and UNDEC bits of both branches
         reach = code[half:] & kc.REACHABLE
         code[half:] = (code[half:] & np.uint8(0xFF ^ both)) | reach * np.uint8(kc.UNDEC * 3)
-    todo = kc.undecided_branches(code, half)
+    todo = kc.branches(code, half, kc.UNDEC)
     if len(todo):
-        ct, st, cp, sp, _ = inverse_trig(design, x[todo[:, 0]], y[todo[:, 1]])
-        b = todo[:, 2]
-        rows = np.arange(len(todo))
-        angles = (np.arctan2(st[rows, b], ct[rows, b]), np.arctan2(sp[rows, b], cp[rows, b]))
-        ok = feasibility(design, *angles).feasible
+        ok = feasibility(design, *_branch_angles(design, x, y, todo)).feasible
         np.bitwise_or.at(code, (todo[ok, 0], todo[ok, 1]), (kc.FEAS << todo[ok, 2]).astype(np.uint8))
+    reg = design_regions(design)[1] if region_grid is None else region_grid
+    feasible = kc.branches(code, half, kc.FEAS)
+    for lo in range(0, len(feasible), _CHUNK_POSES):  # the region of every feasible branch
+        part = feasible[lo : lo + _CHUNK_POSES]
+        narrow_branch = part[reg.region_of(*_branch_angles(design, x, y, part), True) == NARROW]
+        bits = (kc.NARROW << narrow_branch[:, 2]).astype(np.uint8)
+        np.bitwise_or.at(code, (narrow_branch[:, 0], narrow_branch[:, 1]), bits)
     narrow = np.empty((n, n), dtype=bool)
     reachable = np.empty((n, n), dtype=bool)
     (kc.finish if parallel else kc.finish_serial)(code, half, narrow, reachable)
@@ -428,41 +472,65 @@ def cartesian_workspace(
     )
 
 
+def _branch_angles(
+    design: Design, x: FloatArray, y: FloatArray, where: npt.NDArray[np.int64]
+) -> tuple[FloatArray, FloatArray]:
+    """``(theta, phi)`` of the branches ``where[:, 2]`` at the points ``(x[i], y[j])`` [rad]."""
+    ct, st, cp, sp, _ = inverse_trig(design, x[where[:, 0]], y[where[:, 1]])
+    rows, b = np.arange(len(where)), where[:, 2]
+    return np.arctan2(st[rows, b], ct[rows, b]), np.arctan2(sp[rows, b], cp[rows, b])
+
+
 @dataclass(frozen=True)
 class WorkspaceSummary:
     """Figures of a static workspace (joint and Cartesian), see :func:`summarize`.
 
-    ``components`` are those of the whole workspace (region ``mixed`` when one holds
-    narrow and suspended poses); ``narrow_components`` those of the narrow region alone.
+    ``components`` are those of the whole workspace after the cut at the indeterminate
+    poses (each narrow or suspended); ``narrow_components`` the narrow ones among them.
     """
 
     grid: GridClassification
+    regions: Regions
     components: list[Component]
-    narrow_components: list[Component]
     cartesian: CartesianWorkspace
     seconds: float
     extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def narrow_components(self) -> list[Component]:
+        """The components that make up the narrow region."""
+        return [c for c in self.components if c.region == "narrow"]
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON summary of ``tdesign workspace``."""
         g = self.grid
         total = g.n * g.n
-        narrow = g.feasible & g.antagonistic
+        narrow = self.regions.narrow
+        n_narrow = int(narrow.sum())
+        narrow_comps = self.narrow_components
+        span, width = narrow_extent(narrow)
         return {
             "grid": g.n,
             "method": g.method,
             "joint_fraction": float(g.feasible.sum() / total),
             "joint_area_rad2": float(g.feasible.sum() * g.cell_area),
-            "narrow_joint_fraction": float(narrow.sum() / total),
-            "narrow_joint_area_rad2": float(narrow.sum() * g.cell_area),
-            "suspended_joint_area_rad2": float((g.feasible & ~g.antagonistic).sum() * g.cell_area),
+            "narrow_joint_fraction": float(n_narrow / total),
+            "narrow_joint_area_rad2": float(n_narrow * g.cell_area),
+            "suspended_joint_area_rad2": float(self.regions.suspended.sum() * g.cell_area),
+            "narrow_theta_span_rad": span,
+            "narrow_mean_width_rad": width,
+            "narrow_antagonistic_share": float((narrow & g.antagonistic).sum() / n_narrow)
+            if n_narrow
+            else 0.0,
             "cartesian_area_m2": self.cartesian.area,
             "narrow_cartesian_area_m2": self.cartesian.narrow_area,
             "suspended_cartesian_area_m2": self.cartesian.area - self.cartesian.narrow_area,
+            "cut_radius_rad": self.regions.eps,
+            "indeterminate_poses": self.regions.summary_poses(),
             "n_components": len(self.components),
             "components": [c.to_dict() for c in self.components],
-            "n_narrow_components": len(self.narrow_components),
-            "narrow_components": [c.to_dict() for c in self.narrow_components],
+            "n_narrow_components": len(narrow_comps),
+            "narrow_components": [c.to_dict() for c in narrow_comps],
             "lp_poses": g.lp_poses,
             "classify_seconds": g.seconds,
             "seconds": self.seconds,
@@ -471,7 +539,7 @@ class WorkspaceSummary:
 
 
 def summarize(design: Design, n: int, method: Method | str = "auto") -> WorkspaceSummary:
-    """Classify the joint grid, find its components and map it to (x, y).
+    """Classify the joint grid, cut it into regions, find its components and map it to (x, y).
 
     Parameters
     ----------
@@ -482,10 +550,10 @@ def summarize(design: Design, n: int, method: Method | str = "auto") -> Workspac
     """
     start = time.perf_counter()
     grid = classify_grid(design, n, method)
-    comps = components(grid)
-    narrow = components(grid, grid.feasible & grid.antagonistic)
-    cart = cartesian_workspace(design, n, method)
-    return WorkspaceSummary(grid, comps, narrow, cart, time.perf_counter() - start)
+    reg = grid_regions(design, grid)
+    comps = components(grid, reg)
+    cart = cartesian_workspace(design, n, method, region_grid=reg)
+    return WorkspaceSummary(grid, reg, comps, cart, time.perf_counter() - start)
 
 
 def grid_tensions(design: Design, grid: GridClassification) -> FloatArray:
@@ -502,7 +570,8 @@ def pose_report(design: Design, theta: float, phi: float) -> dict[str, Any]:
     """Everything about one pose: points, ``det W``, tensions, feasibility, region.
 
     At an ill-conditioned pose the tensions are the LP witness, and ``tension_source``
-    says ``"lp"``; elsewhere they are Cramer's (``"closed-form"``).
+    says ``"lp"``; elsewhere they are Cramer's (``"closed-form"``). The region is that
+    of the component the pose lies in on the :data:`REGION_GRID` grid (``region_grid``).
     """
     th, ph = np.asarray(float(theta)), np.asarray(float(phi))
     pts = attachment_points(design, th, ph)
@@ -519,7 +588,8 @@ def pose_report(design: Design, theta: float, phi: float) -> dict[str, Any]:
         source = "closed-form"
     feasible = bool(lp.feasible[0])
     antag = bool(pts[1, 1] > 0.0 and pts[2, 1] > 0.0)
-    region = ("narrow" if antag else "suspended") if feasible else "none"
+    reg = design_regions(design)[1]
+    region = REGION_NAMES[int(reg.region_of(th, ph, feasible))]
     return {
         "theta": float(theta),
         "phi": float(phi),
@@ -533,6 +603,7 @@ def pose_report(design: Design, theta: float, phi: float) -> dict[str, Any]:
         "feasible": feasible,
         "antagonistic": antag,
         "region": region,
+        "region_grid": REGION_GRID,
         "tension_source": source,
         "lp_slack": float(lp.slack[0]),
         "tensions": {"t_central": float(t[0]), "t_left": float(t[1]), "t_right": float(t[2])},

@@ -20,6 +20,7 @@ from tdesign.kinetostatics import (
     _DEFAULT_GRID,
     MODE_KINDS,
     Equilibrium,
+    PointStiffness,
     StiffnessModes,
     _angle_starts,
     _check_forces,
@@ -28,6 +29,7 @@ from tdesign.kinetostatics import (
     body_points,
 )
 from tdesign.lp import feasibility
+from tdesign.regions import Regions
 from tdesign.workspace import Component, GridClassification, _condition_scale, grid_axis
 
 _CHUNK_ELEMENTS = 1 << 15
@@ -178,8 +180,11 @@ def classify_trig_numpy(
     return feasible
 
 
-def cartesian_numpy(design: Design, n: int, method: str = "auto") -> dict[str, Any]:
+def cartesian_numpy(design: Design, n: int, method: str = "auto", region_grid: Any = None) -> dict[str, Any]:
     """The old ``cartesian_workspace`` on its default window: ``feasible``, ``narrow``, ``reachable``."""
+    from tdesign.regions import NARROW
+    from tdesign.workspace import design_regions
+
     radius = design.l0 + design.h1
     (x0, x1), (y0, y1) = (-radius, radius), (design.h0 - radius, design.h0 + radius)
     x = np.asarray(x0 + (np.arange(n) + 0.5) * ((x1 - x0) / n), dtype=float)
@@ -188,11 +193,15 @@ def cartesian_numpy(design: Design, n: int, method: str = "auto") -> dict[str, A
     ct, st, cp, sp, valid = inverse_trig(design, x[half:, None], y[None, :])
     inside = np.flatnonzero(valid)
     flat = [a.reshape(-1)[inside] for a in (ct, st, cp, sp)]
+    ok_inside = classify_trig_numpy(design, *flat, method)
     ok_flat = np.zeros(valid.size, dtype=bool)
-    ok_flat[inside] = classify_trig_numpy(design, *flat, method)
+    ok_flat[inside] = ok_inside
     ok = ok_flat.reshape(valid.shape)
-    with np.errstate(invalid="ignore"):
-        antag = y[None, :, None] > (design.b1 / 2.0) * np.abs(st)
+    reg = design_regions(design)[1] if region_grid is None else region_grid
+    narrow_flat = np.zeros(valid.size, dtype=bool)
+    ct_f, st_f, cp_f, sp_f = (a[ok_inside] for a in flat)
+    narrow_flat[inside[ok_inside]] = reg.region_of(np.arctan2(st_f, ct_f), np.arctan2(sp_f, cp_f), True) == NARROW
+    narrow_branch = narrow_flat.reshape(valid.shape)
 
     def mirrored(right: Any) -> npt.NDArray[np.bool_]:
         full = np.empty((n, n), dtype=bool)
@@ -200,7 +209,7 @@ def cartesian_numpy(design: Design, n: int, method: str = "auto") -> dict[str, A
         full[:half] = full[::-1][:half]
         return full
 
-    return {"feasible": mirrored(ok.any(axis=-1)), "narrow": mirrored((ok & antag).any(axis=-1)),
+    return {"feasible": mirrored(ok.any(axis=-1)), "narrow": mirrored(narrow_branch.any(axis=-1)),
             "reachable": mirrored(valid.any(axis=-1))}
 
 
@@ -256,8 +265,13 @@ def cable_kinematics_numpy(
 
 
 
-def _stiffness(design: Design, grad: FloatArray, hess: FloatArray, t: FloatArray) -> FloatArray:
-    k = np.array([design.k_central, design.k_lateral, design.k_lateral])
+def _stiffness(
+    design: Design, grad: FloatArray, hess: FloatArray, t: FloatArray, lateral_springs: bool = True
+) -> FloatArray:
+    """``sum_i (k_i g_i g_i^T + t_i H_i)``; ``lateral_springs=False`` drops the lateral ``k_i``
+    terms (pure force sources: the lateral free lengths are not held)."""
+    k_lat = design.k_lateral if lateral_springs else 0.0
+    k = np.array([design.k_central, k_lat, k_lat])
     kk = np.einsum("i,...ij,...ik->...jk", k, grad, grad)
     kt = np.einsum("...i,...ijk->...jk", t, hess)
     out = kk + kt
@@ -287,6 +301,53 @@ def _modes(stiffness: FloatArray, unit_central: FloatArray) -> StiffnessModes:
     best = np.argmax(totals, axis=-1)
     kind = _PERMS[best]
     return StiffnessModes(values=np.asarray(w), vectors=np.asarray(v), kind=kind)
+
+
+
+def stiffness_at_p_numpy(stiffness: npt.ArrayLike, unit_central: npt.ArrayLike) -> PointStiffness:
+    """Stiffness felt at P from ``K`` in ``(x, y, theta)`` (unit-independent design figures).
+
+    Parameters
+    ----------
+    stiffness : array_like, shape (..., 3, 3)
+        ``K`` [N/m, N, N m].
+    unit_central : array_like, shape (..., 2)
+        Unit vector along the central cable [1].
+
+    Returns
+    -------
+    PointStiffness
+        NaN where ``K`` is singular.
+    """
+    k = np.asarray(stiffness, dtype=float)
+    u = np.asarray(unit_central, dtype=float)
+    k_tt = k[..., :2, :2]
+    k_tr = k[..., :2, 2]
+    k_rr = k[..., 2, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kp = k_tt - k_tr[..., :, None] * k_tr[..., None, :] / k_rr[..., None, None]
+        a, b, c = kp[..., 0, 0], kp[..., 0, 1], kp[..., 1, 1]
+        mean, half = 0.5 * (a + c), np.hypot(0.5 * (a - c), b)
+        det_kp = a * c - b * b
+        n = np.stack([-u[..., 1], u[..., 0]], axis=-1)
+        # n^T K_P^-1 n with K_P^-1 = adj(K_P) / det(K_P)
+        n_c_n = (c * n[..., 0] ** 2 - 2.0 * b * n[..., 0] * n[..., 1] + a * n[..., 1] ** 2) / det_kp
+        k_perp = 1.0 / n_c_n
+        # 1 / C_theta theta = K_theta theta - K_theta t K_tt^-1 K_t theta
+        det_tt = k_tt[..., 0, 0] * k_tt[..., 1, 1] - k_tt[..., 0, 1] ** 2
+        quad = (
+            k_tt[..., 1, 1] * k_tr[..., 0] ** 2
+            - 2.0 * k_tt[..., 0, 1] * k_tr[..., 0] * k_tr[..., 1]
+            + k_tt[..., 0, 0] * k_tr[..., 1] ** 2
+        ) / det_tt
+        k_theta = k_rr - quad
+    return PointStiffness(
+        cartesian=np.asarray(kp),
+        kp_max=np.asarray(mean + half),
+        kp_min=np.asarray(mean - half),
+        k_perp=np.asarray(k_perp),
+        k_theta=np.asarray(k_theta),
+    )
 
 
 
@@ -402,19 +463,6 @@ def _newton(
 
 
 
-def _dedupe(eqs: list[Equilibrium], tol: float = 1e-7) -> list[Equilibrium]:
-    kept: list[Equilibrium] = []
-    for e in eqs:
-        if any(
-            abs(math.remainder(e.theta - k.theta, 2 * math.pi)) < tol
-            and abs(math.remainder(e.phi - k.phi, 2 * math.pi)) < tol
-            for k in kept
-        ):
-            continue
-        kept.append(e)
-    return kept
-
-
 def _rigid_tc_guess(
     design: Design, angles: FloatArray, t_left: float, t_right: float
 ) -> FloatArray:
@@ -433,13 +481,16 @@ def _finish(
     rho = np.full(len(z), design.l0) if rigid else z[:, 2]
     zq = np.stack([z[:, 0], z[:, 1], rho], axis=-1)
     q, _ = _pose_from_angles(design, zq)
-    _, grad, hess, unit = cable_kinematics_numpy(design, q)
+    length, grad, hess, unit = cable_kinematics_numpy(design, q)
     kmat = _stiffness(design, grad, hess, t)
+    k_force = _stiffness(design, grad, hess, t, lateral_springs=False)
     modes = _modes(kmat, unit[:, 0, :])
+    at_p = stiffness_at_p_numpy(kmat, unit[:, 0, :])
+    stable_force = np.linalg.eigvalsh(k_force)[:, 0] > 0.0
     half = design.b1 / 2.0
     y_a = q[:, 1] - half * np.sin(q[:, 2])
     y_b = q[:, 1] + half * np.sin(q[:, 2])
-    narrow = (y_a > 0.0) & (y_b > 0.0)
+    antagonistic = (y_a > 0.0) & (y_b > 0.0)
     theta = wrap_angle(z[:, 0])
     phi = wrap_angle(z[:, 1])
     out = []
@@ -454,17 +505,36 @@ def _finish(
                 t_left=float(t[i, 1]),
                 t_right=float(t[i, 2]),
                 central_length=float(rho[i]),
-                narrow=bool(narrow[i]),
+                lateral_lengths=(float(length[i, 1]), float(length[i, 2])),
+                antagonistic=bool(antagonistic[i]),
                 stable=bool(modes.values[i, 2] > 0.0),
+                stable_force_control=bool(stable_force[i]),
                 residual=float(np.abs(res[i]).max()),
                 stiffness=kmat[i],
                 k=modes.values[i],
                 vectors=modes.vectors[i],
                 kind=tuple(MODE_KINDS[j] for j in modes.kind[i]),  # type: ignore[arg-type]
+                kp_max=float(at_p.kp_max[i]),
+                kp_min=float(at_p.kp_min[i]),
+                k_perp=float(at_p.k_perp[i]),
+                k_theta=float(at_p.k_theta[i]),
                 rigid=rigid,
             )
         )
     return out
+
+
+def _dedupe(eqs: list[Equilibrium], tol: float = 1e-7) -> list[Equilibrium]:
+    kept: list[Equilibrium] = []
+    for e in eqs:
+        if any(
+            abs(math.remainder(e.theta - k.theta, 2 * math.pi)) < tol
+            and abs(math.remainder(e.phi - k.phi, 2 * math.pi)) < tol
+            for k in kept
+        ):
+            continue
+        kept.append(e)
+    return kept
 
 
 
@@ -499,7 +569,7 @@ def equilibria_numpy(
     Returns
     -------
     tuple of Equilibrium
-        Narrow stable ones first, then by ``theta`` and ``phi``; empty if none.
+        Antagonistic stable ones first, then by ``theta`` and ``phi``; empty if none.
     """
     tl, tr = _check_forces(t_left, t_right)
     angles = _angle_starts(grid)
@@ -560,7 +630,7 @@ def refine_equilibrium_numpy(
     return _finish(design, z, res, t, rigid)[0]
 
 
-# ---- the scipy components (old tdesign.workspace.components) ----
+# ---- the label-image components (old tdesign.workspace.components) ----
 
 def _circular_range(occupied: npt.NDArray[np.bool_], axis: FloatArray) -> tuple[float, float]:
     """Shortest arc of cell edges covering the occupied cells of a periodic axis."""
@@ -579,49 +649,29 @@ def _circular_range(occupied: npt.NDArray[np.bool_], axis: FloatArray) -> tuple[
     return (lo, lo + float((n - gaps[k]) * step))
 
 
-def components_numpy(
-    grid: GridClassification, mask: npt.NDArray[np.bool_] | None = None
-) -> list[Component]:
-    """Connected components (4-neighbour) of the feasible set, joined across both seams.
+def components_numpy(grid: GridClassification, reg: Regions) -> list[Component]:
+    """Components of the static workspace after the cut at the indeterminate poses.
 
     Sorted by decreasing area; ties by their first cell, so the order is reproducible.
+    Cells inside the cut discs belong to no component (they still count in the regions).
     """
-    from scipy import ndimage
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    feasible = grid.feasible if mask is None else mask
-    labels, count = ndimage.label(feasible)
+    count = reg.n_components
     if count == 0:
         return []
-    pairs = []
-    for a, b in ((labels[0, :], labels[-1, :]), (labels[:, 0], labels[:, -1])):
-        both = (a > 0) & (b > 0)
-        pairs.append(np.stack([a[both], b[both]], axis=1))
-    edges = np.concatenate(pairs, axis=0) - 1
-    graph = coo_matrix(
-        (np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(count, count)
-    )
-    _, merged = connected_components(graph, directed=False)
-    comp = np.where(labels > 0, merged[np.maximum(labels - 1, 0)] + 1, 0)
-    n_comp = int(merged.max()) + 1
-    flat = comp.ravel()
-    cells = np.bincount(flat, minlength=n_comp + 1)[1:]
-    narrow = np.bincount(flat, weights=grid.antagonistic.ravel(), minlength=n_comp + 1)[1:]
-    first = np.full(n_comp + 1, flat.size)
-    np.minimum.at(first, flat, np.arange(flat.size))
-    order = sorted(range(n_comp), key=lambda k: (-cells[k], first[k + 1]))
+    flat = reg.components.ravel()
+    cells = np.bincount(flat, minlength=count + 1)[1:]
+    antag = np.bincount(flat, weights=grid.antagonistic.ravel(), minlength=count + 1)[1:]
+    order = sorted(range(count), key=lambda k: (-cells[k], k))
+    narrow = set(reg.narrow_components)
     out = []
     for k in order:
-        member = comp == k + 1
-        share = float(narrow[k] / cells[k])
-        region = "narrow" if share == 1.0 else "suspended" if share == 0.0 else "mixed"
+        member = reg.components == k + 1
         out.append(
             Component(
                 area_rad2=float(cells[k] * grid.cell_area),
                 cells=int(cells[k]),
-                region=region,
-                narrow_share=share,
+                region="narrow" if k + 1 in narrow else "suspended",
+                antagonistic_share=float(antag[k] / cells[k]),
                 theta_range=_circular_range(member.any(axis=1), grid.theta),
                 phi_range=_circular_range(member.any(axis=0), grid.phi),
             )
@@ -629,3 +679,37 @@ def components_numpy(
     return out
 
 
+def label_torus_numpy(mask: npt.NDArray[np.bool_]) -> tuple[npt.NDArray[np.int32], int]:
+    """Connected components (4-neighbour) of a mask on the torus, joined across both seams.
+
+    Returns
+    -------
+    labels : ndarray of int32, shape of ``mask``
+        ``0`` outside the mask, ``1..count`` for the components, numbered by their first
+        cell in row-major order (reproducible).
+    count : int
+    """
+    from scipy import ndimage
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    labels, count = ndimage.label(mask)
+    if count == 0:
+        return labels.astype(np.int32), 0
+    pairs = []
+    for a, b in ((labels[0, :], labels[-1, :]), (labels[:, 0], labels[:, -1])):
+        both = (a > 0) & (b > 0)
+        pairs.append(np.stack([a[both], b[both]], axis=1))
+    edges = np.concatenate(pairs, axis=0) - 1
+    graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(count, count))
+    n_comp, merged = connected_components(graph, directed=False)
+    # renumber by first appearance so the labels do not depend on scipy's order
+    first = np.full(n_comp, labels.size, dtype=np.int64)
+    flat = labels.ravel()
+    occupied = np.flatnonzero(flat)
+    np.minimum.at(first, merged[flat[occupied] - 1], occupied)
+    rank = np.empty(n_comp, dtype=np.int32)
+    rank[np.argsort(first, kind="stable")] = np.arange(1, n_comp + 1, dtype=np.int32)
+    out = np.zeros(labels.shape, dtype=np.int32)
+    out.ravel()[occupied] = rank[merged[flat[occupied] - 1]]
+    return out, int(n_comp)

@@ -40,12 +40,15 @@ def test_equilibria_are_those_of_the_numpy_newton(design: Design, rigid: bool) -
             np.testing.assert_allclose([a.x, a.y, a.theta, a.phi], [b.x, b.y, b.theta, b.phi],
                                        rtol=0, atol=1e-10)
             np.testing.assert_allclose(a.k, b.k, rtol=1e-8, atol=1e-8 * np.abs(b.k).max())
-            assert (a.kind, a.stable, a.narrow) == (b.kind, b.stable, b.narrow)
+            assert (a.kind, a.stable, a.antagonistic, a.stable_force_control) == (b.kind, b.stable, b.antagonistic, b.stable_force_control)
             np.testing.assert_allclose(a.stiffness, stiffness_matrix(design, a.q, [a.t_central, a.t_left, a.t_right]))
+            np.testing.assert_allclose([a.kp_max, a.kp_min, a.k_perp, a.k_theta, *a.lateral_lengths],
+                                       [b.kp_max, b.kp_min, b.k_perp, b.k_theta, *b.lateral_lengths],
+                                       rtol=1e-7, atol=1e-9 * max(abs(b.kp_max), 1.0))
 
 
 def test_refine_follows_the_numpy_refinement(fig5: Design) -> None:
-    start = next(e for e in equilibria(fig5, 20.0, 10.0) if e.narrow and e.stable)
+    start = next(e for e in equilibria(fig5, 20.0, 10.0) if e.antagonistic and e.stable)
     for level in (20.5, 24.0, 35.0):
         new = refine_equilibrium(fig5, level, level / 2.0, start)
         old = refine_equilibrium_numpy(fig5, level, level / 2.0, start)
@@ -90,3 +93,17 @@ def test_least_squares_fallback_is_the_pseudo_inverse() -> None:
         x = np.empty(3)
         lstsq3(a, b, x)
         np.testing.assert_allclose(x, np.linalg.pinv(a) @ b, rtol=1e-6, atol=1e-9)
+
+
+def test_stiffness_at_p_matches_the_numpy_formula(fig5: Design) -> None:
+    from legacy import stiffness_at_p_numpy
+
+    from tdesign.kinetostatics import stiffness_at_p
+
+    eqs = equilibria(fig5, 20.0, 10.0)
+    k = np.stack([e.stiffness for e in eqs]).reshape(2, -1, 3, 3)
+    u = np.stack([cable_kinematics(fig5, e.q)[3][0] for e in eqs]).reshape(2, -1, 2)
+    new, old = stiffness_at_p(k, u), stiffness_at_p_numpy(k, u)
+    for name in ("cartesian", "kp_max", "kp_min", "k_perp", "k_theta"):
+        # the same formulas in another operation order: k_theta = K_rr - quad cancels digits
+        np.testing.assert_allclose(getattr(new, name), getattr(old, name), rtol=1e-10)

@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from legacy import cartesian_numpy, classify_grid_numpy, classify_trig_numpy, components_numpy
+from legacy import (
+    cartesian_numpy,
+    classify_grid_numpy,
+    classify_trig_numpy,
+    components_numpy,
+    label_torus_numpy,
+)
 
 from tdesign.design import BUILTIN_DESIGNS, Design
 from tdesign.kernels import limit_threads
@@ -15,7 +21,9 @@ from tdesign.workspace import (
     classify_grid,
     classify_poses,
     components,
+    grid_regions,
 )
+from tdesign.regions import label_torus
 
 
 def random_designs(count: int, seed: int) -> list[Design]:
@@ -49,7 +57,7 @@ def test_serial_and_parallel_kernels_agree(fig1a: Design) -> None:
         limit_threads(threads)
         try:
             grid = classify_grid(fig1a, n)
-            runs.append((grid, components(grid), cartesian_workspace(fig1a, n)))
+            runs.append((grid, components(grid, grid_regions(fig1a, grid)), cartesian_workspace(fig1a, n)))
         finally:
             limit_threads(64)
     (g_par, c_par, x_par), (g_ser, c_ser, x_ser) = runs
@@ -114,8 +122,8 @@ def test_kernel_agrees_with_a_per_pose_linear_solve(fig1a: Design) -> None:
 @pytest.mark.parametrize("design", DESIGNS, ids=lambda d: d.name)
 def test_components_are_those_of_the_label_image_path(design: Design) -> None:
     grid = classify_grid(design, 300)
-    for mask in (None, grid.feasible & grid.antagonistic, grid.feasible & ~grid.antagonistic):
-        assert components(grid, mask) == components_numpy(grid, mask)
+    reg = grid_regions(design, grid)
+    assert components(grid, reg) == components_numpy(grid, reg)
 
 
 def _flood_fill_sizes(mask: np.ndarray) -> list[int]:
@@ -142,11 +150,13 @@ def _flood_fill_sizes(mask: np.ndarray) -> list[int]:
 
 
 @pytest.mark.parametrize("density", [0.3, 0.5, 0.6])
-def test_components_of_random_masks_match_a_flood_fill(fig1a: Design, density: float) -> None:
+def test_torus_labels_of_random_masks_match_scipy_and_a_flood_fill(density: float) -> None:
     rng = np.random.default_rng(int(density * 10))
-    grid = classify_grid(fig1a, 40)
-    for _ in range(5):
-        mask = rng.random((40, 40)) < density
-        comps = components(grid, mask)
-        assert [c.cells for c in comps] == _flood_fill_sizes(mask)
-        assert comps == components_numpy(grid, mask)
+    for shape in ((40, 40), (17, 31), (1, 9)):
+        mask = rng.random(shape) < density
+        labels, count = label_torus(mask)
+        ref, ref_count = label_torus_numpy(mask)
+        assert count == ref_count
+        assert np.array_equal(labels, ref)
+        sizes = sorted(np.bincount(labels.ravel(), minlength=count + 1)[1:].tolist(), reverse=True)
+        assert sizes == _flood_fill_sizes(mask)

@@ -4,7 +4,8 @@ For each point of an ``x`` by ``y`` grid both assembly branches are found as cos
 sines (the operations of :func:`tdesign.geometry.inverse_trig`, in the same order) and
 classified by :func:`tdesign.kernels.grid.pose_state`. One ``uint8`` code per point holds
 the bits :data:`REACHABLE`, and per branch ``b`` the bits ``FEAS << b``, ``UNDEC << b``
-(for the LP) and ``ANTAG << b``, so the grid costs one byte a point while it is built.
+(for the LP) and ``NARROW << b`` (set by the caller from the joint regions), so the grid
+costs one byte a point while it is built.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from numba import prange
 from tdesign.kernels._jit import kernel
 from tdesign.kernels.grid import FEASIBLE, UNDECIDED, pose_state
 
-REACHABLE, FEAS, UNDEC, ANTAG = 1, 2, 8, 32
+REACHABLE, FEAS, UNDEC, NARROW = 1, 2, 8, 32
 
 
 
@@ -43,7 +44,6 @@ def branch_trig(p, px, py, branch):  # type: ignore[no-untyped-def]
 @kernel(inline=True)
 def _code_row(p, scale, x, y, decide, code, i):  # type: ignore[no-untyped-def]
     """Codes of row ``i`` of the ``(x, y)`` grid."""
-    b1h = p[1] / 2.0
     for j in range(y.size):
         c = 0
         for b in range(2):
@@ -56,8 +56,6 @@ def _code_row(p, scale, x, y, decide, code, i):  # type: ignore[no-untyped-def]
                 c |= FEAS << b
             elif s == UNDECIDED:
                 c |= UNDEC << b
-            if y[j] > b1h * np.abs(st):
-                c |= ANTAG << b
         code[i, j] = c
 
 
@@ -76,20 +74,20 @@ def codes_serial(p, scale, x, y, first_row, decide, code):  # type: ignore[no-un
 
 
 @kernel()
-def undecided_branches(code, first_row):  # type: ignore[no-untyped-def]
-    """``(i, j, branch)`` of every branch left to the LP, shape ``(k, 3)``."""
+def branches(code, first_row, bit):  # type: ignore[no-untyped-def]
+    """``(i, j, branch)`` of every branch whose code has ``bit << branch``, shape ``(k, 3)``."""
     count = 0
     for i in range(first_row, code.shape[0]):
         for j in range(code.shape[1]):
             for b in range(2):
-                if code[i, j] & (UNDEC << b):
+                if code[i, j] & (bit << b):
                     count += 1
     out = np.empty((count, 3), dtype=np.int64)
     count = 0
     for i in range(first_row, code.shape[0]):
         for j in range(code.shape[1]):
             for b in range(2):
-                if code[i, j] & (UNDEC << b):
+                if code[i, j] & (bit << b):
                     out[count, 0] = i
                     out[count, 1] = j
                     out[count, 2] = b
@@ -103,7 +101,7 @@ def _finish_row(code, narrow, reachable, i):  # type: ignore[no-untyped-def]
         c = code[i, j]
         f0 = (c & FEAS) != 0
         f1 = (c & (FEAS << 1)) != 0
-        narrow[i, j] = (f0 and (c & ANTAG) != 0) or (f1 and (c & (ANTAG << 1)) != 0)
+        narrow[i, j] = (f0 and (c & NARROW) != 0) or (f1 and (c & (NARROW << 1)) != 0)
         reachable[i, j] = (c & REACHABLE) != 0
         code[i, j] = 1 if (f0 or f1) else 0
 

@@ -454,12 +454,12 @@ def distinct(theta, phi, tol):  # type: ignore[no-untyped-def]
 
 @kernel(inline=True)
 def point_stiffness(k, ux, uy):  # type: ignore[no-untyped-def]
-    """``(kp_max, kp_min, k_perp, k_theta)``: the stiffness felt at P, rotation free.
+    """``(kp_max, kp_min, k_perp, k_theta, a, b, c)``: the stiffness felt at P, rotation free.
 
     ``K_P = K_tt - K_t theta K_theta t / K_theta theta`` [N/m], its eigenvalues, ``1 / (n^T
     K_P^-1 n)`` with ``n = (-u_y, u_x)`` perpendicular to the central cable, and the moment
-    stiffness with P free ``K_theta theta - K_theta t K_tt^-1 K_t theta`` [N m/rad]. ``inf``
-    or NaN where a block is singular.
+    stiffness with P free ``K_theta theta - K_theta t K_tt^-1 K_t theta`` [N m/rad];
+    ``K_P = [[a, b], [b, c]]``. ``inf`` or NaN where a block is singular.
     """
     tr0, tr1, rr = k[0, 2], k[1, 2], k[2, 2]
     a = k[0, 0] - tr0 * tr0 / rr
@@ -471,14 +471,16 @@ def point_stiffness(k, ux, uy):  # type: ignore[no-untyped-def]
     n_c_n = (c * n0 * n0 - 2.0 * b * n0 * n1 + a * n1 * n1) / (a * c - b * b)
     det_tt = k[0, 0] * k[1, 1] - k[0, 1] * k[0, 1]
     quad = (k[1, 1] * tr0 * tr0 - 2.0 * k[0, 1] * tr0 * tr1 + k[0, 0] * tr1 * tr1) / det_tt
-    return mean + half, mean - half, 1.0 / n_c_n, rr - quad
+    return mean + half, mean - half, 1.0 / n_c_n, rr - quad, a, b, c
 
 
 @kernel()
 def point_stiffness_batch(k, unit, out):  # type: ignore[no-untyped-def]
-    """:func:`point_stiffness` of every ``k[i]`` ``(3, 3)`` with ``unit[i]``, into ``out[i, :4]``."""
+    """:func:`point_stiffness` of every ``k[i]`` ``(3, 3)`` with ``unit[i]``, into ``out[i, :7]``."""
     for i in range(k.shape[0]):
-        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = point_stiffness(k[i], unit[i, 0], unit[i, 1])
+        values = point_stiffness(k[i], unit[i, 0], unit[i, 1])
+        for c in range(7):
+            out[i, c] = values[c]
 
 
 #: Columns of the rows written by :func:`describe`.
@@ -526,7 +528,7 @@ def _describe_one(p, z, t, res, rigid, out, buf):  # type: ignore[no-untyped-def
         out[32 + r] = kind[r]
     out[35], out[36] = length[1], length[2]
     out[37] = 1.0 if w[0] > 0.0 else 0.0
-    out[38], out[39], out[40], out[41] = point_stiffness(kmat, unit[0, 0], unit[0, 1])
+    out[38], out[39], out[40], out[41], _, _, _ = point_stiffness(kmat, unit[0, 0], unit[0, 1])
 
 
 def _describe_buffers():  # type: ignore[no-untyped-def]

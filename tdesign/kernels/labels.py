@@ -179,3 +179,73 @@ def circular_arcs(comp, lo, hi, count, n):  # type: ignore[no-untyped-def]
         first_out[c] = best_first
         gap_out[c] = best_gap
     return first_out, gap_out
+
+
+@kernel()
+def label_runs(labels):  # type: ignore[no-untyped-def]
+    """Runs of equal non-zero labels, row by row: ``(offsets, start, stop, comp)``.
+
+    ``comp`` is the label minus one; ``offsets[i]:offsets[i+1]`` are the runs of row ``i``.
+    """
+    n, m = labels.shape
+    offsets = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n):
+        c = 0
+        prev = 0
+        for j in range(m):
+            cur = labels[i, j]
+            if cur != 0 and cur != prev:
+                c += 1
+            prev = cur
+        offsets[i + 1] = offsets[i] + c
+    total = offsets[n]
+    start = np.empty(total, dtype=np.int64)
+    stop = np.empty(total, dtype=np.int64)
+    comp = np.empty(total, dtype=np.int64)
+    for i in range(n):
+        k = offsets[i] - 1
+        prev = 0
+        for j in range(m):
+            cur = labels[i, j]
+            if cur != prev:
+                if prev != 0:
+                    stop[k] = j
+                if cur != 0:
+                    k += 1
+                    start[k] = j
+                    comp[k] = cur - 1
+            prev = cur
+        if prev != 0:
+            stop[k] = m
+    return offsets, start, stop, comp
+
+
+@kernel()
+def paint(offsets, start, stop, comp, out):  # type: ignore[no-untyped-def]
+    """The label image of runs: ``comp + 1`` on every run, ``0`` elsewhere."""
+    for i in range(offsets.size - 1):
+        for j in range(out.shape[1]):
+            out[i, j] = 0
+        for r in range(offsets[i], offsets[i + 1]):
+            for j in range(start[r], stop[r]):
+                out[i, j] = comp[r] + 1
+
+
+@kernel()
+def torus_labels(mask, out):  # type: ignore[no-untyped-def]
+    """Label image of the components of ``mask`` on the torus into ``out`` (int32).
+
+    ``0`` outside the mask, ``1..count`` numbered by their first cell (row-major);
+    returns ``count``.
+    """
+    counts = np.empty(mask.shape[0], dtype=np.int64)
+    row_runs_serial(mask, counts)
+    offsets = np.zeros(mask.shape[0] + 1, dtype=np.int64)
+    for i in range(mask.shape[0]):
+        offsets[i + 1] = offsets[i] + counts[i]
+    start = np.empty(offsets[-1], dtype=np.int64)
+    stop = np.empty(offsets[-1], dtype=np.int64)
+    fill_runs_serial(mask, offsets, start, stop)
+    comp, count = components_of_runs(offsets, start, stop, mask.shape[1])
+    paint(offsets, start, stop, comp, out)
+    return count
