@@ -208,10 +208,21 @@ def label_torus(mask: npt.NDArray[np.bool_]) -> tuple[npt.NDArray[np.int32], int
         cell in row-major order (reproducible).
     count : int
     """
-    from tdesign.kernels.labels import torus_labels
+    return _labels(mask, np.int32)
 
-    out = np.empty(mask.shape, dtype=np.int32)
-    count = torus_labels(np.ascontiguousarray(mask, dtype=bool), out)
+
+def _labels(mask: npt.NDArray[np.bool_], dtype: Any) -> tuple[npt.NDArray[Any], int]:
+    """:func:`label_torus` into ``dtype``, or ``np.int32`` when ``dtype`` cannot hold the count.
+
+    Found from the runs of the mask (:mod:`tdesign.kernels.labels`): no temporary image.
+    """
+    from tdesign.kernels.labels import paint, torus_runs
+
+    offsets, start, stop, comp, count = torus_runs(np.ascontiguousarray(mask, dtype=bool))
+    if count > np.iinfo(dtype).max:
+        dtype = np.int32
+    out = np.empty(mask.shape, dtype=dtype)
+    paint(offsets, start, stop, comp, out)
     return out, int(count)
 
 
@@ -225,7 +236,7 @@ class Regions:
         Cell centres of the grid [rad].
     labels : ndarray of int8, shape (n, n)
         :data:`NONE`, :data:`NARROW` or :data:`SUSPENDED` per cell, indexed ``[i_theta, j_phi]``.
-    components : ndarray of int32, shape (n, n)
+    components : ndarray of uint16 (int32 past 65535 components), shape (n, n)
         Component of each feasible cell after the cut (``0``: infeasible, or inside a cut disc).
     n_components : int
     narrow_components : tuple of int
@@ -239,7 +250,7 @@ class Regions:
     theta: FloatArray
     phi: FloatArray
     labels: npt.NDArray[np.int8]
-    components: npt.NDArray[np.int32]
+    components: npt.NDArray[np.uint16] | npt.NDArray[np.int32]
     n_components: int
     narrow_components: tuple[int, ...]
     poses: tuple[IndeterminatePose, ...]
@@ -289,25 +300,26 @@ class Regions:
         th, ph, ok = np.broadcast_arrays(
             np.asarray(theta, dtype=float), np.asarray(phi, dtype=float), np.asarray(feasible, dtype=bool)
         )
-        nearest = self._nearest_labels
+        from tdesign.kernels.labels import disc_codes
+
         i, j = self.cell_index(th, ph)
-        out = np.where(ok, nearest[i, j], NONE).astype(np.int8)
-        for z in self.poses:
-            inside = ok & (torus_distance(th, ph, z.theta, z.phi) <= self.eps)
-            code = NARROW if _is_q_star(z) else SUSPENDED
-            out = np.where(inside, code, out).astype(np.int8)
+        out = np.where(ok, self._nearest_labels(i, j), NONE).astype(np.int8)
+        if self.poses:
+            centres = np.array([(z.theta, z.phi) for z in self.poses])
+            codes = np.array([NARROW if _is_q_star(z) else SUSPENDED for z in self.poses], dtype=np.int8)
+            flat = out.reshape(-1)  # a view: out is a fresh contiguous array
+            disc_codes(*(np.ascontiguousarray(a.ravel()) for a in (th, ph, ok)), centres, codes, self.eps, flat)
         return out
 
-    @cached_property
-    def _nearest_labels(self) -> npt.NDArray[np.int8]:
-        from scipy import ndimage
+    def _nearest_labels(self, i: npt.NDArray[np.intp], j: npt.NDArray[np.intp]) -> npt.NDArray[np.int8]:
+        """Label of cell ``(i, j)``, or of the nearest labelled cell within ``CUT_CELLS + 2``
+        cells, else :data:`SUSPENDED` (a window search per cell: no image-sized temporaries)."""
+        from tdesign.kernels.labels import nearest_labels
 
-        pad = CUT_CELLS + 2
-        padded = np.pad(self.labels, pad, mode="wrap")
-        _, (ii, jj) = ndimage.distance_transform_edt(padded == NONE, return_indices=True)
-        dist = np.hypot(ii - np.arange(padded.shape[0])[:, None], jj - np.arange(padded.shape[1])[None, :])
-        near = np.where(dist <= pad, padded[ii, jj], SUSPENDED).astype(np.int8)
-        return near[pad:-pad, pad:-pad]
+        out = np.empty(i.size, dtype=np.int8)
+        rows, cols = (np.ascontiguousarray(a.ravel(), dtype=np.int64) for a in (i, j))
+        nearest_labels(self.labels, rows, cols, CUT_CELLS + 2, NONE, SUSPENDED, out)
+        return out.reshape(i.shape)
 
     def distance_to_narrow(self, theta: npt.ArrayLike, phi: npt.ArrayLike) -> FloatArray:
         """Distance from poses to the nearest narrow cell centre on the torus [rad]; 0 inside.
@@ -361,27 +373,37 @@ def regions(
     """
     n = axis.size
     eps = cut_radius(n)
-    cut = np.zeros((n, n), dtype=bool)
-    q_disc = np.zeros((n, n), dtype=bool)
     step = 2.0 * np.pi / n
-    span = math.ceil(eps / step) + 1
-    local = np.arange(-span, span + 1)
+
+    def box(theta: float, phi: float, radius: float) -> tuple[Any, npt.NDArray[np.bool_]]:
+        """Index box of the cells within ``radius`` of a pose, and that disc in it."""
+        span = math.ceil(radius / step) + 1
+        local = np.arange(-span, span + 1)
+        i0 = int(np.floor((wrap_angle(theta) + np.pi) / step))
+        j0 = int(np.floor((wrap_angle(phi) + np.pi) / step))
+        ii, jj = (i0 + local) % n, (j0 + local) % n
+        return np.ix_(ii, jj), torus_distance(axis[ii][:, None], axis[jj][None, :], theta, phi) <= radius
+
+    # every array is one byte a cell, or the label image; the discs are cut in place
+    mask = np.array(feasible, dtype=bool)
+    q_discs = []
     for z in poses:
-        i0 = int(np.floor((wrap_angle(z.theta) + np.pi) / step))
-        j0 = int(np.floor((wrap_angle(z.phi) + np.pi) / step))
-        ii = (i0 + local) % n
-        jj = (j0 + local) % n
-        d = torus_distance(axis[ii][:, None], axis[jj][None, :], z.theta, z.phi)
-        disc = d <= eps
-        cut[np.ix_(ii, jj)] |= disc
+        where, disc = box(z.theta, z.phi, eps)
+        mask[where] = mask[where] & ~disc
         if _is_q_star(z):
-            q_disc[np.ix_(ii, jj)] |= disc
-    comps, count = label_torus(feasible & ~cut)
-    near_q = torus_distance(axis[:, None], axis[None, :], *Q_STAR) <= NARROW_RADIUS
-    narrow_ids = tuple(int(k) for k in np.unique(comps[near_q & (comps > 0)]))
-    labels = np.where(feasible, SUSPENDED, NONE).astype(np.int8)
-    labels[np.isin(comps, narrow_ids) & (comps > 0)] = NARROW
-    labels[feasible & q_disc] = NARROW
+            q_discs.append((where, disc))
+    comps, count = _labels(mask, np.uint16)
+    del mask
+    where, near_q = box(*Q_STAR, NARROW_RADIUS)
+    local = comps[where]
+    narrow_ids = tuple(int(k) for k in np.unique(local[near_q & (local > 0)]))
+    labels = np.asarray(feasible, dtype=np.int8) * np.int8(SUSPENDED)
+    for k in narrow_ids:
+        labels[comps == k] = NARROW
+    for where, disc in q_discs:
+        sub = labels[where]
+        sub[np.asarray(feasible)[where] & disc] = NARROW
+        labels[where] = sub
     return Regions(
         theta=axis,
         phi=axis.copy(),

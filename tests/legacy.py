@@ -29,7 +29,18 @@ from tdesign.kinetostatics import (
     body_points,
 )
 from tdesign.lp import feasibility
-from tdesign.regions import Regions
+from tdesign.regions import (
+    NARROW,
+    NARROW_RADIUS,
+    NONE,
+    Q_STAR,
+    SUSPENDED,
+    IndeterminatePose,
+    Regions,
+    _is_q_star,
+    cut_radius,
+    torus_distance,
+)
 from tdesign.workspace import Component, GridClassification, _condition_scale, grid_axis
 
 _CHUNK_ELEMENTS = 1 << 15
@@ -713,3 +724,58 @@ def label_torus_numpy(mask: npt.NDArray[np.bool_]) -> tuple[npt.NDArray[np.int32
     out = np.zeros(labels.shape, dtype=np.int32)
     out.ravel()[occupied] = rank[merged[flat[occupied] - 1]]
     return out, int(n_comp)
+
+
+def regions_numpy(
+    feasible: npt.NDArray[np.bool_],
+    axis: FloatArray,
+    poses: tuple[IndeterminatePose, ...],
+) -> Regions:
+    """Cut a feasibility grid at the indeterminate poses and label its regions.
+
+    Parameters
+    ----------
+    feasible : ndarray of bool, shape (n, n)
+        Feasible cells, indexed ``[i_theta, j_phi]``.
+    axis : ndarray, shape (n,)
+        Cell centres on both axes [rad].
+    poses : tuple of IndeterminatePose
+        From :func:`indeterminate_poses`.
+
+    Returns
+    -------
+    Regions
+    """
+    n = axis.size
+    eps = cut_radius(n)
+    cut = np.zeros((n, n), dtype=bool)
+    q_disc = np.zeros((n, n), dtype=bool)
+    step = 2.0 * np.pi / n
+    span = math.ceil(eps / step) + 1
+    local = np.arange(-span, span + 1)
+    for z in poses:
+        i0 = int(np.floor((wrap_angle(z.theta) + np.pi) / step))
+        j0 = int(np.floor((wrap_angle(z.phi) + np.pi) / step))
+        ii = (i0 + local) % n
+        jj = (j0 + local) % n
+        d = torus_distance(axis[ii][:, None], axis[jj][None, :], z.theta, z.phi)
+        disc = d <= eps
+        cut[np.ix_(ii, jj)] |= disc
+        if _is_q_star(z):
+            q_disc[np.ix_(ii, jj)] |= disc
+    comps, count = label_torus_numpy(feasible & ~cut)
+    near_q = torus_distance(axis[:, None], axis[None, :], *Q_STAR) <= NARROW_RADIUS
+    narrow_ids = tuple(int(k) for k in np.unique(comps[near_q & (comps > 0)]))
+    labels = np.where(feasible, SUSPENDED, NONE).astype(np.int8)
+    labels[np.isin(comps, narrow_ids) & (comps > 0)] = NARROW
+    labels[feasible & q_disc] = NARROW
+    return Regions(
+        theta=axis,
+        phi=axis.copy(),
+        labels=labels,
+        components=comps,
+        n_components=count,
+        narrow_components=narrow_ids,
+        poses=poses,
+        eps=eps,
+    )

@@ -40,7 +40,8 @@ def test_equilibria_are_those_of_the_numpy_newton(design: Design, rigid: bool) -
             np.testing.assert_allclose([a.x, a.y, a.theta, a.phi], [b.x, b.y, b.theta, b.phi],
                                        rtol=0, atol=1e-10)
             np.testing.assert_allclose(a.k, b.k, rtol=1e-8, atol=1e-8 * np.abs(b.k).max())
-            assert (a.kind, a.stable, a.antagonistic, a.stable_force_control) == (b.kind, b.stable, b.antagonistic, b.stable_force_control)
+            flags = ("kind", "stable", "antagonistic", "stable_force_control")
+            assert [getattr(a, f) for f in flags] == [getattr(b, f) for f in flags]
             np.testing.assert_allclose(a.stiffness, stiffness_matrix(design, a.q, [a.t_central, a.t_left, a.t_right]))
             np.testing.assert_allclose([a.kp_max, a.kp_min, a.k_perp, a.k_theta, *a.lateral_lengths],
                                        [b.kp_max, b.kp_min, b.k_perp, b.k_theta, *b.lateral_lengths],

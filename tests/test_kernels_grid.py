@@ -14,6 +14,7 @@ from legacy import (
 
 from tdesign.design import BUILTIN_DESIGNS, Design
 from tdesign.kernels import limit_threads
+from tdesign.regions import label_torus
 from tdesign.statics import gravity_wrench, wrench_matrix
 from tdesign.workspace import (
     CONDITION_THRESHOLD,
@@ -23,7 +24,6 @@ from tdesign.workspace import (
     components,
     grid_regions,
 )
-from tdesign.regions import label_torus
 
 
 def random_designs(count: int, seed: int) -> list[Design]:
@@ -160,3 +160,48 @@ def test_torus_labels_of_random_masks_match_scipy_and_a_flood_fill(density: floa
         assert np.array_equal(labels, ref)
         sizes = sorted(np.bincount(labels.ravel(), minlength=count + 1)[1:].tolist(), reverse=True)
         assert sizes == _flood_fill_sizes(mask)
+
+
+@pytest.mark.parametrize("design", DESIGNS[:4], ids=lambda d: d.name)
+@pytest.mark.parametrize("n", [300, 601])
+def test_regions_cut_in_place_are_those_of_the_full_grid_path(design: Design, n: int) -> None:
+    from legacy import regions_numpy
+
+    from tdesign.regions import indeterminate_poses, regions
+
+    grid = classify_grid(design, n)
+    poses = indeterminate_poses(design)
+    new, old = regions(grid.feasible, grid.theta, poses), regions_numpy(grid.feasible, grid.theta, poses)
+    assert np.array_equal(new.labels, old.labels)
+    assert np.array_equal(new.components, old.components)
+    assert (new.n_components, new.narrow_components) == (old.n_components, old.narrow_components)
+
+
+@pytest.mark.parametrize("design", DESIGNS[:3], ids=lambda d: d.name)
+def test_region_of_boundary_poses_is_that_of_the_distance_transform(design: Design) -> None:
+    from scipy import ndimage
+
+    from tdesign.regions import CUT_CELLS, NARROW, NONE, SUSPENDED, torus_distance
+
+    grid = classify_grid(design, 400)
+    reg = grid_regions(design, grid)
+    pad = CUT_CELLS + 2  # the old lookup: a distance transform of the whole padded grid
+    padded = np.pad(reg.labels, pad, mode="wrap")
+    _, (ii, jj) = ndimage.distance_transform_edt(padded == NONE, return_indices=True)
+    dist = np.hypot(ii - np.arange(padded.shape[0])[:, None], jj - np.arange(padded.shape[1])[None, :])
+    near = np.where(dist <= pad, padded[ii, jj], SUSPENDED).astype(np.int8)[pad:-pad, pad:-pad]
+    rng = np.random.default_rng(8)
+    th, ph = rng.uniform(-np.pi, np.pi, (2, 200_000))
+    i, j = reg.cell_index(th, ph)
+    assert np.array_equal(reg._nearest_labels(i, j), near[i, j])
+    assert (reg.labels[i, j] == NONE).sum() > 1000  # the window search itself ran
+    # and the discs about Z, as the old per-pose loop decided them
+    th[:8] = [z.theta + 0.5 * reg.eps for z in reg.poses][:8]
+    ph[:8] = [z.phi for z in reg.poses][:8]
+    ok = rng.random(th.size) < 0.7
+    expected = np.where(ok, near[reg.cell_index(th, ph)], NONE).astype(np.int8)
+    for z in reg.poses:
+        inside = ok & (torus_distance(th, ph, z.theta, z.phi) <= reg.eps)
+        code = NARROW if float(torus_distance(z.theta, z.phi, 0.0, -np.pi / 2)) < 1e-6 else SUSPENDED
+        expected = np.where(inside, code, expected).astype(np.int8)
+    assert np.array_equal(reg.region_of(th, ph, ok), expected)

@@ -232,11 +232,10 @@ def paint(offsets, start, stop, comp, out):  # type: ignore[no-untyped-def]
 
 
 @kernel()
-def torus_labels(mask, out):  # type: ignore[no-untyped-def]
-    """Label image of the components of ``mask`` on the torus into ``out`` (int32).
+def torus_runs(mask):  # type: ignore[no-untyped-def]
+    """Runs of ``mask`` and their components on the torus: ``(offsets, start, stop, comp, count)``.
 
-    ``0`` outside the mask, ``1..count`` numbered by their first cell (row-major);
-    returns ``count``.
+    Components are numbered ``0..count-1`` by their first cell (row-major).
     """
     counts = np.empty(mask.shape[0], dtype=np.int64)
     row_runs_serial(mask, counts)
@@ -247,5 +246,50 @@ def torus_labels(mask, out):  # type: ignore[no-untyped-def]
     stop = np.empty(offsets[-1], dtype=np.int64)
     fill_runs_serial(mask, offsets, start, stop)
     comp, count = components_of_runs(offsets, start, stop, mask.shape[1])
-    paint(offsets, start, stop, comp, out)
-    return count
+    return offsets, start, stop, comp, count
+
+
+@kernel()
+def nearest_labels(labels, rows, cols, reach, none, fallback, out):  # type: ignore[no-untyped-def]
+    """Label of the nearest cell (centre distance, on the torus) that is not ``none``.
+
+    For the cells ``(rows[k], cols[k])``: the cell's own label unless it is ``none``; else
+    that of the nearest cell within ``reach`` cells (the first in row-major order of the
+    window among equally near ones), else ``fallback``.
+    """
+    n, m = labels.shape
+    for k in range(rows.size):
+        i, j = rows[k], cols[k]
+        own = labels[i, j]
+        if own != none:
+            out[k] = own
+            continue
+        best = reach * reach + 1
+        found = fallback
+        for di in range(-reach, reach + 1):
+            for dj in range(-reach, reach + 1):
+                d2 = di * di + dj * dj
+                if d2 < best:
+                    v = labels[(i + di) % n, (j + dj) % m]
+                    if v != none:
+                        best = d2
+                        found = v
+        out[k] = found
+
+
+@kernel()
+def disc_codes(theta, phi, ok, centres, codes, radius, out):  # type: ignore[no-untyped-def]
+    """``out[k] = codes[c]`` where pose ``k`` is ``ok`` and within ``radius`` of ``centres[c]``.
+
+    Distances on the flat torus, ``hypot(|wrap(d theta)|, |wrap(d phi)|)`` [rad]; a later
+    centre wins over an earlier one.
+    """
+    two_pi = 2.0 * np.pi
+    for k in range(theta.size):
+        if not ok[k]:
+            continue
+        for c in range(centres.shape[0]):
+            dt = abs((theta[k] - centres[c, 0] + np.pi) % two_pi - np.pi)
+            dp = abs((phi[k] - centres[c, 1] + np.pi) % two_pi - np.pi)
+            if np.hypot(dt, dp) <= radius:
+                out[k] = codes[c]
