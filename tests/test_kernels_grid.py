@@ -196,8 +196,9 @@ def test_region_of_boundary_poses_is_that_of_the_distance_transform(design: Desi
     assert np.array_equal(reg._nearest_labels(i, j), near[i, j])
     assert (reg.labels[i, j] == NONE).sum() > 1000  # the window search itself ran
     # and the discs about Z, as the old per-pose loop decided them
-    th[:8] = [z.theta + 0.5 * reg.eps for z in reg.poses][:8]
-    ph[:8] = [z.phi for z in reg.poses][:8]
+    k = len(reg.poses)
+    th[:k] = [z.theta + 0.5 * reg.eps for z in reg.poses]
+    ph[:k] = [z.phi for z in reg.poses]
     ok = rng.random(th.size) < 0.7
     expected = np.where(ok, near[reg.cell_index(th, ph)], NONE).astype(np.int8)
     for z in reg.poses:
