@@ -32,6 +32,7 @@ from tdesign.lp import feasibility
 from tdesign.regions import (
     NARROW,
     REGION_NAMES,
+    SUSPENDED,
     IndeterminatePose,
     Regions,
     indeterminate_poses,
@@ -448,14 +449,14 @@ def cartesian_workspace(
         both = (kc.FEAS | kc.UNDEC) * 3  # the FEAS and UNDEC bits of both branches
         reach = code[half:] & kc.REACHABLE
         code[half:] = (code[half:] & np.uint8(0xFF ^ both)) | reach * np.uint8(kc.UNDEC * 3)
-    todo = kc.branches(code, half, kc.UNDEC)
+    todo = kc.branches(code, half, n, kc.UNDEC)
     if len(todo):
         ok = feasibility(design, *_branch_angles(design, x, y, todo)).feasible
         np.bitwise_or.at(code, (todo[ok, 0], todo[ok, 1]), (kc.FEAS << todo[ok, 2]).astype(np.uint8))
     reg = design_regions(design)[1] if region_grid is None else region_grid
-    feasible = kc.branches(code, half, kc.FEAS)
-    for lo in range(0, len(feasible), _CHUNK_POSES):  # the region of every feasible branch
-        part = feasible[lo : lo + _CHUNK_POSES]
+    rows = max(1, _CHUNK_POSES // n)
+    for lo in range(half, n, rows):  # the region of every feasible branch, a block of rows at a time
+        part = kc.branches(code, lo, min(n, lo + rows), kc.FEAS)
         narrow_branch = part[reg.region_of(*_branch_angles(design, x, y, part), True) == NARROW]
         bits = (kc.NARROW << narrow_branch[:, 2]).astype(np.uint8)
         np.bitwise_or.at(code, (narrow_branch[:, 0], narrow_branch[:, 1]), bits)
@@ -505,8 +506,12 @@ class WorkspaceSummary:
         """The JSON summary of ``tdesign workspace``."""
         g = self.grid
         total = g.n * g.n
+        # counted a block of rows at a time: no second image-sized temporary
+        blocks = [slice(k, k + 1024) for k in range(0, g.n, 1024)]
+        n_suspended = sum(int(np.count_nonzero(self.regions.labels[b] == SUSPENDED)) for b in blocks)
         narrow = self.regions.narrow
         n_narrow = int(narrow.sum())
+        n_narrow_antag = sum(int(np.count_nonzero(narrow[b] & g.antagonistic[b])) for b in blocks)
         narrow_comps = self.narrow_components
         span, width = narrow_extent(narrow)
         return {
@@ -516,10 +521,10 @@ class WorkspaceSummary:
             "joint_area_rad2": float(g.feasible.sum() * g.cell_area),
             "narrow_joint_fraction": float(n_narrow / total),
             "narrow_joint_area_rad2": float(n_narrow * g.cell_area),
-            "suspended_joint_area_rad2": float(self.regions.suspended.sum() * g.cell_area),
+            "suspended_joint_area_rad2": float(n_suspended * g.cell_area),
             "narrow_theta_span_rad": span,
             "narrow_mean_width_rad": width,
-            "narrow_antagonistic_share": float((narrow & g.antagonistic).sum() / n_narrow)
+            "narrow_antagonistic_share": float(n_narrow_antag / n_narrow)
             if n_narrow
             else 0.0,
             "cartesian_area_m2": self.cartesian.area,

@@ -74,17 +74,18 @@ def codes_serial(p, scale, x, y, first_row, decide, code):  # type: ignore[no-un
 
 
 @kernel()
-def branches(code, first_row, bit):  # type: ignore[no-untyped-def]
-    """``(i, j, branch)`` of every branch whose code has ``bit << branch``, shape ``(k, 3)``."""
+def branches(code, first_row, last_row, bit):  # type: ignore[no-untyped-def]
+    """``(i, j, branch)`` of every branch of the rows ``first_row..last_row-1`` whose code has
+    ``bit << branch``, shape ``(k, 3)``."""
     count = 0
-    for i in range(first_row, code.shape[0]):
+    for i in range(first_row, last_row):
         for j in range(code.shape[1]):
             for b in range(2):
                 if code[i, j] & (bit << b):
                     count += 1
     out = np.empty((count, 3), dtype=np.int64)
     count = 0
-    for i in range(first_row, code.shape[0]):
+    for i in range(first_row, last_row):
         for j in range(code.shape[1]):
             for b in range(2):
                 if code[i, j] & (bit << b):
