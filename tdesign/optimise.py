@@ -546,7 +546,10 @@ def _evaluate_point(problem: Problem, x: Sequence[float]) -> Evaluation:
 
 
 def _ignore_sigint() -> None:  # pragma: no cover - runs in the worker processes
+    from tdesign.kernels import limit_threads
+
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    limit_threads(1)  # one kernel thread each: the worker processes share the cores
 
 
 # --------------------------------------------------------------------------------------

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -279,16 +278,6 @@ class Regions:
         j = np.floor((wrap_angle(phi) + np.pi) / step).astype(np.intp) % n
         return i, j
 
-    @cached_property
-    def _narrow_distance(self) -> FloatArray:
-        from scipy import ndimage
-
-        step = 2.0 * np.pi / self.n
-        pad = math.ceil(2.0 * self.eps / step) + 2
-        padded = np.pad(self.narrow, pad, mode="wrap")
-        dist = ndimage.distance_transform_edt(~padded) * step
-        return np.asarray(np.where(dist <= (pad - 1) * step, dist, np.inf)[pad:-pad, pad:-pad])
-
     def region_of(self, theta: npt.ArrayLike, phi: npt.ArrayLike, feasible: npt.ArrayLike) -> npt.NDArray[np.int8]:
         """Region code of poses whose feasibility is known, shape of the broadcast inputs.
 
@@ -327,8 +316,14 @@ class Regions:
         Exact for distances up to ``2 eps`` (the grid is padded periodically by that much);
         ``inf`` beyond.
         """
+        from tdesign.kernels.labels import distances_to
+
         i, j = self.cell_index(theta, phi)
-        return np.asarray(self._narrow_distance[i, j])
+        step = 2.0 * np.pi / self.n
+        out = np.empty(i.size)
+        rows, cols = (np.ascontiguousarray(a.ravel(), dtype=np.int64) for a in (i, j))
+        distances_to(self.labels, rows, cols, NARROW, math.ceil(2.0 * self.eps / step) + 1, out)
+        return np.asarray(out.reshape(i.shape) * step)
 
     def contacts(self) -> list[tuple[IndeterminatePose, tuple[int, ...]]]:
         """Components that touch at each point of ``Z``: those with a cell within ``eps`` +

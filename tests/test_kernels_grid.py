@@ -206,3 +206,23 @@ def test_region_of_boundary_poses_is_that_of_the_distance_transform(design: Desi
         code = NARROW if float(torus_distance(z.theta, z.phi, 0.0, -np.pi / 2)) < 1e-6 else SUSPENDED
         expected = np.where(inside, code, expected).astype(np.int8)
     assert np.array_equal(reg.region_of(th, ph, ok), expected)
+
+
+def test_distance_to_narrow_is_that_of_the_distance_transform(fig5: Design) -> None:
+    import math
+
+    from scipy import ndimage
+
+    grid = classify_grid(fig5, 600)
+    reg = grid_regions(fig5, grid)
+    step = 2.0 * np.pi / reg.n  # the old lookup: a distance transform of the padded grid
+    pad = math.ceil(2.0 * reg.eps / step) + 2
+    dist = ndimage.distance_transform_edt(~np.pad(reg.narrow, pad, mode="wrap")) * step
+    ref = np.where(dist <= (pad - 1) * step, dist, np.inf)[pad:-pad, pad:-pad]
+    rng = np.random.default_rng(9)
+    th = rng.normal(0.0, 0.4, 50_000)
+    ph = rng.normal(-np.pi / 2, 0.4, 50_000)
+    got = reg.distance_to_narrow(th, ph)
+    assert np.array_equal(got, ref[reg.cell_index(th, ph)])
+    assert np.isfinite(got).mean() > 0.05
+    assert (got > 0).mean() > 0.05

@@ -293,3 +293,24 @@ def disc_codes(theta, phi, ok, centres, codes, radius, out):  # type: ignore[no-
             dp = abs((phi[k] - centres[c, 1] + np.pi) % two_pi - np.pi)
             if np.hypot(dt, dp) <= radius:
                 out[k] = codes[c]
+
+
+@kernel()
+def distances_to(labels, rows, cols, target, reach, out):  # type: ignore[no-untyped-def]
+    """Distance in cells from ``(rows[k], cols[k])`` to the nearest cell labelled ``target``.
+
+    On the torus, between cell centres; ``0`` on such a cell, ``inf`` beyond ``reach`` cells.
+    """
+    n, m = labels.shape
+    for k in range(rows.size):
+        i, j = rows[k], cols[k]
+        if labels[i, j] == target:
+            out[k] = 0.0
+            continue
+        best = reach * reach + 1
+        for di in range(-reach, reach + 1):
+            for dj in range(-reach, reach + 1):
+                d2 = di * di + dj * dj
+                if d2 < best and labels[(i + di) % n, (j + dj) % m] == target:
+                    best = d2
+        out[k] = np.sqrt(float(best)) if best <= reach * reach else np.inf
