@@ -62,14 +62,18 @@ def ratio(case: str, value: float, note: str) -> Row:
 @contextmanager
 def old_modulation() -> Iterator[None]:
     """``tdesign.modulation`` running on the old numpy Newton."""
-    import tdesign.modulation as mod
+    from scipy.optimize import brentq
 
-    saved = (mod.equilibria, mod.refine_equilibrium)
+    import tdesign.modulation as mod
+    import tdesign.roots
+
+    saved = (mod.equilibria, mod.refine_equilibrium, tdesign.roots.brentq)
     mod.equilibria, mod.refine_equilibrium = legacy.equilibria_numpy, legacy.refine_equilibrium_numpy
+    tdesign.roots.brentq = brentq
     try:
         yield
     finally:
-        mod.equilibria, mod.refine_equilibrium = saved
+        mod.equilibria, mod.refine_equilibrium, tdesign.roots.brentq = saved
 
 
 def old_summary(design: Any, n: int) -> Any:
