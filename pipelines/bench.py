@@ -14,29 +14,18 @@ Usage: ``python pipelines/bench.py [--out reports/bench.csv] [--poses N] [--kern
 from __future__ import annotations
 
 import argparse
-import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
+from bench_kernels import best_time, in_process_rows, subprocess_rows
 
 from tdesign.design import BUILTIN_DESIGNS, Design
 from tdesign.io import provenance, write_csv
 from tdesign.lp import feasibility
 from tdesign.statics import gravity_wrench, wrench_matrix
 from tdesign.workspace import classify_grid, classify_poses
-
-
-def best_time(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
-    """Smallest wall time of ``repeat`` calls [s], and the last result."""
-    best, out = np.inf, None
-    for _ in range(repeat):
-        start = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - start)
-    return best, out
 
 
 def cvxpy_naive(design: Design, theta: np.ndarray, phi: np.ndarray) -> np.ndarray:
@@ -81,8 +70,6 @@ def main() -> None:
                         help="grids of the peak-memory rows (comma separated; empty for none)")
     parser.add_argument("--kernels-only", action="store_true", help="only the compiled-kernel rows")
     args = parser.parse_args()
-    from bench_kernels import in_process_rows, subprocess_rows
-
     kernel_rows = in_process_rows(args.grid)
     kernel_rows += subprocess_rows([int(g) for g in args.memory_grids.split(",") if g])
     if args.kernels_only:

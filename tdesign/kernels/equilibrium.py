@@ -265,6 +265,16 @@ def rigid_tension_guess(p, theta, phi, t_left, t_right):  # type: ignore[no-unty
     return -num / den
 
 
+@kernel(inline=True)
+def _rotate_columns(a, pp, qq, c, s):  # type: ignore[no-untyped-def]
+    """Columns ``pp, qq`` of ``a`` times the Jacobi rotation ``[[c, s], [-s, c]]``."""
+    for k in range(3):
+        akp = a[k, pp]
+        akq = a[k, qq]
+        a[k, pp] = c * akp - s * akq
+        a[k, qq] = s * akp + c * akq
+
+
 @kernel()
 def eigh3(a, w, v):  # type: ignore[no-untyped-def]
     """Eigenvalues ``w`` (ascending) and eigenvectors (columns of ``v``) of a symmetric 3x3.
@@ -290,21 +300,9 @@ def eigh3(a, w, v):  # type: ignore[no-untyped-def]
                 t = (1.0 if theta >= 0.0 else -1.0) / (abs(theta) + np.sqrt(theta * theta + 1.0))
                 c = 1.0 / np.sqrt(t * t + 1.0)
                 s = t * c
-                for k in range(3):
-                    mkp = m[k, pp]
-                    mkq = m[k, qq]
-                    m[k, pp] = c * mkp - s * mkq
-                    m[k, qq] = s * mkp + c * mkq
-                for k in range(3):
-                    mpk = m[pp, k]
-                    mqk = m[qq, k]
-                    m[pp, k] = c * mpk - s * mqk
-                    m[qq, k] = s * mpk + c * mqk
-                for k in range(3):
-                    vkp = v[k, pp]
-                    vkq = v[k, qq]
-                    v[k, pp] = c * vkp - s * vkq
-                    v[k, qq] = s * vkp + c * vkq
+                _rotate_columns(m, pp, qq, c, s)
+                _rotate_columns(m.T, pp, qq, c, s)  # the rows
+                _rotate_columns(v, pp, qq, c, s)
     for k in range(3):
         w[k] = m[k, k]
     # sort ascending (insertion sort on three entries), columns of v along
