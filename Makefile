@@ -68,8 +68,19 @@ MODULATION := $(FIGS)/modulation.png $(FIGS)/modulation.pdf $(TABS)/modulation_f
 $(MODULATION) &: $(DEPS_modulation) | $(VENV_STAMP)
 	$(PY) pipelines/modulation.py --out-dir $(FIGS) --table $(TABS)/modulation_fig5.csv
 
+# Loads (tdesign.wrench): capacity-margin maps of fig1a and fig5 and their table.
+CAPACITY := $(foreach f,capacity_fig1a capacity_fig5,$(FIGS)/$(f).png $(FIGS)/$(f).pdf) \
+	$(TABS)/capacity.csv
+$(CAPACITY) &: $(DEPS_capacity) | $(VENV_STAMP)
+	$(PY) pipelines/capacity.py --out-dir $(FIGS) --table $(TABS)/capacity.csv
+
+# ... and the capacity margin against k_perp along fig5's modulation branch.
+CAPACITY_BRANCH := $(FIGS)/capacity_branch.png $(FIGS)/capacity_branch.pdf $(TABS)/capacity_branch_fig5.csv
+$(CAPACITY_BRANCH) &: $(DEPS_capacity_branch) | $(VENV_STAMP)
+	$(PY) pipelines/capacity_branch.py --out-dir $(FIGS) --table $(TABS)/capacity_branch_fig5.csv
+
 FIGURES := $(FIG_AB) $(FIG3_AB) $(foreach f,fig4 fig5,$(FIGS)/$(f).png $(FIGS)/$(f).pdf) \
-	$(MODULATION)
+	$(MODULATION) $(CAPACITY) $(CAPACITY_BRANCH)
 
 # The optimisation (pipelines/optimise.py, another step): reruns only when its spec or code
 # changes; wired in only once the script exists.

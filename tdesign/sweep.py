@@ -10,6 +10,8 @@ A sweep is a TOML table::
     seed = 1
     ratio = 2.0                   # optional: modulation force ratio [1]
     delta = 1e-3                  # optional: modulation drift allowance [m]
+    wrench = "fx=-0.1:0.1,fy=-0.1:0.1"  # optional, capacity group: a wrench box at P [N, N, N m]
+    # or force_disc = 0.1         # every force at P up to 0.1 N
 
     [params]
     l0 = {min = 0.005, max = 0.03, num = 6}   # a range: num points from min to max
@@ -44,6 +46,7 @@ from tdesign.design import DESIGN_FIELDS, Design
 from tdesign.errors import InputError
 from tdesign.metrics import check_metrics
 from tdesign.spec import check_keys, common_keys, integer, load_toml, number
+from tdesign.wrench.sets import WrenchSet
 
 __all__ = [
     "SWEEPABLE",
@@ -61,7 +64,7 @@ SWEEPABLE: tuple[str, ...] = tuple(f for f in DESIGN_FIELDS if f != "name")
 
 _TOP_KEYS = (
     "base", "grid", "metrics", "params", "congruent", "samples", "seed", "ratio", "delta",
-    "cable_min", "f_min",
+    "cable_min", "f_min", "wrench", "force_disc",
 )
 _TIED = {"b1": "b0", "h1": "h0"}
 
@@ -116,6 +119,7 @@ class SweepSpec:
     delta: float = 1e-3
     cable_min: float = 5e-3
     f_min: float = 1.0
+    wrench: WrenchSet | None = None
 
     def param_names(self) -> tuple[str, ...]:
         """Names of the swept parameters, in spec order."""
@@ -288,6 +292,7 @@ class SweepPlan:
             "delta": self.spec.delta,
             "cable_min": self.spec.cable_min,
             "f_min": self.spec.f_min,
+            **({} if self.spec.wrench is None else {"wrench": self.spec.wrench.label()}),
         }
 
     def digest(self) -> str:

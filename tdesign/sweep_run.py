@@ -43,6 +43,7 @@ from tdesign.design import Design
 from tdesign.errors import InputError
 from tdesign.metrics import evaluate, metric_names
 from tdesign.sweep import SweepPlan
+from tdesign.wrench.sets import WrenchSet
 
 __all__ = [
     "JOURNAL_FORMAT",
@@ -90,6 +91,7 @@ def evaluate_chunk(
     delta: float,
     cable_min: float = 5e-3,
     f_min: float = 1.0,
+    wrench: WrenchSet | None = None,
 ) -> list[Row]:
     """Evaluate designs ``base.replace(**point)``; one row per item, errors caught.
 
@@ -103,7 +105,7 @@ def evaluate_chunk(
         try:
             design = base.replace(name=f"{base.name}-{index}", **point)
             row.update(evaluate(design, grid=grid, metrics=metrics, ratio=ratio, delta=delta,
-                                cable_min=cable_min, f_min=f_min))
+                                cable_min=cable_min, f_min=f_min, wrench=wrench))
             row["error"] = ""
         except Exception as exc:
             row = {"index": int(index), **point, "error": _message(exc)}
@@ -285,7 +287,7 @@ def _run_local(
     plan: SweepPlan, chunks: list[list[Item]], workers: int, sink: Callable[[list[Row]], None]
 ) -> None:
     args = (plan.spec.grid, plan.spec.metrics, plan.spec.ratio, plan.spec.delta,
-            plan.spec.cable_min, plan.spec.f_min)
+            plan.spec.cable_min, plan.spec.f_min, plan.spec.wrench)
     if workers == 1:
         for chunk in chunks:
             sink(evaluate_chunk(plan.base, chunk, *args))
@@ -335,7 +337,7 @@ def _run_dask(
         raise InputError("--scheduler", f"cannot reach {scheduler}: {exc}") from None
     try:
         args = (plan.spec.grid, list(plan.spec.metrics), plan.spec.ratio, plan.spec.delta,
-                plan.spec.cable_min, plan.spec.f_min)
+                plan.spec.cable_min, plan.spec.f_min, plan.spec.wrench)
         base = client.scatter(plan.base, broadcast=True)
         futures = [
             client.submit(_evaluate_single_threaded, base, chunk, *args, pure=False)

@@ -18,9 +18,11 @@ __all__ = [
     "CsvOpt",
     "DesignArg",
     "FMinOpt",
+    "ForceDiscOpt",
     "JsonOpt",
     "PlotOpt",
     "SetOpt",
+    "WrenchOpt",
     "check_modulation_options",
     "cli_errors",
     "read_spec",
@@ -38,6 +40,11 @@ SetOpt = Annotated[
 JsonOpt = Annotated[Path | None, typer.Option("--json", help="Write a JSON summary here.")]
 CsvOpt = Annotated[Path | None, typer.Option("--csv", help="Write a CSV table here.")]
 PlotOpt = Annotated[Path | None, typer.Option("--plot", help="Write a figure here (.png or .pdf).")]
+WrenchOpt = Annotated[str | None, typer.Option(
+    "--wrench", help="Wrench set at P: the box fx=A:B,fy=C:D[,mz=E:F] [N, N, N m] (left-out components 0).",
+    metavar="BOX")]
+ForceDiscOpt = Annotated[str | None, typer.Option(
+    "--force-disc", help="Wrench set at P: every force up to RHO [N], any direction.", metavar="RHO")]
 CableMinOpt = Annotated[
     float,
     typer.Option("--cable-min", help="Shortest lateral cable along the modulation branch (m)."),
