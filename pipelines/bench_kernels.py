@@ -77,7 +77,9 @@ def old_modulation() -> Iterator[None]:
 
 
 def old_summary(design: Any, n: int) -> Any:
-    """The old ``summarize``: numpy grid kernel, label-image components, numpy Cartesian map."""
+    """The old ``summarize``: numpy grid kernel, scipy label image and full-grid region masks,
+    per-component passes, numpy Cartesian map (its region lookups are the new ones)."""
+    from tdesign.regions import indeterminate_poses
     from tdesign.workspace import GridClassification, grid_axis
 
     feasible = legacy.classify_grid_numpy(design, n)
@@ -85,8 +87,8 @@ def old_summary(design: Any, n: int) -> Any:
     antag = np.asarray((design.h0 + design.l0 * np.sin(th)[None, :] + design.h1 * np.cos(th)[:, None])
                        > design.b1 / 2.0 * np.abs(np.sin(th))[:, None])
     grid = GridClassification(th, th.copy(), feasible, antag, 0, "auto", 0.0)
-    return (legacy.components_numpy(grid), legacy.components_numpy(grid, feasible & antag),
-            legacy.cartesian_numpy(design, n))
+    reg = legacy.regions_numpy(feasible, th, indeterminate_poses(design))
+    return legacy.components_numpy(grid, reg), legacy.cartesian_numpy(design, n, region_grid=reg)
 
 
 def in_process_rows(grid: int) -> list[Row]:

@@ -22,12 +22,10 @@ from tdesign.geometry import FloatArray, inverse_trig
 from tdesign.regions import NARROW
 from tdesign.statics import wrench_matrix
 from tdesign.workspace import (
-    _CHUNK_ELEMENTS,
     MIN_REGION_GRID,
     GridClassification,
     Method,
     _check_method,
-    _run_chunks,
     classify_grid,
     design_regions,
     grid_axis,
@@ -35,6 +33,8 @@ from tdesign.workspace import (
 )
 from tdesign.wrench import closed_form, conic
 from tdesign.wrench.sets import WrenchSet
+
+_CHUNK_ELEMENTS = 1 << 15  # poses per numpy chunk
 
 __all__ = [
     "CapacityMap",
@@ -113,7 +113,8 @@ def _evaluate(
             needed[chunk] = ~well
 
     if method != "lp":
-        _run_chunks(work, list(chunks))
+        for chunk in chunks:  # cache-sized numpy chunks (a thread pool gave 1.05x on 2 cores)
+            work(chunk)
     idx = np.nonzero(needed)
     if idx[0].size:
         out[idx] = exact(*angles(idx))
