@@ -1,0 +1,339 @@
+"""Branch and prune on the torus: boxes proven inside, proven outside, or split.
+
+The torus ``[-pi, pi)^2`` starts as ``root x root`` boxes. On every level each box's
+enclosure (:func:`~tdesign.certified.enclosure.enclose`) decides it:
+
+inside
+    ``D`` has one strict sign on the box and every ``A_i sgn D >= 0``, ``B_i sgn D <= 0``
+    holds on all of it: every pose is feasible (for every design of the range).
+outside
+    some cable has ``A_i`` and ``B_i`` of one strict sign on the box (``t_i`` is below
+    ``t_min`` or above ``t_max``, or ``det W = 0`` while ``N_i != 0``: no tension balances),
+    or ``D`` has a strict sign and one of the sign conditions fails on the whole box.
+    The product form ``A_i B_i > 0`` needs no sign of ``D``, so boxes across a singular
+    curve are excluded too wherever ``N_i != 0`` there.
+undecided
+    split into four, down to ``max_level`` levels.
+
+Boxes around the workspace boundary, around singular curves where the workspace touches
+them and around indeterminate poses stay undecided. On the last level the affine bound of
+each undecided box with a strict sign of ``D`` certifies part of it: the convex polygon
+where every lower affine bound is non-negative is proven feasible, the polygon where every
+upper bound is non-negative contains the feasible part (:mod:`~tdesign.certified.polygon`).
+Since the affine bound's error is quadratic in the box size, the gap between the inner and
+the outer area shrinks like ``h^2`` rather than ``h``. Both polygons are computed in the
+box's centred coordinates and the lines moved by :data:`_CLIP_MARGIN` of their scale
+(inwards for the inner polygon, outwards for the outer), and :data:`_AREA_MARGIN` of a box's
+area is taken off (added to) each polygon's area, which covers the rounding of the clipping
+and of the shoelace formula.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from tdesign.certified.enclosure import Enclosure, ParamBox, enclose
+from tdesign.certified.polygon import box_polygons, clip, polygon_area
+from tdesign.errors import InputError
+
+__all__ = ["INSIDE", "OUTSIDE", "UNDECIDED", "BoxSet", "CertifiedWorkspace", "certify", "decide"]
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+BoolArray = npt.NDArray[np.bool_]
+
+OUTSIDE, INSIDE, UNDECIDED = 0, 1, 2
+_CHUNK = 1 << 14
+_CLIP_MARGIN = 1e-12
+_AREA_MARGIN = 1e-12
+#: Undecided area (relative to the inner area) below which the affine refinement is tried.
+_REFINE_TRIGGER = 30.0
+
+
+@dataclass(frozen=True)
+class BoxSet:
+    """The leaves of the subdivision, in integer units of the finest level.
+
+    Box ``k`` is ``[-pi + x0 u, -pi + (x0 + size) u] x [-pi + y0 u, ...]`` with
+    ``u = 2 pi / units`` [rad].
+
+    Attributes
+    ----------
+    x0, y0, size : ndarray of int64, shape (m,)
+    status : ndarray of int8, shape (m,)
+        :data:`OUTSIDE`, :data:`INSIDE` or :data:`UNDECIDED`.
+    inner_part, outer_part : ndarray, shape (m,)
+        Area of a box proven feasible, and area not proven infeasible [rad^2]: the whole
+        box or 0 for decided boxes, the affine polygons for refined undecided ones.
+    units : int
+        Finest cells per axis.
+    """
+
+    x0: IntArray
+    y0: IntArray
+    size: IntArray
+    status: npt.NDArray[np.int8]
+    inner_part: FloatArray
+    outer_part: FloatArray
+    units: int
+
+    @property
+    def unit(self) -> float:
+        """Side of a finest cell [rad]."""
+        return 2.0 * math.pi / self.units
+
+    def edges(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """``theta_lo, theta_hi, phi_lo, phi_hi`` of every box [rad]."""
+        u = self.unit
+        th = -math.pi + self.x0 * u
+        ph = -math.pi + self.y0 * u
+        return th, th + self.size * u, ph, ph + self.size * u
+
+    def select(self, mask: BoolArray) -> BoxSet:
+        """The boxes where ``mask`` holds."""
+        return BoxSet(self.x0[mask], self.y0[mask], self.size[mask], self.status[mask],
+                      self.inner_part[mask], self.outer_part[mask], self.units)
+
+    def contains(self, theta: npt.ArrayLike, phi: npt.ArrayLike) -> npt.NDArray[np.intp]:
+        """Index of the box holding each pose (wrapped onto the torus), ``-1`` if none."""
+        th = (np.asarray(theta, dtype=float) + math.pi) % (2.0 * math.pi)
+        ph = (np.asarray(phi, dtype=float) + math.pi) % (2.0 * math.pi)
+        ix = np.minimum((th / self.unit).astype(np.int64), self.units - 1)
+        iy = np.minimum((ph / self.unit).astype(np.int64), self.units - 1)
+        out = np.full(ix.shape, -1, dtype=np.intp)
+        for s in np.unique(self.size):
+            sel = np.flatnonzero(self.size == s)
+            keys = (self.x0[sel] // s) * (self.units // s + 1) + self.y0[sel] // s
+            order = np.argsort(keys)
+            q = (ix // s) * (self.units // s + 1) + iy // s
+            pos = np.searchsorted(keys[order], q)
+            pos = np.minimum(pos, sel.size - 1)
+            hit = keys[order][pos] == q
+            out[hit] = sel[order[pos[hit]]]
+        return out
+
+
+@dataclass(frozen=True)
+class CertifiedWorkspace:
+    """Proven bounds of the static workspace's area on the torus.
+
+    Attributes
+    ----------
+    inner_rad2 : float
+        Area proven feasible [rad^2].
+    outer_rad2 : float
+        Inner plus the undecided area: every feasible pose lies in these boxes [rad^2].
+    boxes : BoxSet
+        Every leaf (inside, outside, undecided).
+    levels : int
+        Subdivision levels used below the root.
+    seconds : float
+        Wall time [s].
+    """
+
+    inner_rad2: float
+    outer_rad2: float
+    boxes: BoxSet
+    levels: int
+    seconds: float
+
+    @property
+    def relative_gap(self) -> float:
+        """``(outer - inner) / inner`` (inf when nothing is proven)."""
+        return (self.outer_rad2 - self.inner_rad2) / self.inner_rad2 if self.inner_rad2 > 0 else math.inf
+
+
+def decide(enc: Enclosure) -> tuple[BoolArray, BoolArray]:
+    """``(inside, outside)`` per box from its enclosure (see the module docstring)."""
+    lo, hi = enc.lo, enc.hi
+    d_pos, d_neg = lo[0] > 0.0, hi[0] < 0.0
+    a_lo, a_hi, b_lo, b_hi = lo[1:4], hi[1:4], lo[4:7], hi[4:7]
+    inside = (d_pos & (a_lo >= 0.0).all(0) & (b_hi <= 0.0).all(0)) | (
+        d_neg & (a_hi <= 0.0).all(0) & (b_lo >= 0.0).all(0)
+    )
+    same_sign = ((a_lo > 0.0) & (b_lo > 0.0)) | ((a_hi < 0.0) & (b_hi < 0.0))
+    outside = (
+        same_sign.any(0)
+        | (d_pos & ((a_hi < 0.0) | (b_lo > 0.0)).any(0))
+        | (d_neg & ((a_lo > 0.0) | (b_hi < 0.0)).any(0))
+    )
+    return inside & ~outside, outside
+
+
+def _affine_parts(enc: Enclosure, half: float) -> tuple[FloatArray, FloatArray]:
+    """Inner and outer polygon areas of boxes of half-width ``half`` [rad^2]."""
+    n = enc.lo.shape[1]
+    box_area = 4.0 * half * half
+    inner = np.zeros(n)
+    outer = np.full(n, box_area)
+    sign = np.where(enc.lo[0] > 0.0, 1.0, np.where(enc.hi[0] < 0.0, -1.0, 0.0))
+    ok = (sign != 0.0) & np.isfinite(enc.error[1:]).all(0)
+    idx = np.flatnonzero(ok)
+    if idx.size == 0:
+        return inner, outer
+    s = sign[idx]
+    lines_in, lines_out = [], []
+    for row in range(1, 7):
+        sigma = s if row < 4 else -s  # sigma f >= 0 is the condition
+        f_lo, f_hi = enc.centre_lo[row, idx], enc.centre_hi[row, idx]
+        low0 = np.where(sigma > 0, f_lo, -f_hi)
+        high0 = np.where(sigma > 0, f_hi, -f_lo)
+        a = sigma * enc.slope[row, 0, idx]
+        b = sigma * enc.slope[row, 1, idx]
+        e = enc.error[row, idx]
+        scale = np.abs(a) * half + np.abs(b) * half + np.abs(low0) + e
+        margin = _CLIP_MARGIN * scale
+        lines_in.append((a, b, low0 - e - margin))
+        lines_out.append((a, b, high0 + e + margin))
+    areas = [_clipped_area(lines, half) for lines in (lines_in, lines_out)]
+    margin_area = _AREA_MARGIN * box_area
+    inner[idx] = np.maximum(areas[0] - margin_area, 0.0)
+    outer[idx] = np.minimum(areas[1] + margin_area, box_area)
+    return inner, outer
+
+
+def _clipped_area(lines: list[tuple[FloatArray, FloatArray, FloatArray]], half: float) -> FloatArray:
+    """Area of the square ``[-half, half]^2`` where every ``a u + b v + k >= 0`` holds.
+
+    A line that keeps the whole square is skipped and one that keeps none empties it, so
+    only the boxes a line really cuts are clipped.
+    """
+    n = lines[0][0].size
+    reach = [np.abs(a) * half + np.abs(b) * half for a, b, _ in lines]
+    empty = np.zeros(n, dtype=bool)
+    cuts = []
+    for (_, _, k), r in zip(lines, reach, strict=True):
+        empty |= k + r < 0.0
+        cuts.append(k - r < 0.0)
+    cut_any = np.stack(cuts).any(0) & ~empty
+    area = np.where(empty, 0.0, 4.0 * half * half)
+    sel = np.flatnonzero(cut_any)
+    if sel.size == 0:
+        return area
+    columns = 4 + len(lines)
+    hv = np.full(sel.size, half)
+    u, v, count = box_polygons(hv, hv, columns)
+    for (a, b, k), c in zip(lines, cuts, strict=True):
+        rows = np.flatnonzero(c[sel] & (count > 0))
+        if rows.size == 0:
+            continue
+        u_r, v_r, n_r = clip(u[rows], v[rows], count[rows], a[sel][rows], b[sel][rows], k[sel][rows])
+        u[rows], v[rows], count[rows] = u_r, v_r, n_r
+    area[sel] = polygon_area(u, v, count)
+    return area
+
+
+def _enclose_chunked(th0: FloatArray, th1: FloatArray, ph0: FloatArray, ph1: FloatArray,
+                     params: ParamBox) -> Enclosure:
+    from tdesign.workspace import _run_chunks
+
+    n = th0.size
+    parts = [slice(i, min(n, i + _CHUNK)) for i in range(0, n, _CHUNK)]
+    results: dict[int, Enclosure] = {}
+
+    def work(part: slice) -> None:
+        results[part.start] = enclose(th0[part], th1[part], ph0[part], ph1[part], params)
+
+    _run_chunks(work, parts)
+    encs = [results[p.start] for p in parts]
+    if len(encs) == 1:
+        return encs[0]
+    return Enclosure(*(np.concatenate([getattr(e, f) for e in encs], axis=-1)
+                       for f in ("lo", "hi", "centre_lo", "centre_hi", "slope", "error", "centre")))
+
+
+def certify(
+    params: ParamBox,
+    precision: float = 1e-3,
+    root: int = 64,
+    max_level: int = 12,
+) -> CertifiedWorkspace:
+    """Branch and prune the torus until ``(outer - inner) / inner <= precision``.
+
+    Parameters
+    ----------
+    params : ParamBox
+        A design (degenerate box) or a range of designs.
+    precision : float
+        Target relative gap; the subdivision also stops after ``max_level`` levels.
+    root : int
+        Boxes per axis at the start.
+    max_level : int
+        Most halvings of the root boxes.
+
+    Returns
+    -------
+    CertifiedWorkspace
+    """
+    if not (precision > 0.0 and math.isfinite(precision)):
+        raise InputError("precision", f"must be a positive number, got {precision!r}")
+    start = time.perf_counter()
+    units = root << max_level
+    ix, iy = (a.ravel().astype(np.int64) for a in np.meshgrid(np.arange(root), np.arange(root), indexing="ij"))
+    leaves: list[tuple[IntArray, IntArray, int, int, FloatArray | None, FloatArray | None]] = []
+    inner_area = 0.0
+    final_gap = 0.0  # gap of the undecided boxes kept (refined) on earlier levels
+    level = 0
+    fields = ("lo", "hi", "centre_lo", "centre_hi", "slope", "error", "centre")
+    while True:
+        width = 2.0 * math.pi / (root << level)
+        th0, ph0 = -math.pi + ix * width, -math.pi + iy * width
+        enc = _enclose_chunked(th0, th0 + width, ph0, ph0 + width, params)
+        inside, outside = decide(enc)
+        undecided = np.flatnonzero(~inside & ~outside)
+        scale = 1 << (max_level - level)
+        leaves.append((ix[inside], iy[inside], scale, INSIDE, None, None))
+        leaves.append((ix[outside], iy[outside], scale, OUTSIDE, None, None))
+        inner_area += float(inside.sum()) * width * width
+        und_area = float(undecided.size) * width * width
+        keep = np.zeros(undecided.size, dtype=bool)
+        part_in = part_out = np.zeros(0)
+        if level == max_level or final_gap + und_area <= _REFINE_TRIGGER * precision * inner_area:
+            sub = Enclosure(*(getattr(enc, f)[..., undecided] for f in fields))
+            part_in, part_out = _affine_parts(sub, width / 2.0)
+            gap = part_out - part_in
+            budget = precision * (inner_area + float(part_in.sum()))
+            if level == max_level or final_gap + float(gap.sum()) <= budget:
+                keep[:] = True
+            else:
+                # Keep the boxes with the smallest gaps within half the remaining budget;
+                # split the others.
+                order = np.argsort(gap, kind="stable")
+                room = 0.5 * (budget - final_gap)
+                keep[order[np.cumsum(gap[order]) <= room]] = True
+            final_gap += float(gap[keep].sum())
+            leaves.append((ix[undecided[keep]], iy[undecided[keep]], scale, UNDECIDED,
+                           part_in[keep], part_out[keep]))
+        split = undecided[~keep]
+        if split.size == 0:
+            break
+        ux, uy = ix[split], iy[split]
+        ix = np.concatenate([2 * ux, 2 * ux + 1, 2 * ux, 2 * ux + 1])
+        iy = np.concatenate([2 * uy, 2 * uy, 2 * uy + 1, 2 * uy + 1])
+        level += 1
+    boxes = _assemble(leaves, units)
+    inner = float(math.fsum(boxes.inner_part))
+    outer = float(math.fsum(boxes.outer_part))
+    return CertifiedWorkspace(inner, outer, boxes, level, time.perf_counter() - start)
+
+
+def _assemble(
+    leaves: list[tuple[IntArray, IntArray, int, int, FloatArray | None, FloatArray | None]], units: int
+) -> BoxSet:
+    unit = 2.0 * math.pi / units
+    xs, ys, sizes, status, inner, outer = [], [], [], [], [], []
+    for x, y, scale, st, p_in, p_out in leaves:
+        area = (scale * unit) ** 2
+        xs.append(x * scale)
+        ys.append(y * scale)
+        sizes.append(np.full(x.size, scale, dtype=np.int64))
+        status.append(np.full(x.size, st, dtype=np.int8))
+        inner.append(p_in if p_in is not None else np.full(x.size, area if st == INSIDE else 0.0))
+        outer.append(p_out if p_out is not None else np.full(x.size, 0.0 if st == OUTSIDE else area))
+    return BoxSet(np.concatenate(xs), np.concatenate(ys), np.concatenate(sizes), np.concatenate(status),
+                  np.concatenate(inner), np.concatenate(outer), units)
