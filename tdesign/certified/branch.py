@@ -7,11 +7,12 @@ inside
     ``D`` has one strict sign on the box and every ``A_i sgn D >= 0``, ``B_i sgn D <= 0``
     holds on all of it: every pose is feasible (for every design of the range).
 outside
-    some cable has ``A_i`` and ``B_i`` of one strict sign on the box (``t_i`` is below
-    ``t_min`` or above ``t_max``, or ``det W = 0`` while ``N_i != 0``: no tension balances),
-    or ``D`` has a strict sign and one of the sign conditions fails on the whole box.
-    The product form ``A_i B_i > 0`` needs no sign of ``D``, so boxes across a singular
-    curve are excluded too wherever ``N_i != 0`` there.
+    no pose with ``D >= 0`` is feasible (some ``A_i < 0`` or ``B_i > 0`` on the whole box,
+    or ``D < 0`` there) and no pose with ``D <= 0`` is (some ``A_j > 0`` or ``B_j < 0``, or
+    ``D > 0``). At ``D = 0`` a strict sign of ``A_i = B_i = L_i Nt_i`` means ``N_i != 0``:
+    no tension balances. So a box across a singular curve is excluded where the tensions
+    ``t ~ N / D`` leave the bounds on both sides, e.g. where the ``N_i`` have mixed signs,
+    even when no single cable decides it.
 undecided
     split into four, down to ``max_level`` levels.
 
@@ -51,8 +52,12 @@ OUTSIDE, INSIDE, UNDECIDED = 0, 1, 2
 _CHUNK = 1 << 14
 _CLIP_MARGIN = 1e-12
 _AREA_MARGIN = 1e-12
-#: Undecided area (relative to the inner area) below which the affine refinement is tried.
-_REFINE_TRIGGER = 30.0
+#: For one design, the affine refinement starts once the undecided area is below this many
+#: times the target gap (before, every undecided box is split anyway).
+_TRIGGER = 30.0
+#: A box whose pose part of the affine error is below this share of its design part is not split.
+_DESIGN_LIMITED = 0.1
+_FIELDS = ("lo", "hi", "centre_lo", "centre_hi", "slope", "error", "design_error", "centre")
 
 
 @dataclass(frozen=True)
@@ -156,26 +161,26 @@ def decide(enc: Enclosure) -> tuple[BoolArray, BoolArray]:
     inside = (d_pos & (a_lo >= 0.0).all(0) & (b_hi <= 0.0).all(0)) | (
         d_neg & (a_hi <= 0.0).all(0) & (b_lo >= 0.0).all(0)
     )
-    same_sign = ((a_lo > 0.0) & (b_lo > 0.0)) | ((a_hi < 0.0) & (b_hi < 0.0))
-    outside = (
-        same_sign.any(0)
-        | (d_pos & ((a_hi < 0.0) | (b_lo > 0.0)).any(0))
-        | (d_neg & ((a_lo > 0.0) | (b_hi < 0.0)).any(0))
-    )
+    no_positive = ((a_hi < 0.0) | (b_lo > 0.0)).any(0)  # no feasible pose with D >= 0
+    no_negative = ((a_lo > 0.0) | (b_hi < 0.0)).any(0)  # no feasible pose with D <= 0
+    outside = (no_positive | d_neg) & (no_negative | d_pos)
     return inside & ~outside, outside
 
 
-def _affine_parts(enc: Enclosure, half: float) -> tuple[FloatArray, FloatArray]:
-    """Inner and outer polygon areas of boxes of half-width ``half`` [rad^2]."""
+def _affine_parts(enc: Enclosure, half: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Inner and outer polygon areas of boxes of half-width ``half`` [rad^2], and the part
+    of their difference that halving the boxes could remove (all of it for one design; for
+    a design range, nothing where the design range, not the box size, keeps a box undecided)."""
     n = enc.lo.shape[1]
     box_area = 4.0 * half * half
     inner = np.zeros(n)
     outer = np.full(n, box_area)
     sign = np.where(enc.lo[0] > 0.0, 1.0, np.where(enc.hi[0] < 0.0, -1.0, 0.0))
+    improvable = outer - inner
     ok = (sign != 0.0) & np.isfinite(enc.error[1:]).all(0)
     idx = np.flatnonzero(ok)
     if idx.size == 0:
-        return inner, outer
+        return inner, outer, improvable
     s = sign[idx]
     lines_in, lines_out = [], []
     for row in range(1, 7):
@@ -194,7 +199,16 @@ def _affine_parts(enc: Enclosure, half: float) -> tuple[FloatArray, FloatArray]:
     margin_area = _AREA_MARGIN * box_area
     inner[idx] = np.maximum(areas[0] - margin_area, 0.0)
     outer[idx] = np.minimum(areas[1] + margin_area, box_area)
-    return inner, outer
+    improvable[idx] = outer[idx] - inner[idx]
+    if (enc.design_error[1:, idx] > 0.0).any():
+        # Halving a box cannot decide it where, on every row straddling 0, the pose part of
+        # the affine error is below _DESIGN_LIMITED times the design part.
+        lo, hi = enc.lo[1:, idx], enc.hi[1:, idx]
+        err, derr = enc.error[1:, idx], enc.design_error[1:, idx]
+        straddle = (lo < 0.0) & (hi > 0.0)
+        limited = (~straddle | (err - derr <= _DESIGN_LIMITED * derr)).all(0)
+        improvable[idx] = np.where(limited, 0.0, improvable[idx])
+    return inner, outer, improvable
 
 
 def _clipped_area(lines: list[tuple[FloatArray, FloatArray, FloatArray]], half: float) -> FloatArray:
@@ -243,8 +257,7 @@ def _enclose_chunked(th0: FloatArray, th1: FloatArray, ph0: FloatArray, ph1: Flo
     encs = [results[p.start] for p in parts]
     if len(encs) == 1:
         return encs[0]
-    return Enclosure(*(np.concatenate([getattr(e, f) for e in encs], axis=-1)
-                       for f in ("lo", "hi", "centre_lo", "centre_hi", "slope", "error", "centre")))
+    return Enclosure(*(np.concatenate([getattr(e, f) for e in encs], axis=-1) for f in _FIELDS))
 
 
 def certify(
@@ -254,6 +267,10 @@ def certify(
     max_level: int = 12,
 ) -> CertifiedWorkspace:
     """Branch and prune the torus until ``(outer - inner) / inner <= precision``.
+
+    For a range of designs the gap cannot close (the poses feasible for some but not all
+    designs remain); the subdivision then stops when the part of the gap that smaller
+    boxes could remove is below ``precision`` times the inner area.
 
     Parameters
     ----------
@@ -277,9 +294,10 @@ def certify(
     ix, iy = (a.ravel().astype(np.int64) for a in np.meshgrid(np.arange(root), np.arange(root), indexing="ij"))
     leaves: list[tuple[IntArray, IntArray, int, int, FloatArray | None, FloatArray | None]] = []
     inner_area = 0.0
+    robust = bool(params.varying)
     final_gap = 0.0  # gap of the undecided boxes kept (refined) on earlier levels
     level = 0
-    fields = ("lo", "hi", "centre_lo", "centre_hi", "slope", "error", "centre")
+    fields = _FIELDS
     while True:
         width = 2.0 * math.pi / (root << level)
         th0, ph0 = -math.pi + ix * width, -math.pi + iy * width
@@ -290,19 +308,19 @@ def certify(
         leaves.append((ix[inside], iy[inside], scale, INSIDE, None, None))
         leaves.append((ix[outside], iy[outside], scale, OUTSIDE, None, None))
         inner_area += float(inside.sum()) * width * width
-        und_area = float(undecided.size) * width * width
         keep = np.zeros(undecided.size, dtype=bool)
         part_in = part_out = np.zeros(0)
-        if level == max_level or final_gap + und_area <= _REFINE_TRIGGER * precision * inner_area:
+        und_area = float(undecided.size) * width * width
+        if undecided.size and (level == max_level or robust
+                               or final_gap + und_area <= _TRIGGER * precision * inner_area):
             sub = Enclosure(*(getattr(enc, f)[..., undecided] for f in fields))
-            part_in, part_out = _affine_parts(sub, width / 2.0)
-            gap = part_out - part_in
+            part_in, part_out, gap = _affine_parts(sub, width / 2.0)
             budget = precision * (inner_area + float(part_in.sum()))
             if level == max_level or final_gap + float(gap.sum()) <= budget:
                 keep[:] = True
             else:
-                # Keep the boxes with the smallest gaps within half the remaining budget;
-                # split the others.
+                # Keep the boxes with the smallest improvable gaps within half the remaining
+                # budget; split the others.
                 order = np.argsort(gap, kind="stable")
                 room = 0.5 * (budget - final_gap)
                 keep[order[np.cumsum(gap[order]) <= room]] = True

@@ -104,7 +104,9 @@ class Enclosure:
     slope : ndarray, shape (7, 2, n)
         Midpoint gradient ``m`` in ``(theta, phi)`` of the affine bound.
     error : ndarray, shape (7, n)
-        ``E`` of the affine bound (``inf`` where a derivative is unbounded).
+        ``E`` of the affine bound.
+    design_error : ndarray, shape (7, n)
+        The part of ``E`` due to the design range (0 for one design).
     centre : ndarray, shape (2, n)
         The float box centres ``(theta, phi)`` [rad].
     """
@@ -115,6 +117,7 @@ class Enclosure:
     centre_hi: FloatArray
     slope: FloatArray
     error: FloatArray
+    design_error: FloatArray
     centre: FloatArray
 
 
@@ -162,7 +165,7 @@ def point_functions(design: Design, theta: npt.ArrayLike, phi: npt.ArrayLike) ->
 
 
 def _up(x: FloatArray) -> FloatArray:
-    return np.nextafter(x, np.inf)
+    return np.asarray(np.nextafter(x, np.inf))
 
 
 def enclose(
@@ -225,11 +228,11 @@ def enclose(
     n = np.broadcast(a_th, a_ph).shape
     lo, hi = np.empty((7, *n)), np.empty((7, *n))
     c_lo, c_hi = np.empty((7, *n)), np.empty((7, *n))
-    slope, error = np.zeros((7, 2, *n)), np.zeros((7, *n))
+    slope, error, design_error = np.zeros((7, 2, *n)), np.zeros((7, *n)), np.zeros((7, *n))
     for row, (fc, fb) in enumerate(zip(centre, boxed, strict=True)):
         value = fb if isinstance(fb, Interval) else fb.val
         mean_value = fc
-        err = np.zeros(n)
+        err, err_p = np.zeros(n), np.zeros(n)
         if isinstance(fb, Dual):
             for j, grad in enumerate(fb.grad):
                 if grad is None:
@@ -239,11 +242,13 @@ def enclose(
                     m = grad.mid
                     slope[row, j] = np.where(np.isfinite(m), m, 0.0)
                     dev = np.maximum(np.abs(grad.lo - slope[row, j]), np.abs(grad.hi - slope[row, j]))
+                    err = _up(err + _up(_up(dev) * radius[j]))
                 else:
                     dev = np.maximum(np.abs(grad.lo), np.abs(grad.hi))
-                err = _up(err + _up(_up(dev) * radius[j]))
+                    err_p = _up(err_p + _up(dev * radius[j]))
         enc = value.intersect(mean_value)
         lo[row], hi[row] = np.broadcast_to(enc.lo, n), np.broadcast_to(enc.hi, n)
         c_lo[row], c_hi[row] = np.broadcast_to(fc.lo, n), np.broadcast_to(fc.hi, n)
-        error[row] = np.where(np.isnan(err), np.inf, err)
-    return Enclosure(lo, hi, c_lo, c_hi, slope, error, np.stack([c_th, c_ph]))
+        error[row] = _up(err + err_p)
+        design_error[row] = err_p
+    return Enclosure(lo, hi, c_lo, c_hi, slope, error, design_error, np.stack([c_th, c_ph]))
