@@ -1,0 +1,112 @@
+"""A certified static workspace: interval enclosures, branch and prune, proven area bounds.
+
+:func:`certified_workspace` runs the whole chain for a design (or a box of designs given by
+tolerances): :mod:`~tdesign.certified.enclosure` encloses ``det W`` and the sign conditions
+on boxes of poses, :mod:`~tdesign.certified.branch` proves boxes inside or outside, and
+:mod:`~tdesign.certified.topology` bounds the narrow region from the boxes' connectivity.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from tdesign.certified.branch import INSIDE, UNDECIDED, CertifiedWorkspace, certify
+from tdesign.certified.robust import param_box
+from tdesign.certified.topology import NarrowBounds, narrow_bounds
+from tdesign.design import Design
+from tdesign.errors import InputError
+
+__all__ = ["CertifiedSummary", "certified_workspace", "check_precision", "grid_discretisation_error"]
+
+#: Most halvings below the 64 x 64 root boxes, for one design and for a range of designs
+#: (where the gap the design range leaves cannot close, deeper levels only cost time).
+MAX_LEVEL = 12
+MAX_LEVEL_ROBUST = 8
+
+
+@dataclass(frozen=True)
+class CertifiedSummary:
+    """A certification and the narrow region's bounds from it."""
+
+    workspace: CertifiedWorkspace
+    narrow: NarrowBounds
+    tolerances: Mapping[str, float]
+    precision: float
+    seconds: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON keys of ``tdesign workspace --certified`` (areas [rad^2], time [s])."""
+        w, b = self.workspace, self.workspace.boxes
+        return {
+            "certified_inner_rad2": w.inner_rad2,
+            "certified_outer_rad2": w.outer_rad2,
+            "certified_relative_gap": w.relative_gap,
+            "narrow_certified_inner_rad2": self.narrow.inner_rad2,
+            "narrow_certified_outer_rad2": self.narrow.outer_rad2,
+            "boxes": {
+                "total": int(b.x0.size),
+                "inside": int((b.status == INSIDE).sum()),
+                "undecided": int((b.status == UNDECIDED).sum()),
+                "levels": w.levels,
+            },
+            "precision": self.precision,
+            "tolerances": dict(self.tolerances),
+            "seconds": self.seconds,
+        }
+
+
+def check_precision(precision: float) -> float:
+    """The target relative gap, refused unless ``0 < precision < 1``."""
+    if not (0.0 < precision < 1.0):
+        raise InputError("precision", f"must be a number in (0, 1), got {precision!r}")
+    return float(precision)
+
+
+def certified_workspace(
+    design: Design, precision: float = 1e-3, tolerances: Mapping[str, float] | None = None
+) -> CertifiedSummary:
+    """Certify the static workspace of a design, or of every design within tolerances.
+
+    Parameters
+    ----------
+    design : Design
+    precision : float
+        Target ``(outer - inner) / inner`` of the joint area.
+    tolerances : mapping of str to float, optional
+        Half-widths of design fields [m, kg, N]; the result is then the robust workspace.
+
+    Returns
+    -------
+    CertifiedSummary
+        The narrow region's bounds use the indeterminate poses of the nominal design and the
+        fine-grid cut radius :data:`tdesign.regions.MIN_CUT_RADIUS`.
+    """
+    from tdesign.regions import MIN_CUT_RADIUS, NARROW_RADIUS, Q_STAR, indeterminate_poses
+
+    start = time.perf_counter()
+    tol = dict(tolerances or {})
+    box = param_box(design, tol)
+    work = certify(box, check_precision(precision), max_level=MAX_LEVEL_ROBUST if box.varying else MAX_LEVEL)
+    poses = [(z.theta, z.phi) for z in indeterminate_poses(design)]
+    narrow = narrow_bounds(work.boxes, poses, Q_STAR, MIN_CUT_RADIUS, NARROW_RADIUS)
+    return CertifiedSummary(work, narrow, tol, float(precision), time.perf_counter() - start)
+
+
+def grid_discretisation_error(feasible: Any, cell_area: float) -> float:
+    """Error bound of a grid's area estimate: boundary cells times the cell area [rad^2].
+
+    A cell is on the boundary when one of its four neighbours (across both seams) differs
+    from it; only such a cell can be partly feasible and partly not, so the true area lies
+    within this of ``feasible.sum() * cell_area`` when the boundary is resolved by the grid.
+    """
+    import numpy as np
+
+    f = np.asarray(feasible, dtype=bool)
+    edge = np.zeros(f.shape, dtype=bool)
+    for axis in (0, 1):
+        for shift in (1, -1):
+            edge |= f != np.roll(f, shift, axis=axis)
+    return float(edge.sum() * cell_area)

@@ -14,6 +14,7 @@ from tdesign.cli._common import (
     PlotOpt,
     SetOpt,
     cli_errors,
+    fail,
     resolve_design,
 )
 
@@ -28,6 +29,15 @@ def workspace(
     json_path: JsonOpt = None,
     csv_path: CsvOpt = None,
     plot_path: PlotOpt = None,
+    certified: Annotated[bool, typer.Option(
+        "--certified", help="Also prove inner and outer bounds of the joint and narrow areas (interval analysis)."
+    )] = False,
+    precision: Annotated[float, typer.Option(
+        "--precision", help="Target (outer - inner) / inner of the certified joint area.", metavar="REL"
+    )] = 1e-3,
+    tols: Annotated[list[str] | None, typer.Option(
+        "--tol", help="Certify for every design with this field within +- HW (repeatable).", metavar="NAME=HW"
+    )] = None,
 ) -> None:
     """Static workspace on an N x N grid of the torus and in (x, y): areas, components, regions."""
     with cli_errors():
@@ -36,6 +46,16 @@ def workspace(
         from tdesign.workspace import summarize
 
         d = resolve_design(design, sets)
+        tolerances: dict[str, float] = {}
+        if certified:
+            from tdesign.certified import check_precision
+            from tdesign.certified.robust import param_box, parse_tolerances
+
+            check_precision(precision)
+            tolerances = parse_tolerances(tols or ())
+            param_box(d, tolerances)
+        elif tols:
+            raise fail("--tol: needs --certified")
         summary = summarize(d, grid, method)
         data = summary.to_dict()
         data["seconds"] = time.perf_counter() - start
@@ -52,6 +72,21 @@ def workspace(
                 f"  component {comp['region']:9s} area {comp['area_rad2']:.4f} rad^2  "
                 f"theta [{comp['theta_range'][0]:+.3f}, {comp['theta_range'][1]:+.3f}]  "
                 f"phi [{comp['phi_range'][0]:+.3f}, {comp['phi_range'][1]:+.3f}]"
+            )
+        cert = None
+        if certified:
+            from tdesign.certified import certified_workspace
+
+            cert = certified_workspace(d, precision, tolerances)
+            cdata = cert.to_dict()
+            data.update({k: v for k, v in cdata.items() if k != "seconds"})
+            data["certified_seconds"] = cdata["seconds"]
+            typer.echo(
+                f"  certified{' (robust)' if tolerances else ''}: joint area in "
+                f"[{cdata['certified_inner_rad2']:.6f}, {cdata['certified_outer_rad2']:.6f}] rad^2 "
+                f"(gap {cdata['certified_relative_gap']:.2e}), narrow in "
+                f"[{cdata['narrow_certified_inner_rad2']:.6f}, {cdata['narrow_certified_outer_rad2']:.6f}] rad^2, "
+                f"{cdata['boxes']['total']} boxes in {cdata['seconds']:.2f} s"
             )
         if csv_path is not None:
             import numpy as np
@@ -78,7 +113,12 @@ def workspace(
             from tdesign.io import write_figure
             from tdesign.plots.workspace import plot_workspace
 
-            fig = plot_workspace(d, summary.grid, summary.cartesian, summary.regions)
+            if cert is not None:
+                from tdesign.plots.certified import plot_certified
+
+                fig = plot_certified(f"{d.name}: certified static workspace", cert.workspace.boxes, summary.grid)
+            else:
+                fig = plot_workspace(d, summary.grid, summary.cartesian, summary.regions)
             write_figure(plot_path, fig, provenance(d, method, grid=grid))
         if json_path is not None:
             data["seconds"] = time.perf_counter() - start
