@@ -68,7 +68,11 @@ MODULATION := $(FIGS)/modulation.png $(FIGS)/modulation.pdf $(TABS)/modulation_f
 $(MODULATION) &: $(DEPS_modulation) | $(VENV_STAMP)
 	$(PY) pipelines/modulation.py --out-dir $(FIGS) --table $(TABS)/modulation_fig5.csv
 
-FIGURES := $(FIG_AB) $(FIG3_AB) $(foreach f,fig4 fig5,$(FIGS)/$(f).png $(FIGS)/$(f).pdf) \
+CERTIFIED := $(FIGS)/certified.png $(FIGS)/certified.pdf $(TABS)/certified.csv
+$(CERTIFIED) &: $(DEPS_certified) | $(VENV_STAMP)
+	$(PY) pipelines/certified.py --out $(TABS)/certified.csv --out-dir $(FIGS)
+
+FIGURES := $(CERTIFIED) $(FIG_AB) $(FIG3_AB) $(foreach f,fig4 fig5,$(FIGS)/$(f).png $(FIGS)/$(f).pdf) \
 	$(MODULATION)
 
 # The optimisation (pipelines/optimise.py, another step): reruns only when its spec or code

@@ -117,6 +117,15 @@ def main() -> None:
     sec, grid = best_time(lambda: classify_grid(design, args.grid, "auto"), 5)
     record(f"auto_grid_{args.grid}", args.grid**2, grid.seconds, None, "classify_seconds of a grid")
 
+    from tdesign.certified.branch import certify
+    from tdesign.certified.enclosure import ParamBox
+
+    for precision in (1e-3, 1e-4):
+        sec, work = best_time(lambda p=precision: certify(ParamBox.from_design(design), p), 1)
+        rows.append({"case": f"certified_{precision:.0e}", "poses": int(work.boxes.x0.size), "seconds": sec,
+                     "poses_per_second": work.boxes.x0.size / sec, "agreement_with_lp": "",
+                     "note": f"boxes; (outer - inner) / inner = {work.relative_gap:.3e}, target <= 1e-4 in < 10 s"})
+        print(f"certified {precision:.0e}: {sec:.2f} s, gap {work.relative_gap:.3e}, {work.boxes.x0.size} boxes")
     rows.append({"case": "ratio_closed_form_over_floor", "poses": n_fast, "seconds": sec_cf / sec_floor,
                  "poses_per_second": 0.0, "agreement_with_lp": "", "note": "target <= 2.5"})
     rows.append({"case": "ratio_lp_batched_over_clarabel_loop", "poses": n_lp,

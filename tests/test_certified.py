@@ -185,7 +185,8 @@ def test_poses_in_inner_boxes_are_feasible_and_in_outside_boxes_infeasible_by_th
     assert np.all(where >= 0)
     lp = feasibility(design, th, ph).feasible
     status = boxes.status[where]
-    assert np.all(lp[status == INSIDE]) and not np.any(lp[status == OUTSIDE])
+    assert np.all(lp[status == INSIDE])
+    assert not np.any(lp[status == OUTSIDE])
 
 
 def test_the_bounds_reach_the_target_gap_and_hold_the_grid_estimates(fig1a_certified: object) -> None:

@@ -95,9 +95,9 @@ class BoxSet:
     def edges(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """``theta_lo, theta_hi, phi_lo, phi_hi`` of every box [rad]."""
         u = self.unit
-        th = -math.pi + self.x0 * u
-        ph = -math.pi + self.y0 * u
-        return th, th + self.size * u, ph, ph + self.size * u
+        th = np.asarray(-math.pi + self.x0 * u, dtype=float)
+        ph = np.asarray(-math.pi + self.y0 * u, dtype=float)
+        return th, np.asarray(th + self.size * u), ph, np.asarray(ph + self.size * u)
 
     def select(self, mask: BoolArray) -> BoxSet:
         """The boxes where ``mask`` holds."""
@@ -300,8 +300,9 @@ def certify(
     fields = _FIELDS
     while True:
         width = 2.0 * math.pi / (root << level)
-        th0, ph0 = -math.pi + ix * width, -math.pi + iy * width
-        enc = _enclose_chunked(th0, th0 + width, ph0, ph0 + width, params)
+        th0 = np.asarray(-math.pi + ix * width, dtype=float)
+        ph0 = np.asarray(-math.pi + iy * width, dtype=float)
+        enc = _enclose_chunked(th0, np.asarray(th0 + width), ph0, np.asarray(ph0 + width), params)
         inside, outside = decide(enc)
         undecided = np.flatnonzero(~inside & ~outside)
         scale = 1 << (max_level - level)

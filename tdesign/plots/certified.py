@@ -10,7 +10,7 @@ from tdesign.certified.branch import INSIDE, UNDECIDED, BoxSet
 from tdesign.plots.style import COLORS, new_figure
 from tdesign.workspace import GridClassification
 
-__all__ = ["draw_boxes", "plot_certified"]
+__all__ = ["draw_boxes", "draw_certified", "plot_certified"]
 
 
 def draw_boxes(ax: Any, boxes: BoxSet, status: int, color: str, alpha: float = 1.0) -> None:
@@ -20,15 +20,14 @@ def draw_boxes(ax: Any, boxes: BoxSet, status: int, color: str, alpha: float = 1
     sel = boxes.select(boxes.status == status)
     t0, t1, p0, p1 = sel.edges()
     verts = np.stack([np.stack(c, axis=-1) for c in ((t0, p0), (t1, p0), (t1, p1), (t0, p1))], axis=1)
-    ax.add_collection(PolyCollection(verts, facecolors=color, edgecolors="none", alpha=alpha))
+    ax.add_collection(PolyCollection(list(verts), facecolors=color, edgecolors="none", alpha=alpha, rasterized=True))
 
 
-def plot_certified(title: str, boxes: BoxSet, grid: GridClassification | None = None) -> Any:
+def draw_certified(ax: Any, title: str, boxes: BoxSet, grid: GridClassification | None = None) -> None:
     """Inner boxes (green), undecided boxes (red) and, on top, the grid workspace's outline."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    fig, (ax,) = new_figure(1, width=6.0, height=5.4)
     draw_boxes(ax, boxes, INSIDE, COLORS["workspace"])
     draw_boxes(ax, boxes, UNDECIDED, COLORS["parallel"])
     handles: list[Any] = [
@@ -49,5 +48,11 @@ def plot_certified(title: str, boxes: BoxSet, grid: GridClassification | None = 
     ax.set_ylabel(r"$\phi$ [rad]")
     ax.set_title(title)
     ax.legend(handles=handles, loc="upper right", fontsize=8)
+
+
+def plot_certified(title: str, boxes: BoxSet, grid: GridClassification | None = None) -> Any:
+    """One-panel figure of :func:`draw_certified`."""
+    fig, (ax,) = new_figure(1, width=6.0, height=5.4)
+    draw_certified(ax, title, boxes, grid)
     fig.tight_layout()
     return fig

@@ -1,0 +1,94 @@
+"""Table and figure: certified bounds of the static workspace beside grid estimates.
+
+    python pipelines/certified.py [--out reports/tables/certified.csv] [--out-dir reports/figures]
+        [--precision 1e-4] [--tol 1e-4]
+
+For fig1a and fig5: the certified inner and outer joint and narrow areas (interval analysis,
+``tdesign.certified``), the grid estimates at 1200 and 2000 with their discretisation error
+(boundary cells times the cell area) and whether each lies within the certified bounds
+widened by it; then the robust workspace and robust narrow region with every length at
++- ``--tol`` [m]. The figure shows the boxes of both designs with the grid-2000 outline.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from tdesign.certified import certified_workspace, grid_discretisation_error
+from tdesign.certified.robust import LENGTH_FIELDS
+from tdesign.design import BUILTIN_DESIGNS
+from tdesign.io import provenance, write_csv, write_figure
+from tdesign.plots.certified import draw_certified
+from tdesign.plots.style import new_figure
+from tdesign.regions import NARROW, indeterminate_poses, regions
+from tdesign.workspace import classify_grid
+
+DESIGNS = ("fig1a", "fig5")
+GRIDS = (1200, 2000)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("reports/tables/certified.csv"))
+    parser.add_argument("--out-dir", type=Path, default=Path("reports/figures"))
+    parser.add_argument("--precision", type=float, default=1e-4, help="target relative gap")
+    parser.add_argument("--robust-precision", type=float, default=1e-3)
+    parser.add_argument("--tol", type=float, default=1e-4, help="half-width on every length [m]")
+    args = parser.parse_args(argv)
+
+    rows: list[dict[str, Any]] = []
+    fig, axes = new_figure(2, width=6.0, height=5.4)
+    for ax, name in zip(axes, DESIGNS, strict=True):
+        design = BUILTIN_DESIGNS[name]
+        cert = certified_workspace(design, args.precision)
+        work, narrow = cert.workspace, cert.narrow
+        for region, lo, hi in (("joint", work.inner_rad2, work.outer_rad2),
+                               ("narrow", narrow.inner_rad2, narrow.outer_rad2)):
+            rows.append({"design": name, "case": "certified", "grid": 0, "tolerance_m": 0.0, "region": region,
+                         "inner_rad2": lo, "outer_rad2": hi, "relative_gap": (hi - lo) / lo,
+                         "estimate_rad2": 0.5 * (lo + hi), "error_rad2": 0.5 * (hi - lo),
+                         "within_widened_bounds": True, "seconds": cert.seconds})
+        poses = indeterminate_poses(design)
+        grid = None
+        for n in GRIDS:
+            grid = classify_grid(design, n)
+            narrow_mask = regions(grid.feasible, grid.theta, poses).labels == NARROW
+            for region, mask, (lo, hi) in (("joint", grid.feasible, (work.inner_rad2, work.outer_rad2)),
+                                           ("narrow", narrow_mask, (narrow.inner_rad2, narrow.outer_rad2))):
+                est = float(mask.sum() * grid.cell_area)
+                err = grid_discretisation_error(mask, grid.cell_area)
+                rows.append({"design": name, "case": "grid", "grid": n, "tolerance_m": 0.0, "region": region,
+                             "inner_rad2": lo, "outer_rad2": hi, "relative_gap": (hi - lo) / lo,
+                             "estimate_rad2": est, "error_rad2": err,
+                             "within_widened_bounds": bool(lo - err <= est <= hi + err), "seconds": grid.seconds})
+        draw_certified(ax, f"{name}: certified static workspace", work.boxes, grid)
+        robust = certified_workspace(design, args.robust_precision, dict.fromkeys(LENGTH_FIELDS, args.tol))
+        for region, lo, hi in (("joint", robust.workspace.inner_rad2, robust.workspace.outer_rad2),
+                               ("narrow", robust.narrow.inner_rad2, robust.narrow.outer_rad2)):
+            rows.append({"design": name, "case": "robust", "grid": 0, "tolerance_m": args.tol, "region": region,
+                         "inner_rad2": lo, "outer_rad2": hi, "relative_gap": (hi - lo) / lo,
+                         "estimate_rad2": 0.5 * (lo + hi), "error_rad2": 0.5 * (hi - lo),
+                         "within_widened_bounds": True, "seconds": robust.seconds})
+    fig.tight_layout()
+    frame = pd.DataFrame(rows)
+    frame["torus_share_gap"] = (frame["outer_rad2"] - frame["inner_rad2"]) / (4.0 * np.pi**2)
+    method = (f"tdesign.certified.certified_workspace(design, {args.precision}) (robust: every length "
+              f"+- {args.tol} m, precision {args.robust_precision}); grid rows: classify_grid(design, n, 'auto') "
+              "and tdesign.regions; error_rad2 of a grid row = boundary cells x cell area; of a certified "
+              "row = half the gap, estimate = mid-point")
+    designs = {name: BUILTIN_DESIGNS[name].to_dict() for name in DESIGNS}
+    meta = provenance(designs, method, precision=args.precision, tolerance_m=args.tol)
+    write_csv(args.out, frame, meta)
+    args.out_dir.mkdir(parents=True, exist_ok=True)
+    for ext in ("png", "pdf"):
+        write_figure(args.out_dir / f"certified.{ext}", fig, meta)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
