@@ -13,7 +13,7 @@ import math
 from collections.abc import Iterable, Mapping
 
 from tdesign.certified.enclosure import STATIC_FIELDS, ParamBox
-from tdesign.design import DESIGN_FIELDS, Design, DesignError
+from tdesign.design import Design, DesignError, parse_overrides
 
 __all__ = ["LENGTH_FIELDS", "param_box", "parse_tolerances"]
 
@@ -32,22 +32,14 @@ def parse_tolerances(items: Iterable[str]) -> dict[str, float]:
     """
     out: dict[str, float] = {}
     for item in items:
-        key, sep, raw = item.partition("=")
-        key = key.strip()
-        if not sep or not key:
-            raise DesignError(item or "--tol", "expected NAME=HALF_WIDTH")
-        if key not in DESIGN_FIELDS:
-            raise DesignError(key, "unknown design field")
+        ((key, raw),) = parse_overrides([item]).items()
         if key not in STATIC_FIELDS:
             raise DesignError(key, f"does not affect the static workspace (use one of {', '.join(STATIC_FIELDS)})")
         if key in out:
             raise DesignError(key, "tolerance given twice")
-        try:
-            value = float(raw)
-        except ValueError:
-            raise DesignError(key, f"expected a number, got {raw.strip()!r}") from None
+        value = float(raw)
         if not (math.isfinite(value) and value >= 0.0):
-            raise DesignError(key, f"half-width must be a finite number >= 0, got {raw.strip()!r}")
+            raise DesignError(key, f"half-width must be a finite number >= 0, got {value!r}")
         out[key] = value
     return out
 
