@@ -30,7 +30,7 @@ import numpy.typing as npt
 
 from tdesign.design import Design
 from tdesign.geometry import FloatArray, forward, wrap_angle
-from tdesign.statics import cramer_numerators, wrench_matrix
+from tdesign.statics import wrench_matrix
 
 __all__ = [
     "NARROW",
@@ -110,40 +110,6 @@ def torus_distance(
     return np.asarray(np.hypot(dt, dp))
 
 
-def _z_residual(design: Design, theta: FloatArray, phi: FloatArray) -> FloatArray:
-    """``(N_0, N_1, N_2) / (m g)`` and ``det W``, shape ``(..., 4)`` [m]."""
-    num, det = cramer_numerators(design, theta, phi)
-    return np.concatenate([num / design.weight, det[..., None]], axis=-1)
-
-
-def _gauss_newton(design: Design, z: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Batched Gauss-Newton on the four residuals of :func:`_z_residual`; ``z`` is ``(k, 2)``."""
-    step = 1e-7
-    for _ in range(_GN_ITER):
-        r = _z_residual(design, z[:, 0], z[:, 1])
-        jac = np.empty((len(z), 4, 2))
-        for c in range(2):
-            dz = np.zeros(2)
-            dz[c] = step
-            hi = _z_residual(design, z[:, 0] + dz[0], z[:, 1] + dz[1])
-            lo = _z_residual(design, z[:, 0] - dz[0], z[:, 1] - dz[1])
-            jac[:, :, c] = (hi - lo) / (2.0 * step)
-        jtj = np.einsum("kij,kil->kjl", jac, jac)
-        jtr = np.einsum("kij,ki->kj", jac, r)
-        with np.errstate(all="ignore"):
-            det = jtj[:, 0, 0] * jtj[:, 1, 1] - jtj[:, 0, 1] * jtj[:, 1, 0]
-            d0 = (jtj[:, 1, 1] * jtr[:, 0] - jtj[:, 0, 1] * jtr[:, 1]) / det
-            d1 = (jtj[:, 0, 0] * jtr[:, 1] - jtj[:, 1, 0] * jtr[:, 0]) / det
-        delta = np.stack([d0, d1], axis=-1)
-        delta = np.where(np.isfinite(delta), delta, 0.0)
-        norm = np.abs(delta).max(axis=-1, keepdims=True)
-        delta *= np.minimum(1.0, 0.2 / np.maximum(norm, 1e-300))  # at most 0.2 rad a step
-        z = z - delta
-        if float(np.abs(delta).max()) < 1e-15:
-            break
-    return z, _z_residual(design, z[:, 0], z[:, 1])
-
-
 def _self_stress(design: Design, theta: float, phi: float) -> tuple[float, float, float]:
     w = wrench_matrix(design, theta, phi)
     _, _, vt = np.linalg.svd(w)
@@ -166,10 +132,13 @@ def indeterminate_poses(design: Design, start_grid: int = _START_GRID) -> tuple[
     tuple of IndeterminatePose
         Sorted by ``theta`` then ``phi``.
     """
+    from tdesign.kernels import design_params
+    from tdesign.kernels.indeterminate import gauss_newton, residual_grid
+
+    params = design_params(design)
     axis = -np.pi + (np.arange(start_grid) + 0.5) * (2.0 * np.pi / start_grid)
-    th, ph = np.meshgrid(axis, axis, indexing="ij")
-    res = _z_residual(design, th, ph)
-    f = np.abs(res).sum(axis=-1)
+    f = np.empty((start_grid, start_grid))
+    residual_grid(params, axis, f)
     is_min = np.ones(f.shape, dtype=bool)
     for di in (-1, 0, 1):
         for dj in (-1, 0, 1):
@@ -177,7 +146,9 @@ def indeterminate_poses(design: Design, start_grid: int = _START_GRID) -> tuple[
                 is_min &= f <= np.roll(f, (di, dj), axis=(0, 1))
     i, j = np.nonzero(is_min)
     starts = np.concatenate([np.stack([axis[i], axis[j]], axis=-1), np.array([Q_STAR])])
-    z, r = _gauss_newton(design, starts)
+    z = np.empty_like(starts)
+    r = np.empty((len(starts), 4))
+    gauss_newton(params, starts, _GN_ITER, z, r)
     size = max(design.b0, design.b1, design.h0, design.h1, design.l0)
     ok = np.abs(r).max(axis=-1) <= _Z_TOL * size
     found: list[tuple[float, float]] = []

@@ -157,3 +157,19 @@ def test_region_of_follows_the_component_and_the_q_star_disc(fig5: Design) -> No
     assert (reg.region_of(g.theta[i], g.phi[j], True) == SUSPENDED).all()
     assert (reg.region_of(g.theta[i], g.phi[j], False) == 0).all()
     assert float(reg.distance_to_narrow(*Q_STAR)) <= reg.eps
+
+
+def test_the_compiled_residual_is_the_scaled_cramer_numerators_and_det() -> None:
+    from tdesign.kernels import design_params
+    from tdesign.kernels.indeterminate import z_residual
+
+    rng = np.random.default_rng(5)
+    for d in (BUILTIN_DESIGNS["fig1a"], *_random_designs(2, seed=3)):
+        p = design_params(d)
+        th, ph = rng.uniform(-np.pi, np.pi, 50), rng.uniform(-np.pi, np.pi, 50)
+        num, det = cramer_numerators(d, th, ph)
+        out = np.empty(4)
+        for k in range(50):
+            z_residual(p, th[k], ph[k], out)
+            np.testing.assert_allclose(out[:3], num[k] / d.weight, rtol=1e-12, atol=1e-15)
+            assert out[3] == pytest.approx(det[k], rel=1e-12, abs=1e-15)
