@@ -340,11 +340,16 @@ def components(grid: GridClassification, reg: Regions) -> list[Component]:
     return out
 
 
+@functools.lru_cache(maxsize=16)
+def _indeterminate_poses(design: Design) -> tuple[IndeterminatePose, ...]:
+    return indeterminate_poses(design)
+
+
 def grid_regions(
     design: Design, grid: GridClassification, poses: tuple[IndeterminatePose, ...] | None = None
 ) -> Regions:
     """Regions of a classified grid, cut at the design's indeterminate poses."""
-    z = indeterminate_poses(design) if poses is None else poses
+    z = _indeterminate_poses(design) if poses is None else poses
     return regions(grid.feasible, grid.theta, z)
 
 
