@@ -244,7 +244,9 @@ def _clipped_area(lines: list[tuple[FloatArray, FloatArray, FloatArray]], half: 
 
 def _enclose_chunked(th0: FloatArray, th1: FloatArray, ph0: FloatArray, ph1: FloatArray,
                      params: ParamBox) -> Enclosure:
-    from tdesign.workspace import _run_chunks
+    from concurrent.futures import ThreadPoolExecutor
+
+    from tdesign.kernels import kernel_threads
 
     n = th0.size
     parts = [slice(i, min(n, i + _CHUNK)) for i in range(0, n, _CHUNK)]
@@ -253,7 +255,13 @@ def _enclose_chunked(th0: FloatArray, th1: FloatArray, ph0: FloatArray, ph1: Flo
     def work(part: slice) -> None:
         results[part.start] = enclose(th0[part], th1[part], ph0[part], ph1[part], params)
 
-    _run_chunks(work, parts)
+    threads = min(kernel_threads(), len(parts))
+    if threads <= 1:
+        for part in parts:
+            work(part)
+    else:  # numpy releases the GIL in the array operations
+        with ThreadPoolExecutor(threads) as pool:
+            list(pool.map(work, parts))
     encs = [results[p.start] for p in parts]
     if len(encs) == 1:
         return encs[0]
