@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import typer
 
-from tdesign.cli import basic, curves, optimise, stiffness, sweep, workspace
+from tdesign.cli import basic, curves, optimise, robustness, stiffness, sweep, workspace
 
 app = typer.Typer(
     name="tdesign",
@@ -19,7 +19,7 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 
-for _module in (basic, workspace, stiffness, curves, sweep, optimise):
+for _module in (basic, workspace, stiffness, curves, sweep, robustness, optimise):
     _module.register(app)
 
 
