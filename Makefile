@@ -82,7 +82,15 @@ $(OPTIMISE) &: examples/optimise.toml $(DEPS_optimise) | $(VENV_STAMP)
 		--design $(REPORTS)/optimum.toml --history $(TABS)/optimise_history.csv --out-dir $(FIGS)
 endif
 
-REPORT_INPUTS := $(TABLES) $(TABS)/reproduction.csv $(FIGURES) $(OPTIMISE) \
+# Manufacturing tolerances (pipelines/robustness.py): fig5 and, when it exists, the optimum
+# under +-0.1 mm on every length and +-5 g payload. The per-sample tables are kept beside the
+# table (an interrupted run resumes from their journals).
+ROBUSTNESS := $(TABS)/robustness.csv $(FIGS)/robustness.png $(FIGS)/robustness.pdf
+$(ROBUSTNESS) &: $(DEPS_robustness) $(filter %optimum.toml,$(OPTIMISE)) | $(VENV_STAMP)
+	$(PY) pipelines/robustness.py --optimum $(REPORTS)/optimum.toml --table $(TABS)/robustness.csv \
+		--samples-dir $(TABS) --out-dir $(FIGS)
+
+REPORT_INPUTS := $(TABLES) $(TABS)/reproduction.csv $(FIGURES) $(OPTIMISE) $(ROBUSTNESS) \
 	$(wildcard $(REPORTS)/bench.csv $(REPORTS)/bench_sweep.csv)
 
 $(REPORTS)/report.md: $(DEPS_report) $(REPORT_INPUTS) | $(VENV_STAMP)

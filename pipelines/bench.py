@@ -3,7 +3,8 @@
 Writes ``reports/bench.csv``: poses per second of a naive per-pose cvxpy loop, a
 parametrised cvxpy problem, a direct Clarabel loop, the batched LP, the closed form
 and ``auto`` on the same random poses; ``auto`` on a 2000 x 2000 grid; the agreement
-of each path with the batched LP; and the closed form's time over the sin/cos floor.
+of each path with the batched LP; the closed form's time over the sin/cos floor; and the
+wall time of a 512-sample tolerance study of fig5 (``--robustness-samples``).
 
 Usage: ``python pipelines/bench.py [--out reports/bench.csv] [--poses N]``
 """
@@ -68,12 +69,32 @@ def cvxpy_parametrised(design: Design, theta: np.ndarray, phi: np.ndarray) -> np
     return out
 
 
+def robustness_seconds(samples: int, grid: int, workers: int) -> float:
+    """Wall time of a tolerance study of fig5 (every length +-0.1 mm, payload +-5 g; workspace and
+    modulation metrics) run as a sweep [s]."""
+    import tempfile
+
+    from tdesign.robustness import RobustnessSpec, robustness_plan
+    from tdesign.sweep_run import run_sweep
+    from tdesign.tolerance import Tolerance
+
+    table = (*(Tolerance(n, 1e-4) for n in ("b0", "b1", "h0", "h1", "l0")), Tolerance("mass", 5e-3))
+    plan = robustness_plan(RobustnessSpec(tolerances=table, samples=samples, grid=grid),
+                           BUILTIN_DESIGNS["fig5"])
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        run_sweep(plan, Path(tmp) / "robustness.csv", workers=workers)
+        return time.perf_counter() - start
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("reports/bench.csv"))
     parser.add_argument("--poses", type=int, default=2000, help="random poses for the LP paths")
     parser.add_argument("--fast-poses", type=int, default=4_000_000, help="poses for closed form")
     parser.add_argument("--grid", type=int, default=2000)
+    parser.add_argument("--robustness-samples", type=int, default=512,
+                        help="samples of the fig5 tolerance study at grid 300 on 2 workers (0: skip)")
     args = parser.parse_args()
 
     design = BUILTIN_DESIGNS["fig1a"]
@@ -122,6 +143,14 @@ def main() -> None:
     rows.append({"case": "ratio_lp_batched_over_clarabel_loop", "poses": n_lp,
                  "seconds": batched_rate / loop_rate, "poses_per_second": 0.0,
                  "agreement_with_lp": "", "note": "speed-up, target >= 3"})
+    if args.robustness_samples > 0:
+        sec = robustness_seconds(args.robustness_samples, 300, 2)
+        rows.append({"case": f"robustness_fig5_{args.robustness_samples}_grid300_workers2",
+                     "poses": args.robustness_samples, "seconds": sec,
+                     "poses_per_second": args.robustness_samples / sec, "agreement_with_lp": "",
+                     "note": "samples (designs, not poses) of a tolerance study, workspace + modulation; "
+                             "target < 30 s"})
+        print(f"robustness: {args.robustness_samples} samples in {sec:.1f} s")
     frame = pd.DataFrame(rows)
     write_csv(args.out, frame, provenance(design, "bench", machine_cores=2))
     print(f"closed form / floor = {sec_cf / sec_floor:.2f}; "

@@ -73,6 +73,16 @@ def test_study_spec_needs_a_tolerance_and_refuses_a_field_twice() -> None:
         apply_cli(RobustnessSpec(tolerances=(Tolerance("l0", 1e-4), Tolerance("l0", 2e-4))), [])
 
 
+def test_the_example_study_parses_to_every_length_and_the_payload() -> None:
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "examples" / "robustness.toml").read_text(encoding="utf-8")
+    spec = parse_spec(text)
+    assert [t.name for t in spec.tolerances] == ["b0", "b1", "h0", "h1", "l0", "mass"]
+    assert {t.halfwidth for t in spec.tolerances} == {1e-4, 5e-3}
+    assert (spec.samples, spec.keep) == (256, 0.5)
+
+
 def test_sobol_samples_are_seeded_stratified_and_extend_as_a_prefix() -> None:
     a = unit_samples(2, 16, seed=3)
     assert a.shape == (16, 2)

@@ -1,9 +1,11 @@
-"""Figure of a tolerance study: the distributions of the key metrics and their sensitivities.
+"""Figures of tolerance studies: distributions of the key metrics and their sensitivities.
 
-One histogram per key metric (the nominal value dashed, p5 / p50 / p95 dotted), then a
-bar chart of the first-order sensitivity index of every toleranced parameter on each of
-those metrics (:mod:`tdesign.sensitivity`). Failed samples are left out of the
-histograms.
+:func:`plot_robustness` (one study): one histogram per key metric (the nominal value
+dashed, p5 / p50 / p95 dotted), then a bar chart of the first-order sensitivity index
+of every toleranced parameter on each of those metrics (:mod:`tdesign.sensitivity`).
+:func:`plot_comparison` (several designs under the same tolerances): the narrow share
+and ``M`` relative to each design's nominal value, and the first-order indices of ``M``.
+Failed samples are left out of the histograms.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import numpy as np
 
 from tdesign.plots.style import COLORS, new_figure
 
-__all__ = ["KEY_METRICS", "plot_robustness"]
+__all__ = ["KEY_METRICS", "plot_comparison", "plot_robustness"]
 
 #: Metrics drawn when present, in this order (at most three).
 KEY_METRICS: tuple[str, ...] = (
@@ -84,5 +86,59 @@ def plot_robustness(frame: Any, summary: Mapping[str, Any], params: Sequence[str
     ax.set_title(title or "sensitivity", fontsize=8)
     if keys:
         ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def _relative(frame: Any, key: str, nominal: float) -> Any:
+    ok = frame["error"].astype(str) == ""
+    values = frame.loc[ok, key].astype(float).to_numpy()
+    return values / nominal if nominal > 0.0 else values
+
+
+def plot_comparison(
+    frames: Sequence[Any], summaries: Sequence[Mapping[str, Any]], labels: Sequence[str],
+    params: Sequence[str],
+) -> Any:
+    """Several designs' studies side by side: narrow share and ``M`` over nominal, indices of ``M``.
+
+    Parameters
+    ----------
+    frames, summaries : sequences
+        Each design's study table and :func:`tdesign.robustness.summarize_study`, with the
+        workspace and modulation metrics.
+    labels : sequence of str
+        Design names for the legends.
+    params : sequence of str
+        The toleranced parameters (the same for every study).
+    """
+    fig, axes = new_figure(ncols=3, width=4.4, height=3.6)
+    panels = ((axes[0], "narrow_joint_fraction", "narrow_region"),
+              (axes[1], "modulation_range", "modulation_ok"))
+    relative = {key: [_relative(f, key, float(s["statistics"][key]["nominal"]))
+                      for f, s in zip(frames, summaries, strict=True)] for _, key, _ in panels}
+    edges = {key: np.histogram_bin_edges(np.concatenate(v), bins=30) for key, v in relative.items()}
+    for i, (summary, label) in enumerate(zip(summaries, labels, strict=True)):
+        color = _BAR_COLORS[i % len(_BAR_COLORS)]
+        stats, probs = summary["statistics"], summary["probabilities"]
+        for ax, key, prob in panels:
+            ax.hist(relative[key][i], bins=edges[key], histtype="step", color=color, linewidth=1.4,
+                    label=f"{label} (P = {probs[prob]:.2f})")
+        first = stats["modulation_range"]["first_order"]
+        width = 0.8 / len(labels)
+        x = np.arange(len(params)) + (i - (len(labels) - 1) / 2) * width
+        axes[2].bar(x, [first[p] for p in params], width, color=color, label=label)
+    for ax, name in ((axes[0], "narrow share / nominal [-]"), (axes[1], "M / nominal M [-]")):
+        ax.axvline(1.0, color="black", linestyle="--", linewidth=1.0)
+        ax.set_xlabel(name)
+        ax.set_ylabel("samples")
+        ax.legend(fontsize=7)
+    axes[0].set_title("narrow region (P: it exists)", fontsize=9)
+    axes[1].set_title("modulation range (P: status ok)", fontsize=9)
+    axes[2].set_xticks(np.arange(len(params)), list(params))
+    axes[2].set_ylim(0.0, 1.0)
+    axes[2].set_ylabel("first-order index of M [-]")
+    axes[2].set_title("what matters for M", fontsize=9)
+    axes[2].legend(fontsize=7)
     fig.tight_layout()
     return fig
