@@ -10,9 +10,12 @@ laser-cut or printed prototype) and the payload in nominal +- 5 g, sampled by a 
 sequence (seed 0), each sample evaluated with the workspace and modulation metrics as a sweep
 (tdesign.robustness). Per design, one row: the survival probability of the narrow region, the
 probability that the modulation holds and that M keeps half its nominal value, M's nominal value
-and p5 / p50 / p95, and the most influential parameter (first-order index) of M and of the narrow
-share. The per-sample tables are kept (robustness_<design>_samples.csv); an interrupted run
-resumes from their journals. The optimum is included when its file exists.
+and p5 / p10 / p50 / p95, and the most influential parameter (first-order index) of M and of the
+narrow share. Every design gets the same deviations (common random numbers), so p10 is the value
+of the robust objective (tdesign.tolerance.RobustObjective, quantile 0.1) on these samples. The
+per-sample tables are kept (robustness_<design>_samples.csv); an interrupted run resumes from
+their journals, a finished one of the same plan is reused. The optimum is included when its
+file exists.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from tdesign.design import BUILTIN_DESIGNS, Design, load_design
@@ -58,7 +62,15 @@ def study(design: Design, spec: RobustnessSpec, out: Path, workers: int) -> tupl
     return frame, summarize_study(spec, record, {c: frame[c].tolist() for c in frame.columns})
 
 
-def row(design: Design, summary: dict[str, Any]) -> dict[str, Any]:
+def robust_p10(frame: pd.DataFrame) -> float:
+    """p10 of M over every sample, a failed one counting as 0: the value of
+    :class:`tdesign.tolerance.RobustObjective` (quantile 0.1) on these common random numbers."""
+    ok = frame["error"].astype(str) == ""
+    m = np.where(ok, pd.to_numeric(frame["modulation_range"].where(ok, "0")), 0.0)
+    return float(np.quantile(m, 0.1))
+
+
+def row(design: Design, frame: pd.DataFrame, summary: dict[str, Any]) -> dict[str, Any]:
     """The table's row of one study."""
     m = summary["statistics"]["modulation_range"]
     narrow = summary["statistics"]["narrow_joint_fraction"]
@@ -68,7 +80,8 @@ def row(design: Design, summary: dict[str, Any]) -> dict[str, Any]:
         "p_narrow_region": p["narrow_region"], "p_modulation_ok": p["modulation_ok"],
         "p_keep_half_M": "" if p["keep"] is None else p["keep"],
         "narrow_fraction_nominal": narrow["nominal"], "narrow_fraction_p5": narrow["p5"],
-        "M_nominal": m["nominal"], "M_p5": m["p5"], "M_p50": m["p50"], "M_p95": m["p95"],
+        "M_nominal": m["nominal"], "M_p5": m["p5"], "M_p10_crn": robust_p10(frame), "M_p50": m["p50"],
+        "M_p95": m["p95"],
         "most_influential_M": m["most_influential"] or "",
         "S_M": max(m["first_order"].values()),
         "most_influential_narrow": narrow["most_influential"] or "",
@@ -99,7 +112,7 @@ def main(argv: list[str] | None = None) -> int:
                                args.workers)
         frames.append(frame)
         summaries.append(summary)
-        rows.append(row(design, summary))
+        rows.append(row(design, frame, summary))
         print(", ".join(f"{k} {v:.6g}" if isinstance(v, float) else f"{k} {v}" for k, v in rows[-1].items()))
     meta = provenance(None, "tdesign.robustness", tolerance={t.name: t.to_dict() for t in tolerances},
                       samples=args.samples, seed=spec.seed, sampler="scrambled Sobol", grid=args.grid,

@@ -251,14 +251,11 @@ class RobustValue:
         The metric of every sample, in sample order (``failed_value`` where it failed).
     failed : int
         Samples that were invalid designs.
-    nominal_record : dict
-        The metrics record of the unperturbed design.
     """
 
     value: float
     values: tuple[float, ...]
     failed: int
-    nominal_record: dict[str, float | int | str]
 
 
 @dataclass(frozen=True)
@@ -329,19 +326,15 @@ class RobustObjective:
         cable_min: float = 5e-3,
         f_min: float = 1.0,
     ) -> RobustValue:
-        """Evaluate the nominal design and every perturbed sample in this process.
+        """Evaluate every perturbed sample of ``design`` in this process (not the nominal
+        design itself: the caller has its record).
 
         The options are those of :func:`tdesign.metrics.evaluate` (grid [cells per
-        axis], ratio [-], delta [m], cable_min [m], f_min [N]).
+        axis], ratio [-], delta [m], cable_min [m], f_min [N]); only the metric group of
+        :attr:`metric` is computed.
         """
         from tdesign.metrics import evaluate
 
-        def metric_of(d: Design) -> tuple[float, dict[str, float | int | str]]:
-            record = evaluate(d, grid=grid, metrics=(self.group,), ratio=ratio, delta=delta,
-                              cable_min=cable_min, f_min=f_min)
-            return float(record[self.metric]), record
-
-        _, nominal_record = metric_of(design)
         points = perturbed_points(design, self.table, self.deviations())
         values: list[float] = []
         failed = 0
@@ -349,7 +342,9 @@ class RobustObjective:
             if isinstance(sample, DesignError):
                 failed += 1
                 values.append(float(self.failed_value))
-            else:
-                values.append(metric_of(sample)[0])
+                continue
+            record = evaluate(sample, grid=grid, metrics=(self.group,), ratio=ratio, delta=delta,
+                              cable_min=cable_min, f_min=f_min)
+            values.append(float(record[self.metric]))
         value = float(np.quantile(np.asarray(values), self.quantile))
-        return RobustValue(value, tuple(values), failed, nominal_record)
+        return RobustValue(value, tuple(values), failed)

@@ -188,6 +188,9 @@ def test_robust_objective_applies_the_same_deviations_to_every_candidate(fig5: D
         assert list(result.values) == expected
         assert result.value == float(np.quantile(expected, 0.25))
         assert result.failed == 0
+    # a study with the same table, samples and seed runs the very same perturbed designs
+    study = robustness_plan(RobustnessSpec(tolerances=objective.table, samples=6, seed=2), fig5)
+    assert study.points == perturbed_points(fig5, objective.table, dev)
     zero = RobustObjective((Tolerance("l0", 0.0),), metric="joint_fraction", samples=3)
     assert zero.evaluate(fig5, grid=40).value == evaluate(fig5, grid=40, metrics=("workspace",))["joint_fraction"]
 
