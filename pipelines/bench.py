@@ -7,19 +7,21 @@ map (joint and plane, :mod:`tdesign.wrench`) at 1200 beside the static maps; the
 of each path with the batched LP; the closed form's time over the sin/cos floor; and the
 wall time of a 512-sample tolerance study of fig5 (``--robustness-samples``).
 
-Usage: ``python pipelines/bench.py [--out reports/bench.csv] [--poses N]``
+Then the rows of :mod:`bench_kernels` (compiled kernels next to the numpy code they
+replaced, CLI wall times, first-run compile time, peak memory).
+
+Usage: ``python pipelines/bench.py [--out reports/bench.csv] [--poses N] [--kernels-only]``
 """
 
 from __future__ import annotations
 
 import argparse
-import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
+from bench_kernels import best_time, in_process_rows, subprocess_rows
 
 from tdesign.design import BUILTIN_DESIGNS, Design
 from tdesign.io import provenance, write_csv
@@ -27,16 +29,6 @@ from tdesign.lp import feasibility
 from tdesign.statics import gravity_wrench, wrench_matrix
 from tdesign.workspace import cartesian_workspace, classify_grid, classify_poses
 from tdesign.wrench.maps import capacity_map
-
-
-def best_time(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
-    """Smallest wall time of ``repeat`` calls [s], and the last result."""
-    best, out = np.inf, None
-    for _ in range(repeat):
-        start = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - start)
-    return best, out
 
 
 def cvxpy_naive(design: Design, theta: np.ndarray, phi: np.ndarray) -> np.ndarray:
@@ -98,7 +90,15 @@ def main() -> None:
     parser.add_argument("--capacity-grid", type=int, default=1200, help="grid of the capacity-map row")
     parser.add_argument("--robustness-samples", type=int, default=512,
                         help="samples of the fig5 tolerance study at grid 300 on 2 workers (0: skip)")
+    parser.add_argument("--memory-grids", default="2000,8000,20000",
+                        help="grids of the peak-memory rows (comma separated; empty for none)")
+    parser.add_argument("--kernels-only", action="store_true", help="only the compiled-kernel rows")
     args = parser.parse_args()
+    kernel_rows = in_process_rows(args.grid)
+    kernel_rows += subprocess_rows([int(g) for g in args.memory_grids.split(",") if g])
+    if args.kernels_only:
+        write_csv(args.out, pd.DataFrame(kernel_rows), provenance(BUILTIN_DESIGNS["fig1a"], "bench"))
+        return
 
     design = BUILTIN_DESIGNS["fig1a"]
     rng = np.random.default_rng(20261211)
@@ -165,7 +165,7 @@ def main() -> None:
                      "note": "samples (designs, not poses) of a tolerance study, workspace + modulation; "
                              "target < 30 s"})
         print(f"robustness: {args.robustness_samples} samples in {sec:.1f} s")
-    frame = pd.DataFrame(rows)
+    frame = pd.DataFrame(rows + kernel_rows)
     write_csv(args.out, frame, provenance(design, "bench", machine_cores=2))
     print(f"closed form / floor = {sec_cf / sec_floor:.2f}; "
           f"batched LP / Clarabel loop = {batched_rate / loop_rate:.1f}x")

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -31,7 +30,7 @@ import numpy.typing as npt
 
 from tdesign.design import Design
 from tdesign.geometry import FloatArray, forward, wrap_angle
-from tdesign.statics import cramer_numerators, wrench_matrix
+from tdesign.statics import wrench_matrix
 
 __all__ = [
     "NARROW",
@@ -111,40 +110,6 @@ def torus_distance(
     return np.asarray(np.hypot(dt, dp))
 
 
-def _z_residual(design: Design, theta: FloatArray, phi: FloatArray) -> FloatArray:
-    """``(N_0, N_1, N_2) / (m g)`` and ``det W``, shape ``(..., 4)`` [m]."""
-    num, det = cramer_numerators(design, theta, phi)
-    return np.concatenate([num / design.weight, det[..., None]], axis=-1)
-
-
-def _gauss_newton(design: Design, z: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Batched Gauss-Newton on the four residuals of :func:`_z_residual`; ``z`` is ``(k, 2)``."""
-    step = 1e-7
-    for _ in range(_GN_ITER):
-        r = _z_residual(design, z[:, 0], z[:, 1])
-        jac = np.empty((len(z), 4, 2))
-        for c in range(2):
-            dz = np.zeros(2)
-            dz[c] = step
-            hi = _z_residual(design, z[:, 0] + dz[0], z[:, 1] + dz[1])
-            lo = _z_residual(design, z[:, 0] - dz[0], z[:, 1] - dz[1])
-            jac[:, :, c] = (hi - lo) / (2.0 * step)
-        jtj = np.einsum("kij,kil->kjl", jac, jac)
-        jtr = np.einsum("kij,ki->kj", jac, r)
-        with np.errstate(all="ignore"):
-            det = jtj[:, 0, 0] * jtj[:, 1, 1] - jtj[:, 0, 1] * jtj[:, 1, 0]
-            d0 = (jtj[:, 1, 1] * jtr[:, 0] - jtj[:, 0, 1] * jtr[:, 1]) / det
-            d1 = (jtj[:, 0, 0] * jtr[:, 1] - jtj[:, 1, 0] * jtr[:, 0]) / det
-        delta = np.stack([d0, d1], axis=-1)
-        delta = np.where(np.isfinite(delta), delta, 0.0)
-        norm = np.abs(delta).max(axis=-1, keepdims=True)
-        delta *= np.minimum(1.0, 0.2 / np.maximum(norm, 1e-300))  # at most 0.2 rad a step
-        z = z - delta
-        if float(np.abs(delta).max()) < 1e-15:
-            break
-    return z, _z_residual(design, z[:, 0], z[:, 1])
-
-
 def _self_stress(design: Design, theta: float, phi: float) -> tuple[float, float, float]:
     w = wrench_matrix(design, theta, phi)
     _, _, vt = np.linalg.svd(w)
@@ -167,10 +132,13 @@ def indeterminate_poses(design: Design, start_grid: int = _START_GRID) -> tuple[
     tuple of IndeterminatePose
         Sorted by ``theta`` then ``phi``.
     """
+    from tdesign.kernels import design_params
+    from tdesign.kernels.indeterminate import gauss_newton, residual_grid
+
+    params = design_params(design)
     axis = -np.pi + (np.arange(start_grid) + 0.5) * (2.0 * np.pi / start_grid)
-    th, ph = np.meshgrid(axis, axis, indexing="ij")
-    res = _z_residual(design, th, ph)
-    f = np.abs(res).sum(axis=-1)
+    f = np.empty((start_grid, start_grid))
+    residual_grid(params, axis, f)
     is_min = np.ones(f.shape, dtype=bool)
     for di in (-1, 0, 1):
         for dj in (-1, 0, 1):
@@ -178,7 +146,9 @@ def indeterminate_poses(design: Design, start_grid: int = _START_GRID) -> tuple[
                 is_min &= f <= np.roll(f, (di, dj), axis=(0, 1))
     i, j = np.nonzero(is_min)
     starts = np.concatenate([np.stack([axis[i], axis[j]], axis=-1), np.array([Q_STAR])])
-    z, r = _gauss_newton(design, starts)
+    z = np.empty_like(starts)
+    r = np.empty((len(starts), 4))
+    gauss_newton(params, starts, _GN_ITER, z, r)
     size = max(design.b0, design.b1, design.h0, design.h1, design.l0)
     ok = np.abs(r).max(axis=-1) <= _Z_TOL * size
     found: list[tuple[float, float]] = []
@@ -208,30 +178,22 @@ def label_torus(mask: npt.NDArray[np.bool_]) -> tuple[npt.NDArray[np.int32], int
         cell in row-major order (reproducible).
     count : int
     """
-    from scipy import ndimage
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
+    return _labels(mask, np.int32)
 
-    labels, count = ndimage.label(mask)
-    if count == 0:
-        return labels.astype(np.int32), 0
-    pairs = []
-    for a, b in ((labels[0, :], labels[-1, :]), (labels[:, 0], labels[:, -1])):
-        both = (a > 0) & (b > 0)
-        pairs.append(np.stack([a[both], b[both]], axis=1))
-    edges = np.concatenate(pairs, axis=0) - 1
-    graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(count, count))
-    n_comp, merged = connected_components(graph, directed=False)
-    # renumber by first appearance so the labels do not depend on scipy's order
-    first = np.full(n_comp, labels.size, dtype=np.int64)
-    flat = labels.ravel()
-    occupied = np.flatnonzero(flat)
-    np.minimum.at(first, merged[flat[occupied] - 1], occupied)
-    rank = np.empty(n_comp, dtype=np.int32)
-    rank[np.argsort(first, kind="stable")] = np.arange(1, n_comp + 1, dtype=np.int32)
-    out = np.zeros(labels.shape, dtype=np.int32)
-    out.ravel()[occupied] = rank[merged[flat[occupied] - 1]]
-    return out, int(n_comp)
+
+def _labels(mask: npt.NDArray[np.bool_], dtype: Any) -> tuple[npt.NDArray[Any], int]:
+    """:func:`label_torus` into ``dtype``, or ``np.int32`` when ``dtype`` cannot hold the count.
+
+    Found from the runs of the mask (:mod:`tdesign.kernels.labels`): no temporary image.
+    """
+    from tdesign.kernels.labels import paint, torus_runs
+
+    offsets, start, stop, comp, count = torus_runs(np.ascontiguousarray(mask, dtype=bool))
+    if count > np.iinfo(dtype).max:
+        dtype = np.int32
+    out = np.empty(mask.shape, dtype=dtype)
+    paint(offsets, start, stop, comp, out)
+    return out, int(count)
 
 
 @dataclass(frozen=True)
@@ -244,7 +206,7 @@ class Regions:
         Cell centres of the grid [rad].
     labels : ndarray of int8, shape (n, n)
         :data:`NONE`, :data:`NARROW` or :data:`SUSPENDED` per cell, indexed ``[i_theta, j_phi]``.
-    components : ndarray of int32, shape (n, n)
+    components : ndarray of uint16 (int32 past 65535 components), shape (n, n)
         Component of each feasible cell after the cut (``0``: infeasible, or inside a cut disc).
     n_components : int
     narrow_components : tuple of int
@@ -258,7 +220,7 @@ class Regions:
     theta: FloatArray
     phi: FloatArray
     labels: npt.NDArray[np.int8]
-    components: npt.NDArray[np.int32]
+    components: npt.NDArray[np.uint16] | npt.NDArray[np.int32]
     n_components: int
     narrow_components: tuple[int, ...]
     poses: tuple[IndeterminatePose, ...]
@@ -287,16 +249,6 @@ class Regions:
         j = np.floor((wrap_angle(phi) + np.pi) / step).astype(np.intp) % n
         return i, j
 
-    @cached_property
-    def _narrow_distance(self) -> FloatArray:
-        from scipy import ndimage
-
-        step = 2.0 * np.pi / self.n
-        pad = math.ceil(2.0 * self.eps / step) + 2
-        padded = np.pad(self.narrow, pad, mode="wrap")
-        dist = ndimage.distance_transform_edt(~padded) * step
-        return np.asarray(np.where(dist <= (pad - 1) * step, dist, np.inf)[pad:-pad, pad:-pad])
-
     def region_of(self, theta: npt.ArrayLike, phi: npt.ArrayLike, feasible: npt.ArrayLike) -> npt.NDArray[np.int8]:
         """Region code of poses whose feasibility is known, shape of the broadcast inputs.
 
@@ -308,25 +260,26 @@ class Regions:
         th, ph, ok = np.broadcast_arrays(
             np.asarray(theta, dtype=float), np.asarray(phi, dtype=float), np.asarray(feasible, dtype=bool)
         )
-        nearest = self._nearest_labels
+        from tdesign.kernels.labels import disc_codes
+
         i, j = self.cell_index(th, ph)
-        out = np.where(ok, nearest[i, j], NONE).astype(np.int8)
-        for z in self.poses:
-            inside = ok & (torus_distance(th, ph, z.theta, z.phi) <= self.eps)
-            code = NARROW if _is_q_star(z) else SUSPENDED
-            out = np.where(inside, code, out).astype(np.int8)
+        out = np.where(ok, self._nearest_labels(i, j), NONE).astype(np.int8)
+        if self.poses:
+            centres = np.array([(z.theta, z.phi) for z in self.poses])
+            codes = np.array([NARROW if _is_q_star(z) else SUSPENDED for z in self.poses], dtype=np.int8)
+            flat = out.reshape(-1)  # a view: out is a fresh contiguous array
+            disc_codes(*(np.ascontiguousarray(a.ravel()) for a in (th, ph, ok)), centres, codes, self.eps, flat)
         return out
 
-    @cached_property
-    def _nearest_labels(self) -> npt.NDArray[np.int8]:
-        from scipy import ndimage
+    def _nearest_labels(self, i: npt.NDArray[np.intp], j: npt.NDArray[np.intp]) -> npt.NDArray[np.int8]:
+        """Label of cell ``(i, j)``, or of the nearest labelled cell within ``CUT_CELLS + 2``
+        cells, else :data:`SUSPENDED` (a window search per cell: no image-sized temporaries)."""
+        from tdesign.kernels.labels import nearest_labels
 
-        pad = CUT_CELLS + 2
-        padded = np.pad(self.labels, pad, mode="wrap")
-        _, (ii, jj) = ndimage.distance_transform_edt(padded == NONE, return_indices=True)
-        dist = np.hypot(ii - np.arange(padded.shape[0])[:, None], jj - np.arange(padded.shape[1])[None, :])
-        near = np.where(dist <= pad, padded[ii, jj], SUSPENDED).astype(np.int8)
-        return near[pad:-pad, pad:-pad]
+        out = np.empty(i.size, dtype=np.int8)
+        rows, cols = (np.ascontiguousarray(a.ravel(), dtype=np.int64) for a in (i, j))
+        nearest_labels(self.labels, rows, cols, CUT_CELLS + 2, NONE, SUSPENDED, out)
+        return out.reshape(i.shape)
 
     def distance_to_narrow(self, theta: npt.ArrayLike, phi: npt.ArrayLike) -> FloatArray:
         """Distance from poses to the nearest narrow cell centre on the torus [rad]; 0 inside.
@@ -334,8 +287,14 @@ class Regions:
         Exact for distances up to ``2 eps`` (the grid is padded periodically by that much);
         ``inf`` beyond.
         """
+        from tdesign.kernels.labels import distances_to
+
         i, j = self.cell_index(theta, phi)
-        return np.asarray(self._narrow_distance[i, j])
+        step = 2.0 * np.pi / self.n
+        out = np.empty(i.size)
+        rows, cols = (np.ascontiguousarray(a.ravel(), dtype=np.int64) for a in (i, j))
+        distances_to(self.labels, rows, cols, NARROW, math.ceil(2.0 * self.eps / step) + 1, out)
+        return np.asarray(out.reshape(i.shape) * step)
 
     def contacts(self) -> list[tuple[IndeterminatePose, tuple[int, ...]]]:
         """Components that touch at each point of ``Z``: those with a cell within ``eps`` +
@@ -380,27 +339,37 @@ def regions(
     """
     n = axis.size
     eps = cut_radius(n)
-    cut = np.zeros((n, n), dtype=bool)
-    q_disc = np.zeros((n, n), dtype=bool)
     step = 2.0 * np.pi / n
-    span = math.ceil(eps / step) + 1
-    local = np.arange(-span, span + 1)
+
+    def box(theta: float, phi: float, radius: float) -> tuple[Any, npt.NDArray[np.bool_]]:
+        """Index box of the cells within ``radius`` of a pose, and that disc in it."""
+        span = math.ceil(radius / step) + 1
+        local = np.arange(-span, span + 1)
+        i0 = int(np.floor((wrap_angle(theta) + np.pi) / step))
+        j0 = int(np.floor((wrap_angle(phi) + np.pi) / step))
+        ii, jj = (i0 + local) % n, (j0 + local) % n
+        return np.ix_(ii, jj), torus_distance(axis[ii][:, None], axis[jj][None, :], theta, phi) <= radius
+
+    # every array is one byte a cell, or the label image; the discs are cut in place
+    mask = np.array(feasible, dtype=bool)
+    q_discs = []
     for z in poses:
-        i0 = int(np.floor((wrap_angle(z.theta) + np.pi) / step))
-        j0 = int(np.floor((wrap_angle(z.phi) + np.pi) / step))
-        ii = (i0 + local) % n
-        jj = (j0 + local) % n
-        d = torus_distance(axis[ii][:, None], axis[jj][None, :], z.theta, z.phi)
-        disc = d <= eps
-        cut[np.ix_(ii, jj)] |= disc
+        where, disc = box(z.theta, z.phi, eps)
+        mask[where] = mask[where] & ~disc
         if _is_q_star(z):
-            q_disc[np.ix_(ii, jj)] |= disc
-    comps, count = label_torus(feasible & ~cut)
-    near_q = torus_distance(axis[:, None], axis[None, :], *Q_STAR) <= NARROW_RADIUS
-    narrow_ids = tuple(int(k) for k in np.unique(comps[near_q & (comps > 0)]))
-    labels = np.where(feasible, SUSPENDED, NONE).astype(np.int8)
-    labels[np.isin(comps, narrow_ids) & (comps > 0)] = NARROW
-    labels[feasible & q_disc] = NARROW
+            q_discs.append((where, disc))
+    comps, count = _labels(mask, np.uint16)
+    del mask
+    where, near_q = box(*Q_STAR, NARROW_RADIUS)
+    local = comps[where]
+    narrow_ids = tuple(int(k) for k in np.unique(local[near_q & (local > 0)]))
+    labels = np.asarray(feasible, dtype=np.int8) * np.int8(SUSPENDED)
+    for k in narrow_ids:
+        labels[comps == k] = NARROW
+    for where, disc in q_discs:
+        sub = labels[where]
+        sub[np.asarray(feasible)[where] & disc] = NARROW
+        labels[where] = sub
     return Regions(
         theta=axis,
         phi=axis.copy(),
