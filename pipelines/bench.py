@@ -67,6 +67,7 @@ def robustness_seconds(samples: int, grid: int, workers: int) -> float:
     """Wall time of a tolerance study of fig5 (every length +-0.1 mm, payload +-5 g; workspace and
     modulation metrics) run as a sweep [s]."""
     import tempfile
+    import time
 
     from tdesign.robustness import RobustnessSpec, robustness_plan
     from tdesign.sweep_run import run_sweep
