@@ -4,7 +4,8 @@ Writes ``reports/bench.csv``: poses per second of a naive per-pose cvxpy loop, a
 parametrised cvxpy problem, a direct Clarabel loop, the batched LP, the closed form
 and ``auto`` on the same random poses; ``auto`` on a 2000 x 2000 grid; the capacity-margin
 map (joint and plane, :mod:`tdesign.wrench`) at 1200 beside the static maps; the agreement
-of each path with the batched LP; and the closed form's time over the sin/cos floor.
+of each path with the batched LP; the closed form's time over the sin/cos floor; and the
+wall time of a 512-sample tolerance study of fig5 (``--robustness-samples``).
 
 Then the rows of :mod:`bench_kernels` (compiled kernels next to the numpy code they
 replaced, CLI wall times, first-run compile time, peak memory).
@@ -62,6 +63,25 @@ def cvxpy_parametrised(design: Design, theta: np.ndarray, phi: np.ndarray) -> np
     return out
 
 
+def robustness_seconds(samples: int, grid: int, workers: int) -> float:
+    """Wall time of a tolerance study of fig5 (every length +-0.1 mm, payload +-5 g; workspace and
+    modulation metrics) run as a sweep [s]."""
+    import tempfile
+    import time
+
+    from tdesign.robustness import RobustnessSpec, robustness_plan
+    from tdesign.sweep_run import run_sweep
+    from tdesign.tolerance import Tolerance
+
+    table = (*(Tolerance(n, 1e-4) for n in ("b0", "b1", "h0", "h1", "l0")), Tolerance("mass", 5e-3))
+    plan = robustness_plan(RobustnessSpec(tolerances=table, samples=samples, grid=grid),
+                           BUILTIN_DESIGNS["fig5"])
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.perf_counter()
+        run_sweep(plan, Path(tmp) / "robustness.csv", workers=workers)
+        return time.perf_counter() - start
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("reports/bench.csv"))
@@ -69,6 +89,8 @@ def main() -> None:
     parser.add_argument("--fast-poses", type=int, default=4_000_000, help="poses for closed form")
     parser.add_argument("--grid", type=int, default=2000)
     parser.add_argument("--capacity-grid", type=int, default=1200, help="grid of the capacity-map row")
+    parser.add_argument("--robustness-samples", type=int, default=512,
+                        help="samples of the fig5 tolerance study at grid 300 on 2 workers (0: skip)")
     parser.add_argument("--memory-grids", default="2000,8000,20000",
                         help="grids of the peak-memory rows (comma separated; empty for none)")
     parser.add_argument("--kernels-only", action="store_true", help="only the compiled-kernel rows")
@@ -146,6 +168,14 @@ def main() -> None:
     rows.append({"case": "ratio_lp_batched_over_clarabel_loop", "poses": n_lp,
                  "seconds": batched_rate / loop_rate, "poses_per_second": 0.0,
                  "agreement_with_lp": "", "note": "speed-up, target >= 3"})
+    if args.robustness_samples > 0:
+        sec = robustness_seconds(args.robustness_samples, 300, 2)
+        rows.append({"case": f"robustness_fig5_{args.robustness_samples}_grid300_workers2",
+                     "poses": args.robustness_samples, "seconds": sec,
+                     "poses_per_second": args.robustness_samples / sec, "agreement_with_lp": "",
+                     "note": "samples (designs, not poses) of a tolerance study, workspace + modulation; "
+                             "target < 30 s"})
+        print(f"robustness: {args.robustness_samples} samples in {sec:.1f} s")
     frame = pd.DataFrame(rows + kernel_rows)
     write_csv(args.out, frame, provenance(design, "bench", machine_cores=2))
     print(f"closed form / floor = {sec_cf / sec_floor:.2f}; "
