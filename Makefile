@@ -79,6 +79,10 @@ MODULATION := $(FIGS)/modulation.png $(FIGS)/modulation.pdf $(TABS)/modulation_f
 $(MODULATION) &: $(DEPS_modulation) | $(VENV_STAMP)
 	$(PY) pipelines/modulation.py --out-dir $(FIGS) --table $(TABS)/modulation_fig5.csv
 
+CERTIFIED := $(FIGS)/certified.png $(FIGS)/certified.pdf $(TABS)/certified.csv
+$(CERTIFIED) &: $(DEPS_certified) | $(VENV_STAMP)
+	$(PY) pipelines/certified.py --out $(TABS)/certified.csv --out-dir $(FIGS)
+
 # Loads (tdesign.wrench): capacity-margin maps of fig1a and fig5 and their table.
 CAPACITY := $(foreach f,capacity_fig1a capacity_fig5,$(FIGS)/$(f).png $(FIGS)/$(f).pdf) \
 	$(TABS)/capacity.csv
@@ -90,7 +94,7 @@ CAPACITY_BRANCH := $(FIGS)/capacity_branch.png $(FIGS)/capacity_branch.pdf $(TAB
 $(CAPACITY_BRANCH) &: $(DEPS_capacity_branch) | $(VENV_STAMP)
 	$(PY) pipelines/capacity_branch.py --out-dir $(FIGS) --table $(TABS)/capacity_branch_fig5.csv
 
-FIGURES := $(FIG_AB) $(FIG3_AB) $(foreach f,fig4 fig5,$(FIGS)/$(f).png $(FIGS)/$(f).pdf) \
+FIGURES := $(CERTIFIED) $(FIG_AB) $(FIG3_AB) $(foreach f,fig4 fig5,$(FIGS)/$(f).png $(FIGS)/$(f).pdf) \
 	$(MODULATION) $(CAPACITY) $(CAPACITY_BRANCH)
 
 # The optimisation (pipelines/optimise.py, another step): reruns only when its spec or code
@@ -104,7 +108,15 @@ $(OPTIMISE) &: examples/optimise.toml $(DEPS_optimise) | $(VENV_STAMP)
 		--design $(REPORTS)/optimum.toml --history $(TABS)/optimise_history.csv --out-dir $(FIGS)
 endif
 
-REPORT_INPUTS := $(TABLES) $(TABS)/reproduction.csv $(FIGURES) $(OPTIMISE) \
+# Manufacturing tolerances (pipelines/robustness.py): fig5 and, when it exists, the optimum
+# under +-0.1 mm on every length and +-5 g payload. The per-sample tables are kept beside the
+# table (an interrupted run resumes from their journals).
+ROBUSTNESS := $(TABS)/robustness.csv $(FIGS)/robustness.png $(FIGS)/robustness.pdf
+$(ROBUSTNESS) &: $(DEPS_robustness) $(filter %optimum.toml,$(OPTIMISE)) | $(VENV_STAMP)
+	$(PY) pipelines/robustness.py --optimum $(REPORTS)/optimum.toml --table $(TABS)/robustness.csv \
+		--samples-dir $(TABS) --out-dir $(FIGS)
+
+REPORT_INPUTS := $(TABLES) $(TABS)/reproduction.csv $(FIGURES) $(OPTIMISE) $(ROBUSTNESS) \
 	$(wildcard $(REPORTS)/bench.csv $(REPORTS)/bench_sweep.csv)
 
 $(REPORTS)/report.md: $(DEPS_report) $(REPORT_INPUTS) | $(VENV_STAMP)

@@ -13,7 +13,7 @@ from typing import Annotated
 
 import typer
 
-from tdesign.cli import basic, capacity, curves, optimise, stiffness, sweep, workspace
+from tdesign.cli import basic, capacity, curves, optimise, robustness, stiffness, sweep, workspace
 
 __all__ = ["app", "main"]
 
@@ -51,7 +51,7 @@ def _root(
     """Kinetostatic design of planar 2-DOF tensegrity manipulators."""
 
 
-for _module in (basic, workspace, capacity, stiffness, curves, sweep, optimise):
+for _module in (basic, workspace, capacity, stiffness, curves, sweep, robustness, optimise):
     _module.register(app)
 
 
