@@ -58,7 +58,7 @@ def study(design: Design, spec: RobustnessSpec, out: Path, workers: int) -> tupl
         run_sweep(plan, out, workers=workers, resume=journal_path(out).exists())
     record = evaluate(design, grid=spec.grid, metrics=spec.metrics, ratio=spec.ratio,
                       delta=spec.delta, cable_min=spec.cable_min, f_min=spec.f_min)
-    frame = pd.read_csv(out, comment="#", keep_default_na=False)
+    frame = pd.read_csv(out, keep_default_na=False)
     return frame, summarize_study(spec, record, {c: frame[c].tolist() for c in frame.columns})
 
 

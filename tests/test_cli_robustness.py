@@ -38,7 +38,7 @@ def test_zero_tolerances_give_the_nominal_metrics_in_every_row(tmp_path: Path) -
     summary = json.loads(js.read_text(encoding="utf-8"))
     nominal = summary["nominal_record"]
     assert nominal["modulation_status"] == "ok"
-    frame = pd.read_csv(out, comment="#", keep_default_na=False, dtype=str)
+    frame = pd.read_csv(out, keep_default_na=False, dtype=str)
     assert len(frame) == 3
     for _, row in frame.iterrows():
         assert row["error"] == ""
@@ -64,7 +64,7 @@ def test_p50_agrees_with_a_plain_sweep_of_the_same_designs(tmp_path: Path) -> No
     res = runner.invoke(app, ["sweep", "--base", "fig5", "--param", f"l0={values}", "--grid", "60",
                               "--metrics", "workspace", "--workers", "1", "--quiet", "--out", str(swept)])
     assert res.exit_code == 0, res.output
-    sweep = pd.read_csv(swept, comment="#")
+    sweep = pd.read_csv(swept)
     summary = json.loads(js.read_text(encoding="utf-8"))["statistics"]
     varying = [k for k in summary if sweep[k].nunique() > 1]
     assert "joint_fraction" in varying
@@ -80,7 +80,7 @@ def test_a_sample_that_is_an_invalid_design_is_a_failed_row(tmp_path: Path) -> N
     code, text = _run("fig5", "--tol", "l0=0.02", "--samples", "8", "--grid", "40", "--metrics",
                       "workspace", "--workers", "1", "--quiet", "--out", str(out), "--json", str(js))
     assert code == 0, text
-    frame = pd.read_csv(out, comment="#", keep_default_na=False)
+    frame = pd.read_csv(out, keep_default_na=False)
     bad = frame["l0"] <= 0.0
     assert 0 < bad.sum() < 8
     assert (frame.loc[bad, "error"].str.contains("l0: must be positive")).all()
@@ -127,7 +127,7 @@ def test_spec_file_tolerance_table_and_cli_replacement(tmp_path: Path) -> None:
     summary = json.loads(js.read_text(encoding="utf-8"))
     assert summary["tolerance"] == {"l0": {"distribution": "uniform", "halfwidth": 0.0},
                                     "mass": {"distribution": "normal", "sigma": 0.002}}
-    frame = pd.read_csv(out, comment="#")
+    frame = pd.read_csv(out)
     assert list(frame.columns[:3]) == ["index", "l0", "mass"]
     assert (frame["l0"] == 0.01).all()
     assert frame["mass"].nunique() == 2

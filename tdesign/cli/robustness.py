@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
 
 from tdesign.cli._common import DesignArg, JsonOpt, PlotOpt, SetOpt, cli_errors, read_spec, resolve_design
-from tdesign.cli.sweep import MetricsOpt, Progress, _metrics
+from tdesign.cli._progress import Reporter
+from tdesign.cli.sweep import MetricsOpt, _metrics
 
 __all__ = ["register"]
 
@@ -92,24 +92,22 @@ def robustness(
         nominal = resolve_design(design, sets)
         the_plan = robustness_plan(spec, nominal)
         journal = journal_path(out)
-        bar = Progress(quiet=quiet)
         done = 0
 
-        def progress(n_done: int, total: int) -> None:
-            nonlocal done
-            done = n_done
-            bar(n_done, total)
-
         try:
-            outcome = run_sweep(the_plan, out, workers=workers, scheduler=scheduler,
-                                resume=resume, progress=progress)
+            with Reporter("robustness", "samples", quiet=quiet) as bar:
+
+                def progress(n_done: int, total: int) -> None:
+                    nonlocal done
+                    done = n_done
+                    bar.update(n_done, total)
+
+                outcome = run_sweep(the_plan, out, workers=workers, scheduler=scheduler,
+                                    resume=resume, progress=progress)
         except KeyboardInterrupt:
-            if bar.tty and not quiet:
-                sys.stderr.write("\n")
             typer.echo(f"interrupted: {done} of {the_plan.n} samples are saved in {journal}; "
                        "run the same command with --resume to continue", err=True)
             raise typer.Exit(130) from None
-        bar.finish(the_plan.n, the_plan.n)
 
         import pandas as pd
 
@@ -119,7 +117,7 @@ def robustness(
 
         record = evaluate(nominal, grid=spec.grid, metrics=spec.metrics, ratio=spec.ratio,
                           delta=spec.delta, cable_min=spec.cable_min, f_min=spec.f_min)
-        frame = pd.read_csv(out, comment="#", keep_default_na=False)
+        frame = pd.read_csv(out, keep_default_na=False)
         summary = summarize_study(spec, record, {c: frame[c].tolist() for c in frame.columns})
         meta = provenance(
             nominal, "auto", tolerance={t.name: t.to_dict() for t in spec.tolerances},
