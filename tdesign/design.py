@@ -34,6 +34,12 @@ class DesignError(InputError):
     """An invalid design, design file or override; ``field`` names the culprit."""
 
 
+_LENGTHS = ("b0", "b1", "h0", "h1", "l0")
+#: Lengths [m] from a nanometre to a thousand kilometres; every other field at most 1e12.
+_LENGTH_RANGE = (1e-9, 1e6)
+_MAX_MAGNITUDE = 1e12
+
+
 @dataclass(frozen=True)
 class Design:
     """A planar 2-DOF tensegrity manipulator (MODEL.md, "Built-in designs").
@@ -86,6 +92,14 @@ class Design:
         for field in ("b0", "b1", "h0", "h1", "l0", "k_central", "k_lateral"):
             if getattr(self, field) <= 0.0:
                 raise DesignError(field, f"must be positive, got {getattr(self, field)!r}")
+        # bounded magnitudes: products of a few fields must stay far from float overflow
+        for field in DESIGN_FIELDS[1:]:
+            low, high = _LENGTH_RANGE if field in _LENGTHS else (0.0, _MAX_MAGNITUDE)
+            value = abs(getattr(self, field))
+            if value > high or 0.0 < value < low:
+                raise DesignError(
+                    field, f"must be between {low:g} and {high:g} in SI units, got {getattr(self, field)!r}"
+                )
         for field in ("mass", "g", "t_min"):
             if getattr(self, field) < 0.0:
                 raise DesignError(field, f"must be non-negative, got {getattr(self, field)!r}")

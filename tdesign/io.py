@@ -1,18 +1,31 @@
-"""Files: atomic writes of JSON, CSV and figures, with provenance.
+"""Files: one output layer for every file tdesign writes, with provenance.
 
-Every file tdesign writes goes through this module. A file is written to a
-temporary sibling and renamed over the target, so a reader never sees half a file
-and an interrupted run leaves the previous file (or none) in place. NaN and
-infinities are refused: they never reach an output file.
+Every file tdesign writes goes through :func:`atomic_open` (or the writers built on
+it), and every output path is checked by :func:`check_outputs` before any work starts.
+
+* A regular file (or a new one) is written to a temporary sibling and renamed over the
+  target, so a reader never sees half a file and an interrupted run leaves the previous
+  file (or none) in place. A new file gets the mode the umask gives; an existing file
+  keeps its mode.
+* A symbolic link is followed: its target is replaced, the link stays a link.
+* A special file (a device such as ``/dev/null``, a FIFO, ``/dev/stdout``) is written
+  in place; ``-`` means standard output where a command allows it.
+* Errors name the user's path, never the temporary file.
+
+NaN and infinities are refused: they never reach an output file.
 """
 
 from __future__ import annotations
 
+import errno
+import fcntl
 import json
 import math
 import os
+import stat
+import sys
 import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
@@ -20,19 +33,30 @@ from typing import IO, TYPE_CHECKING, Any
 import numpy as np
 
 from tdesign import __version__
+from tdesign.errors import InputError
 
 if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.figure import Figure
 
 __all__ = [
+    "FIGURE_FORMATS",
+    "STDOUT",
     "NonFiniteOutputError",
     "atomic_open",
+    "check_outputs",
+    "lock_path",
+    "output_lock",
     "provenance",
     "write_csv",
     "write_figure",
     "write_json",
 ]
+
+#: The path that means standard output.
+STDOUT = "-"
+#: Figure formats tdesign writes (file suffixes).
+FIGURE_FORMATS = ("png", "pdf", "svg")
 
 
 class NonFiniteOutputError(ValueError):
@@ -50,25 +74,205 @@ def provenance(design: Any = None, method: str | None = None, **extra: Any) -> d
     return out
 
 
+def _is_special(path: Path) -> bool:
+    """True for an existing file that is not a regular file or a directory (device, FIFO, socket)."""
+    try:
+        mode = path.stat().st_mode
+    except OSError:
+        return False
+    return not (stat.S_ISREG(mode) or stat.S_ISDIR(mode))
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.samefile(b)
+    except OSError:
+        return os.path.realpath(a) == os.path.realpath(b)
+
+
+def check_outputs(
+    outputs: Iterable[tuple[str, str | Path | None]],
+    inputs: Iterable[str | Path | None] = (),
+    stdout: bool = False,
+) -> None:
+    """Check output paths before any work starts; raise :class:`InputError` naming the option.
+
+    Parameters
+    ----------
+    outputs : iterable of (option, path)
+        The option that names the file (``--csv``) and its path (``None``: not asked for).
+    inputs : iterable of path
+        Files the command reads (specification, design file): no output may be one of them.
+    stdout : bool
+        Whether ``-`` (standard output) is allowed.
+
+    Each path must be ``-`` (when allowed), a special file that can be opened for
+    writing, or a regular file (existing or new) in an existing folder where a file can
+    be created; not a directory, not an input, not the same file as another output. A
+    figure (option ``--plot``, ``--plot-*`` or a ``.png``/``.pdf`` target) must have a
+    known suffix.
+    """
+    ins = [Path(p) for p in inputs if p is not None and str(p) != STDOUT and Path(p).exists()]
+    seen: list[tuple[str, Path]] = []
+    for option, raw in outputs:
+        if raw is None:
+            continue
+        text = str(raw)
+        key = f"{option} {text}"
+        if text == STDOUT:
+            if not stdout:
+                raise InputError(key, "standard output is not available for this file")
+            continue
+        path = Path(text)
+        if option.startswith("--plot"):
+            fmt = path.suffix.lstrip(".").lower()
+            if fmt not in FIGURE_FORMATS:
+                raise InputError(key, f"a figure must end in {', '.join('.' + f for f in FIGURE_FORMATS)}")
+        real = Path(os.path.realpath(path))
+        if real.is_dir():
+            raise InputError(key, "is a directory")
+        for other in ins:
+            if _same_file(real, other):
+                raise InputError(key, f"is an input of this command ({other}): refusing to overwrite it")
+        for other_option, other in seen:
+            if os.path.realpath(other) == str(real):
+                raise InputError(key, f"is also the {other_option} output")
+        seen.append((option, path))
+        if _is_special(real):
+            if not os.access(real, os.W_OK):
+                raise InputError(key, "cannot be written (permission denied)")
+            continue
+        parent = real.parent
+        if not parent.is_dir():
+            raise InputError(key, f"no such folder: {path.parent}")
+        try:
+            fd, probe = tempfile.mkstemp(prefix=f".{real.name}.", suffix=".probe", dir=parent)
+        except OSError as exc:
+            raise InputError(key, f"cannot create a file in {path.parent}: {exc.strerror or exc}") from None
+        os.close(fd)
+        Path(probe).unlink(missing_ok=True)
+
+
+def _umask_mode() -> int:
+    """The mode a new regular file gets: 0o666 less the umask."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+def _named(exc: OSError, path: Path | str) -> OSError:
+    """The same error, naming the user's path instead of a temporary file."""
+    out = OSError(exc.errno or errno.EIO, exc.strerror or str(exc), str(path))
+    return out
+
+
 @contextmanager
 def atomic_open(path: str | Path, mode: str = "w") -> Iterator[IO[Any]]:
-    """Open a temporary sibling of ``path``; rename it over ``path`` on success only."""
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".partial", dir=target.parent)
+    """Open ``path`` for writing: atomically for a regular file, in place for a special one.
+
+    A regular file is written to a temporary sibling (of the symlink's target, when
+    ``path`` is a link) and renamed over it on success only; a new file gets the mode
+    the umask gives, an existing one keeps its mode. A device, FIFO or ``-``
+    (standard output) is written in place. ``mode`` is ``"w"`` (text, UTF-8) or
+    ``"wb"``. A missing folder is created (the CLI refuses one before any work, see
+    :func:`check_outputs`; the pipelines rely on it). An :class:`OSError` names ``path``.
+    """
+    binary = "b" in mode
+    if str(path) == STDOUT:
+        stream: IO[Any] = sys.stdout.buffer if binary else sys.stdout
+        yield stream
+        stream.flush()
+        return
+    target = Path(os.path.realpath(path))
+    if _is_special(target):
+        try:
+            special: IO[Any] = (
+                target.open("wb") if binary else target.open("w", encoding="utf-8", newline="")
+            )
+        except OSError as exc:
+            raise _named(exc, path) from None
+        with special as fh:
+            yield fh
+        return
+    try:
+        existing: int | None = stat.S_IMODE(target.stat().st_mode)
+    except FileNotFoundError:
+        existing = None
+    except OSError as exc:
+        raise _named(exc, path) from None
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".partial", dir=target.parent)
+    except OSError as exc:
+        raise _named(exc, path) from None
     tmp_path = Path(tmp)
     try:
+        os.fchmod(fd, _umask_mode() if existing is None else existing)
         opened: IO[Any] = (
-            os.fdopen(fd, mode) if "b" in mode else os.fdopen(fd, mode, encoding="utf-8", newline="")
+            os.fdopen(fd, mode) if binary else os.fdopen(fd, mode, encoding="utf-8", newline="")
         )
         with opened as fh:
             yield fh
             fh.flush()
             os.fsync(fh.fileno())
         tmp_path.replace(target)
+    except OSError as exc:
+        tmp_path.unlink(missing_ok=True)
+        raise _named(exc, path) from None
     except BaseException:
         tmp_path.unlink(missing_ok=True)
         raise
+
+
+def lock_path(path: str | Path) -> Path:
+    """The lock file of an output: ``OUT.lock`` beside the real file (symlinks followed)."""
+    real = Path(os.path.realpath(path))
+    return real.with_name(real.name + ".lock")
+
+
+@contextmanager
+def output_lock(path: str | Path) -> Iterator[None]:
+    """Hold an exclusive lock on the output ``path`` for the duration of a run.
+
+    The lock is an ``flock`` on ``OUT.lock``, which holds the owner's pid and is removed
+    on exit; the kernel drops the lock when its process dies (``kill -9`` included), so a
+    stale file never blocks a later run.
+
+    Raises
+    ------
+    InputError
+        Another process holds the lock; the message names its pid.
+    """
+    lock = lock_path(path)
+    while True:
+        try:
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT, _umask_mode())
+        except OSError as exc:
+            raise _named(exc, path) from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "unknown"
+            os.close(fd)
+            raise InputError(
+                str(path),
+                f"another tdesign run (pid {holder}) is writing this output; "
+                "wait for it to finish or choose another output",
+            ) from None
+        try:
+            same = lock.stat().st_ino == os.fstat(fd).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        os.close(fd)  # the previous holder removed the file meanwhile: lock the new one
+    try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode("ascii"), 0)
+        yield
+    finally:
+        lock.unlink(missing_ok=True)
+        os.close(fd)
 
 
 def _check_finite(obj: Any, where: str = "$") -> None:

@@ -67,11 +67,10 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import multiprocessing
-import signal
 import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -79,7 +78,7 @@ import numpy as np
 
 from tdesign import __version__
 from tdesign.design import DESIGN_FIELDS, Design, DesignError
-from tdesign.errors import InputError
+from tdesign.errors import InputError, RunAborted
 from tdesign.metrics import metric_names
 from tdesign.spec import boolean, check_keys, common_keys, integer, load_toml, number, positive
 
@@ -547,10 +546,6 @@ def _evaluate_point(problem: Problem, x: Sequence[float]) -> Evaluation:
     return problem.evaluate(x)
 
 
-def _ignore_sigint() -> None:  # pragma: no cover - runs in the worker processes
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 # --------------------------------------------------------------------------------------
 # recording map-like callable
 
@@ -588,7 +583,12 @@ class _Recorder:
         if self.pool is None or len(pts) < 2:
             results = [problem.evaluate(p) for p in pts]
         else:
-            results = list(self.pool.map(_evaluate_point, [problem] * len(pts), pts))
+            try:
+                results = list(self.pool.map(_evaluate_point, [problem] * len(pts), pts))
+            except BrokenProcessPool:
+                raise RunAborted(
+                    "a worker process died (killed or out of memory); no result was written"
+                ) from None
         for r in results:
             row = _history_row(problem, r, self.run, self.stage, self.batch, len(self.history))
             self.history.append(row)
@@ -899,8 +899,9 @@ def optimise(
     history: list[dict[str, Any]] = []
     pool: ProcessPoolExecutor | None = None
     if n_workers > 1:
-        context = multiprocessing.get_context("forkserver")
-        pool = ProcessPoolExecutor(n_workers, mp_context=context, initializer=_ignore_sigint)
+        from tdesign.workers import process_pool
+
+        pool = process_pool(n_workers)  # workers die with this process
     recorder = _Recorder(pool, history, progress)
     runs: list[dict[str, Any]] = []
     try:
@@ -932,6 +933,13 @@ def optimise(
                          **{k: best_row[k] for k in ("evaluation", *GEOMETRY, "objective",
                                                      "feasible", *metric_names(_METRICS),
                                                      *EXTRA_KEYS)}})
+    except BaseException:
+        if pool is not None:
+            from tdesign.workers import stop_pool
+
+            stop_pool(pool)  # interrupted or failed: do not wait for the running evaluations
+            pool = None
+        raise
     finally:
         if pool is not None:
             pool.shutdown(wait=True, cancel_futures=True)

@@ -73,7 +73,9 @@ def common_keys(data: Mapping[str, Any]) -> dict[str, Any]:
             raise InputError("base", "must be a design name or file")
         kw["base"] = data["base"]
     if "grid" in data:
-        kw["grid"] = integer("grid", data["grid"], 2)
+        from tdesign.limits import check_grid
+
+        kw["grid"] = check_grid("grid", integer("grid", data["grid"], 2))
     for key in ("ratio", "delta"):
         if key in data:
             kw[key] = positive(key, data[key])

@@ -35,6 +35,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -42,6 +43,7 @@ from typing import Any
 from tdesign import __version__
 from tdesign.design import DESIGN_FIELDS, Design
 from tdesign.errors import InputError
+from tdesign.limits import check_designs, check_grid
 from tdesign.metrics import check_metrics
 from tdesign.spec import check_keys, common_keys, integer, load_toml, number
 
@@ -134,6 +136,8 @@ def _param(name: str, value: Any) -> Param:
                 raise InputError(key, f"a range needs {need}")
         low, high = number(f"{key}.min", value["min"]), number(f"{key}.max", value["max"])
         num = integer(f"{key}.num", value["num"], 1) if "num" in value else None
+        if num is not None:
+            check_designs(f"{key}.num", num)
         if low > high:
             raise InputError(key, f"empty range: min = {low!r} exceeds max = {high!r}")
         if low == high and num is not None and num > 1:
@@ -154,9 +158,16 @@ def _check(spec: SweepSpec) -> SweepSpec:
             raise InputError(
                 f"params.{tied[0]}", f"congruent = true ties it to {_TIED[tied[0]]}; sweep that"
             )
+    check_grid("grid", spec.grid)
     if spec.samples is None:
+        count = 1.0
         for p in spec.params:
-            p.grid_values()
+            if p.is_range and p.num is None:
+                p.grid_values()  # raises: a range needs num for a full grid
+            count *= float(p.num or 1) if p.values is None else len(p.values)
+        check_designs("params", count)
+    else:
+        check_designs("samples", spec.samples)
     return spec
 
 
@@ -206,12 +217,14 @@ def parse_param(item: str) -> Param:
             value: Any = {"min": float(parts[0]), "max": float(parts[1])}
             if len(parts) == 3:
                 num_f = float(parts[2])
-                if num_f != int(num_f):
+                if not math.isfinite(num_f) or num_f != int(num_f):
                     raise InputError(key, f"num must be an integer, got {parts[2]!r}")
                 value["num"] = int(num_f)
         else:
             value = [float(v) for v in raw.split(",")]
-    except ValueError:
+    except InputError:
+        raise
+    except (ValueError, OverflowError):
         raise InputError(key, f"expected numbers, got {raw!r}") from None
     try:
         return _param(name, value)

@@ -11,52 +11,80 @@ Execution
 Journal
     Every finished row is appended to ``OUT.journal`` (JSON lines, next to the output)
     as soon as its chunk completes, flushed at once and fsynced at least every second
-    or every 50 rows. The first line holds the plan's sha256 (:meth:`SweepPlan.digest`).
-    When every design is done the CSV is written atomically from the journal rows,
-    sorted by index, and the journal is removed. Floats go through JSON (exact
-    round trip), so a resumed run gives the same bytes as an uninterrupted one.
+    or every 50 rows. The first line holds the plan's sha256 (:meth:`SweepPlan.digest`);
+    every row carries the sha256 of its own content (``sha``), so a corrupt or edited
+    row is detected, reported and recomputed. The journal is created only once the run
+    can start (the scheduler reached), and removed again when the run stops before any
+    design finished. When every design is done the CSV is written atomically from the
+    journal rows, sorted by index, and the journal is removed. Floats go through JSON
+    (exact round trip), so a resumed run gives the same bytes as an uninterrupted one.
 
 Resume
-    With ``resume=True`` the rows already in the journal are kept and only the missing
-    indices run; a journal written for another plan is refused. Without it an existing
-    journal is refused (nothing is ever overwritten silently): pass ``resume`` or
-    remove the file. A torn last line (the process killed mid-write) is dropped.
+    With ``resume=True`` the valid rows of the journal are kept and only the missing
+    indices run; a journal written for another plan is refused; a finished output with
+    no journal is left alone (nothing to resume). Without it an existing journal is
+    refused (nothing is ever overwritten silently): pass ``resume`` or remove the file.
+    A torn last line (the process killed mid-write) is dropped.
+
+Exclusion
+    A run holds an exclusive lock on its output (``OUT.lock``, see
+    :func:`tdesign.io.output_lock`): a second run on the same output is refused with the
+    holder's pid.
+
+Workers
+    Local workers die with the main process (:mod:`tdesign.workers`). A worker that dies
+    (killed, out of memory) is replaced and its chunks run again, up to
+    ``MAX_WORKER_LOSSES`` times; then the run stops with :class:`RunAborted`. A Dask
+    scheduler that cannot be reached, does not speak Dask, or is lost mid-run stops the
+    run with one line (:class:`InputError` before the start, :class:`RunAborted` after).
 
 Nothing here prints: progress goes to an optional callback.
 """
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
 import json
 import math
 import os
-import signal
+import re
+import socket
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from dataclasses import dataclass
+from concurrent.futures import FIRST_COMPLETED, Future, wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
 from tdesign import __version__
 from tdesign.design import Design
-from tdesign.errors import InputError
+from tdesign.errors import InputError, RunAborted
 from tdesign.metrics import evaluate, metric_names
 from tdesign.sweep import SweepPlan
 
 __all__ = [
+    "CONNECT_TIMEOUT",
     "JOURNAL_FORMAT",
+    "MAX_WORKER_LOSSES",
     "SweepOutcome",
     "SweepRows",
     "evaluate_chunk",
     "journal_path",
     "read_journal",
     "result_columns",
+    "row_digest",
     "run_sweep",
+    "scheduler_address",
     "write_result",
 ]
 
-JOURNAL_FORMAT = "tdesign-sweep-journal/1"
+JOURNAL_FORMAT = "tdesign-sweep-journal/2"
+#: Seconds to reach a Dask scheduler and hear it answer.
+CONNECT_TIMEOUT = 10.0
+#: Local worker processes that may die in one run before it stops.
+MAX_WORKER_LOSSES = 3
 _FSYNC_SECONDS = 1.0
 _FSYNC_ROWS = 50
 
@@ -110,7 +138,12 @@ def evaluate_chunk(
 
 @dataclass(frozen=True)
 class SweepOutcome:
-    """What a run did: designs in total, computed now, taken from the journal, failed."""
+    """What a run did: designs in total, computed now, taken from the journal, failed.
+
+    ``warnings`` are one-line reports (corrupt journal rows, replaced workers);
+    ``finished`` is True when ``resume`` found the output already complete and did
+    nothing.
+    """
 
     designs: int
     computed: int
@@ -118,89 +151,120 @@ class SweepOutcome:
     errors: int
     seconds: float
     out: Path
+    warnings: tuple[str, ...] = ()
+    finished: bool = False
 
 
 @dataclass
 class SweepRows:
-    """The rows of a journal and where its valid part ends."""
+    """The rows of a journal: header digest, valid rows by index, and the lines rejected.
+
+    ``rejected`` holds the 1-based line numbers of rows that are not valid JSON or fail
+    their checksum (a torn last line, the trace of a kill, is dropped silently).
+    """
 
     digest: str
     rows: dict[int, Row]
-    valid_bytes: int
+    rejected: list[int] = field(default_factory=list)
+
+
+def row_digest(row: Mapping[str, Any]) -> str:
+    """The checksum of a journal row: sha256 (first 16 hex digits) of its canonical JSON."""
+    text = json.dumps(dict(row), allow_nan=False, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+def _row_line(row: Mapping[str, Any]) -> str:
+    return json.dumps({**row, "sha": row_digest(row)}, allow_nan=False, separators=(",", ":")) + "\n"
 
 
 def read_journal(path: str | Path) -> SweepRows:
-    """Read a journal: its header digest and rows by index (first wins, torn tail dropped)."""
+    """Read a journal: header digest and the rows whose checksum holds (first wins)."""
     data = Path(path).read_bytes()
+    lines = data.splitlines(keepends=True)
+    if not lines or not lines[0].endswith(b"\n"):
+        raise InputError(str(path), "empty or unreadable sweep journal: remove it")
+    try:
+        header = json.loads(lines[0])
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        header = None
+    if not isinstance(header, dict) or header.get("format") != JOURNAL_FORMAT:
+        raise InputError(str(path), "not a tdesign sweep journal of this version: remove it")
     rows: dict[int, Row] = {}
-    digest = ""
-    offset = 0
-    for n, line in enumerate(data.splitlines(keepends=True)):
-        if not line.endswith(b"\n"):
-            break
+    rejected: list[int] = []
+    for n, line in enumerate(lines[1:], start=2):
+        if not line.endswith(b"\n") and n == len(lines):
+            break  # torn tail of a killed run
         try:
             record = json.loads(line)
         except (json.JSONDecodeError, UnicodeDecodeError):
-            break
-        if n == 0:
-            if not isinstance(record, dict) or record.get("format") != JOURNAL_FORMAT:
-                raise InputError(str(path), "not a tdesign sweep journal")
-            digest = str(record.get("sha256", ""))
-        elif isinstance(record, dict) and isinstance(record.get("index"), int):
-            rows.setdefault(record["index"], record)
-        offset += len(line)
-    if offset == 0:
-        raise InputError(str(path), "empty or unreadable sweep journal: remove it")
-    return SweepRows(digest=digest, rows=rows, valid_bytes=offset)
+            rejected.append(n)
+            continue
+        if not isinstance(record, dict) or not isinstance(record.get("index"), int):
+            rejected.append(n)
+            continue
+        sha = record.pop("sha", None)
+        if sha != row_digest(record):
+            rejected.append(n)
+            continue
+        rows.setdefault(record["index"], record)
+    return SweepRows(digest=str(header.get("sha256", "")), rows=rows, rejected=rejected)
 
 
 class _Journal:
     """Append-only JSON-lines file, flushed per batch and fsynced every second or 50 rows."""
 
-    def __init__(self, path: Path, fh: IO[str]) -> None:
+    def __init__(self, path: Path, fh: IO[str], created: bool) -> None:
         self.path = path
+        self.created = created
         self._fh = fh
         self._unsynced = 0
         self._last_sync = time.monotonic()
 
-    @classmethod
-    def open(cls, path: Path, plan: SweepPlan, resume: bool) -> tuple[_Journal, dict[int, Row]]:
+    @staticmethod
+    def load(path: Path, plan: SweepPlan, resume: bool) -> SweepRows | None:
+        """The rows to keep from an existing journal (``None``: there is none)."""
+        if not path.exists():
+            return None
+        if not resume:
+            raise InputError(
+                str(path),
+                "a journal of an unfinished sweep exists: pass --resume to continue it "
+                "or remove the file to start again",
+            )
+        found = read_journal(path)
         digest = plan.digest()
-        if path.exists():
-            if not resume:
-                raise InputError(
-                    str(path),
-                    "a journal of an unfinished sweep exists: pass --resume to continue it "
-                    "or remove the file to start again",
-                )
-            found = read_journal(path)
-            if found.digest != digest:
-                raise InputError(
-                    str(path),
-                    f"the sweep changed since this journal was written (spec hash "
-                    f"{found.digest[:12]}, now {digest[:12]}): remove the journal to start again",
-                )
-            with path.open("r+b") as raw:
-                raw.truncate(found.valid_bytes)
-            rows = {i: r for i, r in found.rows.items() if 0 <= i < plan.n}
-            return cls(path, path.open("a", encoding="utf-8", newline="\n")), rows
+        if found.digest != digest:
+            raise InputError(
+                str(path),
+                f"the sweep changed since this journal was written (spec hash "
+                f"{found.digest[:12]}, now {digest[:12]}): remove the journal to start again",
+            )
+        found.rows = {i: r for i, r in found.rows.items() if 0 <= i < plan.n}
+        return found
+
+    @classmethod
+    def open(cls, path: Path, plan: SweepPlan, rows: Mapping[int, Row] | None) -> _Journal:
+        """Write the header and the kept ``rows`` atomically, then open for appending."""
+        from tdesign.io import atomic_open
+
         header = {
             "format": JOURNAL_FORMAT,
-            "sha256": digest,
+            "sha256": plan.digest(),
             "designs": plan.n,
             "tdesign_version": __version__,
             "columns": result_columns(plan),
         }
-        # The header lands atomically: a journal never exists without it.
-        from tdesign.io import atomic_open
-
+        # header and kept rows land atomically: a journal is never without its header
         with atomic_open(path) as fh:
             fh.write(json.dumps(header, sort_keys=True) + "\n")
-        return cls(path, path.open("a", encoding="utf-8", newline="\n")), {}
+            for row in (rows or {}).values():
+                fh.write(_row_line(row))
+        return cls(path, path.open("a", encoding="utf-8", newline="\n"), created=rows is None)
 
     def append(self, rows: Iterable[Row]) -> None:
         for row in rows:
-            self._fh.write(json.dumps(row, allow_nan=False, separators=(",", ":")) + "\n")
+            self._fh.write(_row_line(row))
             self._unsynced += 1
         self._fh.flush()
         if self._unsynced >= _FSYNC_ROWS or time.monotonic() - self._last_sync >= _FSYNC_SECONDS:
@@ -262,63 +326,151 @@ def _chunks(items: Sequence[Item], size: int) -> Iterator[list[Item]]:
         yield list(items[start : start + size])
 
 
-def _ignore_sigint() -> None:
-    """Worker set-up: the parent handles Ctrl-C; one kernel thread each (the processes share the cores)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    os.environ["TDESIGN_THREADS"] = "1"
-
-
 def _run_local(
-    plan: SweepPlan, chunks: list[list[Item]], workers: int, sink: Callable[[list[Row]], None]
+    plan: SweepPlan,
+    chunks: list[list[Item]],
+    workers: int,
+    sink: Callable[[list[Row]], None],
+    warn: Callable[[str], None],
 ) -> None:
+    """Run the chunks here (``workers=1``) or on a pool that replaces a lost worker."""
     args = (plan.spec.grid, plan.spec.metrics, plan.spec.ratio, plan.spec.delta)
     if workers == 1:
         for chunk in chunks:
             sink(evaluate_chunk(plan.base, chunk, *args))
         return
-    import multiprocessing
+    from tdesign.workers import process_pool, stop_pool
 
-    context = multiprocessing.get_context("forkserver")
-    pool = ProcessPoolExecutor(workers, mp_context=context, initializer=_ignore_sigint)
-    try:
-        pending: set[Future[list[Row]]] = set()
-        queue = iter(chunks)
-        for chunk in queue:
-            pending.add(pool.submit(evaluate_chunk, plan.base, chunk, *args))
-            if len(pending) >= 2 * workers:
-                break
-        while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for future in done:
+    queue: list[list[Item]] = list(reversed(chunks))  # pop() takes the next chunk
+    losses = 0
+    while queue:
+        pool = process_pool(workers)
+        pending: dict[Future[list[Row]], list[Item]] = {}
+        try:
+            while queue or pending:
+                while queue and len(pending) < 2 * workers:
+                    future = pool.submit(evaluate_chunk, plan.base, queue[-1], *args)
+                    pending[future] = queue.pop()
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    batch = future.result()  # raises when the worker died: chunk stays pending
+                    del pending[future]
+                    sink(batch)
+        except BrokenProcessPool:
+            # a worker died (killed, out of memory): the pool is unusable; start a new one
+            # and run again every chunk that did not come back
+            losses += 1
+            ok = [f for f in pending if f.done() and not f.cancelled() and f.exception() is None]
+            lost = [c for f, c in pending.items() if f not in ok]
+            stop_pool(pool)
+            for future in ok:
                 sink(future.result())
-            for chunk in queue:
-                pending.add(pool.submit(evaluate_chunk, plan.base, chunk, *args))
-                if len(pending) >= 2 * workers:
-                    break
-    except BaseException:
-        # Interrupted or failed: stop now rather than finish the running chunks.
-        for process in list(getattr(pool, "_processes", {}).values()):
-            process.terminate()
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    pool.shutdown()
+            queue.extend(reversed(lost))
+            if losses > MAX_WORKER_LOSSES:
+                raise RunAborted(
+                    f"a worker process died {losses} times (killed or out of memory)"
+                ) from None
+            warn(f"a worker process died; started a new one and ran its {len(lost)} task(s) again")
+            continue
+        except BaseException:
+            # interrupted or failed: stop now rather than finish the running chunks
+            stop_pool(pool)
+            raise
+        pool.shutdown()
 
 
-def _run_dask(
-    plan: SweepPlan, chunks: list[list[Item]], scheduler: str, sink: Callable[[list[Row]], None]
-) -> None:
+_ADDRESS = re.compile(r"(?:(?P<scheme>tcp|tls)://)?(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+):(?P<port>[0-9]{1,5})/?")
+
+
+def scheduler_address(text: str) -> tuple[str, str, int]:
+    """Validate a Dask scheduler address: ``(address, host, port)``, e.g. ``tcp://host:8786``.
+
+    Raises
+    ------
+    InputError
+        Not ``[tcp://|tls://]HOST:PORT`` with a port in 1..65535.
+    """
+    m = _ADDRESS.fullmatch(text.strip())
+    if m is None:
+        raise InputError("--scheduler", f"expected an address tcp://HOST:PORT, got {text!r}")
+    port = int(m["port"])
+    if not 1 <= port <= 65535:
+        raise InputError("--scheduler", f"port must be 1 to 65535, got {port}")
+    host = m["host"].strip("[]")
+    return f"{m['scheme'] or 'tcp'}://{m['host']}:{port}", host, port
+
+
+def _probe(address: str, host: str, port: int, timeout: float) -> None:
+    """Refuse an address where nothing listens, or where the server does not greet as Dask.
+
+    A Dask scheduler speaks first: its handshake (msgpack, with ``pickle-protocol``)
+    arrives as soon as the connection is open. Another server says nothing or something
+    else; waiting for it is bounded by ``timeout``. (TLS is not probed.)
+    """
+    try:
+        conn = socket.create_connection((host, port), timeout=timeout)
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise InputError("--scheduler", f"cannot reach {address}: {reason}") from None
+    if address.startswith("tls://"):
+        conn.close()
+        return
+    greeting = b""
+    deadline = time.monotonic() + timeout
+    with conn:
+        while b"pickle-protocol" not in greeting and len(greeting) < 65536:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                break
+            conn.settimeout(left)
+            try:
+                data = conn.recv(4096)
+            except OSError:  # timed out or reset
+                break
+            if not data:
+                break
+            greeting += data
+    if b"pickle-protocol" not in greeting:
+        heard = "nothing" if not greeting else f"{len(greeting)} bytes of something else"
+        raise InputError(
+            "--scheduler",
+            f"{address} is not a Dask scheduler (heard {heard} within {timeout:g} s)",
+        )
+
+
+def _connect(scheduler: str, timeout: float) -> tuple[Any, Any]:
+    """``(distributed module, Client)`` for a reachable Dask scheduler, within ``timeout`` s."""
     import importlib
 
+    address, host, port = scheduler_address(scheduler)
     try:
         dist: Any = importlib.import_module("distributed")  # untyped: keep it Any
     except ImportError:
         raise InputError(
             "--scheduler", "needs the distributed extra: pip install 'tdesign[distributed]'"
         ) from None
+    _probe(address, host, port, timeout)
+    import dask
+
+    seconds = f"{max(1, math.ceil(timeout))}s"
     try:
-        client = dist.Client(scheduler)  # timeout: dask's distributed.comm.timeouts.connect
-    except (OSError, TimeoutError) as exc:
-        raise InputError("--scheduler", f"cannot reach {scheduler}: {exc}") from None
+        with dask.config.set({"distributed.comm.timeouts.connect": seconds}):
+            client = dist.Client(address, timeout=seconds)
+    except Exception as exc:
+        raise InputError(
+            "--scheduler",
+            f"{address} did not answer as a Dask scheduler within {seconds} ({type(exc).__name__})",
+        ) from None
+    return dist, client
+
+
+def _run_dask(
+    plan: SweepPlan,
+    chunks: list[list[Item]],
+    dist: Any,
+    client: Any,
+    sink: Callable[[list[Row]], None],
+) -> None:
     try:
         args = (plan.spec.grid, list(plan.spec.metrics), plan.spec.ratio, plan.spec.delta)
         base = client.scatter(plan.base, broadcast=True)
@@ -328,11 +480,17 @@ def _run_dask(
         try:
             for future in dist.as_completed(futures):
                 sink(future.result())
+        except Exception as exc:
+            # evaluate_chunk catches every design's error: what reaches here is the cluster's
+            raise RunAborted(
+                f"lost the Dask scheduler {client.scheduler.address} ({type(exc).__name__})"
+            ) from None
         except BaseException:
             client.cancel(futures)
             raise
     finally:
-        client.close()
+        with contextlib.suppress(Exception):  # the scheduler may be gone already
+            client.close(timeout=CONNECT_TIMEOUT)
 
 
 def run_sweep(
@@ -349,7 +507,7 @@ def run_sweep(
     ----------
     plan : SweepPlan
     out : path
-        The CSV to write; the journal is ``OUT.journal``.
+        The CSV to write; the journal is ``OUT.journal``, the lock ``OUT.lock``.
     workers : int, optional
         Local processes (default: all cores); ``1`` runs in this process. Ignored with
         ``scheduler``.
@@ -363,45 +521,73 @@ def run_sweep(
     Raises
     ------
     InputError
-        A journal exists without ``resume``, or belongs to another plan; bad workers;
-        the Dask extra missing or the scheduler unreachable.
+        A journal exists without ``resume``, or belongs to another plan; another run
+        holds the output; bad workers; the Dask extra missing, a bad scheduler address,
+        the scheduler unreachable or not a Dask scheduler.
+    RunAborted
+        Workers kept dying or the scheduler was lost; the journal keeps what finished.
     KeyboardInterrupt
-        Passed on after the journal has been synced and closed.
+        Passed on after the journal has been synced and closed (also
+        :class:`~tdesign.errors.Terminated`, for SIGTERM).
     """
+    from tdesign.io import output_lock
+
     start = time.perf_counter()
     out = Path(out)
     n_workers = (os.cpu_count() or 1) if workers is None else int(workers)
     if n_workers < 1:
         raise InputError("--workers", f"must be at least 1, got {n_workers}")
-    journal, rows = _Journal.open(journal_path(out), plan, resume)
-    resumed = len(rows)
-    todo = [(i, plan.points[i]) for i in range(plan.n) if i not in rows]
-    errors = sum(1 for r in rows.values() if r.get("error"))
-    computed = 0
+    if scheduler is not None:
+        scheduler_address(scheduler)
+    with output_lock(out):
+        path = journal_path(out)
+        found = _Journal.load(path, plan, resume)
+        if resume and found is None and out.exists():
+            return SweepOutcome(plan.n, 0, 0, 0, time.perf_counter() - start, out, finished=True)
+        warnings: list[str] = []
+        if found is not None and found.rejected:
+            lines = ", ".join(map(str, found.rejected[:5])) + (" ..." if len(found.rejected) > 5 else "")
+            warnings.append(
+                f"{path}: {len(found.rejected)} row(s) corrupt or edited (line {lines}); "
+                "they are computed again"
+            )
+        dask = _connect(scheduler, CONNECT_TIMEOUT) if scheduler is not None else None
+        journal = _Journal.open(path, plan, None if found is None else found.rows)
+        rows: dict[int, Row] = dict(found.rows) if found is not None else {}
+        resumed = len(rows)
+        todo = [(i, plan.points[i]) for i in range(plan.n) if i not in rows]
+        errors = sum(1 for r in rows.values() if r.get("error"))
+        computed = 0
 
-    def sink(batch: list[Row]) -> None:
-        nonlocal computed, errors
-        journal.append(batch)
-        for row in batch:
-            rows[int(row["index"])] = row
-            errors += bool(row.get("error"))
-        computed += len(batch)
-        if progress is not None:
-            progress(len(rows), plan.n)
+        def sink(batch: list[Row]) -> None:
+            nonlocal computed, errors
+            journal.append(batch)
+            for row in batch:
+                rows[int(row["index"])] = row
+                errors += bool(row.get("error"))
+            computed += len(batch)
+            if progress is not None:
+                progress(len(rows), plan.n)
 
-    try:
-        if progress is not None:
-            progress(len(rows), plan.n)
-        if todo:
-            size = _chunk_size(plan, 1 if scheduler else n_workers)
-            chunks = list(_chunks(todo, size))
-            if scheduler is not None:
-                _run_dask(plan, chunks, scheduler, sink)
-            else:
-                _run_local(plan, chunks, min(n_workers, len(chunks)), sink)
-    finally:
+        try:
+            if progress is not None:
+                progress(len(rows), plan.n)
+            if todo:
+                size = _chunk_size(plan, 1 if dask else n_workers)
+                chunks = list(_chunks(todo, size))
+                if dask is not None:
+                    _run_dask(plan, chunks, *dask, sink)
+                else:
+                    _run_local(plan, chunks, min(n_workers, len(chunks)), sink, warnings.append)
+        except BaseException:
+            journal.close()
+            if journal.created and not rows:
+                path.unlink(missing_ok=True)  # nothing finished: leave no journal behind
+            raise
         journal.close()
-    final = read_journal(journal.path).rows
-    write_result(out, plan, {i: final[i] for i in range(plan.n)})
-    journal.path.unlink()
-    return SweepOutcome(plan.n, computed, resumed, errors, time.perf_counter() - start, out)
+        final = read_journal(path).rows
+        write_result(out, plan, {i: final[i] for i in range(plan.n)})
+        path.unlink()
+    return SweepOutcome(
+        plan.n, computed, resumed, errors, time.perf_counter() - start, out, tuple(warnings)
+    )

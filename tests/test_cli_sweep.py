@@ -39,7 +39,8 @@ def test_sweep_rows_equal_evaluate_of_each_design(tmp_path: Path) -> None:
     spec = _write(tmp_path / "s.toml", SMALL)
     out = tmp_path / "s.csv"
     res = runner.invoke(app, ["sweep", str(spec), "--out", str(out), "--workers", "1"])
-    assert res.exit_code == 0, res.output
+    assert res.exit_code == 3, res.output  # completed, with failed rows (h1 < 0)
+    assert "2 failed" in res.output
     frame = pd.read_csv(out, comment="#", keep_default_na=False)
     assert frame["index"].tolist() == [0, 1, 2, 3]
     for _, row in frame.iterrows():
@@ -116,6 +117,10 @@ h1 = {min = 0.03, max = 0.07, num = 8}
 """
 
 
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _wait_for_rows(journal: Path, proc: subprocess.Popen[bytes], rows: int) -> None:
     deadline = time.monotonic() + 60.0
     while time.monotonic() < deadline:
@@ -165,8 +170,10 @@ def test_ctrl_c_exits_130_keeps_the_journal_and_says_how_to_resume(tmp_path: Pat
     spec = _write(tmp_path / "long.toml", LONG)
     out = tmp_path / "s.csv"
     journal = journal_path(out)
+    # a background pytest inherits SIGINT ignored; the sweep must get Python's default
     proc = subprocess.Popen(_cmd(spec, out, "--workers", "2"), cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            preexec_fn=_default_sigint)
     _wait_for_rows(journal, proc, 10)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)
@@ -190,7 +197,8 @@ def test_dask_local_cluster_gives_the_same_file(tmp_path: Path) -> None:
     assert res.exit_code == 0, res.output
     remote = tmp_path / "dask.csv"
     with distributed.LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", scheduler_port=0,
+        dashboard_address=None, worker_dashboard_address=None,  # every port free, no dashboard
     ) as cluster:
         res = runner.invoke(app, ["sweep", str(spec), "--out", str(remote),
                                   "--scheduler", cluster.scheduler_address])

@@ -7,6 +7,11 @@ imports (scipy, matplotlib, sympy, cvxpy) happen inside the commands so that
 
 from __future__ import annotations
 
+import signal
+import sys
+import warnings
+from types import FrameType
+
 import typer
 
 from tdesign.cli import basic, curves, optimise, stiffness, sweep, workspace
@@ -23,6 +28,25 @@ for _module in (basic, workspace, stiffness, curves, sweep, optimise):
     _module.register(app)
 
 
+def _terminate(signum: int, frame: FrameType | None) -> None:
+    from tdesign.errors import Terminated
+
+    raise Terminated
+
+
 def main() -> None:
-    """Entry point of the ``tdesign`` script."""
-    app()
+    """Entry point of the ``tdesign`` script.
+
+    SIGTERM is raised as :class:`~tdesign.errors.Terminated` (handled like Ctrl-C, exit
+    143); no Python warning reaches the terminal (the checks that matter are errors);
+    a closed standard output ends quietly.
+    """
+    signal.signal(signal.SIGTERM, _terminate)
+    warnings.simplefilter("ignore")
+    try:
+        app()
+    except BrokenPipeError:  # pragma: no cover - printed outside a command's error handler
+        from tdesign.cli._common import _quiet_stdout
+
+        _quiet_stdout()
+        sys.exit(0)

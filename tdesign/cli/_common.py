@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import math
+import os
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated
@@ -11,14 +13,16 @@ from typing import Annotated
 import typer
 
 from tdesign.design import Design, load_design
-from tdesign.errors import InputError
+from tdesign.errors import InputError, RunAborted, Terminated
 
 __all__ = [
     "CsvOpt",
     "DesignArg",
     "JsonOpt",
+    "Outputs",
     "PlotOpt",
     "SetOpt",
+    "check_ratio_delta",
     "cli_errors",
     "read_spec",
     "resolve_design",
@@ -32,8 +36,12 @@ SetOpt = Annotated[
     list[str] | None,
     typer.Option("--set", help="Override a design field, KEY=VALUE (repeatable).", metavar="KEY=VALUE"),
 ]
-JsonOpt = Annotated[Path | None, typer.Option("--json", help="Write a JSON summary here.")]
-CsvOpt = Annotated[Path | None, typer.Option("--csv", help="Write a CSV table here.")]
+JsonOpt = Annotated[
+    Path | None, typer.Option("--json", help="Write a JSON summary here (- for standard output).")
+]
+CsvOpt = Annotated[
+    Path | None, typer.Option("--csv", help="Write a CSV table here (- for standard output).")
+]
 PlotOpt = Annotated[Path | None, typer.Option("--plot", help="Write a figure here (.png or .pdf).")]
 
 
@@ -64,6 +72,56 @@ def spec_base(base: str, spec_path: Path | None) -> Design:
     return load_design(base)
 
 
+class Outputs:
+    """The output files of one command, checked before any work starts.
+
+    Parameters
+    ----------
+    files : iterable of (option, path)
+        Each output option and its path (``None`` when not asked for).
+    inputs : iterable of str or path
+        What the command reads (specification, design file, built-in name): no output
+        may be one of them.
+    stdout : bool
+        Whether ``-`` (standard output) may be given; the printed summary then goes to
+        standard error, so the file stays clean.
+    """
+
+    def __init__(
+        self,
+        files: Iterable[tuple[str, Path | None]],
+        inputs: Iterable[str | Path | None] = (),
+        stdout: bool = True,
+    ) -> None:
+        from tdesign.io import STDOUT, check_outputs
+
+        pairs = list(files)
+        check_outputs(pairs, inputs, stdout=stdout)
+        self.to_stdout = any(p is not None and str(p) == STDOUT for _, p in pairs)
+
+    def echo(self, text: str) -> None:
+        """Print a line of the summary (on stderr when a file goes to standard output)."""
+        typer.echo(text, err=self.to_stdout)
+
+
+def check_ratio_delta(ratio: float, delta: float) -> None:
+    """Refuse a modulation force ratio or drift allowance that is not a positive number."""
+    if not (math.isfinite(ratio) and ratio > 0):
+        raise InputError("--ratio", f"must be a positive number, got {ratio!r}")
+    if not (math.isfinite(delta) and delta > 0):
+        raise InputError("--delta", f"must be a positive length in m, got {delta!r}")
+
+
+def _quiet_stdout() -> None:
+    """After a closed stdout (``| head``): send what is left to /dev/null, quietly."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):  # no real stdout (a test runner)
+        pass
+
+
 def fail(message: str, code: int = 2) -> typer.Exit:
     """Print ``error: message`` on stderr and return the exit to raise."""
     typer.echo(f"error: {message}", err=True)
@@ -74,8 +132,11 @@ def fail(message: str, code: int = 2) -> typer.Exit:
 def cli_errors() -> Iterator[None]:
     """Turn expected failures into one line on stderr and a non-zero exit code.
 
-    Bad input (:class:`InputError`) and unwritable files exit with 2, an interrupt
-    with 130, anything unexpected with 1; never a traceback.
+    Bad input (:class:`InputError`) and unwritable files exit with 2, a run stopped by
+    a lost worker or scheduler (:class:`RunAborted`) with 1, Ctrl-C with 130, SIGTERM
+    with 143, anything unexpected with 1; never a traceback. A closed standard output
+    (``| head -1``) ends the command quietly (the files are written before anything is
+    printed).
     """
     try:
         yield
@@ -83,8 +144,16 @@ def cli_errors() -> Iterator[None]:
         raise
     except InputError as exc:
         raise fail(str(exc)) from None
+    except BrokenPipeError:
+        _quiet_stdout()
+        raise typer.Exit(0) from None
     except OSError as exc:
         raise fail(f"{getattr(exc, 'filename', None) or ''}: {exc.strerror or exc}".lstrip(": ")) from None
+    except RunAborted as exc:
+        raise fail(str(exc), code=1) from None
+    except Terminated:
+        typer.echo("terminated", err=True)
+        raise typer.Exit(143) from None
     except KeyboardInterrupt:
         typer.echo("interrupted", err=True)
         raise typer.Exit(130) from None

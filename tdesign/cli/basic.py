@@ -6,7 +6,7 @@ from typing import Annotated, Any
 
 import typer
 
-from tdesign.cli._common import DesignArg, JsonOpt, SetOpt, cli_errors, resolve_design
+from tdesign.cli._common import DesignArg, JsonOpt, Outputs, SetOpt, cli_errors, resolve_design
 
 __all__ = ["register"]
 
@@ -37,25 +37,26 @@ def pose(
         from tdesign.errors import InputError
         from tdesign.workspace import pose_report
 
+        out = Outputs([("--json", json_path)], [design])
         if not (abs(theta) < 1e6 and abs(phi) < 1e6):
             raise InputError("--theta/--phi", "must be finite angles in rad")
         d = resolve_design(design, sets)
         report: dict[str, Any] = pose_report(d, theta, phi)
-        t = report["tensions"]
-        typer.echo(f"design {d.name}  theta = {theta:.6g} rad  phi = {phi:.6g} rad")
-        typer.echo(f"P = ({report['P'][0]:.6g}, {report['P'][1]:.6g}) m")
-        for key in ("C1", "A1", "B1"):
-            typer.echo(f"{key} = ({report[key][0]:.6g}, {report[key][1]:.6g}) m")
-        typer.echo(f"det W = {report['det_w']:.6g} m   singular: {report['singular']}")
-        typer.echo(
-            f"tensions [N] ({report['tension_source']}): central {t['t_central']:.6g}, "
-            f"left {t['t_left']:.6g}, right {t['t_right']:.6g}"
-        )
-        typer.echo(f"feasible: {report['feasible']}   region: {report['region']}")
         if json_path is not None:
             from tdesign.io import provenance, write_json
 
             write_json(json_path, {**report, **provenance(d, report["tension_source"])})
+        t = report["tensions"]
+        out.echo(f"design {d.name}  theta = {theta:.6g} rad  phi = {phi:.6g} rad")
+        out.echo(f"P = ({report['P'][0]:.6g}, {report['P'][1]:.6g}) m")
+        for key in ("C1", "A1", "B1"):
+            out.echo(f"{key} = ({report[key][0]:.6g}, {report[key][1]:.6g}) m")
+        out.echo(f"det W = {report['det_w']:.6g} m   singular: {report['singular']}")
+        out.echo(
+            f"tensions [N] ({report['tension_source']}): central {t['t_central']:.6g}, "
+            f"left {t['t_left']:.6g}, right {t['t_right']:.6g}"
+        )
+        out.echo(f"feasible: {report['feasible']}   region: {report['region']}")
 
 
 def register(app: typer.Typer) -> None:

@@ -10,6 +10,7 @@ from tdesign.cli._common import (
     CsvOpt,
     DesignArg,
     JsonOpt,
+    Outputs,
     PlotOpt,
     SetOpt,
     cli_errors,
@@ -40,14 +41,43 @@ def curves(
     """
     with cli_errors():
         from tdesign.errors import InputError
+        from tdesign.limits import check_resolution
 
+        out = Outputs([("--csv", csv_path), ("--plot", plot_path)], [design])
         if space not in _SPACES:
             raise InputError("--space", f"must be one of {', '.join(_SPACES)}, got {space!r}")
+        check_resolution("--resolution", resolution)
         from tdesign.curves import KINDS, trace_curves
 
         d = resolve_design(design, sets)
         result = trace_curves(d, resolution)
-        typer.echo(
+        wrote: list[str] = []
+        if csv_path is not None or plot_path is not None:
+            from tdesign.io import provenance
+
+            meta = provenance(d, "contourpy marching squares + Newton", resolution=resolution)
+            if csv_path is not None:
+                from tdesign.io import write_csv
+
+                write_csv(csv_path, result.to_frame(), meta)
+                wrote.append(f"wrote {csv_path}")
+            if plot_path is not None:
+                from tdesign.io import write_figure
+                from tdesign.plots.curves import plot_curves
+                from tdesign.workspace import cartesian_workspace, classify_grid
+
+                n_fill = 360
+                if space == "joint":
+                    grid = classify_grid(d, n_fill, "auto")
+                    fill = (grid.theta, grid.phi, grid.feasible)
+                else:
+                    cart = cartesian_workspace(d, n_fill, "auto")
+                    fill = (cart.x, cart.y, cart.feasible)
+                how = "auto: closed form, LP at singular poses"
+                fig = plot_curves(result, space, fill, workspace_label="static workspace")
+                write_figure(plot_path, fig, {**meta, "space": space, "workspace_fill": how})
+                wrote.append(f"wrote {plot_path}")
+        out.echo(
             f"design {d.name}: {len(result.polylines)} polylines traced in "
             f"{result.seconds:.2f} s (grid {resolution} x {resolution})"
         )
@@ -55,35 +85,11 @@ def curves(
             pieces = result.by_kind(kind)
             bounding = sum(p.bounds_workspace for p in pieces)
             points = sum(len(p) for p in pieces)
-            typer.echo(
+            out.echo(
                 f"  {kind:<14} {len(pieces):3d} pieces, {points:6d} points, {bounding:3d} bounding"
             )
-        if csv_path is None and plot_path is None:
-            return
-        from tdesign.io import provenance
-
-        meta = provenance(d, "contourpy marching squares + Newton", resolution=resolution)
-        if csv_path is not None:
-            from tdesign.io import write_csv
-
-            write_csv(csv_path, result.to_frame(), meta)
-            typer.echo(f"wrote {csv_path}")
-        if plot_path is not None:
-            from tdesign.io import write_figure
-            from tdesign.plots.curves import plot_curves
-            from tdesign.workspace import cartesian_workspace, classify_grid
-
-            n_fill = 360
-            if space == "joint":
-                grid = classify_grid(d, n_fill, "auto")
-                fill = (grid.theta, grid.phi, grid.feasible)
-            else:
-                cart = cartesian_workspace(d, n_fill, "auto")
-                fill = (cart.x, cart.y, cart.feasible)
-            how = "auto: closed form, LP at singular poses"
-            fig = plot_curves(result, space, fill, workspace_label="static workspace")
-            write_figure(plot_path, fig, {**meta, "space": space, "workspace_fill": how})
-            typer.echo(f"wrote {plot_path}")
+        for line in wrote:
+            out.echo(line)
 
 
 def polynomial(
@@ -103,28 +109,30 @@ def polynomial(
         from tdesign.algebra import CURVE_KINDS, implicit_polynomial
         from tdesign.errors import InputError
 
+        out = Outputs([("--json", json_path)], [design])
         if curve not in CURVE_KINDS:
             raise InputError("--curve", f"must be one of {', '.join(CURVE_KINDS)}, got {curve!r}")
         d = resolve_design(design, sets)
         result = implicit_polynomial(d, curve)
-        typer.echo(
+        if json_path is not None:
+            from tdesign.io import provenance, write_json
+
+            data: dict[str, Any] = {
+                **result.to_dict(),
+                **provenance(d, "half-angle resultant (sympy), exact rationals"),
+            }
+            write_json(json_path, data)
+        out.echo(
             f"design {d.name}, curve {curve}: {len(result.factors)} factor(s), total degree "
             f"{result.degree}, elimination {result.seconds:.2f} s"
             + (" (a cable length was squared away)" if result.squared else "")
         )
         for f in result.factors:
-            typer.echo(
+            out.echo(
                 f"  degree {f.degree}, multiplicity {f.multiplicity}, {len(f.poly.terms())} terms"
             )
         if json_path is not None:
-            from tdesign.io import provenance, write_json
-
-            out: dict[str, Any] = {
-                **result.to_dict(),
-                **provenance(d, "half-angle resultant (sympy), exact rationals"),
-            }
-            write_json(json_path, out)
-            typer.echo(f"wrote {json_path}")
+            out.echo(f"wrote {json_path}")
 
 
 def register(app: typer.Typer) -> None:

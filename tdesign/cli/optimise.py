@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from tdesign.cli._common import JsonOpt, PlotOpt, cli_errors, read_spec, spec_base
+from tdesign.cli._common import JsonOpt, Outputs, PlotOpt, cli_errors, read_spec, spec_base
 
 if TYPE_CHECKING:
     from tdesign.optimise import OptimiseResult
@@ -115,10 +115,13 @@ def optimise(
         import pandas as pd
 
         from tdesign.errors import InputError
-        from tdesign.io import atomic_open, provenance, write_csv, write_figure, write_json
+        from tdesign.io import atomic_open, output_lock, provenance, write_csv, write_figure, write_json
         from tdesign.optimise import design_toml, parse_spec
 
+        files = [("--out", out), ("--history", history), ("--json", json_path), ("--plot", plot_path)]
+        Outputs(files, [spec_file], stdout=False)
         spec = parse_spec(read_spec(spec_file), source=str(spec_file))
+        Outputs(files, [spec_file, spec.base], stdout=False)
         if seed is not None and seed < 0:
             raise InputError("--seed", f"must be non-negative, got {seed}")
         if workers is not None and workers < 1:
@@ -128,34 +131,34 @@ def optimise(
 
         from tdesign.optimise import optimise as run_optimise
 
-        result = run_optimise(
-            spec, base, workers=n_workers, seed=seed,
-            progress=_Progress(quiet, spec.param_names(), len(spec.pareto.levels) if spec.pareto else 1),
-        )
-        meta = provenance(
-            result.best_design, spec.method, spec=spec.to_dict(), spec_sha256=spec.digest(),
-            seed=result.seed,
-        )
-        comment = (
-            f"tdesign optimise {spec_file.name}: {spec.objective} = {result.value:.6g} "
-            f"(base {base.name}: {result.base_value:.6g})",
-            f"spec_sha256 {spec.digest()}, seed {result.seed}, tdesign {meta['tdesign_version']}",
-        )
-        with atomic_open(out) as fh:
-            fh.write(design_toml(result.best_design, comment))
-        _report(result)
-        typer.echo(f"wrote {out}")
-        if history is not None:
-            write_csv(history, pd.DataFrame(result.history), meta)
-            typer.echo(f"wrote {history}")
-        if json_path is not None:
-            write_json(json_path, {**meta, **result.to_dict()})
-            typer.echo(f"wrote {json_path}")
-        if plot_path is not None:
-            from tdesign.plots.optimise import plot_optimise
+        with output_lock(out):
+            result = run_optimise(
+                spec, base, workers=n_workers, seed=seed,
+                progress=_Progress(quiet, spec.param_names(), len(spec.pareto.levels) if spec.pareto else 1),
+            )
+            meta = provenance(
+                result.best_design, spec.method, spec=spec.to_dict(), spec_sha256=spec.digest(),
+                seed=result.seed,
+            )
+            comment = (
+                f"tdesign optimise {spec_file.name}: {spec.objective} = {result.value:.6g} "
+                f"(base {base.name}: {result.base_value:.6g})",
+                f"spec_sha256 {spec.digest()}, seed {result.seed}, tdesign {meta['tdesign_version']}",
+            )
+            with atomic_open(out) as fh:
+                fh.write(design_toml(result.best_design, comment))
+            if history is not None:
+                write_csv(history, pd.DataFrame(result.history), meta)
+            if json_path is not None:
+                write_json(json_path, {**meta, **result.to_dict()})
+            if plot_path is not None:
+                from tdesign.plots.optimise import plot_optimise
 
-            write_figure(plot_path, plot_optimise(result), meta)
-            typer.echo(f"wrote {plot_path}")
+                write_figure(plot_path, plot_optimise(result), meta)
+        _report(result)
+        for path in (out, history, json_path, plot_path):
+            if path is not None:
+                typer.echo(f"wrote {path}")
 
 
 def register(app: typer.Typer) -> None:

@@ -11,8 +11,10 @@ from tdesign.cli._common import (
     CsvOpt,
     DesignArg,
     JsonOpt,
+    Outputs,
     PlotOpt,
     SetOpt,
+    check_ratio_delta,
     cli_errors,
     resolve_design,
 )
@@ -79,6 +81,7 @@ def stiffness(
     design's k_central at the rigid equilibrium.
     """
     with cli_errors():
+        out = Outputs([("--csv", csv_path)], [design])
         pairs = parse_forces(forces)
         d = resolve_design(design, sets)
         from tdesign.kinetostatics import equilibria
@@ -88,15 +91,6 @@ def stiffness(
             for e in equilibria(d, left, right, rigid=rigid):
                 rows.append({**e.to_dict(), "admissible": e.admissible(d)})
         model = "rigid central cable" if rigid else "elastic central cable"
-        typer.echo(
-            f"design {d.name}, {model}: {len(rows)} equilibria for {len(pairs)} force pair(s)"
-        )
-        cols = (*_COLUMNS, "admissible")
-        cells = [[_fmt(r[c]) for c in cols] for r in rows]
-        widths = [max([len(c)] + [len(row[j]) for row in cells]) for j, c in enumerate(cols)]
-        typer.echo("  ".join(c.rjust(w) for c, w in zip(cols, widths, strict=True)))
-        for row in cells:
-            typer.echo("  ".join(v.rjust(w) for v, w in zip(row, widths, strict=True)))
         if csv_path is not None:
             import pandas as pd
 
@@ -105,7 +99,17 @@ def stiffness(
             frame = pd.DataFrame(rows)
             method = "multi-start Newton; rigid" if rigid else "multi-start Newton; elastic"
             write_csv(csv_path, frame, meta=provenance(d, method, forces=pairs))
-            typer.echo(f"wrote {csv_path}")
+        out.echo(
+            f"design {d.name}, {model}: {len(rows)} equilibria for {len(pairs)} force pair(s)"
+        )
+        cols = (*_COLUMNS, "admissible")
+        cells = [[_fmt(r[c]) for c in cols] for r in rows]
+        widths = [max([len(c)] + [len(row[j]) for row in cells]) for j, c in enumerate(cols)]
+        out.echo("  ".join(c.rjust(w) for c, w in zip(cols, widths, strict=True)))
+        for row in cells:
+            out.echo("  ".join(v.rjust(w) for v, w in zip(row, widths, strict=True)))
+        if csv_path is not None:
+            out.echo(f"wrote {csv_path}")
 
 
 def modulation(
@@ -122,29 +126,14 @@ def modulation(
 ) -> None:
     """Stiffness modulation range: F_lo, F_max, drift, k2 at both ends and M = k2_max / k2_lo."""
     with cli_errors():
-        if not (math.isfinite(ratio) and ratio > 0):
-            raise InputError("--ratio", f"must be a positive number, got {ratio!r}")
-        if not (math.isfinite(delta) and delta > 0):
-            raise InputError("--delta", f"must be a positive length in m, got {delta!r}")
+        out = Outputs([("--json", json_path), ("--plot", plot_path)], [design])
+        check_ratio_delta(ratio, delta)
         d = resolve_design(design, sets)
         from tdesign.modulation import modulation as analyse
 
         result = analyse(d, ratio=ratio, delta=delta)
-        typer.echo(f"design {d.name}  ratio {ratio:g}  delta {delta:g} m  status: {result.status}")
-        if result.ok:
-            typer.echo(
-                f"F_lo  = {result.f_lo:.6g} N  (limit: {result.f_lo_limit})  "
-                f"k2 = {result.k2_lo:.6g} N/m  "
-                f"P = ({result.p_lo[0]:.6g}, {result.p_lo[1]:.6g}) m"
-            )
-            typer.echo(
-                f"F_max = {result.f_max:.6g} N  (limit: {result.f_max_limit})  "
-                f"k2 = {result.k2_max:.6g} N/m  "
-                f"P = ({result.p_max[0]:.6g}, {result.p_max[1]:.6g}) m"
-            )
-            typer.echo(f"drift = {result.drift:.6g} m   M = {result.modulation_range:.6g}")
-        else:
-            typer.echo(result.reason)
+        if plot_path is not None and not result.ok:
+            raise InputError("--plot", f"nothing to plot: status {result.status}")
         meta = {"design": d.name, "ratio": ratio, "delta": delta}
         if json_path is not None:
             from tdesign.io import provenance, write_json
@@ -154,10 +143,7 @@ def modulation(
                 for k, v in result.to_dict(curve=result.ok).items()
             }
             write_json(json_path, {**summary, **provenance(d, "continuation + brentq")})
-            typer.echo(f"wrote {json_path}")
         if plot_path is not None:
-            if not result.ok:
-                raise InputError("--plot", f"nothing to plot: status {result.status}")
             from tdesign.io import provenance, write_figure
             from tdesign.plots.paper import modulation_overview
             from tdesign.workspace import cartesian_workspace
@@ -168,7 +154,24 @@ def modulation(
             window = cartesian_workspace(d, 300, window=((cx - half, cx + half), (cy - half, cy + half)))
             fig = modulation_overview(result, window)
             write_figure(plot_path, fig, meta={**meta, **provenance(method="modulation")})
-            typer.echo(f"wrote {plot_path}")
+        out.echo(f"design {d.name}  ratio {ratio:g}  delta {delta:g} m  status: {result.status}")
+        if result.ok:
+            out.echo(
+                f"F_lo  = {result.f_lo:.6g} N  (limit: {result.f_lo_limit})  "
+                f"k2 = {result.k2_lo:.6g} N/m  "
+                f"P = ({result.p_lo[0]:.6g}, {result.p_lo[1]:.6g}) m"
+            )
+            out.echo(
+                f"F_max = {result.f_max:.6g} N  (limit: {result.f_max_limit})  "
+                f"k2 = {result.k2_max:.6g} N/m  "
+                f"P = ({result.p_max[0]:.6g}, {result.p_max[1]:.6g}) m"
+            )
+            out.echo(f"drift = {result.drift:.6g} m   M = {result.modulation_range:.6g}")
+        else:
+            out.echo(result.reason)
+        for path in (json_path, plot_path):
+            if path is not None:
+                out.echo(f"wrote {path}")
 
 
 def register(app: typer.Typer) -> None:

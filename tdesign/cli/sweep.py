@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 from pathlib import Path
@@ -12,8 +13,10 @@ import typer
 from tdesign.cli._common import (
     DesignArg,
     JsonOpt,
+    Outputs,
     PlotOpt,
     SetOpt,
+    check_ratio_delta,
     cli_errors,
     read_spec,
     resolve_design,
@@ -101,6 +104,22 @@ def _clock(seconds: float) -> str:
     return f"{h}:{m:02d}:{s:02d}" if h else f"{m:02d}:{s:02d}"
 
 
+def _silence_dask() -> None:
+    """Keep Dask's own log lines (reconnect tracebacks) off the terminal: one line says it all."""
+    import importlib
+    import logging
+
+    try:
+        importlib.import_module("distributed")  # it sets up its loggers on import
+    except ImportError:
+        return  # the runner says the extra is missing
+    for name in ("distributed", "tornado", "asyncio"):
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+    for name in list(logging.root.manager.loggerDict):
+        if name.startswith(("distributed.", "tornado.")):
+            logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+
+
 def sweep(
     spec_file: Annotated[
         Path | None, typer.Argument(help="A sweep specification (TOML); optional with --base.")
@@ -139,19 +158,26 @@ def sweep(
     plot_path: PlotOpt = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar.")] = False,
 ) -> None:
-    """Evaluate a family of designs (a grid or a Latin hypercube); journaled and resumable."""
+    """Evaluate a family of designs (a grid or a Latin hypercube); journaled and resumable.
+
+    Exit codes: 0 done, 2 bad input (before any work), 3 done but some designs failed
+    (their error column says why), 1 stopped by a lost worker or scheduler, 130/143
+    interrupted by Ctrl-C / SIGTERM (the journal keeps what finished: --resume).
+    """
     from tdesign.sweep_run import journal_path
 
     journal = journal_path(out)
+    resume_hint = "run the same command with --resume to continue"
     with cli_errors():
+        from tdesign.errors import InputError, RunAborted, Terminated
+        from tdesign.limits import check_grid
         from tdesign.sweep import SweepSpec, apply_cli_params, parse_spec, plan
-        from tdesign.sweep_run import run_sweep
+        from tdesign.sweep_run import run_sweep, scheduler_address
 
+        Outputs([("--out", out), ("--plot", plot_path)], [spec_file, base], stdout=False)
         if spec_file is not None:
             spec = parse_spec(read_spec(spec_file), source=str(spec_file))
         elif base is None:
-            from tdesign.errors import InputError
-
             raise InputError("SPEC", "give a sweep specification file or --base with --param")
         else:
             spec = SweepSpec()
@@ -159,7 +185,15 @@ def sweep(
             spec, params or (), base=base, grid=grid, samples=samples, seed=seed,
             metrics=_metrics(metrics),
         )
+        if workers is not None and workers < 1:
+            raise InputError("--workers", f"must be at least 1, got {workers}")
         the_plan = plan(spec, spec_base(spec.base, spec_file))
+        if scheduler is not None:
+            scheduler_address(scheduler)
+            _silence_dask()
+        else:
+            local = min(workers or os.cpu_count() or 1, the_plan.n)
+            check_grid("--grid", spec.grid, copies=local)
         bar = Progress(quiet=quiet)
         done = 0
 
@@ -168,26 +202,32 @@ def sweep(
             done = n_done
             bar(n_done, total)
 
+        def stopped() -> str:
+            if bar.tty and not quiet:
+                sys.stderr.write("\n")
+            if not journal.exists():
+                return "no design had finished: nothing to resume"
+            return f"{done} of {the_plan.n} designs are saved in {journal}; {resume_hint}"
+
         try:
             outcome = run_sweep(
                 the_plan, out, workers=workers, scheduler=scheduler, resume=resume,
                 progress=progress,
             )
-        except KeyboardInterrupt:
-            if bar.tty and not quiet:
-                sys.stderr.write("\n")
+        except KeyboardInterrupt as exc:
+            word, code = ("terminated", 143) if isinstance(exc, Terminated) else ("interrupted", 130)
+            typer.echo(f"{word}: {stopped()}", err=True)
+            raise typer.Exit(code) from None
+        except RunAborted as exc:
+            typer.echo(f"error: {exc}; {stopped()}", err=True)
+            raise typer.Exit(1) from None
+        if outcome.finished:
             typer.echo(
-                f"interrupted: {done} of {the_plan.n} designs are saved in {journal}; "
-                "run the same command with --resume to continue",
-                err=True,
+                f"sweep: {out} is complete and has no journal: nothing to resume "
+                "(remove it to run the sweep again)"
             )
-            raise typer.Exit(130) from None
+            return
         bar.finish(the_plan.n, the_plan.n)
-        rate = outcome.computed / outcome.seconds if outcome.seconds > 0 else 0.0
-        typer.echo(
-            f"sweep: {outcome.designs} designs ({outcome.resumed} from the journal, "
-            f"{outcome.errors} failed) in {outcome.seconds:.2f} s, {rate:.1f} designs/s -> {out}"
-        )
         if plot_path is not None:
             import pandas as pd
 
@@ -197,6 +237,15 @@ def sweep(
             frame = pd.read_csv(out, comment="#")
             fig = plot_sweep(frame, the_plan.columns[: len(spec.params)])
             write_figure(plot_path, fig, provenance(the_plan.base, spec_sha256=the_plan.digest()))
+        for warning in outcome.warnings:
+            typer.echo(f"warning: {warning}", err=True)
+        rate = outcome.computed / outcome.seconds if outcome.seconds > 0 else 0.0
+        typer.echo(
+            f"sweep: {outcome.designs} designs ({outcome.resumed} from the journal, "
+            f"{outcome.errors} failed) in {outcome.seconds:.2f} s, {rate:.1f} designs/s -> {out}"
+        )
+        if outcome.errors:
+            raise typer.Exit(3)
 
 
 def evaluate(
@@ -211,17 +260,21 @@ def evaluate(
     """Figures of merit of one design: workspace and stiffness modulation (the sweep's row)."""
     with cli_errors():
         from tdesign.io import provenance, write_json
+        from tdesign.limits import check_grid
         from tdesign.metrics import METRIC_GROUPS
         from tdesign.metrics import evaluate as evaluate_design
 
+        out = Outputs([("--json", json_path)], [design])
+        check_ratio_delta(ratio, delta)
+        check_grid("--grid", grid)
         d = resolve_design(design, sets)
         groups = _metrics(metrics) or tuple(METRIC_GROUPS)
         record = evaluate_design(d, grid=grid, metrics=groups, ratio=ratio, delta=delta)
-        for key, value in record.items():
-            typer.echo(f"{key:28s} {value:.10g}" if isinstance(value, float) else f"{key:28s} {value}")
         if json_path is not None:
             meta = provenance(d, "auto", grid=grid, metrics=list(groups), ratio=ratio, delta=delta)
             write_json(json_path, {**meta, **record})
+        for key, value in record.items():
+            out.echo(f"{key:28s} {value:.10g}" if isinstance(value, float) else f"{key:28s} {value}")
 
 
 def register(app: typer.Typer) -> None:

@@ -11,6 +11,7 @@ from tdesign.cli._common import (
     CsvOpt,
     DesignArg,
     JsonOpt,
+    Outputs,
     PlotOpt,
     SetOpt,
     cli_errors,
@@ -22,7 +23,7 @@ __all__ = ["register"]
 
 def workspace(
     design: DesignArg,
-    grid: Annotated[int, typer.Option("--grid", help="Cells per axis of the torus grid.", min=2, max=20000)] = 400,
+    grid: Annotated[int, typer.Option("--grid", help="Cells per axis of the torus grid.", min=2)] = 400,
     method: Annotated[str, typer.Option("--method", help="auto | closed-form | lp")] = "auto",
     sets: SetOpt = None,
     json_path: JsonOpt = None,
@@ -33,25 +34,14 @@ def workspace(
     with cli_errors():
         start = time.perf_counter()
         from tdesign.io import provenance, write_json
+        from tdesign.limits import check_grid
         from tdesign.workspace import summarize
 
+        out = Outputs([("--json", json_path), ("--csv", csv_path), ("--plot", plot_path)], [design])
+        check_grid("--grid", grid)
         d = resolve_design(design, sets)
         summary = summarize(d, grid, method)
         data = summary.to_dict()
-        data["seconds"] = time.perf_counter() - start
-        typer.echo(
-            f"{d.name}: grid {grid}x{grid} ({method}), joint fraction {data['joint_fraction']:.5f} "
-            f"(narrow {data['narrow_joint_fraction']:.5f}), {data['n_components']} components, "
-            f"Cartesian area {data['cartesian_area_m2']:.4e} m^2 "
-            f"(narrow {data['narrow_cartesian_area_m2']:.4e} m^2), "
-            f"classified in {data['classify_seconds']:.3f} s"
-        )
-        for comp in data["components"][:8]:
-            typer.echo(
-                f"  component {comp['region']:9s} area {comp['area_rad2']:.4f} rad^2  "
-                f"theta [{comp['theta_range'][0]:+.3f}, {comp['theta_range'][1]:+.3f}]  "
-                f"phi [{comp['phi_range'][0]:+.3f}, {comp['phi_range'][1]:+.3f}]"
-            )
         if csv_path is not None:
             import numpy as np
             import pandas as pd
@@ -78,9 +68,22 @@ def workspace(
 
             fig = plot_workspace(d, summary.grid, summary.cartesian)
             write_figure(plot_path, fig, provenance(d, method, grid=grid))
+        data["seconds"] = time.perf_counter() - start
         if json_path is not None:
-            data["seconds"] = time.perf_counter() - start
             write_json(json_path, {**provenance(d, method), **data})
+        out.echo(
+            f"{d.name}: grid {grid}x{grid} ({method}), joint fraction {data['joint_fraction']:.5f} "
+            f"(narrow {data['narrow_joint_fraction']:.5f}), {data['n_components']} components, "
+            f"Cartesian area {data['cartesian_area_m2']:.4e} m^2 "
+            f"(narrow {data['narrow_cartesian_area_m2']:.4e} m^2), "
+            f"classified in {data['classify_seconds']:.3f} s"
+        )
+        for comp in data["components"][:8]:
+            out.echo(
+                f"  component {comp['region']:9s} area {comp['area_rad2']:.4f} rad^2  "
+                f"theta [{comp['theta_range'][0]:+.3f}, {comp['theta_range'][1]:+.3f}]  "
+                f"phi [{comp['phi_range'][0]:+.3f}, {comp['phi_range'][1]:+.3f}]"
+            )
 
 
 def register(app: typer.Typer) -> None:
