@@ -2,7 +2,7 @@
 PY := .venv/bin/python
 VENV_STAMP := .venv/.installed
 
-.PHONY: all test lint bench clean
+.PHONY: all test lint bench clean mutation
 
 all: report
 
@@ -24,7 +24,15 @@ bench: $(VENV_STAMP)
 	$(PY) pipelines/bench_sweep.py
 
 clean:
-	rm -rf .venv .pytest_cache .mypy_cache .ruff_cache build *.egg-info
+	rm -rf .venv .pytest_cache .mypy_cache .ruff_cache build *.egg-info mutants
+
+# Mutation testing of the core modules (config: [tool.mutmut] in pyproject.toml). Long: run a
+# part with `make mutation MUTATE="statics geometry"`; results are kept in mutants/ and reused
+# for unchanged functions. Scores and survivors: reports/mutation.csv, mutation_survivors.csv.
+MUTATE ?= statics geometry lp workspace kinetostatics modulation
+mutation: $(VENV_STAMP)
+	for m in $(MUTATE); do $(PY) -m mutmut run --max-children 2 "tdesign.$$m.*" || exit 1; done
+	$(PY) pipelines/mutation.py --out $(REPORTS)/mutation.csv --survivors $(REPORTS)/mutation_survivors.csv
 
 # ---- report (pipelines/): real file targets, see `make report` ---------------------------------
 # Every output is a file target whose prerequisites are its script and the tdesign modules
