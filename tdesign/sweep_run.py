@@ -116,6 +116,8 @@ def evaluate_chunk(
     metrics: Sequence[str],
     ratio: float,
     delta: float,
+    cable_min: float = 5e-3,
+    f_min: float = 1.0,
 ) -> list[Row]:
     """Evaluate designs ``base.replace(**point)``; one row per item, errors caught.
 
@@ -128,7 +130,8 @@ def evaluate_chunk(
         row: Row = {"index": int(index), **point}
         try:
             design = base.replace(name=f"{base.name}-{index}", **point)
-            row.update(evaluate(design, grid=grid, metrics=metrics, ratio=ratio, delta=delta))
+            row.update(evaluate(design, grid=grid, metrics=metrics, ratio=ratio, delta=delta,
+                                cable_min=cable_min, f_min=f_min))
             row["error"] = ""
         except Exception as exc:
             row = {"index": int(index), **point, "error": _message(exc)}
@@ -334,7 +337,8 @@ def _run_local(
     warn: Callable[[str], None],
 ) -> None:
     """Run the chunks here (``workers=1``) or on a pool that replaces a lost worker."""
-    args = (plan.spec.grid, plan.spec.metrics, plan.spec.ratio, plan.spec.delta)
+    args = (plan.spec.grid, plan.spec.metrics, plan.spec.ratio, plan.spec.delta,
+            plan.spec.cable_min, plan.spec.f_min)
     if workers == 1:
         for chunk in chunks:
             sink(evaluate_chunk(plan.base, chunk, *args))
@@ -472,7 +476,8 @@ def _run_dask(
     sink: Callable[[list[Row]], None],
 ) -> None:
     try:
-        args = (plan.spec.grid, list(plan.spec.metrics), plan.spec.ratio, plan.spec.delta)
+        args = (plan.spec.grid, list(plan.spec.metrics), plan.spec.ratio, plan.spec.delta,
+                plan.spec.cable_min, plan.spec.f_min)
         base = client.scatter(plan.base, broadcast=True)
         futures = [
             client.submit(evaluate_chunk, base, chunk, *args, pure=False) for chunk in chunks

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import os
 import sys
 from collections.abc import Iterable, Iterator
@@ -16,13 +15,15 @@ from tdesign.design import Design, load_design
 from tdesign.errors import InputError, RunAborted, Terminated
 
 __all__ = [
+    "CableMinOpt",
     "CsvOpt",
     "DesignArg",
+    "FMinOpt",
     "JsonOpt",
     "Outputs",
     "PlotOpt",
     "SetOpt",
-    "check_ratio_delta",
+    "check_modulation_options",
     "cli_errors",
     "read_spec",
     "resolve_design",
@@ -43,6 +44,25 @@ CsvOpt = Annotated[
     Path | None, typer.Option("--csv", help="Write a CSV table here (- for standard output).")
 ]
 PlotOpt = Annotated[Path | None, typer.Option("--plot", help="Write a figure here (.png or .pdf).")]
+CableMinOpt = Annotated[
+    float,
+    typer.Option("--cable-min", help="Shortest lateral cable along the modulation branch (m)."),
+]
+FMinOpt = Annotated[
+    float,
+    typer.Option("--f-min", help="Smallest lateral force F = t_left the actuators control (N)."),
+]
+
+
+def check_modulation_options(ratio: float, delta: float, cable_min: float, f_min: float) -> None:
+    """:func:`tdesign.modulation.check_options` with the errors naming the CLI flag."""
+    from tdesign.modulation import check_options
+
+    try:
+        check_options(ratio, delta, cable_min, f_min)
+    except InputError as exc:
+        message = str(exc).split(": ", 1)[1]
+        raise InputError("--" + exc.field.replace("_", "-"), message) from None
 
 
 def resolve_design(design: str, sets: list[str] | None) -> Design:
@@ -102,14 +122,6 @@ class Outputs:
     def echo(self, text: str) -> None:
         """Print a line of the summary (on stderr when a file goes to standard output)."""
         typer.echo(text, err=self.to_stdout)
-
-
-def check_ratio_delta(ratio: float, delta: float) -> None:
-    """Refuse a modulation force ratio or drift allowance that is not a positive number."""
-    if not (math.isfinite(ratio) and ratio > 0):
-        raise InputError("--ratio", f"must be a positive number, got {ratio!r}")
-    if not (math.isfinite(delta) and delta > 0):
-        raise InputError("--delta", f"must be a positive length in m, got {delta!r}")
 
 
 def _quiet_stdout() -> None:

@@ -11,12 +11,14 @@ from typing import Annotated, TextIO
 import typer
 
 from tdesign.cli._common import (
+    CableMinOpt,
     DesignArg,
+    FMinOpt,
     JsonOpt,
     Outputs,
     PlotOpt,
     SetOpt,
-    check_ratio_delta,
+    check_modulation_options,
     cli_errors,
     read_spec,
     resolve_design,
@@ -145,6 +147,14 @@ def sweep(
         int | None, typer.Option("--samples", help="Latin hypercube of N designs instead of a grid.")
     ] = None,
     seed: Annotated[int | None, typer.Option("--seed", help="Seed of the Latin hypercube.")] = None,
+    cable_min: Annotated[
+        float | None,
+        typer.Option("--cable-min", help="Shortest lateral cable along the modulation branch (m)."),
+    ] = None,
+    f_min: Annotated[
+        float | None,
+        typer.Option("--f-min", help="Smallest lateral force F = t_left the actuators control (N)."),
+    ] = None,
     workers: Annotated[
         int | None, typer.Option("--workers", help="Local processes (default all cores; 1 = here).")
     ] = None,
@@ -183,7 +193,7 @@ def sweep(
             spec = SweepSpec()
         spec = apply_cli_params(
             spec, params or (), base=base, grid=grid, samples=samples, seed=seed,
-            metrics=_metrics(metrics),
+            metrics=_metrics(metrics), cable_min=cable_min, f_min=f_min,
         )
         if workers is not None and workers < 1:
             raise InputError("--workers", f"must be at least 1, got {workers}")
@@ -254,6 +264,8 @@ def evaluate(
     metrics: MetricsOpt = None,
     ratio: Annotated[float, typer.Option("--ratio", help="Modulation force ratio t_left/t_right.")] = 2.0,
     delta: Annotated[float, typer.Option("--delta", help="Modulation drift allowance [m].")] = 1e-3,
+    cable_min: CableMinOpt = 5e-3,
+    f_min: FMinOpt = 1.0,
     sets: SetOpt = None,
     json_path: JsonOpt = None,
 ) -> None:
@@ -261,17 +273,19 @@ def evaluate(
     with cli_errors():
         from tdesign.io import provenance, write_json
         from tdesign.limits import check_grid
-        from tdesign.metrics import METRIC_GROUPS
+        from tdesign.metrics import METRIC_GROUPS, check_metrics
         from tdesign.metrics import evaluate as evaluate_design
 
         out = Outputs([("--json", json_path)], [design])
-        check_ratio_delta(ratio, delta)
+        groups = check_metrics(_metrics(metrics) or tuple(METRIC_GROUPS))
+        check_modulation_options(ratio, delta, cable_min, f_min)
         check_grid("--grid", grid)
         d = resolve_design(design, sets)
-        groups = _metrics(metrics) or tuple(METRIC_GROUPS)
-        record = evaluate_design(d, grid=grid, metrics=groups, ratio=ratio, delta=delta)
+        record = evaluate_design(d, grid=grid, metrics=groups, ratio=ratio, delta=delta,
+                                 cable_min=cable_min, f_min=f_min)
         if json_path is not None:
-            meta = provenance(d, "auto", grid=grid, metrics=list(groups), ratio=ratio, delta=delta)
+            meta = provenance(d, "auto", grid=grid, metrics=list(groups), ratio=ratio, delta=delta,
+                              cable_min=cable_min, f_min=f_min)
             write_json(json_path, {**meta, **record})
         for key, value in record.items():
             out.echo(f"{key:28s} {value:.10g}" if isinstance(value, float) else f"{key:28s} {value}")
