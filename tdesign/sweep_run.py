@@ -220,6 +220,7 @@ class _Journal:
     def __init__(self, path: Path, fh: IO[str], created: bool) -> None:
         self.path = path
         self.created = created
+        self.written = 0  # rows handed to the file by this run (counted before writing)
         self._fh = fh
         self._unsynced = 0
         self._last_sync = time.monotonic()
@@ -267,6 +268,7 @@ class _Journal:
 
     def append(self, rows: Iterable[Row]) -> None:
         for row in rows:
+            self.written += 1
             self._fh.write(_row_line(row))
             self._unsynced += 1
         self._fh.flush()
@@ -586,7 +588,7 @@ def run_sweep(
                     _run_local(plan, chunks, min(n_workers, len(chunks)), sink, warnings.append)
         except BaseException:
             journal.close()
-            if journal.created and not rows:
+            if journal.created and not journal.written:
                 path.unlink(missing_ok=True)  # nothing finished: leave no journal behind
             raise
         journal.close()

@@ -183,18 +183,9 @@ def test_a_pose_a_tenth_of_a_micronewton_from_the_bound_is_decided_inside_a_big_
 # ---- components: joined across both seams ----------------------------------------------------
 
 
-def _grid_with(mask: np.ndarray, fig5: Design) -> object:
-    from dataclasses import replace
-
-    from tdesign.workspace import classify_grid
-
-    g = classify_grid(fig5, mask.shape[0], "closed-form")
-    return replace(g, feasible=mask, antagonistic=np.zeros_like(mask))
-
-
 @pytest.mark.parametrize("axis", ["phi", "theta"])
-def test_components_join_across_each_seam(fig5: Design, axis: str) -> None:
-    from tdesign.workspace import components
+def test_components_join_across_each_seam(axis: str) -> None:
+    from tdesign.regions import label_torus
 
     mask = np.zeros((20, 20), dtype=bool)
     if axis == "phi":
@@ -204,5 +195,7 @@ def test_components_join_across_each_seam(fig5: Design, axis: str) -> None:
         mask[:3, 5:9] = True
         mask[-3:, 5:9] = True
     mask[14:16, 12:14] = True  # an island that touches no seam
-    comps = components(_grid_with(mask, fig5))  # type: ignore[arg-type]
-    assert [c.cells for c in comps] == [24, 4]
+    labels, count = label_torus(mask)
+    assert count == 2
+    assert np.bincount(labels.ravel()).tolist() == [400 - 28, 24, 4]
+    assert labels[14, 12] == 2  # numbered by first cell in row-major order

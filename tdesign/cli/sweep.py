@@ -205,24 +205,21 @@ def sweep(
             local = min(workers or os.cpu_count() or 1, the_plan.n)
             check_grid("--grid", spec.grid, copies=local)
         bar = Progress(quiet=quiet)
-        done = 0
-
-        def progress(n_done: int, total: int) -> None:
-            nonlocal done
-            done = n_done
-            bar(n_done, total)
 
         def stopped() -> str:
             if bar.tty and not quiet:
                 sys.stderr.write("\n")
             if not journal.exists():
                 return "no design had finished: nothing to resume"
-            return f"{done} of {the_plan.n} designs are saved in {journal}; {resume_hint}"
+            from tdesign.sweep_run import read_journal
+
+            saved = len(read_journal(journal).rows)  # the file, not the progress: exact
+            return f"{saved} of {the_plan.n} designs are saved in {journal}; {resume_hint}"
 
         try:
             outcome = run_sweep(
                 the_plan, out, workers=workers, scheduler=scheduler, resume=resume,
-                progress=progress,
+                progress=bar,
             )
         except KeyboardInterrupt as exc:
             word, code = ("terminated", 143) if isinstance(exc, Terminated) else ("interrupted", 130)
