@@ -199,3 +199,13 @@ def test_components_join_across_each_seam(axis: str) -> None:
     assert count == 2
     assert np.bincount(labels.ravel()).tolist() == [400 - 28, 24, 4]
     assert labels[14, 12] == 2  # numbered by first cell in row-major order
+
+
+def test_eq2_computes_in_double_precision_whatever_the_input(fig1a: Design) -> None:
+    from tdesign.statics import eq2
+
+    th, ph = np.linspace(-3, 3, 7, dtype=np.float32), np.linspace(-2, 2, 7, dtype=np.float32)
+    single = eq2(fig1a, th, ph)
+    assert single.dtype == np.float64
+    np.testing.assert_array_equal(single, eq2(fig1a, th.astype(float), ph.astype(float)))
+    assert eq2(fig1a, np.arange(3), np.arange(3)).dtype == np.float64
