@@ -17,6 +17,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from test_cli_sweep import LONG, _default_sigint  # the same long sweep as the kill/resume tests
 from typer.testing import CliRunner
 
 from tdesign.cli import app
@@ -26,15 +27,6 @@ from tdesign.sweep_run import journal_path, read_journal, row_digest, run_sweep
 runner = CliRunner()
 ROOT = Path(__file__).resolve().parents[1]
 
-LONG = """
-base = "fig5"
-grid = 80
-metrics = ["workspace"]
-
-[params]
-l0 = {min = 0.005, max = 0.03, num = 20}
-h1 = {min = 0.03, max = 0.07, num = 8}
-"""
 
 
 @pytest.fixture(scope="module")
@@ -47,10 +39,6 @@ def reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, bytes]:
     res = runner.invoke(app, ["sweep", str(spec), "--out", str(out), "--workers", "1", "--quiet"])
     assert res.exit_code == 0, res.output
     return spec, out.read_bytes()
-
-
-def _default_sigint() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _start(spec: Path, out: Path, *extra: str) -> subprocess.Popen[str]:
