@@ -40,9 +40,9 @@ def capacity(
         from tdesign.wrench.summary import capacity_summary
 
         out = Outputs([("--json", json_path), ("--csv", csv_path), ("--plot", plot_path)], [design])
-        check_grid("--grid", grid)
         d = resolve_design(design, sets)
         _check_method(method)
+        check_grid("--grid", grid)
         cmap = capacity_map(d, grid, method)
         narrow = narrow_mask(d, cmap.grid)
         data = capacity_summary(cmap, narrow)

@@ -48,8 +48,8 @@ def workspace(
         from tdesign.wrench.summary import wrench_set_option
 
         out = Outputs([("--json", json_path), ("--csv", csv_path), ("--plot", plot_path)], [design])
-        check_grid("--grid", grid)
         wrench_set = wrench_set_option(wrench, force_disc)
+        check_grid("--grid", grid)
         d = resolve_design(design, sets)
         summary = summarize(d, grid, method)
         data = summary.to_dict()
