@@ -194,7 +194,7 @@ def test_dask_local_cluster_gives_the_same_file(tmp_path: Path) -> None:
     ).replace("l0 = [0.01, 0.02]", "l0 = [0.005, 0.01, 0.015, 0.02, 0.025]"))
     local = tmp_path / "local.csv"
     res = runner.invoke(app, ["sweep", str(spec), "--out", str(local), "--workers", "1"])
-    assert res.exit_code == 0, res.output
+    assert res.exit_code == 3, res.output  # h1 < 0 fails: done, with failed rows
     remote = tmp_path / "dask.csv"
     with distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", scheduler_port=0,
@@ -202,7 +202,7 @@ def test_dask_local_cluster_gives_the_same_file(tmp_path: Path) -> None:
     ) as cluster:
         res = runner.invoke(app, ["sweep", str(spec), "--out", str(remote),
                                   "--scheduler", cluster.scheduler_address])
-    assert res.exit_code == 0, res.output
+    assert res.exit_code == 3, res.output
     assert remote.read_bytes() == local.read_bytes()
 
 
