@@ -47,7 +47,9 @@ def worker_init() -> None:  # pragma: no cover - runs in the worker processes
     """Set up a worker: die with the parent, ignore Ctrl-C, one kernel thread."""
     _die_with_parent()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    os.environ["TDESIGN_THREADS"] = "1"
+    from tdesign.kernels import limit_threads
+
+    limit_threads(1)
     parent = multiprocessing.parent_process()
     sentinel = getattr(parent, "sentinel", None)
     if isinstance(sentinel, int):
