@@ -4,7 +4,7 @@ VENV_STAMP := .venv/.installed
 
 DOCS_STAMP := .venv/.docs-installed
 
-.PHONY: all test lint bench docs clean
+.PHONY: all test lint bench docs clean mutation
 
 all: report
 
@@ -35,7 +35,15 @@ bench: $(VENV_STAMP)
 	$(PY) pipelines/bench_sweep.py
 
 clean:
-	rm -rf .venv .pytest_cache .mypy_cache .ruff_cache build *.egg-info docs/generated docs/gallery docs/modules
+	rm -rf .venv .pytest_cache .mypy_cache .ruff_cache build *.egg-info docs/generated docs/gallery docs/modules mutants
+
+# Mutation testing of the core modules (config: [tool.mutmut] in pyproject.toml). Long: run a
+# part with `make mutation MUTATE="statics geometry"`; results are kept in mutants/ and reused
+# for unchanged functions. Scores and survivors: reports/mutation.csv, mutation_survivors.csv.
+MUTATE ?= statics geometry lp workspace kinetostatics modulation
+mutation: $(VENV_STAMP)
+	for m in $(MUTATE); do $(PY) -m mutmut run --max-children 2 "tdesign.$$m.*" || exit 1; done
+	$(PY) pipelines/mutation.py --out $(REPORTS)/mutation.csv --survivors $(REPORTS)/mutation_survivors.csv
 
 # ---- report (pipelines/): real file targets, see `make report` ---------------------------------
 # Every output is a file target whose prerequisites are its script and the tdesign modules

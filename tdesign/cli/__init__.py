@@ -9,6 +9,10 @@ visible.
 
 from __future__ import annotations
 
+import signal
+import sys
+import warnings
+from types import FrameType
 from typing import Annotated
 
 import typer
@@ -55,6 +59,25 @@ for _module in (basic, workspace, capacity, stiffness, curves, sweep, robustness
     _module.register(app)
 
 
+def _terminate(signum: int, frame: FrameType | None) -> None:
+    from tdesign.errors import Terminated
+
+    raise Terminated
+
+
 def main() -> None:
-    """Entry point of the ``tdesign`` script and of ``python -m tdesign``."""
-    app(prog_name="tdesign")
+    """Entry point of the ``tdesign`` script and of ``python -m tdesign``.
+
+    SIGTERM is raised as :class:`~tdesign.errors.Terminated` (handled like Ctrl-C, exit
+    143); no Python warning reaches the terminal (the checks that matter are errors);
+    a closed standard output ends quietly.
+    """
+    signal.signal(signal.SIGTERM, _terminate)
+    warnings.simplefilter("ignore")
+    try:
+        app(prog_name="tdesign")
+    except BrokenPipeError:  # pragma: no cover - printed outside a command's error handler
+        from tdesign.cli._common import _quiet_stdout
+
+        _quiet_stdout()
+        sys.exit(0)

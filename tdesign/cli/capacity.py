@@ -7,7 +7,16 @@ from typing import Annotated
 
 import typer
 
-from tdesign.cli._common import CsvOpt, DesignArg, JsonOpt, PlotOpt, SetOpt, cli_errors, resolve_design
+from tdesign.cli._common import (
+    CsvOpt,
+    DesignArg,
+    JsonOpt,
+    Outputs,
+    PlotOpt,
+    SetOpt,
+    cli_errors,
+    resolve_design,
+)
 from tdesign.cli._progress import QuietOpt, spinner
 
 __all__ = ["register"]
@@ -15,8 +24,7 @@ __all__ = ["register"]
 
 def capacity(
     design: DesignArg,
-    grid: Annotated[int, typer.Option("--grid", help="Cells per axis (torus grid and plane box) [1].", min=2,
-                                      max=20000)] = 400,
+    grid: Annotated[int, typer.Option("--grid", help="Cells per axis (torus grid and plane box) [1].", min=2)] = 400,
     method: Annotated[str, typer.Option("--method", help="auto | closed-form | lp")] = "auto",
     sets: SetOpt = None,
     json_path: JsonOpt = None,
@@ -28,24 +36,19 @@ def capacity(
     with cli_errors():
         start = time.perf_counter()
         from tdesign.io import provenance, write_json
+        from tdesign.limits import check_grid
         from tdesign.workspace import _check_method
         from tdesign.wrench.maps import capacity_map, narrow_mask
         from tdesign.wrench.summary import capacity_summary
 
+        out = Outputs([("--json", json_path), ("--csv", csv_path), ("--plot", plot_path)], [design])
         d = resolve_design(design, sets)
         _check_method(method)
+        check_grid("--grid", grid)
         with spinner(f"capacity {d.name}: {grid} x {grid} grid ({method})", quiet):
             cmap = capacity_map(d, grid, method)
         narrow = narrow_mask(d, cmap.grid)
         data = capacity_summary(cmap, narrow)
-        data["seconds"] = time.perf_counter() - start
-        typer.echo(
-            f"{d.name}: grid {grid}x{grid} ({method}), capacity margin over the static workspace: "
-            f"median {data['capacity_median']:.4g} N, max {data['capacity_max']:.4g} N; "
-            f"narrow region: median {data['capacity_narrow_median']:.4g} N, "
-            f"max {data['capacity_narrow_max']:.4g} N (weight {d.weight:.4g} N), "
-            f"{data['lp_poses']} poses by Clarabel, {cmap.seconds:.3f} s"
-        )
         meta = provenance(d, method, grid=grid)
         if csv_path is not None:
             import numpy as np
@@ -67,9 +70,16 @@ def capacity(
             from tdesign.plots.capacity import plot_capacity
 
             write_figure(plot_path, plot_capacity(d, cmap, narrow), meta)
+        data["seconds"] = time.perf_counter() - start
         if json_path is not None:
-            data["seconds"] = time.perf_counter() - start
             write_json(json_path, {**provenance(d, method), **data})
+        out.echo(
+            f"{d.name}: grid {grid}x{grid} ({method}), capacity margin over the static workspace: "
+            f"median {data['capacity_median']:.4g} N, max {data['capacity_max']:.4g} N; "
+            f"narrow region: median {data['capacity_narrow_median']:.4g} N, "
+            f"max {data['capacity_narrow_max']:.4g} N (weight {d.weight:.4g} N), "
+            f"{data['lp_poses']} poses by Clarabel, {cmap.seconds:.3f} s"
+        )
 
 
 def register(app: typer.Typer) -> None:

@@ -13,6 +13,7 @@ from tdesign.cli._common import (
     DesignArg,
     FMinOpt,
     JsonOpt,
+    Outputs,
     PlotOpt,
     SetOpt,
     check_modulation_options,
@@ -82,6 +83,7 @@ def stiffness(
     rigid equilibrium.
     """
     with cli_errors():
+        out = Outputs([("--csv", csv_path)], [design])
         pairs = parse_forces(forces)
         d = resolve_design(design, sets)
         from tdesign.api import STIFFNESS_COLUMNS
@@ -91,21 +93,22 @@ def stiffness(
             frame = table_of(d, pairs, rigid=rigid)
         rows = frame.to_dict("records")
         model = "rigid central cable" if rigid else "elastic central cable"
-        typer.echo(
-            f"design {d.name}, {model}: {len(rows)} equilibria for {len(pairs)} force pair(s)"
-        )
-        cols = STIFFNESS_COLUMNS
-        cells = [[_fmt(r[c]) for c in cols] for r in rows]
-        widths = [max([len(c)] + [len(row[j]) for row in cells]) for j, c in enumerate(cols)]
-        typer.echo("  ".join(c.rjust(w) for c, w in zip(cols, widths, strict=True)))
-        for row in cells:
-            typer.echo("  ".join(v.rjust(w) for v, w in zip(row, widths, strict=True)))
         if csv_path is not None:
             from tdesign.io import provenance, write_csv
 
             method = "multi-start Newton; rigid" if rigid else "multi-start Newton; elastic"
             write_csv(csv_path, frame, meta=provenance(d, method, forces=pairs))
-            typer.echo(f"wrote {csv_path}")
+        out.echo(
+            f"design {d.name}, {model}: {len(rows)} equilibria for {len(pairs)} force pair(s)"
+        )
+        cols = STIFFNESS_COLUMNS
+        cells = [[_fmt(r[c]) for c in cols] for r in rows]
+        widths = [max([len(c)] + [len(row[j]) for row in cells]) for j, c in enumerate(cols)]
+        out.echo("  ".join(c.rjust(w) for c, w in zip(cols, widths, strict=True)))
+        for row in cells:
+            out.echo("  ".join(v.rjust(w) for v, w in zip(row, widths, strict=True)))
+        if csv_path is not None:
+            out.echo(f"wrote {csv_path}")
 
 
 def modulation(
@@ -130,30 +133,15 @@ def modulation(
     end names the condition that sets it.
     """
     with cli_errors():
+        out = Outputs([("--json", json_path), ("--plot", plot_path)], [design])
         check_modulation_options(ratio, delta, cable_min, f_min)
         d = resolve_design(design, sets)
         from tdesign.modulation import modulation as analyse
 
         with spinner(f"modulation {d.name}: following the narrow branch", quiet):
             result = analyse(d, ratio=ratio, delta=delta, cable_min=cable_min, f_min=f_min)
-        typer.echo(f"design {d.name}  ratio {ratio:g}  delta {delta:g} m  status: {result.status}")
-        if result.ok:
-            typer.echo(
-                f"F_lo  = {result.f_lo:.6g} N  (limit: {result.f_lo_limit})  "
-                f"k_perp = {result.k_perp_lo:.6g} N/m  k2 = {result.k2_lo:.6g} N/m  "
-                f"P = ({result.p_lo[0]:.6g}, {result.p_lo[1]:.6g}) m"
-            )
-            typer.echo(
-                f"F_max = {result.f_max:.6g} N  (limit: {result.f_max_limit})  "
-                f"k_perp = {result.k_perp_max:.6g} N/m  k2 = {result.k2_max:.6g} N/m  "
-                f"P = ({result.p_max[0]:.6g}, {result.p_max[1]:.6g}) m"
-            )
-            typer.echo(
-                f"drift = {result.drift:.6g} m   M = {result.modulation_range:.6g}   "
-                f"M_eig = {result.modulation_range_eig:.6g}"
-            )
-        else:
-            typer.echo(result.reason)
+        if plot_path is not None and not result.ok:
+            raise InputError("--plot", f"nothing to plot: status {result.status}")
         meta = {"design": d.name, "ratio": ratio, "delta": delta}
         if json_path is not None:
             from tdesign.io import provenance, write_json
@@ -163,10 +151,7 @@ def modulation(
                 for k, v in result.to_dict(curve=result.ok).items()
             }
             write_json(json_path, {**summary, **provenance(d, "continuation + brentq")})
-            typer.echo(f"wrote {json_path}")
         if plot_path is not None:
-            if not result.ok:
-                raise InputError("--plot", f"nothing to plot: status {result.status}")
             from tdesign.io import provenance, write_figure
             from tdesign.plots.paper import modulation_overview
             from tdesign.workspace import cartesian_workspace
@@ -177,7 +162,27 @@ def modulation(
             window = cartesian_workspace(d, 300, window=((cx - half, cx + half), (cy - half, cy + half)))
             fig = modulation_overview(result, window)
             write_figure(plot_path, fig, meta={**meta, **provenance(method="modulation")})
-            typer.echo(f"wrote {plot_path}")
+        out.echo(f"design {d.name}  ratio {ratio:g}  delta {delta:g} m  status: {result.status}")
+        if result.ok:
+            out.echo(
+                f"F_lo  = {result.f_lo:.6g} N  (limit: {result.f_lo_limit})  "
+                f"k_perp = {result.k_perp_lo:.6g} N/m  k2 = {result.k2_lo:.6g} N/m  "
+                f"P = ({result.p_lo[0]:.6g}, {result.p_lo[1]:.6g}) m"
+            )
+            out.echo(
+                f"F_max = {result.f_max:.6g} N  (limit: {result.f_max_limit})  "
+                f"k_perp = {result.k_perp_max:.6g} N/m  k2 = {result.k2_max:.6g} N/m  "
+                f"P = ({result.p_max[0]:.6g}, {result.p_max[1]:.6g}) m"
+            )
+            out.echo(
+                f"drift = {result.drift:.6g} m   M = {result.modulation_range:.6g}   "
+                f"M_eig = {result.modulation_range_eig:.6g}"
+            )
+        else:
+            out.echo(result.reason)
+        for path in (json_path, plot_path):
+            if path is not None:
+                out.echo(f"wrote {path}")
 
 
 def register(app: typer.Typer) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Annotated
 
@@ -13,6 +14,7 @@ from tdesign.cli._common import (
     FMinOpt,
     ForceDiscOpt,
     JsonOpt,
+    Outputs,
     PlotOpt,
     SetOpt,
     WrenchOpt,
@@ -39,6 +41,22 @@ def _metrics(text: str | None) -> tuple[str, ...] | None:
     if text is None:
         return None
     return tuple(m.strip() for m in text.split(",") if m.strip())
+
+
+def _silence_dask() -> None:
+    """Keep Dask's own log lines (reconnect tracebacks) off the terminal: one line says it all."""
+    import importlib
+    import logging
+
+    try:
+        importlib.import_module("distributed")  # it sets up its loggers on import
+    except ImportError:
+        return  # the runner says the extra is missing
+    for name in ("distributed", "tornado", "asyncio"):
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+    for name in list(logging.root.manager.loggerDict):
+        if name.startswith(("distributed.", "tornado.")):
+            logging.getLogger(name).setLevel(logging.CRITICAL + 1)
 
 
 def sweep(
@@ -87,19 +105,26 @@ def sweep(
     plot_path: PlotOpt = None,
     quiet: QuietOpt = False,
 ) -> None:
-    """Evaluate a family of designs (a grid or a Latin hypercube); journaled and resumable."""
+    """Evaluate a family of designs (a grid or a Latin hypercube); journaled and resumable.
+
+    Exit codes: 0 done, 2 bad input (before any work), 3 done but some designs failed
+    (their error column says why), 1 stopped by a lost worker or scheduler, 130/143
+    interrupted by Ctrl-C / SIGTERM (the journal keeps what finished: --resume).
+    """
     from tdesign.sweep_run import journal_path
 
     journal = journal_path(out)
+    resume_hint = "run the same command with --resume to continue"
     with cli_errors():
+        from tdesign.errors import InputError, RunAborted, Terminated
+        from tdesign.limits import check_grid
         from tdesign.sweep import SweepSpec, apply_cli_params, parse_spec, plan
-        from tdesign.sweep_run import run_sweep
+        from tdesign.sweep_run import run_sweep, scheduler_address
 
+        Outputs([("--out", out), ("--plot", plot_path)], [spec_file, base], stdout=False)
         if spec_file is not None:
             spec = parse_spec(read_spec(spec_file), source=str(spec_file))
         elif base is None:
-            from tdesign.errors import InputError
-
             raise InputError("SPEC", "give a sweep specification file or --base with --param")
         else:
             spec = SweepSpec()
@@ -107,33 +132,43 @@ def sweep(
             spec, params or (), base=base, grid=grid, samples=samples, seed=seed,
             metrics=_metrics(metrics), cable_min=cable_min, f_min=f_min,
         )
+        if workers is not None and workers < 1:
+            raise InputError("--workers", f"must be at least 1, got {workers}")
         the_plan = plan(spec, spec_base(spec.base, spec_file))
-        done = 0
+        if scheduler is not None:
+            scheduler_address(scheduler)
+            _silence_dask()
+        else:
+            local = min(workers or os.cpu_count() or 1, the_plan.n)
+            check_grid("--grid", spec.grid, copies=local)
+
+        def stopped() -> str:
+            if not journal.exists():
+                return "no design had finished: nothing to resume"
+            from tdesign.sweep_run import read_journal
+
+            saved = len(read_journal(journal).rows)  # the file, not the progress: exact
+            return f"{saved} of {the_plan.n} designs are saved in {journal}; {resume_hint}"
 
         try:
             with Reporter("sweep", "designs", quiet=quiet) as bar:
-
-                def progress(n_done: int, total: int) -> None:
-                    nonlocal done
-                    done = n_done
-                    bar.update(n_done, total)
-
                 outcome = run_sweep(
                     the_plan, out, workers=workers, scheduler=scheduler, resume=resume,
-                    progress=progress,
+                    progress=bar.update,
                 )
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:
+            word, code = ("terminated", 143) if isinstance(exc, Terminated) else ("interrupted", 130)
+            typer.echo(f"{word}: {stopped()}", err=True)
+            raise typer.Exit(code) from None
+        except RunAborted as exc:
+            typer.echo(f"error: {exc}; {stopped()}", err=True)
+            raise typer.Exit(1) from None
+        if outcome.finished:
             typer.echo(
-                f"interrupted: {done} of {the_plan.n} designs are saved in {journal}; "
-                "run the same command with --resume to continue",
-                err=True,
+                f"sweep: {out} is complete and has no journal: nothing to resume "
+                "(remove it to run the sweep again)"
             )
-            raise typer.Exit(130) from None
-        rate = outcome.computed / outcome.seconds if outcome.seconds > 0 else 0.0
-        typer.echo(
-            f"sweep: {outcome.designs} designs ({outcome.resumed} from the journal, "
-            f"{outcome.errors} failed) in {outcome.seconds:.2f} s, {rate:.1f} designs/s -> {out}"
-        )
+            return
         if plot_path is not None:
             import pandas as pd
 
@@ -143,6 +178,15 @@ def sweep(
             frame = pd.read_csv(out)
             fig = plot_sweep(frame, the_plan.columns[: len(spec.params)])
             write_figure(plot_path, fig, provenance(the_plan.base, spec_sha256=the_plan.digest()))
+        for warning in outcome.warnings:
+            typer.echo(f"warning: {warning}", err=True)
+        rate = outcome.computed / outcome.seconds if outcome.seconds > 0 else 0.0
+        typer.echo(
+            f"sweep: {outcome.designs} designs ({outcome.resumed} from the journal, "
+            f"{outcome.errors} failed) in {outcome.seconds:.2f} s, {rate:.1f} designs/s -> {out}"
+        )
+        if outcome.errors:
+            raise typer.Exit(3)
 
 
 def evaluate(
@@ -167,24 +211,27 @@ def evaluate(
     """
     with cli_errors():
         from tdesign.io import provenance, write_json
+        from tdesign.limits import check_grid
         from tdesign.metrics import METRIC_GROUPS, check_metrics
         from tdesign.metrics import evaluate as evaluate_design
         from tdesign.wrench.summary import wrench_set_option
 
+        out = Outputs([("--json", json_path)], [design])
         groups = check_metrics(_metrics(metrics) or tuple(METRIC_GROUPS))
         check_modulation_options(ratio, delta, cable_min, f_min)
         wrench_set = wrench_set_option(wrench, force_disc)
+        check_grid("--grid", grid)
         d = resolve_design(design, sets)
         with spinner(f"evaluate {d.name} (grid {grid})", quiet):
             record = evaluate_design(d, grid=grid, metrics=groups, ratio=ratio, delta=delta,
                                      cable_min=cable_min, f_min=f_min, wrench=wrench_set)
-        for key, value in record.items():
-            typer.echo(f"{key:28s} {value:.10g}" if isinstance(value, float) else f"{key:28s} {value}")
         if json_path is not None:
             meta = provenance(d, "auto", grid=grid, metrics=list(groups), ratio=ratio, delta=delta,
                               cable_min=cable_min, f_min=f_min,
                               wrench_set=None if wrench_set is None else wrench_set.label())
             write_json(json_path, {**meta, **record})
+        for key, value in record.items():
+            out.echo(f"{key:28s} {value:.10g}" if isinstance(value, float) else f"{key:28s} {value}")
 
 
 def register(app: typer.Typer) -> None:

@@ -12,6 +12,7 @@ from tdesign.cli._common import (
     DesignArg,
     ForceDiscOpt,
     JsonOpt,
+    Outputs,
     PlotOpt,
     SetOpt,
     WrenchOpt,
@@ -27,7 +28,7 @@ __all__ = ["register"]
 def workspace(
     design: DesignArg,
     grid: Annotated[
-        int, typer.Option("--grid", help="Cells per axis of the torus grid [1].", min=2, max=20000)
+        int, typer.Option("--grid", help="Cells per axis of the torus grid [1].", min=2)
     ] = 400,
     method: Annotated[
         str,
@@ -62,10 +63,13 @@ def workspace(
     with cli_errors():
         start = time.perf_counter()
         from tdesign.io import provenance, write_json
+        from tdesign.limits import check_grid
         from tdesign.workspace import summarize
         from tdesign.wrench.summary import wrench_set_option
 
+        out = Outputs([("--json", json_path), ("--csv", csv_path), ("--plot", plot_path)], [design])
         wrench_set = wrench_set_option(wrench, force_disc)
+        check_grid("--grid", grid)
         d = resolve_design(design, sets)
         tolerances: dict[str, float] = {}
         if certified:
@@ -86,42 +90,15 @@ def workspace(
 
             loaded = wrench_workspace(d, summary, wrench_set, method)
             data.update(loaded.to_dict())
-        data["seconds"] = time.perf_counter() - start
-        typer.echo(
-            f"{d.name}: grid {grid}x{grid} ({method}), joint fraction {data['joint_fraction']:.5f} "
-            f"(narrow {data['narrow_joint_fraction']:.5f}), {data['n_components']} components "
-            f"after the cut at {len(data['indeterminate_poses'])} indeterminate poses, "
-            f"Cartesian area {data['cartesian_area_m2']:.4e} m^2 "
-            f"(narrow {data['narrow_cartesian_area_m2']:.4e} m^2), "
-            f"classified in {data['classify_seconds']:.3f} s"
-        )
-        if loaded is not None:
-            typer.echo(
-                f"  wrench-feasible ({loaded.label}): joint fraction {data['wrench_feasible_fraction']:.5f} "
-                f"(narrow {data['wrench_narrow_fraction']:.5f}), Cartesian area "
-                f"{data['wrench_cartesian_area_m2']:.4e} m^2"
-            )
-        for comp in data["components"][:8]:
-            typer.echo(
-                f"  component {comp['region']:9s} area {comp['area_rad2']:.4f} rad^2  "
-                f"theta [{comp['theta_range'][0]:+.3f}, {comp['theta_range'][1]:+.3f}]  "
-                f"phi [{comp['phi_range'][0]:+.3f}, {comp['phi_range'][1]:+.3f}]"
-            )
         cert = None
         if certified:
             from tdesign.certified import certified_workspace
 
-            cert = certified_workspace(d, precision, tolerances)
+            with spinner(f"workspace {d.name}: certifying to {precision:g}", quiet):
+                cert = certified_workspace(d, precision, tolerances)
             cdata = cert.to_dict()
             data.update({k: v for k, v in cdata.items() if k != "seconds"})
             data["certified_seconds"] = cdata["seconds"]
-            typer.echo(
-                f"  certified{' (robust)' if tolerances else ''}: joint area in "
-                f"[{cdata['certified_inner_rad2']:.6f}, {cdata['certified_outer_rad2']:.6f}] rad^2 "
-                f"(gap {cdata['certified_relative_gap']:.2e}), narrow in "
-                f"[{cdata['narrow_certified_inner_rad2']:.6f}, {cdata['narrow_certified_outer_rad2']:.6f}] rad^2, "
-                f"{cdata['boxes']['total']} boxes in {cdata['seconds']:.2f} s"
-            )
         if csv_path is not None:
             import numpy as np
             import pandas as pd
@@ -161,9 +138,37 @@ def workspace(
                 fig = plot_wrench_workspace(d, summary.grid, summary.cartesian, loaded.joint, loaded.plane,
                                             loaded.label)
             write_figure(plot_path, fig, provenance(d, method, grid=grid))
+        data["seconds"] = time.perf_counter() - start
         if json_path is not None:
-            data["seconds"] = time.perf_counter() - start
             write_json(json_path, {**provenance(d, method), **data})
+        out.echo(
+            f"{d.name}: grid {grid}x{grid} ({method}), joint fraction {data['joint_fraction']:.5f} "
+            f"(narrow {data['narrow_joint_fraction']:.5f}), {data['n_components']} components "
+            f"after the cut at {len(data['indeterminate_poses'])} indeterminate poses, "
+            f"Cartesian area {data['cartesian_area_m2']:.4e} m^2 "
+            f"(narrow {data['narrow_cartesian_area_m2']:.4e} m^2), "
+            f"classified in {data['classify_seconds']:.3f} s"
+        )
+        if loaded is not None:
+            out.echo(
+                f"  wrench-feasible ({loaded.label}): joint fraction {data['wrench_feasible_fraction']:.5f} "
+                f"(narrow {data['wrench_narrow_fraction']:.5f}), Cartesian area "
+                f"{data['wrench_cartesian_area_m2']:.4e} m^2"
+            )
+        for comp in data["components"][:8]:
+            out.echo(
+                f"  component {comp['region']:9s} area {comp['area_rad2']:.4f} rad^2  "
+                f"theta [{comp['theta_range'][0]:+.3f}, {comp['theta_range'][1]:+.3f}]  "
+                f"phi [{comp['phi_range'][0]:+.3f}, {comp['phi_range'][1]:+.3f}]"
+            )
+        if cert is not None:
+            out.echo(
+                f"  certified{' (robust)' if tolerances else ''}: joint area in "
+                f"[{data['certified_inner_rad2']:.6f}, {data['certified_outer_rad2']:.6f}] rad^2 "
+                f"(gap {data['certified_relative_gap']:.2e}), narrow in "
+                f"[{data['narrow_certified_inner_rad2']:.6f}, {data['narrow_certified_outer_rad2']:.6f}] rad^2, "
+                f"{data['boxes']['total']} boxes in {data['certified_seconds']:.2f} s"
+            )
 
 
 def register(app: typer.Typer) -> None:
