@@ -71,16 +71,16 @@ $(MODULATION) &: $(DEPS_modulation) | $(VENV_STAMP)
 FIGURES := $(FIG_AB) $(FIG3_AB) $(foreach f,fig4 fig5,$(FIGS)/$(f).png $(FIGS)/$(f).pdf) \
 	$(MODULATION)
 
-# The optimisation (pipelines/optimise.py, another step): reruns only when its spec or code
-# changes; wired in only once the script exists.
-ifneq ($(wildcard pipelines/optimise.py),)
-OPTIMISE := $(TABS)/optimise_best.csv $(TABS)/optimise_history.csv $(REPORTS)/optimum.toml \
+# The optimisation (pipelines/optimise.py, another step): fig5's envelope and payload, M against
+# k_perp_max, then the congruent problem; reruns only when its spec or code changes.
+OPTIMISE := $(TABS)/optimise_best.csv $(TABS)/optimise_history.csv $(TABS)/optimise_front.csv \
+	$(TABS)/optimise_analysis.csv $(REPORTS)/optimum.toml \
 	$(FIGS)/optimise.png $(FIGS)/optimise.pdf $(FIGS)/optimum_workspace.png \
 	$(FIGS)/optimum_workspace.pdf
 $(OPTIMISE) &: examples/optimise.toml $(DEPS_optimise) | $(VENV_STAMP)
 	$(PY) pipelines/optimise.py --spec examples/optimise.toml --best $(TABS)/optimise_best.csv \
-		--design $(REPORTS)/optimum.toml --history $(TABS)/optimise_history.csv --out-dir $(FIGS)
-endif
+		--design $(REPORTS)/optimum.toml --history $(TABS)/optimise_history.csv \
+		--front $(TABS)/optimise_front.csv --analysis $(TABS)/optimise_analysis.csv --out-dir $(FIGS)
 
 REPORT_INPUTS := $(TABLES) $(TABS)/reproduction.csv $(FIGURES) $(OPTIMISE) \
 	$(wildcard $(REPORTS)/bench.csv $(REPORTS)/bench_sweep.csv)

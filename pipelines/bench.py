@@ -3,9 +3,11 @@
 Writes ``reports/bench.csv``: poses per second of a naive per-pose cvxpy loop, a
 parametrised cvxpy problem, a direct Clarabel loop, the batched LP, the closed form
 and ``auto`` on the same random poses; ``auto`` on a 2000 x 2000 grid; the agreement
-of each path with the batched LP; and the closed form's time over the sin/cos floor.
+of each path with the batched LP; the closed form's time over the sin/cos floor; and the
+wall time of the default optimisation spec (``examples/optimise.toml``, its Pareto sweep
+included) on 2 workers.
 
-Usage: ``python pipelines/bench.py [--out reports/bench.csv] [--poses N]``
+Usage: ``python pipelines/bench.py [--out reports/bench.csv] [--poses N] [--no-optimise]``
 """
 
 from __future__ import annotations
@@ -74,6 +76,7 @@ def main() -> None:
     parser.add_argument("--poses", type=int, default=2000, help="random poses for the LP paths")
     parser.add_argument("--fast-poses", type=int, default=4_000_000, help="poses for closed form")
     parser.add_argument("--grid", type=int, default=2000)
+    parser.add_argument("--no-optimise", action="store_true", help="skip the optimisation row")
     args = parser.parse_args()
 
     design = BUILTIN_DESIGNS["fig1a"]
@@ -122,6 +125,18 @@ def main() -> None:
     rows.append({"case": "ratio_lp_batched_over_clarabel_loop", "poses": n_lp,
                  "seconds": batched_rate / loop_rate, "poses_per_second": 0.0,
                  "agreement_with_lp": "", "note": "speed-up, target >= 3"})
+    if not args.no_optimise:
+        from tdesign.optimise import optimise, parse_spec
+
+        spec_path = Path(__file__).resolve().parents[1] / "examples" / "optimise.toml"
+        spec = parse_spec(spec_path.read_text(encoding="utf-8"), source=str(spec_path))
+        result = optimise(spec, BUILTIN_DESIGNS[spec.base], workers=2)
+        n_eval = len(result.history) + 2 * len(result.sensitivity)
+        rows.append({"case": "optimise_default_spec", "poses": n_eval, "seconds": result.seconds,
+                     "poses_per_second": n_eval / result.seconds, "agreement_with_lp": "",
+                     "note": f"examples/optimise.toml with its Pareto sweep, 2 workers; "
+                             f"poses = design evaluations; front {len(result.front)}; target < 180 s"})
+        print(f"optimise default spec: {result.seconds:.1f} s for {n_eval} evaluations")
     frame = pd.DataFrame(rows)
     write_csv(args.out, frame, provenance(design, "bench", machine_cores=2))
     print(f"closed form / floor = {sec_cf / sec_floor:.2f}; "

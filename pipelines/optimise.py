@@ -1,21 +1,27 @@
-"""Table and figure (beyond the paper): the geometry that maximises the modulation range M.
+"""Tables and figures (beyond the paper): the shape with the widest stiffness range at fig5's scale.
 
     python pipelines/optimise.py [--spec examples/optimise.toml] [--workers 2] [--seed S]
         [--best reports/tables/optimise_best.csv] [--design reports/optimum.toml]
-        [--history reports/tables/optimise_history.csv] [--out-dir reports/figures]
+        [--history reports/tables/optimise_history.csv] [--front reports/tables/optimise_front.csv]
+        [--analysis reports/tables/optimise_analysis.csv] [--out-dir reports/figures]
 
-Runs the optimisation spec (default: congruent designs around fig5, seeded DE + Nelder-Mead,
-about 1.5 to 3 minutes on 2 cores) and writes
+Runs the optimisation spec (default: fig5's envelope, payload and actuators, all five lengths
+searched, M against k_perp_max by an epsilon-constraint sweep), then the same problem with
+congruent triangles, and writes
 
-- ``reports/tables/optimise_best.csv``: metric, fig5 value, optimum value (the searched
-  geometry, every metric of tdesign.metrics.evaluate, the active bounds and constraints,
-  and evaluations; the run time is printed, not tabled, so the table is reproducible);
+- ``reports/tables/optimise_best.csv``: metric, fig5, optimum and congruent optimum values
+  (geometry, every metric of tdesign.metrics.evaluate, feasibility, evaluations; the run
+  time is printed, not tabled, so the table is reproducible);
+- ``reports/tables/optimise_analysis.csv``: the active set (every bound, envelope limit and
+  constraint with its margin and whether it binds), the sensitivities d ln m / d ln p and the
+  bounds the optimum is pinned to, for both optima;
+- ``reports/tables/optimise_front.csv``: the non-dominated designs in (M, k_perp_max);
 - ``reports/optimum.toml``: the optimum as a flat design file (``tdesign evaluate`` it);
-- ``reports/figures/optimum_workspace.png``/``.pdf``: static workspaces of the base design and
-  the optimum in (x, y), side by side;
-- ``reports/tables/optimise_history.csv``: every evaluation, in order;
-- ``reports/figures/optimise.png`` and ``.pdf``: convergence and the searched space
-  (and the Pareto front when the spec has a ``[pareto]`` table).
+- ``reports/tables/optimise_history.csv``: every evaluation of the main run, in order;
+- ``reports/figures/optimise.png``/``.pdf``: convergence, searched space and the front with
+  fig5 and the optimum marked;
+- ``reports/figures/optimum_workspace.png``/``.pdf``: static workspaces of fig5, the optimum
+  and the congruent optimum in (x, y), side by side.
 """
 
 from __future__ import annotations
@@ -28,49 +34,101 @@ import pandas as pd
 
 from tdesign.design import Design, load_design
 from tdesign.io import atomic_open, provenance, write_csv, write_figure
-from tdesign.optimise import GEOMETRY, OBJECTIVES, OptimiseResult, design_toml, optimise, parse_spec
+from tdesign.optimise import (
+    GEOMETRY,
+    OBJECTIVES,
+    OptimiseResult,
+    OptimiseSpec,
+    design_toml,
+    optimise,
+    parse_spec,
+    spec_from_mapping,
+)
 from tdesign.plots.optimise import plot_optimise
 from tdesign.plots.style import COLORS, new_figure
 from tdesign.plots.workspace import draw_cartesian
+from tdesign.spec import load_toml
 from tdesign.workspace import cartesian_workspace
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def best_table(result: OptimiseResult) -> pd.DataFrame:
-    """One row per metric: ``metric``, ``fig5`` (the base design) and ``optimum`` values."""
+def best_table(result: OptimiseResult, congruent: OptimiseResult | None = None) -> pd.DataFrame:
+    """One row per metric: ``metric``, ``fig5`` (the base design), ``optimum`` and
+    ``congruent`` (the congruent optimum, empty without one) values."""
     base, best = result.base_design, result.best_design
+    other = congruent
+
+    def alt(value: Any) -> Any:
+        return value if other is not None else ""
+
     rows: list[dict[str, Any]] = []
     for name in GEOMETRY:
-        rows.append({"metric": name, "fig5": getattr(base, name), "optimum": getattr(best, name)})
+        rows.append({"metric": name, "fig5": getattr(base, name), "optimum": getattr(best, name),
+                     "congruent": alt(getattr(other.best_design, name) if other else "")})
     for key, value in result.best_metrics.items():
-        rows.append({"metric": key, "fig5": result.base_metrics.get(key, ""), "optimum": value})
+        rows.append({"metric": key, "fig5": result.base_metrics.get(key, ""), "optimum": value,
+                     "congruent": alt(other.best_metrics[key] if other else "")})
     rows.append({"metric": "feasible", "fig5": result.base_feasible,
-                 "optimum": result.best_feasible})
-    active = result.active
-    rows.append({"metric": "active_bounds", "fig5": "",
-                 "optimum": " ".join(f"{k}={v}" for k, v in active["bounds"].items())})
-    rows.append({"metric": "active_constraints", "fig5": "",
-                 "optimum": " ".join(active["constraints"])})
-    for key, margin in active["margins"].items():
-        rows.append({"metric": f"margin_{key}", "fig5": "", "optimum": margin})
-    rows.append({"metric": "evaluations", "fig5": "", "optimum": len(result.history)})
+                 "optimum": result.best_feasible, "congruent": alt(other.best_feasible if other else "")})
+    rows.append({"metric": "evaluations", "fig5": "", "optimum": len(result.history),
+                 "congruent": alt(len(other.history) if other else "")})
+    rows.append({"metric": "front_size", "fig5": "", "optimum": len(result.front), "congruent": ""})
     frame = pd.DataFrame(rows)
     # mixed columns: keep numbers exact, strings as they are
-    return frame.astype({"fig5": object, "optimum": object})
+    return frame.astype({"fig5": object, "optimum": object, "congruent": object})
 
 
-def workspace_comparison(base: Design, best: Design, grid: int) -> Any:
-    """Static workspaces of the base design and the optimum in (x, y), on the same axes scale."""
+def analysis_table(results: dict[str, OptimiseResult]) -> pd.DataFrame:
+    """Active set, sensitivities and pinned bounds of each optimum (``design`` column).
+
+    ``kind``: ``bound``, ``derived``, ``envelope``, ``constraint``, ``modulation`` (the
+    active set: ``key``, ``name``, ``side``, ``value``, ``limit``, ``margin``,
+    ``binding``), ``limit`` (what sets F_max and F_lo: ``name``, ``key`` = the condition),
+    ``sensitivity`` (``name`` = parameter, ``key`` = metric, ``value`` = d ln m / d ln p,
+    ``limit`` = the relative step; rows where it is undefined are left out).
+    """
+    rows: list[dict[str, Any]] = []
+    for design, r in results.items():
+        pinned = {(p["name"], p["key"]) for p in r.pinned_to_bounds}
+        for d in r.active["details"]:
+            rows.append({"design": design, **{k: d[k] for k in ("kind", "key", "name", "side")},
+                         "value": d["value"], "limit": d["limit"], "margin": d["margin"],
+                         "binding": d["binding"], "pinned": (d["name"], d["key"]) in pinned})
+        for end in ("f_max_limit", "f_lo_limit"):
+            rows.append({"design": design, "kind": "limit", "key": r.active[end], "name": end,
+                         "side": "", "value": 0.0, "limit": 0.0, "margin": 0.0, "binding": True,
+                         "pinned": False})
+        for name, values in r.sensitivity.items():
+            for metric, v in values.items():
+                if v is None:
+                    continue
+                rows.append({"design": design, "kind": "sensitivity", "key": metric, "name": name,
+                             "side": "", "value": v, "limit": r.sensitivity_step, "margin": 0.0,
+                             "binding": False, "pinned": False})
+    return pd.DataFrame(rows)
+
+
+def congruent_spec(spec_text: str, source: str) -> OptimiseSpec:
+    """The spec's problem with congruent triangles: b1 and h1 tied, no Pareto sweep."""
+    data = load_toml(spec_text, source)
+    data["congruent"] = True
+    data["params"] = {k: v for k, v in data.get("params", {}).items() if k not in ("b1", "h1")}
+    data.pop("pareto", None)
+    return spec_from_mapping(data)
+
+
+def workspace_comparison(designs: dict[str, Design], grid: int) -> Any:
+    """Static workspaces of the designs in (x, y), side by side on the same scale."""
     from matplotlib.patches import Patch
 
-    fig, axes = new_figure(2)
+    fig, axes = new_figure(len(designs), width=4.4)
     n = max(grid, 400)
     limits = []
-    for ax, design, label in ((axes[0], base, base.name), (axes[1], best, "optimum")):
+    for ax, (label, design) in zip(axes, designs.items(), strict=True):
         draw_cartesian(ax, cartesian_workspace(design, n))
-        ax.set_title(f"{label}: b = {design.b0:.3g} m, h = {design.h0:.3g} m, l0 = {design.l0:.3g} m",
-                     fontsize=9)
+        ax.set_title(f"{label}: b0 = {design.b0:.3g}, b1 = {design.b1:.3g}\n"
+                     f"h0 = {design.h0:.3g}, l0 = {design.l0:.3g}, h1 = {design.h1:.3g} m", fontsize=8)
         limits.append((ax.get_xlim(), ax.get_ylim()))
     span = max(max(x[1] - x[0], y[1] - y[0]) for x, y in limits) / 2
     for ax, (x, y) in zip(axes, limits, strict=True):
@@ -79,7 +137,7 @@ def workspace_comparison(base: Design, best: Design, grid: int) -> Any:
         ax.set_ylim(cy - span, cy + span)
     handles = [Patch(color=COLORS["workspace"], label="static workspace (suspended)"),
                Patch(color=COLORS["narrow"], label="narrow region")]
-    axes[1].legend(handles=handles, loc="upper right", fontsize=8)
+    axes[-1].legend(handles=handles, loc="upper right", fontsize=7)
     fig.tight_layout()
     return fig
 
@@ -93,20 +151,34 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--design", type=Path, default=Path("reports/optimum.toml"))
     parser.add_argument("--history", type=Path,
                         default=Path("reports/tables/optimise_history.csv"))
+    parser.add_argument("--front", type=Path, default=Path("reports/tables/optimise_front.csv"))
+    parser.add_argument("--analysis", type=Path,
+                        default=Path("reports/tables/optimise_analysis.csv"))
     parser.add_argument("--out-dir", type=Path, default=Path("reports/figures"))
     args = parser.parse_args(argv)
-    spec = parse_spec(args.spec.read_text(encoding="utf-8"), source=str(args.spec))
+    text = args.spec.read_text(encoding="utf-8")
+    spec = parse_spec(text, source=str(args.spec))
     base = load_design(spec.base)
 
     def progress(event: dict[str, Any]) -> None:
         b = event["best"]
-        print(f"optimise: {event['stage']} {event['generation']} evals {event['evaluations']} "
-              f"best objective {b['objective']:.6g}", flush=True)
+        print(f"optimise: run {event['run']} {event['stage']} {event['generation']} "
+              f"evals {event['evaluations']} best objective {b['objective']:.6g}", flush=True)
 
     result = optimise(spec, base, workers=args.workers, seed=args.seed, progress=progress)
+    print(f"{OBJECTIVES[spec.objective]}: {result.base_value:.6g} ({base.name}) -> "
+          f"{result.value:.6g}; {len(result.history)} evaluations, front of {len(result.front)}, "
+          f"in {result.seconds:.1f} s", flush=True)
+    cspec = congruent_spec(text, str(args.spec))
+    congruent = optimise(cspec, base, workers=args.workers, seed=args.seed, progress=progress)
+    print(f"congruent: {congruent.value:.6g}; {len(congruent.history)} evaluations in "
+          f"{congruent.seconds:.1f} s", flush=True)
     meta = provenance(result.best_design, spec.method, spec=spec.to_dict(),
                       spec_sha256=spec.digest(), seed=result.seed)
-    write_csv(args.best, best_table(result), meta)
+    write_csv(args.best, best_table(result, congruent), meta)
+    write_csv(args.analysis, analysis_table({"optimum": result, "congruent": congruent}), meta)
+    columns = list(result.history[0])
+    write_csv(args.front, pd.DataFrame(result.front, columns=columns), meta)
     with atomic_open(args.design) as fh:
         fh.write(design_toml(result.best_design, (
             f"pipelines/optimise.py {args.spec.name}: {spec.objective} = {result.value:.6g} "
@@ -117,11 +189,11 @@ def main(argv: list[str] | None = None) -> int:
     fig = plot_optimise(result)
     for ext in ("png", "pdf"):
         write_figure(args.out_dir / f"optimise.{ext}", fig, meta)
-    fig = workspace_comparison(base, result.best_design, spec.grid)
+    designs = {base.name: result.base_design, "optimum": result.best_design,
+               "congruent optimum": congruent.best_design}
+    fig = workspace_comparison(designs, spec.grid)
     for ext in ("png", "pdf"):
         write_figure(args.out_dir / f"optimum_workspace.{ext}", fig, meta)
-    print(f"{OBJECTIVES[spec.objective]}: {result.base_value:.6g} ({base.name}) -> "
-          f"{result.value:.6g}; {len(result.history)} evaluations in {result.seconds:.1f} s")
     return 0
 
 

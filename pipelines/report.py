@@ -64,47 +64,113 @@ def _claims(frame: pd.DataFrame, section: int) -> str:
     return _table(part, ["quantity", "paper", "ours", "tolerance", "pass"])
 
 
-def _optimisation_account(frame: pd.DataFrame, meta: dict[str, str]) -> list[str]:
-    """Prose on the optimum, every number read from ``optimise_best.csv``."""
+def _optimisation_account(
+    frame: pd.DataFrame, meta: dict[str, str], analysis: pd.DataFrame | None,
+    front: pd.DataFrame | None = None,
+) -> list[str]:
+    """Prose on the optimum, every number read from ``optimise_best.csv``,
+    ``optimise_analysis.csv`` and ``optimise_front.csv``."""
     import json
 
-    row = {str(m): (str(a), str(b)) for m, a, b in frame[["metric", "fig5", "optimum"]].itertuples(index=False)}
+    cols = [c for c in ("fig5", "optimum", "congruent") if c in frame.columns]
+    row = {str(r["metric"]): tuple(str(r[c]) for c in cols) for _, r in frame.iterrows()}
 
     def num(metric: str, which: int) -> float:
         return float(row[metric][which])
 
     spec = json.loads(meta.get("spec", "{}"))
+    env = spec.get("envelope", {})
     bounds = ", ".join(f"{k} in [{v['min']:g}, {v['max']:g}] m" for k, v in spec.get("params", {}).items())
-    active = row.get("active_bounds", ("", ""))[1] or "none"
-    constraints = row.get("active_constraints", ("", ""))[1] or "none"
-    margins = ", ".join(f"{m.removeprefix('margin_')} {float(v[1]):.3g}" for m, v in row.items()
-                        if m.startswith("margin_") and v[1])
-    geometry = ", ".join(f"{k} = {row[k][1]} m" for k in ("b0", "h0", "l0") if k in row)
-    k2_lo = (num("k_perp_lo", 0), num("k_perp_lo", 1))
-    k2_max = (num("k_perp_max", 0), num("k_perp_max", 1))
-    softer = k2_lo[1] < k2_lo[0]
-    return [
-        f"`tdesign optimise examples/optimise.toml --out best.toml` maximises "
-        f"{spec.get('objective', 'the objective')} over {bounds}"
-        f"{' with congruent triangles' if spec.get('congruent') else ''}, subject to a narrow "
-        f"region spanning at least {spec.get('min_narrow_theta_span', 0):g} rad of theta and lateral "
-        f"cables no shorter than {spec.get('cable_min', 0):g} m along the whole modulation branch "
-        f"(seed {spec.get('seed')}, "
-        f"workspace grid {spec.get('grid')}). The optimum ({geometry}; `reports/optimum.toml`, which "
-        f"`tdesign evaluate` accepts) reaches M = {num('modulation_range', 1):.4g} against "
-        f"{num('modulation_range', 0):.4g} for fig5.",
+    derived = ", ".join(f"{k} in [{v['min']:g}, {v['max']:g}] m" for k, v in spec.get("derived", {}).items())
+    cons = ", ".join(f"{k} = {v:g}" for k, v in spec.get("constraints", {}).items())
+    geometry = ", ".join(f"{k} = {float(row[k][1]):.4g}" for k in ("b0", "b1", "h0", "l0", "h1"))
+    pareto = spec.get("pareto")
+    out = [
+        f"*The question.* For fig5's reach and payload (overall height h0 + l0 + h1 = "
+        f"{env.get('height', 0):g} m exactly, bases at most {env.get('width_max', 0):g} m wide, "
+        f"{spec.get('mass', 0):g} kg, tensions within [{spec.get('t_min', 0):g}, {spec.get('t_max', 0):g}] N, "
+        f"f_min = {spec.get('f_min', 0):g} N, delta = {spec.get('delta', 0):g} m, cable_min = "
+        f"{spec.get('cable_min', 0):g} m), which shape gives the widest stiffness range M at P? "
+        f"`tdesign optimise examples/optimise.toml` searches {bounds} (h1 = height - h0 - l0, "
+        f"kept within {derived or 'no bounds'}), subject to {cons or 'no constraint'} (seed "
+        f"{spec.get('seed')}, grid {spec.get('grid')}).",
         "",
-        f"*What is active, and why.* Bounds at the optimum: {active}; constraints: {constraints} "
-        f"(margins: {margins or 'n/a'}). At both designs F_max is set by "
-        f"{row['f_max_limit'][1]} reaching its bound and F_lo by the {row['f_lo_limit'][1]} limit "
-        f"limit. The gain in M comes from the low end: k_perp at F_lo goes from {k2_lo[0]:.4g} to "
-        f"{k2_lo[1]:.4g} N/m while k_perp at F_max goes from {k2_max[0]:.4g} to {k2_max[1]:.4g} N/m"
-        + (", so the optimum is a joint that is softer at low force, not stiffer at high force. "
-           if softer else ". ")
-        + "With geometry bounds active, the box of the spec, not an interior optimum, decides how "
-        "far M goes: M scales like delta t_max / (m g size), so a search over free sizes mostly "
-        "shrinks the design; a fixed envelope is the meaningful comparison.",
+        f"*The answer.* The optimum ({geometry} m; `reports/optimum.toml`, which `tdesign evaluate` "
+        f"accepts) reaches M = {num('modulation_range', 1):.4g} against {num('modulation_range', 0):.4g} "
+        f"for fig5 ({num('modulation_range', 1) / num('modulation_range', 0):.3g}-fold), with k_perp "
+        f"at F_max {num('k_perp_max', 1):.4g} N/m against fig5's {num('k_perp_max', 0):.4g} N/m and at "
+        f"F_lo {num('k_perp_lo', 1):.4g} against {num('k_perp_lo', 0):.4g} N/m. F_max is set by "
+        f"{row['f_max_limit'][1]} and F_lo by {row['f_lo_limit'][1]}.",
     ]
+    if pareto and front is not None and len(front) >= 2:
+        second = str(pareto["objective"])
+        lo, hi = front.iloc[0], front.iloc[-1]
+        out += ["", f"*The trade-off.* Maximising M subject to {second} >= each of "
+                f"{', '.join(f'{v:g}' for v in pareto['levels'])} gives a front of {len(front)} "
+                f"non-dominated designs (`tables/optimise_front.csv`): from M = "
+                f"{float(lo['modulation_range']):.4g} at {second} = {float(lo[second]):.4g} to M = "
+                f"{float(hi['modulation_range']):.4g} at {float(hi[second]):.4g}; every design of it "
+                f"beats fig5 in both (M {num('modulation_range', 0):.4g}, {second} "
+                f"{num(second, 0):.4g})."
+                if min(front["modulation_range"].astype(float)) > num("modulation_range", 0)
+                and min(front[second].astype(float)) >= num(second, 0) else
+                f"*The trade-off.* The front has {len(front)} non-dominated designs, from M = "
+                f"{float(lo['modulation_range']):.4g} at {second} = {float(lo[second]):.4g} to M = "
+                f"{float(hi['modulation_range']):.4g} at {float(hi[second]):.4g}."]
+    if analysis is not None:
+        a = analysis[analysis["design"] == "optimum"]
+        binding = a[(a["binding"].astype(str) == "True") & a["kind"].isin(
+            ["bound", "derived", "envelope", "constraint", "modulation"])]
+        slack = a[(a["binding"].astype(str) != "True") & a["kind"].isin(["constraint", "modulation",
+                                                                         "envelope"])]
+        words = "; ".join(f"{r['key']} ({r['name']} = {float(r['value']):.4g})" for _, r in binding.iterrows())
+        spare = "; ".join(f"{r['key']} by {float(r['margin']):.3g}" for _, r in slack.iterrows())
+        out += ["", f"*What binds.* At the optimum: {words or 'nothing'}. Met with room to spare: "
+                f"{spare or 'nothing'}."]
+        sens = a[a["kind"] == "sensitivity"]
+        m = sens[sens["key"] == "modulation_range"].copy()
+        if len(m):
+            m["size"] = m["value"].astype(float).abs()
+            m = m.sort_values("size", ascending=False)
+
+            def split(param: str, key: str) -> float:
+                r = sens[(sens["name"] == param) & (sens["key"] == key)]
+                return float(r["value"].iloc[0]) if len(r) else float("nan")
+
+            parts = [f"{r['name']} {float(r['value']):+.2f} (k_perp_max {split(r['name'], 'k_perp_max'):+.2f}, "
+                     f"k_perp_lo {split(r['name'], 'k_perp_lo'):+.2f})" for _, r in m.iterrows()]
+            step = float(m["limit"].iloc[0])
+            top = m.iloc[0]
+            out += ["", f"*Sensitivities* d ln M / d ln p at the optimum (central differences, p (1 +- "
+                    f"{step:g}); since M = k_perp_max / k_perp_lo, each is the difference of the two "
+                    f"in brackets): {'; '.join(parts)}. A 1 % longer {top['name']} changes M by about "
+                    f"{float(top['value']):+.2g} %."]
+        pinned = a[a["pinned"].astype(str) == "True"]
+        if len(pinned):
+            items = []
+            for _, r in pinned.iterrows():
+                s_ = m[m["name"] == r["name"]]["value"] if len(m) else pd.Series(dtype=float)
+                trend = ""
+                if len(s_):
+                    v = float(s_.iloc[0])
+                    outward = (v > 0) == (r["side"] == "max")
+                    trend = (f", where M still {'rises' if outward else 'falls'} towards the bound "
+                             f"(d ln M / d ln {r['name']} = {v:+.2f})")
+                items.append(f"{r['name']} on {r['key']} = {float(r['limit']):.4g} m{trend}")
+            out += ["", f"*Pinned to bounds* (`pinned_to_bounds` in the JSON): {'; '.join(items)}. "
+                    "Where a bound is the designer's (the envelope) that is the answer; where it is the "
+                    "search box's, the box, not the physics, stops the optimum, and a wider box "
+                    "(a longer central cable, a shorter upper triangle) would give more M."]
+        else:
+            out += ["", "*Pinned to bounds*: none; the optimum is interior to its search box."]
+    if "congruent" in cols and row["modulation_range"][2]:
+        cg = ", ".join(f"{k} = {float(row[k][2]):.4g}" for k in ("b0", "h0", "l0"))
+        out += ["", f"*Congruent against free triangles.* The same problem with b1 = b0 and h1 = h0 "
+                f"(b0 and l0 searched, h0 = h1 = (height - l0) / 2) gives {cg} m and M = "
+                f"{num('modulation_range', 2):.4g} (k_perp_max {num('k_perp_max', 2):.4g} N/m); freeing "
+                f"the triangles gives {num('modulation_range', 1) / num('modulation_range', 2):.3g} times "
+                "that range."]
+    return out
 
 
 def _stiffness_account(s5: pd.DataFrame) -> list[str]:
@@ -244,13 +310,21 @@ def build(reports: Path) -> str:
     if best.is_file():
         frame, best_meta = _read(best)
         shown = frame.map(_short)
-        out += ["## Optimisation", "", *_optimisation_account(frame, best_meta), "", _table(shown), ""]
+        analysis_path = tables / "optimise_analysis.csv"
+        analysis = _read(analysis_path)[0] if analysis_path.is_file() else None
+        front_path = tables / "optimise_front.csv"
+        front = _read(front_path)[0] if front_path.is_file() else None
+        out += ["## Optimisation at the designer's scale", "",
+                *_optimisation_account(frame, best_meta, analysis, front), "", _table(shown), ""]
         if (reports / "figures" / "optimise.png").is_file():
-            out += [_figure("optimise", "Convergence of the search (left) and the searched "
-                            "geometry coloured by M (right), fig5 and the optimum marked."), ""]
+            out += [_figure("optimise", "Convergence of the search (left), the searched "
+                            "geometry coloured by M (middle) and M against k_perp at F_max (right): "
+                            "every feasible evaluation grey, the non-dominated front, fig5 (diamond) "
+                            "and the optimum (star)."), ""]
         if (reports / "figures" / "optimum_workspace.png").is_file():
-            out += [_figure("optimum_workspace", "Static workspace of fig5 (left) and of the "
-                            "optimum (right) in (x, y), same scale; narrow region dark green."), ""]
+            out += [_figure("optimum_workspace", "Static workspaces in (x, y), same scale: fig5 "
+                            "(left), the optimum (middle) and the congruent optimum (right); "
+                            "narrow region dark green."), ""]
     else:
         out += ["## Optimisation", "", "Not run yet (`pipelines/optimise.py` has not "
                 "produced `tables/optimise_best.csv`).", ""]

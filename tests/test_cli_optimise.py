@@ -17,18 +17,22 @@ SMALL = """\
 base = "fig5"
 grid = 600
 congruent = true
-min_narrow_theta_span = 1.5
 seed = 5
 
+[envelope]
+height = 0.13
+
 [params]
-b0 = { min = 0.04, max = 0.12 }
-h0 = { min = 0.03, max = 0.09 }
-l0 = { min = 0.005, max = 0.03 }
+b0 = { min = 0.06, max = 0.08 }
+l0 = { min = 0.008, max = 0.03 }
+
+[constraints]
+narrow_theta_span_min = 1.5
 
 [search]
 popsize = 2
-maxiter = 2
-polish_maxfev = 6
+maxiter = 1
+polish_maxfev = 4
 """
 
 
@@ -38,19 +42,27 @@ def _spec(tmp_path: Path, text: str, name: str = "spec.toml") -> Path:
     return path
 
 
-def test_optimum_beats_fig5_when_re_evaluated(tmp_path: Path) -> None:
+def test_optimum_meets_its_spec_and_beats_fig5_when_re_evaluated(tmp_path: Path) -> None:
     spec = _spec(tmp_path, SMALL)
-    best, hist, fig = tmp_path / "best.toml", tmp_path / "h.csv", tmp_path / "o.png"
+    best, hist, fig, js = (tmp_path / n for n in ("best.toml", "h.csv", "o.png", "r.json"))
     args = ["optimise", str(spec), "--out", str(best), "--history", str(hist), "--plot", str(fig),
-            "--workers", "1"]
+            "--json", str(js), "--workers", "1"]
     result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
     assert "modulation_range" in result.output
+    assert "active set" in result.output
+    assert "sensitivity d ln m / d ln p" in result.output
     assert "evals" in result.stderr  # progress, one line per generation
     history = pd.read_csv(hist, comment="#")
-    assert len(history) >= 12
+    assert len(history) >= 8
     assert {"b0", "h0", "l0", "objective", "feasible", "modulation_range"} <= set(history.columns)
     assert fig.stat().st_size > 10_000
+    summary = json.loads(js.read_text(encoding="utf-8"))
+    assert summary["sensitivity_step"] == 0.01
+    assert set(summary["sensitivity"]) == {"b0", "l0"}
+    assert isinstance(summary["pinned_to_bounds"], list)
+    if summary["pinned_to_bounds"]:
+        assert "pinned to bounds" in result.output
     m = {}
     for design in (str(best), "fig5"):
         out = tmp_path / f"{Path(design).stem}.json"
@@ -62,18 +74,36 @@ def test_optimum_beats_fig5_when_re_evaluated(tmp_path: Path) -> None:
     opt, fig5 = m[str(best)], m["fig5"]
     assert opt["modulation_range"] > fig5["modulation_range"]
     assert opt["narrow_theta_span"] >= 1.5
-    assert opt["design"]["b1"] == opt["design"]["b0"]
+    d = opt["design"]
+    assert d["b1"] == d["b0"]
+    assert d["h0"] + d["l0"] + d["h1"] == pytest.approx(0.13, rel=1e-14)
     assert float(history["modulation_range"].max()) == pytest.approx(opt["modulation_range"], rel=1e-10)
+
+
+def test_no_feasible_design_exits_3_with_the_least_violating_design(tmp_path: Path) -> None:
+    text = SMALL.replace("narrow_theta_span_min = 1.5", "k_perp_max_min = 1e9").replace(
+        "polish_maxfev = 4", "polish = false")
+    spec = _spec(tmp_path, text)
+    best = tmp_path / "b.toml"
+    result = runner.invoke(app, ["optimise", str(spec), "--out", str(best), "--workers", "1",
+                                 "--quiet"])
+    assert result.exit_code == 3, result.output
+    assert "no feasible design found" in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert "Traceback" not in result.output
+    assert best.is_file()
 
 
 @pytest.mark.parametrize(
     ("text", "field"),
     [
         (SMALL + "colour = 3\n", "colour"),
-        (SMALL.replace('min_narrow_theta_span = 1.5', 'objective = "speed"'), "objective"),
-        (SMALL.replace("b0 = { min = 0.04, max = 0.12 }", "b0 = { min = 0.2, max = 0.12 }"),
+        (SMALL.replace("seed = 5", 'objective = "speed"'), "objective"),
+        (SMALL.replace("b0 = { min = 0.06, max = 0.08 }", "b0 = { min = 0.2, max = 0.12 }"),
          "params.b0"),
         (SMALL.replace("l0 = {", "mass = {"), "params.mass"),
+        (SMALL.replace("narrow_theta_span_min", "stiffness_min"), "constraints.stiffness_min"),
+        (SMALL.replace("height = 0.13", "height = 0.005"), "envelope.height"),
         (SMALL.replace("grid = 600", "grid = = 600"), "spec.toml"),
         (SMALL.replace("popsize = 2", "popsize = 2\nspeed = 1"), "search.speed"),
     ],
@@ -87,6 +117,14 @@ def test_bad_spec_exits_2_naming_the_field(tmp_path: Path, text: str, field: str
     assert field in lines[0]
     assert "Traceback" not in result.output
     assert not (tmp_path / "b.toml").exists()
+
+
+def test_front_without_pareto_exits_2(tmp_path: Path) -> None:
+    spec = _spec(tmp_path, SMALL)
+    result = runner.invoke(app, ["optimise", str(spec), "--front", str(tmp_path / "f.csv")])
+    assert result.exit_code == 2
+    assert "--front" in result.output
+    assert not (tmp_path / "f.csv").exists()
 
 
 def test_missing_spec_file_exits_2(tmp_path: Path) -> None:

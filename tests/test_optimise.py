@@ -1,4 +1,5 @@
-"""The optimiser: spec validation, scoring, a small seeded search and its reproducibility."""
+"""The optimiser: spec validation, the envelope's search space, scoring, a small seeded search,
+its reproducibility and what its answer says (active set, sensitivities, pinned bounds, front)."""
 
 from __future__ import annotations
 
@@ -15,9 +16,13 @@ from tdesign.metrics import evaluate, metric_names
 from tdesign.optimise import (
     EXTRA_KEYS,
     INFEASIBLE_OFFSET,
+    SENSITIVITY_STEP,
+    Constraint,
     OptimiseResult,
     Problem,
+    Space,
     design_toml,
+    front,
     optimise,
     parse_spec,
     score,
@@ -26,44 +31,64 @@ from tdesign.optimise import (
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: A small budget: 9 designs per generation, 2 generations, a short polish.
-SMALL: dict[str, Any] = {
+#: fig5's envelope with all five lengths free (h1 computed).
+ENVELOPE: dict[str, Any] = {
     "base": "fig5",
     "grid": 600,
-    "congruent": True,
-    "min_narrow_theta_span": 1.5,
     "seed": 3,
+    "envelope": {"height": 0.13, "width_max": 0.08},
     "params": {
-        "b0": {"min": 0.04, "max": 0.12},
+        "b0": {"min": 0.04, "max": 0.08},
+        "b1": {"min": 0.04, "max": 0.08},
         "h0": {"min": 0.03, "max": 0.09},
-        "l0": {"min": 0.005, "max": 0.03},
+        "l0": {"min": 0.005, "max": 0.04},
+        "h1": {"min": 0.03, "max": 0.09},
     },
-    "search": {"popsize": 3, "maxiter": 2, "polish_maxfev": 8},
+    "constraints": {"k_perp_max_min": 5272.0, "narrow_theta_span_min": 1.5},
+}
+
+#: A tiny budget with a two-level Pareto sweep: 8 designs per generation, 1 generation,
+#: a 4-step polish, per level.
+SMALL: dict[str, Any] = {
+    **ENVELOPE,
+    "search": {"popsize": 2, "maxiter": 1, "polish_maxfev": 3},
+    "pareto": {"objective": "k_perp_max", "levels": [5272.0, 7000.0]},
+}
+
+#: Congruent at the same height: b0 and l0 searched, h0 = h1 = (0.13 - l0) / 2.
+CONGRUENT: dict[str, Any] = {
+    "base": "fig5",
+    "grid": 600,
+    "seed": 2,
+    "congruent": True,
+    "envelope": {"height": 0.13},
+    "params": {"b0": {"min": 0.06, "max": 0.08}, "l0": {"min": 0.008, "max": 0.03}},
+    "search": {"popsize": 2, "maxiter": 1, "polish": False},
 }
 
 
 @pytest.fixture(scope="module")
-def small_serial() -> OptimiseResult:
-    """The small search, evaluated in this process."""
+def small() -> OptimiseResult:
+    """The small Pareto search, evaluated in this process."""
     return optimise(spec_from_mapping(SMALL), BUILTIN_DESIGNS["fig5"], workers=1)
-
-
-@pytest.fixture(scope="module")
-def small_parallel() -> OptimiseResult:
-    """The same search on two worker processes."""
-    return optimise(spec_from_mapping(SMALL), BUILTIN_DESIGNS["fig5"], workers=2)
 
 
 # ---- spec ---------------------------------------------------------------------------
 
 
-def test_default_spec_parses_with_a_congruent_fig5_base() -> None:
+def test_default_spec_fixes_fig5s_envelope_and_searches_all_five_lengths() -> None:
     spec = parse_spec((ROOT / "examples" / "optimise.toml").read_text(encoding="utf-8"))
     assert spec.base == "fig5"
-    assert spec.congruent
-    assert spec.param_names() == ("b0", "h0", "l0")
+    assert not spec.congruent
+    assert spec.envelope.height == pytest.approx(0.13, abs=0)
+    assert spec.envelope.width_max == pytest.approx(0.08, abs=0)
+    assert spec.param_names() == ("b0", "b1", "h0", "l0")
+    assert [b.name for b in spec.derived] == ["h1"]
     assert spec.objective == "modulation_range"
-    assert spec.min_narrow_theta_span == pytest.approx(1.5, abs=0)
+    assert spec.pareto is not None
+    assert spec.pareto.objective == "k_perp_max"
+    assert {c.key for c in spec.constraints} >= {"k_perp_max_min", "narrow_theta_span_min"}
+    assert dict(spec.payload) == {"mass": 0.05, "t_min": 0.0, "t_max": 200.0}
 
 
 @pytest.mark.parametrize(
@@ -76,23 +101,42 @@ def test_default_spec_parses_with_a_congruent_fig5_base() -> None:
         ({"params": {"b0": {"min": 0.05}}}, "params.b0"),
         ({"params": {"b0": {"min": 0.05, "max": 0.1, "num": 3}}}, "params.b0.num"),
         ({"params": {"b0": {"min": -0.05, "max": 0.1}}}, "params.b0.min"),
-        ({"params": {"b1": {"min": 0.05, "max": 0.1}}}, "params.b1"),
         ({"params": {}}, "params"),
         ({"grid": 1}, "grid"),
         ({"grid": 300}, "grid"),
         ({"cable_min": -1.0}, "cable_min"),
         ({"f_min": 0.0}, "f_min"),
+        ({"mass": 0.0}, "mass"),
         ({"search": {"popsize": 1}}, "search.popsize"),
         ({"search": {"speed": 1}}, "search.speed"),
-        ({"min_narrow_theta_span": 7.0}, "min_narrow_theta_span"),
+        ({"constraints": {"stiffness_min": 1.0}}, "constraints.stiffness_min"),
+        ({"constraints": {"k_perp_max": 1.0}}, "constraints.k_perp_max"),
+        ({"constraints": {"f_lo_limit_min": 1.0}}, "constraints.f_lo_limit_min"),
+        ({"constraints": {"f_lo_min": 5.0, "f_lo_max": 2.0}}, "constraints.f_lo_min"),
+        ({"envelope": {"depth": 0.1}}, "envelope.depth"),
+        ({"envelope": {"height": -0.1}}, "envelope.height"),
+        ({"envelope": {"height": 0.13, "width_max": 0.03}}, "envelope.width_max"),
         ({"pareto": {"objective": "modulation_range", "levels": [1.0]}}, "pareto.objective"),
-        ({"pareto": {"objective": "narrow_theta_span", "levels": []}}, "pareto.levels"),
+        ({"pareto": {"objective": "k_perp_max", "levels": []}}, "pareto.levels"),
     ],
 )
 def test_bad_spec_is_refused_by_name(change: dict[str, Any], field: str) -> None:
     with pytest.raises(InputError) as info:
-        spec_from_mapping({**SMALL, **change})
+        spec_from_mapping({**ENVELOPE, **change})
     assert info.value.field == field
+
+
+def test_congruent_spec_refuses_a_tied_parameter() -> None:
+    with pytest.raises(InputError) as info:
+        spec_from_mapping({**CONGRUENT, "params": {"b1": {"min": 0.05, "max": 0.1}}})
+    assert info.value.field == "params.b1"
+
+
+def test_an_envelope_no_design_fits_is_refused_by_name(fig5: Any) -> None:
+    spec = spec_from_mapping({**ENVELOPE, "envelope": {"height": 0.05}})
+    with pytest.raises(InputError) as info:
+        optimise(spec, fig5)
+    assert info.value.field == "envelope.height"
 
 
 def test_bad_toml_is_refused_by_source() -> None:
@@ -101,44 +145,89 @@ def test_bad_toml_is_refused_by_source() -> None:
     assert info.value.field == "x.toml"
 
 
+# ---- the search space at a fixed envelope ---------------------------------------------
+
+
+def test_height_holds_by_construction(fig5: Any) -> None:
+    space = Space.from_spec(spec_from_mapping(ENVELOPE), fig5)
+    for x in [(0.05, 0.07, 0.04, 0.03), (0.08, 0.04, 0.09, 0.005), (0.06, 0.06, 0.06, 0.01)]:
+        g = space.geometry(x)
+        assert g["h0"] + g["l0"] + g["h1"] == pytest.approx(0.13, rel=1e-15)
+        assert (g["b0"], g["b1"], g["h0"], g["l0"]) == x
+
+
+def test_congruent_height_splits_the_rest_equally(fig5: Any) -> None:
+    space = Space.from_spec(spec_from_mapping(CONGRUENT), fig5)
+    g = space.geometry((0.07, 0.02))
+    assert g["b1"] == g["b0"] == 0.07
+    assert g["h0"] == g["h1"] == pytest.approx(0.055, rel=1e-15)
+
+
+def test_width_max_caps_the_base_bounds() -> None:
+    spec = spec_from_mapping({**ENVELOPE, "params": {"b0": {"min": 0.04, "max": 0.12}}})
+    (b0,) = spec.params
+    assert b0.high == 0.08
+    assert b0.high_key == "envelope.width_max"
+
+
+def test_point_outside_the_derived_bounds_is_not_evaluated(fig5: Any) -> None:
+    problem = Problem.from_spec(spec_from_mapping(ENVELOPE), fig5)
+    r = problem.evaluate((0.06, 0.06, 0.09, 0.03))  # h1 = 0.01 < 0.03
+    assert r.metrics["modulation_status"] == "outside_envelope"
+    assert not r.feasible
+    assert r.objective > INFEASIBLE_OFFSET + 5.0
+
+
 # ---- scoring ------------------------------------------------------------------------
 
 
 def _record(**changes: Any) -> dict[str, Any]:
     rec: dict[str, Any] = {
         "narrow_theta_span": 2.0, "narrow_joint_area_rad2": 0.2, "modulation_status": "ok",
-        "modulation_range": 12.0, "joint_fraction": 0.1, "cable_length_min": 0.05,
+        "modulation_range": 12.0, "k_perp_max": 6000.0, "k_perp_lo": 500.0,
+        "joint_fraction": 0.1, "cable_length_min": 0.05,
     }
     rec.update(changes)
     return rec
 
 
+SPAN = Constraint("narrow_theta_span", "min", 1.5)
+STIFF = Constraint("k_perp_max", "min", 5000.0)
+
+
 def test_feasible_score_is_the_negated_objective() -> None:
-    assert score(_record(), "modulation_range", 1.5) == (-12.0, True, 0.0)
+    assert score(_record(), "modulation_range", (SPAN, STIFF)) == (-12.0, True, 0.0)
+    assert score(_record(), "k_perp_max", (SPAN,)) == (-6000.0, True, 0.0)
 
 
-def test_infeasible_score_grows_continuously_with_the_span_shortfall() -> None:
-    a = score(_record(narrow_theta_span=1.4), "modulation_range", 1.5)
-    b = score(_record(narrow_theta_span=1.0), "modulation_range", 1.5)
+def test_infeasible_score_grows_continuously_with_the_shortfall() -> None:
+    a = score(_record(k_perp_max=4900.0), "modulation_range", (STIFF,))
+    b = score(_record(k_perp_max=4000.0), "modulation_range", (STIFF,))
     assert not a[1]
-    assert not b[1]
     assert INFEASIBLE_OFFSET < a[0] < b[0]
-    assert a[2] == pytest.approx(2 * 0.1 / 1.5, rel=1e-12)
+    assert a[2] == pytest.approx(100.0 / 5000.0, rel=1e-12)
+
+
+def test_max_constraint_is_violated_above_its_level() -> None:
+    soft = Constraint("k_perp_lo", "max", 400.0)
+    ok, bad = score(_record(k_perp_lo=300.0), "modulation_range", (soft,)), score(
+        _record(), "modulation_range", (soft,))
+    assert ok[1]
+    assert not bad[1]
+    assert bad[2] == pytest.approx(0.25, rel=1e-12)
 
 
 def test_failed_modulation_scores_better_with_a_larger_narrow_region() -> None:
     small = score(_record(modulation_status="no_admissible_narrow_level",
-                          narrow_joint_area_rad2=0.01), "modulation_range", 1.5)
+                          narrow_joint_area_rad2=0.01), "modulation_range", (STIFF,))
     large = score(_record(modulation_status="no_admissible_narrow_level",
-                          narrow_joint_area_rad2=0.5),
-                  "modulation_range", 1.5)
+                          narrow_joint_area_rad2=0.5), "modulation_range", (STIFF,))
     assert INFEASIBLE_OFFSET < large[0] < small[0]
 
 
 def test_problem_record_matches_metrics_evaluate(fig5: Any) -> None:
-    spec = spec_from_mapping(SMALL)
-    problem = Problem(base=fig5, bounds=spec.params, congruent=True, min_span=1.5, grid=600)
-    result = problem.evaluate(problem.point(fig5))
+    problem = Problem.from_spec(spec_from_mapping(ENVELOPE), fig5)
+    result = problem.evaluate_design(fig5)
     expected = evaluate(fig5, grid=600)
     assert set(result.metrics) == set(metric_names(("workspace", "modulation"))) | set(EXTRA_KEYS)
     for key, value in expected.items():
@@ -147,93 +236,111 @@ def test_problem_record_matches_metrics_evaluate(fig5: Any) -> None:
     assert result.objective == -expected["modulation_range"]
 
 
-def test_short_span_skips_the_modulation(fig5: Any) -> None:
-    spec = spec_from_mapping(SMALL)
-    problem = Problem(base=fig5, bounds=spec.params, congruent=True, min_span=6.0, grid=600)
-    result = problem.evaluate(problem.point(fig5))
-    assert result.metrics["modulation_status"] == "skipped"
-    assert not result.feasible
-
-
 # ---- search -------------------------------------------------------------------------
 
 
-def test_small_search_beats_fig5_and_is_feasible(small_serial: OptimiseResult) -> None:
-    r = small_serial
+def test_small_search_beats_fig5_and_meets_its_constraints(small: OptimiseResult) -> None:
+    r = small
     assert r.base_feasible
     assert r.best_feasible
-    assert r.best_metrics["modulation_status"] == "ok"
-    assert r.best_metrics["narrow_theta_span"] >= 1.5
-    assert r.value > 1.2 * r.base_value
-    assert r.base_value == pytest.approx(evaluate(BUILTIN_DESIGNS["fig5"], grid=600)[
-        "modulation_range"], rel=0, abs=0)
-
-
-def test_best_design_is_congruent_and_within_bounds(small_serial: OptimiseResult) -> None:
-    d = small_serial.best_design
-    assert d.b1 == d.b0
-    assert d.h1 == d.h0
-    for b in small_serial.spec.params:
-        assert b.low <= getattr(d, b.name) <= b.high
+    m = r.best_metrics
+    assert m["modulation_status"] == "ok"
+    assert m["narrow_theta_span"] >= 1.5
+    assert m["k_perp_max"] >= r.base_metrics["k_perp_max"]
+    assert r.value > r.base_value
+    d = r.best_design
+    assert d.h0 + d.l0 + d.h1 == pytest.approx(0.13, rel=1e-14)
+    assert max(d.b0, d.b1) <= 0.08
+    assert 0.03 <= d.h1 <= 0.09
     for field in ("mass", "t_min", "t_max", "k_central", "k_lateral", "g"):
         assert getattr(d, field) == getattr(BUILTIN_DESIGNS["fig5"], field)
 
 
-def test_same_seed_gives_the_same_design_on_one_or_two_workers(
-    small_serial: OptimiseResult, small_parallel: OptimiseResult
-) -> None:
-    assert small_parallel.best_design == small_serial.best_design
-    assert [r["objective"] for r in small_parallel.history] == [
-        r["objective"] for r in small_serial.history
-    ]
-
-
-def test_history_records_every_evaluation_in_order(small_serial: OptimiseResult) -> None:
-    h = small_serial.history
-    # initial population 9 and up to 2 generations of 9, then the polish
+def test_history_records_every_evaluation_in_order(small: OptimiseResult) -> None:
+    h = small.history
     assert [r["evaluation"] for r in h] == list(range(len(h)))
-    stages = [r["stage"] for r in h]
-    assert stages[:9] == ["de"] * 9
+    assert {r["run"] for r in h} == {0, 1}
+    stages = [r["stage"] for r in h if r["run"] == 0]
+    assert stages[:8] == ["de"] * 8
     assert "polish" in stages
-    assert stages.index("polish") == stages.count("de")
-    best = min(h, key=lambda r: r["objective"])
-    assert best["objective"] == pytest.approx(-small_serial.value, rel=0, abs=0)
-    for key in ("b0", "b1", "h0", "h1", "l0", "objective", "feasible", "violation",
-                *metric_names(("workspace", "modulation"))):
-        assert key in h[0]
+    for row in h:
+        if row["feasible"] and row["run"] == 1:
+            assert row["k_perp_max"] >= 7000.0
 
 
-def test_best_design_file_round_trips_to_the_same_metrics(
-    small_serial: OptimiseResult, tmp_path: Path
-) -> None:
+def test_front_is_non_dominated_among_feasible_evaluations(small: OptimiseResult) -> None:
+    r = small
+    assert len(r.front) >= 2
+    ms = [row["modulation_range"] for row in r.front]
+    ks = [row["k_perp_max"] for row in r.front]
+    assert ks == sorted(ks)
+    assert ms == sorted(ms, reverse=True)
+    feasible = [row for row in r.history if row["feasible"] and row["k_perp_max"] >= 5272.0]
+    for f in r.front:
+        dominated = [o for o in feasible if o["modulation_range"] > f["modulation_range"]
+                     and o["k_perp_max"] > f["k_perp_max"]]
+        assert not dominated
+
+
+def test_front_keeps_only_non_dominated_rows() -> None:
+    rows = [{"evaluation": i, "feasible": True, "a": a, "b": b}
+            for i, (a, b) in enumerate([(1, 5), (2, 4), (1.5, 3), (3, 1), (0, 0)])]
+    rows.append({"evaluation": 9, "feasible": False, "a": 10, "b": 10})
+    assert [r["evaluation"] for r in front(rows, "a", "b")] == [3, 1, 0]
+
+
+def test_active_set_gives_every_bound_and_constraint_a_margin(small: OptimiseResult) -> None:
+    act = small.active
+    keys = {d["key"] for d in act["details"]}
+    assert {"envelope.height", "envelope.width_max", "constraints.k_perp_max_min",
+            "constraints.narrow_theta_span_min"} <= keys
+    for d in act["details"]:
+        assert math.isfinite(d["margin"])
+        if d["kind"] in ("constraint", "envelope") and d["key"] != "envelope.height":
+            assert d["margin"] >= 0.0
+    stiff = next(d for d in act["details"] if d["key"] == "constraints.k_perp_max_min")
+    assert stiff["margin"] == pytest.approx(small.best_metrics["k_perp_max"] - 5272.0, rel=1e-12)
+    assert act["f_max_limit"]
+
+
+def test_pinned_to_bounds_are_the_binding_box_bounds(small: OptimiseResult) -> None:
+    for p in small.pinned_to_bounds:
+        d = next(x for x in small.active["details"] if x["name"] == p["name"] and x["key"] == p["key"])
+        assert abs(d["value"] - d["limit"]) <= 0.01 * 0.1  # within 1 % of a range below 0.1 m
+        assert d["binding"]
+
+
+def test_sensitivities_are_central_differences_of_ln_m(small: OptimiseResult, fig5: Any) -> None:
+    r = small
+    assert r.sensitivity_step == SENSITIVITY_STEP
+    assert set(r.sensitivity) == set(r.spec.param_names())
+    name = "l0"
+    value = r.sensitivity[name]["modulation_range"]
+    assert value is not None
+    # M = k_perp_max / k_perp_lo, so its log-derivative is the difference of theirs
+    kmax, klo = r.sensitivity[name]["k_perp_max"], r.sensitivity[name]["k_perp_lo"]
+    assert kmax is not None
+    assert klo is not None
+    assert value == pytest.approx(kmax - klo, rel=1e-9, abs=1e-9)
+
+
+def test_best_design_file_round_trips_to_the_same_metrics(small: OptimiseResult, tmp_path: Path) -> None:
     path = tmp_path / "best.toml"
-    path.write_text(design_toml(small_serial.best_design, ["a comment"]), encoding="utf-8")
+    path.write_text(design_toml(small.best_design, ["a comment"]), encoding="utf-8")
     data = tomllib.loads(path.read_text(encoding="utf-8"))
     assert tuple(data) == DESIGN_FIELDS
     design = design_from_mapping(data)
-    assert design == small_serial.best_design
+    assert design == small.best_design
     again = evaluate(design, grid=600)
     for key, value in again.items():
-        assert small_serial.best_metrics[key] == value, key
+        assert small.best_metrics[key] == value, key
 
 
-def test_active_set_names_bounds_near_their_limits(small_serial: OptimiseResult) -> None:
-    r = small_serial
-    for name, side in r.active["bounds"].items():
-        b = next(p for p in r.spec.params if p.name == name)
-        v = getattr(r.best_design, name)
-        limit = b.low if side == "min" else b.high
-        assert abs(v - limit) <= 0.01 * b.width
-    assert r.active["f_max_limit"]
-    assert r.active["margins"]["min_narrow_theta_span"] >= 0.0
-
-
-def test_result_to_dict_is_finite(small_serial: OptimiseResult) -> None:
-    d = small_serial.to_dict()
-    for key in ("best_design", "best_metrics", "base_metrics", "active", "seconds"):
+def test_result_to_dict_is_finite(small: OptimiseResult) -> None:
+    d = small.to_dict()
+    for key in ("best_design", "best_metrics", "active", "pinned_to_bounds", "sensitivity", "front"):
         assert key in d
     assert "history" not in d
-    assert len(small_serial.to_dict(history=True)["history"]) == len(small_serial.history)
 
     def finite(obj: Any) -> bool:
         if isinstance(obj, float):
@@ -247,20 +354,59 @@ def test_result_to_dict_is_finite(small_serial: OptimiseResult) -> None:
     assert finite(d)
 
 
-def test_pareto_mode_gives_a_nondominated_front() -> None:
-    spec = spec_from_mapping({
-        **SMALL,
-        "search": {"popsize": 2, "maxiter": 1, "polish": False},
-        "pareto": {"objective": "narrow_theta_span", "levels": [1.5, 2.5]},
-    })
-    r = optimise(spec, BUILTIN_DESIGNS["fig5"], workers=1)
-    assert len(r.runs) == 2
-    assert {row["run"] for row in r.history} == {0, 1}
-    assert r.front
-    ms = [row["modulation_range"] for row in r.front]
-    spans = [row["narrow_theta_span"] for row in r.front]
-    assert spans == sorted(spans)
-    assert ms == sorted(ms, reverse=True)
-    for row in r.history:
-        if row["feasible"] and row["run"] == 1:
-            assert row["narrow_theta_span"] >= 2.5
+def test_same_seed_gives_the_same_design_on_one_or_two_workers(fig5: Any) -> None:
+    spec = spec_from_mapping(CONGRUENT)
+    one = optimise(spec, fig5, workers=1, sensitivity=False)
+    two = optimise(spec, fig5, workers=2, sensitivity=False)
+    assert one.best_design == two.best_design
+    assert [r["objective"] for r in one.history] == [r["objective"] for r in two.history]
+    d = one.best_design
+    assert d.h0 == d.h1
+    assert d.b0 == d.b1
+
+
+def test_a_constraint_no_design_meets_gives_the_least_violating_design(fig5: Any) -> None:
+    spec = spec_from_mapping({**CONGRUENT, "constraints": {"k_perp_max_min": 1e9}})
+    r = optimise(spec, fig5, workers=1)
+    assert not r.best_feasible
+    assert r.best_violation > 0.0
+    assert r.best_objective == pytest.approx(INFEASIBLE_OFFSET + r.best_violation, rel=1e-12)
+    violations = [row["violation"] for row in r.history]
+    assert r.best_violation == min(violations)
+    assert r.sensitivity == {}
+    margin = r.active["margins"]["constraints.k_perp_max_min"]
+    assert margin < 0.0
+
+
+def _pipeline(name: str) -> Any:
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(f"pipeline_{name}", ROOT / "pipelines" / f"{name}.py")
+    assert spec is not None
+    assert spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_report_words_come_from_the_numbers(small: OptimiseResult, tmp_path: Path) -> None:
+    from tdesign.io import write_csv
+
+    pipe, report = _pipeline("optimise"), _pipeline("report")
+    meta = {"spec": small.spec.to_dict()}
+    write_csv(tmp_path / "best.csv", pipe.best_table(small), meta)
+    write_csv(tmp_path / "analysis.csv", pipe.analysis_table({"optimum": small}), meta)
+    write_csv(tmp_path / "front.csv", __import__("pandas").DataFrame(small.front), meta)
+    frame, best_meta = report._read(tmp_path / "best.csv")
+    analysis = report._read(tmp_path / "analysis.csv")[0]
+    fr = report._read(tmp_path / "front.csv")[0]
+    text = "\n".join(report._optimisation_account(frame, best_meta, analysis, fr))
+    assert f"M = {small.value:.4g} against {small.base_value:.4g}" in text
+    assert f"front of {len(small.front)}" in text
+    for name, values in small.sensitivity.items():
+        v = values["modulation_range"]
+        if v is not None:
+            assert f"{name} {v:+.2f}" in text
+    if small.pinned_to_bounds:
+        assert "*Pinned to bounds*" in text
+        assert small.pinned_to_bounds[0]["key"] in text

@@ -1,4 +1,4 @@
-"""``tdesign optimise``: geometry that maximises the stiffness modulation range."""
+"""``tdesign optimise``: the shape that maximises the stiffness modulation range in an envelope."""
 
 from __future__ import annotations
 
@@ -83,10 +83,22 @@ def _report(result: OptimiseResult) -> None:
         f"{'feasible':28s} {result.base_feasible!s:>14s} {result.best_feasible!s:>14s}"
     )
     act = result.active
-    bounds = ", ".join(f"{k} at {v}" for k, v in act["bounds"].items()) or "none"
-    cons = ", ".join(act["constraints"]) or "none"
-    typer.echo(f"active bounds: {bounds}; active constraints: {cons}")
+    typer.echo("active set (margin >= 0 holds; * binds):")
+    for d in act["details"]:
+        mark = "*" if d["binding"] else " "
+        typer.echo(f"  {mark} {d['key']:32s} {d['name']:14s} {d['side']:5s} value {d['value']:.6g} "
+                   f"limit {d['limit']:.6g} margin {d['margin']:.3g}")
     typer.echo(f"F_max set by {act['f_max_limit'] or '-'}, F_lo set by {act['f_lo_limit'] or '-'}")
+    if result.sensitivity:
+        typer.echo(f"sensitivity d ln m / d ln p (central differences, step {result.sensitivity_step:g}):")
+        for name, values in result.sensitivity.items():
+            text = "  ".join(f"{m} {'n/a' if v is None else f'{v:+.3g}'}" for m, v in values.items())
+            typer.echo(f"  {name:4s} {text}")
+    if result.pinned_to_bounds:
+        pins = ", ".join(f"{p['name']} at {p['key']} = {p['value']:.6g} m" for p in result.pinned_to_bounds)
+        typer.echo(f"pinned to bounds: {pins}: the search box, not the physics, stops the optimum there")
+    if result.front:
+        typer.echo(f"Pareto front: {len(result.front)} non-dominated designs")
     typer.echo(
         f"{OBJECTIVES[spec.objective]}: {result.base_value:.6g} ({base.name}) -> "
         f"{result.value:.6g} in {len(result.history)} evaluations, {result.seconds:.1f} s "
@@ -102,6 +114,10 @@ def optimise(
     history: Annotated[
         Path | None, typer.Option("--history", help="Write every evaluation here (CSV).")
     ] = None,
+    front: Annotated[
+        Path | None,
+        typer.Option("--front", help="Write the Pareto front here (CSV; needs a [pareto] table)."),
+    ] = None,
     plot_path: PlotOpt = None,
     json_path: JsonOpt = None,
     seed: Annotated[int | None, typer.Option("--seed", help="Seed (overrides the spec's).")] = None,
@@ -111,7 +127,12 @@ def optimise(
     ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress on stderr.")] = False,
 ) -> None:
-    """Search the geometry for the largest stiffness modulation range (or another objective)."""
+    """Search the shape for the largest stiffness modulation range (or another objective).
+
+    Writes the best design, and on request every evaluation, the Pareto front, a figure
+    and a JSON summary with the active set, the sensitivities and ``pinned_to_bounds``.
+    Exit code 3: no design meets the spec; the least-violating one is written.
+    """
     with cli_errors():
         import pandas as pd
 
@@ -124,6 +145,8 @@ def optimise(
             raise InputError("--seed", f"must be non-negative, got {seed}")
         if workers is not None and workers < 1:
             raise InputError("--workers", f"must be at least 1, got {workers}")
+        if front is not None and spec.pareto is None:
+            raise InputError("--front", "the spec has no [pareto] table")
         n_workers = workers or spec.workers or max(1, min(2, os.cpu_count() or 1))
         base = spec_base(spec.base, spec_file)
 
@@ -149,6 +172,9 @@ def optimise(
         if history is not None:
             write_csv(history, pd.DataFrame(result.history), meta)
             typer.echo(f"wrote {history}")
+        if front is not None:
+            write_csv(front, pd.DataFrame(result.front, columns=list(result.history[0])), meta)
+            typer.echo(f"wrote {front}")
         if json_path is not None:
             write_json(json_path, {**meta, **result.to_dict()})
             typer.echo(f"wrote {json_path}")
@@ -157,6 +183,10 @@ def optimise(
 
             write_figure(plot_path, plot_optimise(result), meta)
             typer.echo(f"wrote {plot_path}")
+        if not result.best_feasible:
+            typer.echo(f"no feasible design found: {out} holds the least-violating design "
+                       f"(violation {result.best_violation:.3g}; see the negative margins)", err=True)
+            raise typer.Exit(3)
 
 
 def register(app: typer.Typer) -> None:

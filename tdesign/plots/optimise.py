@@ -20,6 +20,8 @@ _LABELS = {
     "narrow_joint_area_rad2": "narrow joint area [rad$^2$]",
     "joint_fraction": "joint workspace fraction [1]",
     "narrow_theta_span": r"narrow $\theta$ span [rad]",
+    "k_perp_max": r"$k_\perp$ at $F_{max}$ [N/m]",
+    "narrow_cartesian_area_m2": r"narrow Cartesian area [m$^2$]",
 }
 
 
@@ -138,8 +140,10 @@ def plot_optimise(result: OptimiseResult) -> Figure:
             ax.axvline(level, color="red", lw=0.6, ls=":")
         ax.plot([], [], marker="s", mfc="none", mec="red", ls="none",
                 label=r"$\epsilon$-constraint optimum")
-        ax.plot(float(result.base_metrics[second]), result.base_value, marker="*", ms=14,
+        ax.plot(float(result.base_metrics[second]), result.base_value, marker="D", ms=8,
                 color=COLORS["pose"], mec="k", ls="none", label=f"paper's {base_label}")
+        ax.plot(float(result.best_metrics[second]), result.value, marker="*", ms=14,
+                color="red", mec="k", ls="none", label="optimum")
         ax.set_xlabel(_LABELS.get(second, second))
         ax.set_ylabel(_LABELS.get(metric, metric))
         ax.set_title("Pareto front (dotted: levels)")
@@ -168,7 +172,10 @@ def result_score(result: OptimiseResult, row: dict[str, Any]) -> float:
     from tdesign.optimise import score
 
     spec = result.spec
-    return score(row, spec.objective, spec.min_narrow_theta_span)[0]
+    status = str(row["modulation_status"])
+    if status == "outside_envelope" or status.startswith("error"):
+        return float(row["objective"])
+    return score(row, spec.objective, spec.constraints)[0]
 
 
 def _rectangle(x: float, y: float, w: float, h: float) -> Any:

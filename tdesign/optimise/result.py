@@ -1,0 +1,136 @@
+"""The outcome of an optimisation and the design file of its optimum."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+from tdesign.design import DESIGN_FIELDS, Design
+from tdesign.optimise.spec import OBJECTIVES, OptimiseSpec
+
+__all__ = ["OptimiseResult", "design_toml"]
+
+
+@dataclass(frozen=True)
+class OptimiseResult:
+    """Outcome of :func:`tdesign.optimise.optimise`.
+
+    Attributes
+    ----------
+    spec : OptimiseSpec
+    best_design, base_design : Design
+        The optimum (the least-violating design when nothing is feasible) and the base
+        design with the spec's payload.
+    best_metrics, base_metrics : dict
+        :func:`tdesign.metrics.evaluate` records under the spec's grid, ratio, delta,
+        ``cable_min`` and ``f_min``.
+    best_feasible, base_feasible : bool
+        Whether each meets the spec's envelope and constraints.
+    best_objective, base_objective : float
+        Their scores (``-value`` when feasible).
+    best_violation : float
+        The optimum's violation (0 when feasible).
+    history : list of dict
+        Every evaluation in order: ``evaluation, run, epsilon, stage, generation``, the
+        five geometry fields, ``objective, feasible, violation`` and the metrics record.
+    active : dict
+        :func:`tdesign.optimise.analysis.active_set` of the optimum.
+    pinned_to_bounds : list of dict
+        :func:`tdesign.optimise.analysis.pinned_to_bounds`: empty when the optimum is
+        inside its search box.
+    sensitivity : dict
+        ``{param: {metric: d ln metric / d ln param or None}}`` at the optimum.
+    sensitivity_step : float
+        Relative step of the central differences.
+    runs : list of dict
+        Pareto mode: best of each epsilon level (``epsilon``, fields, metrics, feasible).
+    front : list of dict
+        Pareto mode: the non-dominated evaluations (feasible under the spec's own
+        constraints) in (objective, second), by the second ascending.
+    seconds : float
+    workers, seed : int
+    """
+
+    spec: OptimiseSpec
+    best_design: Design
+    base_design: Design
+    best_metrics: dict[str, Any]
+    base_metrics: dict[str, Any]
+    best_feasible: bool
+    base_feasible: bool
+    best_objective: float
+    base_objective: float
+    history: list[dict[str, Any]]
+    active: dict[str, Any]
+    seconds: float
+    workers: int
+    seed: int
+    best_violation: float = 0.0
+    pinned_to_bounds: list[dict[str, Any]] = field(default_factory=list)
+    sensitivity: dict[str, dict[str, float | None]] = field(default_factory=dict)
+    sensitivity_step: float = 0.0
+    runs: list[dict[str, Any]] = field(default_factory=list)
+    front: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def value(self) -> float:
+        """The best design's objective metric (maximised)."""
+        return float(self.best_metrics[OBJECTIVES[self.spec.objective]])
+
+    @property
+    def base_value(self) -> float:
+        """The base design's objective metric."""
+        return float(self.base_metrics[OBJECTIVES[self.spec.objective]])
+
+    def to_dict(self, history: bool = False) -> dict[str, Any]:
+        """Plain-Python view for JSON (``None`` where a sensitivity is undefined); the
+        history only when asked."""
+        names = self.spec.param_names()
+        out: dict[str, Any] = {
+            "objective": self.spec.objective,
+            "metric": OBJECTIVES[self.spec.objective],
+            "value": self.value,
+            "base_value": self.base_value,
+            "best_design": self.best_design.to_dict(),
+            "base_design": self.base_design.to_dict(),
+            "best_params": {n: float(getattr(self.best_design, n)) for n in names},
+            "best_metrics": dict(self.best_metrics),
+            "base_metrics": dict(self.base_metrics),
+            "best_feasible": self.best_feasible,
+            "base_feasible": self.base_feasible,
+            "best_objective": self.best_objective,
+            "base_objective": self.base_objective,
+            "best_violation": self.best_violation,
+            "active": self.active,
+            "pinned_to_bounds": self.pinned_to_bounds,
+            "sensitivity": self.sensitivity,
+            "sensitivity_step": self.sensitivity_step,
+            "sensitivity_method": "central differences in ln p: p (1 +- step)",
+            "evaluations": len(self.history),
+            "seconds": self.seconds,
+            "workers": self.workers,
+            "seed": self.seed,
+            "spec": self.spec.to_dict(),
+            "spec_sha256": self.spec.digest(),
+            "runs": self.runs,
+            "front": self.front,
+        }
+        if history:
+            out["history"] = self.history
+        return out
+
+
+def design_toml(design: Design, comment: Iterable[str] = ()) -> str:
+    """A flat design file (keys exactly :data:`~tdesign.design.DESIGN_FIELDS`), exact floats.
+
+    Written with ``tomli_w``, so every TOML reader parses it whatever the name holds;
+    each line of ``comment`` becomes a ``#`` line at the top.
+    """
+    import tomli_w
+
+    fields = design.to_dict()
+    if set(fields) != set(DESIGN_FIELDS):  # pragma: no cover - to_dict is exhaustive
+        raise ValueError("design fields changed")
+    head = "".join(f"# {line}\n" for text in comment for line in str(text).splitlines())
+    return head + tomli_w.dumps(fields)

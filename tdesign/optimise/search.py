@@ -1,0 +1,313 @@
+"""The search: seeded differential evolution, a Nelder-Mead polish, and the orchestration.
+
+Every evaluation goes through one map-like callable in the parent (:class:`_Recorder`)
+which evaluates a batch on a process pool (or, with one worker, here) and records it in
+order, so the history and the result are identical for the same seed whatever the
+number of workers.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import signal
+import time
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import Executor, ProcessPoolExecutor
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from tdesign.design import Design
+from tdesign.errors import InputError
+from tdesign.metrics import metric_names
+from tdesign.optimise.analysis import SENSITIVITY_STEP, active_set, pinned_to_bounds, sensitivities
+from tdesign.optimise.pareto import epsilon_problems, front
+from tdesign.optimise.problem import EXTRA_KEYS, INFEASIBLE_OFFSET, Evaluation, Problem
+from tdesign.optimise.result import OptimiseResult
+from tdesign.optimise.spec import GEOMETRY, OBJECTIVES, OptimiseSpec
+
+__all__ = ["Progress", "optimise"]
+
+Progress = Callable[[dict[str, Any]], None]
+
+_METRICS = ("workspace", "modulation")
+#: Stages whose evaluations are candidates (the sensitivity points are not).
+_SEARCH_STAGES = ("de", "polish")
+
+
+def _evaluate_point(problem: Problem, x: Sequence[float]) -> Evaluation:
+    return problem.evaluate(x)
+
+
+def _ignore_sigint() -> None:  # pragma: no cover - runs in the worker processes
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class _Recorder:
+    """Map-like callable for DE: evaluates a batch on the pool and records it, in order.
+
+    DE hands over its wrapped objective; the recorder evaluates the same problem
+    through :meth:`Problem.evaluate` instead, to keep the metrics of every point.
+    """
+
+    def __init__(
+        self, pool: Executor | None, history: list[dict[str, Any]], progress: Progress | None
+    ) -> None:
+        self.pool = pool
+        self.history = history
+        self.progress = progress
+        self.problem: Problem | None = None
+        self.run = 0
+        self.stage = "de"
+        self.batch = 0
+        self.best: dict[str, Any] | None = None
+
+    def start(self, problem: Problem, run: int, stage: str) -> None:
+        self.problem, self.run, self.stage, self.batch = problem, run, stage, 0
+        self.best = None
+
+    def map(self, func: Callable[..., Any], *iterables: Iterable[Any]) -> list[Any]:
+        """``map`` on the pool (in order), or here with one worker."""
+        args = [list(it) for it in iterables]
+        if self.pool is None or len(args[0]) < 2:
+            return list(map(func, *args))
+        return list(self.pool.map(func, *args))
+
+    def evaluate(self, points: Sequence[Sequence[float]]) -> list[Evaluation]:
+        problem = self.problem
+        assert problem is not None
+        pts = [tuple(float(v) for v in p) for p in points]
+        results: list[Evaluation] = self.map(_evaluate_point, [problem] * len(pts), pts)
+        for r in results:
+            row = _history_row(problem, r, self.run, self.stage, self.batch, len(self.history))
+            self.history.append(row)
+            if self.best is None or r.objective < self.best["objective"]:
+                self.best = row
+        if self.progress is not None and self.best is not None:
+            self.progress({
+                "run": self.run,
+                "stage": self.stage,
+                "generation": self.batch,
+                "evaluations": len(self.history),
+                "best": dict(self.best),
+                "objective": problem.objective,
+            })
+        self.batch += 1
+        return results
+
+    def __call__(self, func: Any, iterable: Iterable[Any]) -> list[float]:
+        return [r.objective for r in self.evaluate(list(iterable))]
+
+
+def _history_row(
+    problem: Problem, r: Evaluation, run: int, stage: str, batch: int, index: int
+) -> dict[str, Any]:
+    level = problem.epsilon[1] if problem.epsilon is not None else 0.0
+    return {
+        "evaluation": index,
+        "run": run,
+        "epsilon": level,
+        "stage": stage,
+        "generation": batch,
+        **problem.space.geometry(r.x),
+        "objective": r.objective,
+        "feasible": r.feasible,
+        "violation": r.violation,
+        **r.metrics,
+    }
+
+
+def _unit(problem: Problem, x: Sequence[float]) -> np.ndarray[Any, np.dtype[np.float64]]:
+    lo = np.array([b.low for b in problem.bounds])
+    width = np.array([b.width for b in problem.bounds])
+    return np.asarray((np.asarray(x, dtype=float) - lo) / width, dtype=float)
+
+
+def _scaled(problem: Problem, u: Iterable[float]) -> tuple[float, ...]:
+    return tuple(
+        float(min(b.high, max(b.low, b.low + float(v) * b.width)))
+        for b, v in zip(problem.bounds, u, strict=True)
+    )
+
+
+def _run(
+    problem: Problem, spec: OptimiseSpec, recorder: _Recorder, run: int, x0: Sequence[float] | None
+) -> None:
+    """One DE + polish run; every evaluation lands in the recorder's history."""
+    from scipy.optimize import differential_evolution, minimize
+
+    s = spec.search
+    recorder.start(problem, run, "de")
+    bounds = [(b.low, b.high) for b in problem.bounds]
+    de = differential_evolution(
+        problem,
+        bounds,
+        strategy="best1bin",
+        maxiter=s.maxiter,
+        popsize=s.popsize,
+        tol=s.tol,
+        mutation=s.mutation if s.mutation[0] < s.mutation[1] else s.mutation[0],
+        recombination=s.recombination,
+        rng=np.random.default_rng(spec.seed + run),
+        polish=False,
+        init="latinhypercube",
+        updating="deferred",
+        workers=recorder,
+        x0=None if x0 is None else np.asarray(x0, dtype=float),
+    )
+    if not s.polish:
+        return
+    recorder.start(problem, run, "polish")
+    rows = [r for r in recorder.history if r["run"] == run]
+    best = min(rows, key=lambda r: r["objective"])
+    start = tuple(float(best[n]) for n in problem.names) if rows else tuple(de.x)
+    if best["objective"] >= INFEASIBLE_OFFSET:
+        return  # nothing feasible to polish
+
+    def unit_objective(u: np.ndarray[Any, np.dtype[np.float64]]) -> float:
+        return recorder.evaluate([_scaled(problem, u)])[0].objective
+
+    u0 = np.clip(_unit(problem, start), 0.0, 1.0)
+    n = len(u0)
+    simplex = np.repeat(u0[None, :], n + 1, axis=0)
+    for i in range(n):
+        step = 0.05 if u0[i] + 0.05 <= 1.0 else -0.05
+        simplex[i + 1, i] += step
+    minimize(
+        unit_objective,
+        u0,
+        method="Nelder-Mead",
+        bounds=[(0.0, 1.0)] * n,
+        options={
+            "maxfev": s.polish_maxfev, "initial_simplex": simplex, "xatol": 1e-4, "fatol": 1e-6,
+        },
+    )
+
+
+def _rescore(problem: Problem, row: dict[str, Any]) -> tuple[float, bool, float]:
+    """Score of a history row under ``problem`` (a point never evaluated keeps its own)."""
+    status = str(row["modulation_status"])
+    if status == "outside_envelope" or status.startswith("error"):
+        return float(row["objective"]), False, float(row["violation"])
+    return problem.score(row)
+
+
+def _sensitivity_metrics(spec: OptimiseSpec) -> tuple[str, ...]:
+    keys = [OBJECTIVES[spec.objective], "modulation_range", "k_perp_max", "k_perp_lo"]
+    if spec.pareto is not None:
+        keys.insert(1, OBJECTIVES[spec.pareto.objective])
+    return tuple(dict.fromkeys(keys))
+
+
+def optimise(
+    spec: OptimiseSpec,
+    base: Design,
+    workers: int | None = None,
+    seed: int | None = None,
+    progress: Progress | None = None,
+    sensitivity: bool = True,
+) -> OptimiseResult:
+    """Search the geometry of ``spec`` for the best feasible design.
+
+    Parameters
+    ----------
+    spec : OptimiseSpec
+    base : Design
+        The resolved ``spec.base``: every field not searched comes from it (the spec's
+        ``mass``, ``t_min``, ``t_max`` replace its own).
+    workers : int, optional
+        Processes evaluating each DE generation (default ``spec.workers``, else 1); the
+        result does not depend on it.
+    seed : int, optional
+        Overrides ``spec.seed``.
+    progress : callable, optional
+        Called after every batch (DE generation or polish step) with a dict: ``run``,
+        ``stage``, ``generation``, ``evaluations``, ``best`` (history row), ``objective``.
+    sensitivity : bool
+        Also compute the sensitivities at the optimum (``2 n`` more evaluations).
+
+    Returns
+    -------
+    OptimiseResult
+        With ``best_feasible = False`` and the least-violating design when no evaluated
+        design meets the spec.
+
+    Raises
+    ------
+    InputError
+        When no design of the bounds fits the envelope, or ``workers < 1``.
+    """
+    start = time.perf_counter()
+    if seed is not None:
+        spec = replace(spec, seed=int(seed))
+    n_workers = int(workers if workers is not None else spec.workers or 1)
+    if n_workers < 1:
+        raise InputError("workers", f"must be at least 1, got {n_workers}")
+    base_problem = Problem.from_spec(spec, base)
+    base = base_problem.base
+    history: list[dict[str, Any]] = []
+    pool: ProcessPoolExecutor | None = None
+    if n_workers > 1:
+        context = multiprocessing.get_context("forkserver")
+        pool = ProcessPoolExecutor(n_workers, mp_context=context, initializer=_ignore_sigint)
+    recorder = _Recorder(pool, history, progress)
+    runs: list[dict[str, Any]] = []
+    record_keys = (*metric_names(_METRICS), *EXTRA_KEYS)
+    try:
+        base_x = base_problem.space.point(base)
+        base_eval = base_problem.evaluate_design(base)
+        x0 = base_x if base_problem.space.contains(base_x) and all(
+            b.low <= v <= b.high for b, v in zip(base_problem.bounds, base_x, strict=True)) else None
+        for run, problem in enumerate(epsilon_problems(base_problem, spec.pareto)):
+            seed_x = x0
+            if run > 0:
+                # warm start: the best earlier point that meets this run's constraints
+                obj, i = min((_rescore(problem, r)[0], i) for i, r in enumerate(history))
+                if obj < INFEASIBLE_OFFSET:
+                    seed_x = tuple(float(history[i][n]) for n in problem.names)
+            _run(problem, spec, recorder, run, seed_x)
+            best_row = min((r for r in history if r["run"] == run), key=lambda r: r["objective"])
+            runs.append({"epsilon": problem.epsilon[1] if problem.epsilon else 0.0,
+                         **{k: best_row[k] for k in ("evaluation", *GEOMETRY, "objective",
+                                                     "feasible", *record_keys)}})
+        # the best under the spec's own constraints (in Pareto mode: over all runs)
+        candidates = [r for r in history if r["stage"] in _SEARCH_STAGES]
+        best_obj, best_index = min((_rescore(base_problem, r)[0], r["evaluation"]) for r in candidates)
+        best_row = history[best_index]
+        best_x = tuple(float(best_row[n]) for n in base_problem.names)
+        feasible = best_obj < INFEASIBLE_OFFSET
+        sens: dict[str, dict[str, float | None]] = {}
+        if sensitivity and feasible:
+            sens = sensitivities(base_problem, best_x, _sensitivity_metrics(spec), recorder.map)
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+    best_design = base_problem.space.design(best_x, name=f"{base.name}-optimum")
+    active = active_set(base_problem, best_row)
+    pareto_front: list[dict[str, Any]] = []
+    if spec.pareto is not None:
+        rescored = [{**r, "feasible": _rescore(base_problem, r)[1]} for r in candidates]
+        pareto_front = front(rescored, OBJECTIVES[spec.objective], OBJECTIVES[spec.pareto.objective])
+    return OptimiseResult(
+        spec=spec,
+        best_design=best_design,
+        base_design=base,
+        best_metrics={k: best_row[k] for k in record_keys},
+        base_metrics=dict(base_eval.metrics),
+        best_feasible=feasible,
+        base_feasible=base_eval.feasible,
+        best_objective=best_obj,
+        base_objective=base_eval.objective,
+        best_violation=_rescore(base_problem, best_row)[2],
+        history=history,
+        active=active,
+        pinned_to_bounds=pinned_to_bounds(active),
+        sensitivity=sens,
+        sensitivity_step=SENSITIVITY_STEP if sens else 0.0,
+        seconds=time.perf_counter() - start,
+        workers=n_workers,
+        seed=spec.seed,
+        runs=runs,
+        front=pareto_front,
+    )
