@@ -81,7 +81,7 @@ def test_optimum_meets_its_spec_and_beats_fig5_when_re_evaluated(tmp_path: Path)
 
 
 def test_no_feasible_design_exits_3_with_the_least_violating_design(tmp_path: Path) -> None:
-    text = SMALL.replace("narrow_theta_span_min = 1.5", "k_perp_max_min = 1e9").replace(
+    text = SMALL.replace("narrow_theta_span_min = 1.5", "narrow_theta_span_min = 6.2").replace(
         "polish_maxfev = 4", "polish = false")
     spec = _spec(tmp_path, text)
     best = tmp_path / "b.toml"

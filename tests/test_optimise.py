@@ -366,7 +366,8 @@ def test_same_seed_gives_the_same_design_on_one_or_two_workers(fig5: Any) -> Non
 
 
 def test_a_constraint_no_design_meets_gives_the_least_violating_design(fig5: Any) -> None:
-    spec = spec_from_mapping({**CONGRUENT, "constraints": {"k_perp_max_min": 1e9}})
+    # no narrow region spans 6.2 rad: every modulation is skipped, so this is cheap
+    spec = spec_from_mapping({**CONGRUENT, "constraints": {"narrow_theta_span_min": 6.2}})
     r = optimise(spec, fig5, workers=1)
     assert not r.best_feasible
     assert r.best_violation > 0.0
@@ -374,7 +375,8 @@ def test_a_constraint_no_design_meets_gives_the_least_violating_design(fig5: Any
     violations = [row["violation"] for row in r.history]
     assert r.best_violation == min(violations)
     assert r.sensitivity == {}
-    margin = r.active["margins"]["constraints.k_perp_max_min"]
+    assert {row["modulation_status"] for row in r.history} == {"skipped"}
+    margin = r.active["margins"]["constraints.narrow_theta_span_min"]
     assert margin < 0.0
 
 
