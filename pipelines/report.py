@@ -150,26 +150,34 @@ def _optimisation_account(
             items = []
             for _, r in pinned.iterrows():
                 s_ = m[m["name"] == r["name"]]["value"] if len(m) else pd.Series(dtype=float)
-                trend = ""
+                text = f"{r['name']} on {r['key']} = {float(r['limit']):.4g} m"
                 if len(s_):
                     v = float(s_.iloc[0])
-                    outward = (v > 0) == (r["side"] == "max")
-                    trend = (f", where M still {'rises' if outward else 'falls'} towards the bound "
-                             f"(d ln M / d ln {r['name']} = {v:+.2f})")
-                items.append(f"{r['name']} on {r['key']} = {float(r['limit']):.4g} m{trend}")
-            out += ["", f"*Pinned to bounds* (`pinned_to_bounds` in the JSON): {'; '.join(items)}. "
-                    "Where a bound is the designer's (the envelope) that is the answer; where it is the "
-                    "search box's, the box, not the physics, stops the optimum, and a wider box "
-                    "(a longer central cable, a shorter upper triangle) would give more M."]
+                    if (v > 0) == (r["side"] == "max"):
+                        text += (f", where M still rises towards the bound (d ln M / d ln {r['name']} = "
+                                 f"{v:+.2f}): the bound, not the physics, stops the optimum, and "
+                                 f"widening {r['key']} would give more M"
+                                 + (" (it is the designer's envelope, so that is the answer)"
+                                    if str(r["key"]).startswith("envelope.") else ""))
+                    else:
+                        text += (f", where M falls towards the bound (d ln M / d ln {r['name']} = "
+                                 f"{v:+.2f}): the bound does not limit M, the small budget left the "
+                                 "optimum there")
+                items.append(text)
+            out += ["", f"*Pinned to bounds* (`pinned_to_bounds` in the JSON): {'; '.join(items)}."]
         else:
             out += ["", "*Pinned to bounds*: none; the optimum is interior to its search box."]
     if "congruent" in cols and row["modulation_range"][2]:
         cg = ", ".join(f"{k} = {float(row[k][2]):.4g}" for k in ("b0", "h0", "l0"))
         out += ["", f"*Congruent against free triangles.* The same problem with b1 = b0 and h1 = h0 "
                 f"(b0 and l0 searched, h0 = h1 = (height - l0) / 2) gives {cg} m and M = "
-                f"{num('modulation_range', 2):.4g} (k_perp_max {num('k_perp_max', 2):.4g} N/m); freeing "
-                f"the triangles gives {num('modulation_range', 1) / num('modulation_range', 2):.3g} times "
-                "that range."]
+                f"{num('modulation_range', 2):.4g} (k_perp_max {num('k_perp_max', 2):.4g} N/m); "
+                + (f"freeing the triangles gives {num('modulation_range', 1) / num('modulation_range', 2):.3g} "
+                   "times that range."
+                   if num("modulation_range", 1) >= num("modulation_range", 2) else
+                   f"the free search ends {num('modulation_range', 2) / num('modulation_range', 1):.3g} times "
+                   "below it although every congruent design is a point of its space: with four searched "
+                   "lengths and the same small budget, the budget, not the shape, decides this comparison.")]
     return out
 
 
