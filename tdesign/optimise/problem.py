@@ -17,9 +17,10 @@ import numpy as np
 
 from tdesign.design import Design, DesignError
 from tdesign.errors import InputError
-from tdesign.metrics import MODULATION_KEYS, metric_names
+from tdesign.metrics import CAPACITY_KEYS, MODULATION_KEYS, metric_names
 from tdesign.optimise.spec import GEOMETRY, OBJECTIVES, Bound, Constraint, OptimiseSpec
 from tdesign.regions import Regions
+from tdesign.wrench.sets import WrenchSet
 
 __all__ = [
     "EXTRA_KEYS",
@@ -212,6 +213,8 @@ def score(
     for c in constraints:
         if c.metric in MODULATION_KEYS:
             violation += _shortfall(c, float(metrics[c.metric])) if ok else 0.0
+        elif c.metric in CAPACITY_KEYS:
+            violation += _shortfall(c, float(metrics[c.metric]))
         else:
             violation += 2.0 * _shortfall(c, float(metrics[c.metric]))
     if not ok:
@@ -251,10 +254,10 @@ def modulation_record(
     return out
 
 
-def _blank_record(status: str) -> dict[str, float | int | str]:
+def _blank_record(status: str, groups: tuple[str, ...] = _METRICS) -> dict[str, float | int | str]:
     """A record of zeros whose modulation status says why nothing was computed."""
     out: dict[str, float | int | str] = {
-        k: (0 if k.startswith(("n_", "lp_")) else 0.0) for k in metric_names(_METRICS)
+        k: (0 if k.startswith(("n_", "lp_")) else 0.0) for k in metric_names(groups)
     }
     out.update({"modulation_status": status[:200], "f_lo_limit": "", "f_max_limit": "",
                 "cable_length_min": 0.0})
@@ -278,13 +281,21 @@ class Problem:
     delta: float = 1e-3
     method: str = "auto"
     epsilon: tuple[str, float] | None = None
+    wrench: WrenchSet | None = None
+    capacity: bool = False
 
     @classmethod
     def from_spec(cls, spec: OptimiseSpec, base: Design) -> Problem:
         """The problem of ``spec`` with the payload applied to ``base``."""
         base = base.replace(**dict(spec.payload)) if spec.payload else base
         return cls(Space.from_spec(spec, base), spec.objective, spec.constraints, spec.cable_min,
-                   spec.f_min, spec.grid, spec.ratio, spec.delta, spec.method)
+                   spec.f_min, spec.grid, spec.ratio, spec.delta, spec.method,
+                   wrench=spec.wrench, capacity=spec.uses_capacity)
+
+    @property
+    def groups(self) -> tuple[str, ...]:
+        """Metric groups of the record: the capacity group when the specification uses it."""
+        return (*_METRICS, "capacity") if self.capacity else _METRICS
 
     @property
     def base(self) -> Design:
@@ -306,8 +317,8 @@ class Problem:
         return score(metrics, self.objective, self.constraints, self.epsilon)
 
     def measure(self, design: Design) -> dict[str, float | int | str]:
-        """Metrics of ``design`` (keys of :func:`tdesign.metrics.evaluate` and
-        :data:`EXTRA_KEYS`); the modulation is skipped (status ``"skipped"``) when the
+        """Metrics of ``design`` (keys of :func:`tdesign.metrics.evaluate` for :attr:`groups`
+        and :data:`EXTRA_KEYS`); the modulation is skipped (status ``"skipped"``) when the
         design has no narrow region or misses a constraint on a workspace metric."""
         from tdesign.metrics import workspace_record
         from tdesign.workspace import resolving_regions, summarize
@@ -325,6 +336,10 @@ class Problem:
         else:
             metrics.update(modulation_record(design, self.ratio, self.delta, self.cable_min,
                                              self.f_min, region))
+        if self.capacity:
+            from tdesign.wrench.summary import capacity_record
+
+            metrics.update(capacity_record(design, summary, self.method, self.wrench))
         return metrics
 
     def evaluate(self, x: Sequence[float]) -> Evaluation:
@@ -336,13 +351,13 @@ class Problem:
         point = tuple(float(v) for v in x)
         outside = self.space.violation(point)
         if outside > 0.0:
-            metrics = _blank_record("outside_envelope")
+            metrics = _blank_record("outside_envelope", self.groups)
             violation = _OUTSIDE_VIOLATION + outside
             return Evaluation(point, INFEASIBLE_OFFSET + violation, False, violation, metrics)
         try:
             metrics = self.measure(self.space.design(point))
         except (DesignError, ValueError, ArithmeticError, RuntimeError) as exc:
-            metrics = _blank_record(f"error: {type(exc).__name__}: {exc}")
+            metrics = _blank_record(f"error: {type(exc).__name__}: {exc}", self.groups)
             return Evaluation(point, INFEASIBLE_OFFSET + _ERROR_VIOLATION, False,
                               _ERROR_VIOLATION, metrics)
         objective, feasible, violation = self.score(metrics)

@@ -31,7 +31,6 @@ __all__ = ["Progress", "optimise"]
 
 Progress = Callable[[dict[str, Any]], None]
 
-_METRICS = ("workspace", "modulation")
 #: Stages whose evaluations are candidates (the sensitivity points are not).
 _SEARCH_STAGES = ("de", "polish")
 
@@ -253,7 +252,7 @@ def optimise(
         pool = ProcessPoolExecutor(n_workers, mp_context=context, initializer=_ignore_sigint)
     recorder = _Recorder(pool, history, progress)
     runs: list[dict[str, Any]] = []
-    record_keys = (*metric_names(_METRICS), *EXTRA_KEYS)
+    record_keys = (*metric_names(base_problem.groups), *EXTRA_KEYS)
     try:
         base_x = base_problem.space.point(base)
         base_eval = base_problem.evaluate_design(base)

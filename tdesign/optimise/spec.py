@@ -15,7 +15,8 @@ from typing import Any
 
 from tdesign import __version__
 from tdesign.errors import InputError
-from tdesign.spec import boolean, check_keys, common_keys, integer, load_toml, number, positive
+from tdesign.spec import boolean, check_keys, common_keys, integer, load_toml, number, positive, wrench_keys
+from tdesign.wrench.sets import WrenchSet
 
 __all__ = [
     "GEOMETRY",
@@ -42,6 +43,9 @@ OBJECTIVES: dict[str, str] = {
     "narrow_cartesian_area": "narrow_cartesian_area_m2",
     "narrow_area": "narrow_joint_area_rad2",
     "joint_fraction": "joint_fraction",
+    "capacity_narrow_median": "capacity_narrow_median",
+    "capacity_narrow_max": "capacity_narrow_max",
+    "wrench_feasible_fraction": "wrench_feasible_fraction",
 }
 
 #: Fields tied to another when ``congruent = true``.
@@ -50,7 +54,7 @@ TIED: dict[str, str] = {"b1": "b0", "h1": "h0"}
 _TOP_KEYS = (
     "base", "grid", "ratio", "delta", "method", "objective", "congruent", "cable_min", "f_min",
     "mass", "t_min", "t_max", "seed", "workers", "params", "envelope", "constraints", "search",
-    "pareto",
+    "pareto", "wrench", "force_disc", "min_capacity_narrow_median",
 )
 _SEARCH_KEYS = ("popsize", "maxiter", "tol", "mutation", "recombination", "polish", "polish_maxfev")
 _PAYLOAD = ("mass", "t_min", "t_max")
@@ -61,7 +65,7 @@ def constraint_metrics() -> tuple[str, ...]:
     from tdesign.metrics import metric_names
 
     strings = {"f_lo_limit", "f_max_limit", "modulation_status"}
-    return tuple(k for k in metric_names(("workspace", "modulation")) if k not in strings)
+    return tuple(k for k in metric_names(("workspace", "modulation", "capacity")) if k not in strings)
 
 
 @dataclass(frozen=True)
@@ -155,6 +159,17 @@ class OptimiseSpec:
     workers: int | None = None
     search: Search = field(default_factory=Search)
     pareto: Pareto | None = None
+    wrench: WrenchSet | None = None
+
+    @property
+    def uses_capacity(self) -> bool:
+        """True when an objective or a constraint needs the ``capacity`` metric group."""
+        from tdesign.metrics import CAPACITY_KEYS
+
+        keys = [OBJECTIVES[self.objective], *(c.metric for c in self.constraints)]
+        if self.pareto is not None:
+            keys.append(OBJECTIVES[self.pareto.objective])
+        return any(k in CAPACITY_KEYS for k in keys)
 
     def param_names(self) -> tuple[str, ...]:
         """Names of the searched fields, in spec order."""
@@ -191,6 +206,8 @@ class OptimiseSpec:
         }
         if self.pareto is not None:
             out["pareto"] = {"objective": self.pareto.objective, "levels": list(self.pareto.levels)}
+        if self.wrench is not None:
+            out["wrench"] = self.wrench.label()
         return out
 
     def digest(self) -> str:
@@ -390,6 +407,12 @@ def spec_from_mapping(data: Mapping[str, Any]) -> OptimiseSpec:
             if "cable_min" in data and float(data["cable_min"]) != cable_min:
                 raise InputError("constraints.cable_min", "also given at the top level: give it once")
             kw["cable_min"] = cable_min
+    kw.update(wrench_keys(data))
+    if "min_capacity_narrow_median" in data:  # the same as constraints.capacity_narrow_median_min
+        rho = number("min_capacity_narrow_median", data["min_capacity_narrow_median"])
+        if rho < 0.0:
+            raise InputError("min_capacity_narrow_median", f"must be non-negative, got {rho!r}")
+        kw["constraints"] = (*kw.get("constraints", ()), Constraint("capacity_narrow_median", "min", rho))
     envelope = _envelope(data["envelope"]) if "envelope" in data else Envelope()
     kw["envelope"] = envelope
     params = _table("params", data.get("params", {}))
