@@ -8,19 +8,22 @@ of each path with the batched LP; the closed form's time over the sin/cos floor;
 wall time of the default optimisation spec (``examples/optimise.toml``, its Pareto sweep
 included) on 2 workers.
 
-Usage: ``python pipelines/bench.py [--out reports/bench.csv] [--poses N] [--no-optimise]``
+Then the rows of :mod:`bench_kernels` (compiled kernels next to the numpy code they
+replaced, CLI wall times, first-run compile time, peak memory).
+
+Usage: ``python pipelines/bench.py [--out reports/bench.csv] [--poses N] [--kernels-only]
+[--no-optimise]``
 """
 
 from __future__ import annotations
 
 import argparse
-import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
+from bench_kernels import best_time, in_process_rows, subprocess_rows
 
 from tdesign.design import BUILTIN_DESIGNS, Design
 from tdesign.io import provenance, write_csv
@@ -28,16 +31,6 @@ from tdesign.lp import feasibility
 from tdesign.statics import gravity_wrench, wrench_matrix
 from tdesign.workspace import cartesian_workspace, classify_grid, classify_poses
 from tdesign.wrench.maps import capacity_map
-
-
-def best_time(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
-    """Smallest wall time of ``repeat`` calls [s], and the last result."""
-    best, out = np.inf, None
-    for _ in range(repeat):
-        start = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - start)
-    return best, out
 
 
 def cvxpy_naive(design: Design, theta: np.ndarray, phi: np.ndarray) -> np.ndarray:
@@ -79,8 +72,16 @@ def main() -> None:
     parser.add_argument("--fast-poses", type=int, default=4_000_000, help="poses for closed form")
     parser.add_argument("--grid", type=int, default=2000)
     parser.add_argument("--capacity-grid", type=int, default=1200, help="grid of the capacity-map row")
+    parser.add_argument("--memory-grids", default="2000,8000,20000",
+                        help="grids of the peak-memory rows (comma separated; empty for none)")
+    parser.add_argument("--kernels-only", action="store_true", help="only the compiled-kernel rows")
     parser.add_argument("--no-optimise", action="store_true", help="skip the optimisation row")
     args = parser.parse_args()
+    kernel_rows = in_process_rows(args.grid)
+    kernel_rows += subprocess_rows([int(g) for g in args.memory_grids.split(",") if g])
+    if args.kernels_only:
+        write_csv(args.out, pd.DataFrame(kernel_rows), provenance(BUILTIN_DESIGNS["fig1a"], "bench"))
+        return
 
     design = BUILTIN_DESIGNS["fig1a"]
     rng = np.random.default_rng(20261211)
@@ -151,7 +152,7 @@ def main() -> None:
                      "note": f"examples/optimise.toml with its Pareto sweep, 2 workers; "
                              f"poses = design evaluations; front {len(result.front)}; target < 180 s"})
         print(f"optimise default spec: {result.seconds:.1f} s for {n_eval} evaluations")
-    frame = pd.DataFrame(rows)
+    frame = pd.DataFrame(rows + kernel_rows)
     write_csv(args.out, frame, provenance(design, "bench", machine_cores=2))
     print(f"closed form / floor = {sec_cf / sec_floor:.2f}; "
           f"batched LP / Clarabel loop = {batched_rate / loop_rate:.1f}x")

@@ -3,7 +3,7 @@
 Along ``t_left = F``, ``t_right = F / r`` the stable narrow equilibrium ``P(F)`` is followed
 by continuation (Newton from the neighbouring level,
 :func:`tdesign.kinetostatics.refine_equilibrium`) over a geometric grid of levels, and
-every boundary is root-found with :func:`scipy.optimize.brentq` on a function of ``F``
+every boundary is root-found with :func:`tdesign.roots.brentq` (scipy's algorithm) on a function of ``F``
 along the branch. The conditions, checked along the whole branch, each a margin that is
 ``>= 0`` where it holds:
 
@@ -320,7 +320,7 @@ def _boundary(
         if min(conditions(e_end).values()) >= 0.0:
             return f_end, e_end, "branch_end"
         f_bad, e_bad, limit_if_none = f_end, e_end, "branch_end"
-    from scipy.optimize import brentq
+    from tdesign.roots import brentq
 
     failing = [k for k, v in conditions(e_bad).items() if v < 0.0]
     f_ok = e_ok.t_left
