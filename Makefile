@@ -68,6 +68,10 @@ MODULATION := $(FIGS)/modulation.png $(FIGS)/modulation.pdf $(TABS)/modulation_f
 $(MODULATION) &: $(DEPS_modulation) | $(VENV_STAMP)
 	$(PY) pipelines/modulation.py --out-dir $(FIGS) --table $(TABS)/modulation_fig5.csv
 
+CERTIFIED := $(FIGS)/certified.png $(FIGS)/certified.pdf $(TABS)/certified.csv
+$(CERTIFIED) &: $(DEPS_certified) | $(VENV_STAMP)
+	$(PY) pipelines/certified.py --out $(TABS)/certified.csv --out-dir $(FIGS)
+
 # Loads (tdesign.wrench): capacity-margin maps of fig1a and fig5 and their table.
 CAPACITY := $(foreach f,capacity_fig1a capacity_fig5,$(FIGS)/$(f).png $(FIGS)/$(f).pdf) \
 	$(TABS)/capacity.csv
@@ -79,7 +83,7 @@ CAPACITY_BRANCH := $(FIGS)/capacity_branch.png $(FIGS)/capacity_branch.pdf $(TAB
 $(CAPACITY_BRANCH) &: $(DEPS_capacity_branch) | $(VENV_STAMP)
 	$(PY) pipelines/capacity_branch.py --out-dir $(FIGS) --table $(TABS)/capacity_branch_fig5.csv
 
-FIGURES := $(FIG_AB) $(FIG3_AB) $(foreach f,fig4 fig5,$(FIGS)/$(f).png $(FIGS)/$(f).pdf) \
+FIGURES := $(CERTIFIED) $(FIG_AB) $(FIG3_AB) $(foreach f,fig4 fig5,$(FIGS)/$(f).png $(FIGS)/$(f).pdf) \
 	$(MODULATION) $(CAPACITY) $(CAPACITY_BRANCH)
 
 # The optimisation (pipelines/optimise.py, another step): fig5's envelope and payload, M against
