@@ -5,12 +5,15 @@ parametrised cvxpy problem, a direct Clarabel loop, the batched LP, the closed f
 and ``auto`` on the same random poses; ``auto`` on a 2000 x 2000 grid; the capacity-margin
 map (joint and plane, :mod:`tdesign.wrench`) at 1200 beside the static maps; the agreement
 of each path with the batched LP; the closed form's time over the sin/cos floor; and the
-wall time of a 512-sample tolerance study of fig5 (``--robustness-samples``).
+wall time of a 512-sample tolerance study of fig5 (``--robustness-samples``); wall time of
+the default optimisation spec (``examples/optimise.toml``, its Pareto sweep included) on 2
+workers.
 
 Then the rows of :mod:`bench_kernels` (compiled kernels next to the numpy code they
 replaced, CLI wall times, first-run compile time, peak memory).
 
-Usage: ``python pipelines/bench.py [--out reports/bench.csv] [--poses N] [--kernels-only]``
+Usage: ``python pipelines/bench.py [--out reports/bench.csv] [--poses N] [--kernels-only]
+[--no-optimise]``
 """
 
 from __future__ import annotations
@@ -94,6 +97,7 @@ def main() -> None:
     parser.add_argument("--memory-grids", default="2000,8000,20000",
                         help="grids of the peak-memory rows (comma separated; empty for none)")
     parser.add_argument("--kernels-only", action="store_true", help="only the compiled-kernel rows")
+    parser.add_argument("--no-optimise", action="store_true", help="skip the optimisation row")
     args = parser.parse_args()
     kernel_rows = in_process_rows(args.grid)
     kernel_rows += subprocess_rows([int(g) for g in args.memory_grids.split(",") if g])
@@ -176,6 +180,18 @@ def main() -> None:
                      "note": "samples (designs, not poses) of a tolerance study, workspace + modulation; "
                              "target < 30 s"})
         print(f"robustness: {args.robustness_samples} samples in {sec:.1f} s")
+    if not args.no_optimise:
+        from tdesign.optimise import optimise, parse_spec
+
+        spec_path = Path(__file__).resolve().parents[1] / "examples" / "optimise.toml"
+        spec = parse_spec(spec_path.read_text(encoding="utf-8"), source=str(spec_path))
+        result = optimise(spec, BUILTIN_DESIGNS[spec.base], workers=2)
+        n_eval = len(result.history) + 2 * len(result.sensitivity)
+        rows.append({"case": "optimise_default_spec", "poses": n_eval, "seconds": result.seconds,
+                     "poses_per_second": n_eval / result.seconds, "agreement_with_lp": "",
+                     "note": f"examples/optimise.toml with its Pareto sweep, 2 workers; "
+                             f"poses = design evaluations; front {len(result.front)}; target < 180 s"})
+        print(f"optimise default spec: {result.seconds:.1f} s for {n_eval} evaluations")
     frame = pd.DataFrame(rows + kernel_rows)
     write_csv(args.out, frame, provenance(design, "bench", machine_cores=2))
     print(f"closed form / floor = {sec_cf / sec_floor:.2f}; "

@@ -319,7 +319,8 @@ def sweep_designs(
         A sweep specification: the object, the mapping of a TOML table, or a TOML file
         (a design file named as ``base`` is looked for beside it).
     out : str or Path
-        The CSV to write; the journal ``OUT.journal`` lives beside it while it runs.
+        The CSV to write (its folder is created if missing); the journal ``OUT.journal``
+        lives beside it while it runs.
     workers : int, optional
         Local processes (``None``: every core; ``1``: this process).
     resume : bool
@@ -338,8 +339,11 @@ def sweep_designs(
     from tdesign.sweep import plan
     from tdesign.sweep_run import run_sweep
 
+    from pathlib import Path
+
     the_spec, path = _sweep_spec(spec)
     the_plan = plan(the_spec, spec_base(the_spec.base, path))
+    Path(out).parent.mkdir(parents=True, exist_ok=True)  # as the other writers of the API do
     run_sweep(the_plan, out, workers=workers, resume=resume, progress=progress)
     return pd.read_csv(out)
 

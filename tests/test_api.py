@@ -103,7 +103,7 @@ def test_sweep_and_optimise_from_mappings(tmp_path: Path) -> None:
     assert list(frame["l0"]) == [0.01, 0.02]
     assert (tmp_path / "s.csv.meta.json").is_file()
     result = tdesign.optimise_design({
-        "base": "fig5", "grid": 600, "objective": "joint_fraction", "min_narrow_theta_span": 0.0, "seed": 2,
+        "base": "fig5", "grid": 600, "objective": "joint_fraction", "seed": 2,
         "params": {"l0": {"min": 0.008, "max": 0.012}}, "search": {"popsize": 2, "maxiter": 1, "polish": False},
     })
     assert 0.008 <= result.best_design.l0 <= 0.012

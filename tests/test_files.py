@@ -41,7 +41,6 @@ base = "fig5"
 grid = 600
 objective = "joint_fraction"
 congruent = true
-min_narrow_theta_span = 0.0
 seed = 3
 [params]
 l0 = { min = 0.008, max = 0.012 }

@@ -86,22 +86,25 @@ def test_sweep_spec_takes_a_wrench_set_and_refuses_bad_ones() -> None:
 
 
 def test_optimiser_uses_the_capacity_group_only_when_asked(fig5: Design) -> None:
-    from tdesign.optimise import Problem, score, spec_from_mapping
+    from tdesign.optimise import Constraint, Problem, Space, score, spec_from_mapping
 
     params = {"params": {"l0": {"min": 0.008, "max": 0.012}}}
     assert not spec_from_mapping(params).uses_capacity
     spec = spec_from_mapping({**params, "objective": "capacity_narrow_median", "force_disc": 0.05,
                               "min_capacity_narrow_median": 0.5})
     assert spec.uses_capacity
-    problem = Problem(base=fig5, bounds=spec.params, objective=spec.objective, grid=80, wrench=spec.wrench,
-                      min_capacity=spec.min_capacity_narrow_median, capacity=True)
-    result = problem.evaluate(problem.point(fig5))
+    problem = Problem(Space(fig5, spec.params), objective=spec.objective, constraints=spec.constraints,
+                      grid=80, wrench=spec.wrench, capacity=True)
+    result = problem.evaluate_design(fig5)
     expected = evaluate(fig5, grid=80, metrics=["capacity"], wrench=ForceDisc(0.05))
     for key in CAPACITY_KEYS:
         assert result.metrics[key] == expected[key]
     # the narrow median (about 0.07 N) falls short of 0.5 N: infeasible, by the shortfall
     assert not result.feasible
-    relaxed = score(result.metrics, spec.objective, 0.0)
+    relaxed = score({**result.metrics, "narrow_joint_area_rad2": 1.0, "modulation_status": "ok"},
+                    spec.objective)
     assert relaxed == (-expected["capacity_narrow_median"], True, 0.0)
     short = (0.5 - expected["capacity_narrow_median"]) / 0.5
-    assert score(result.metrics, spec.objective, 0.0, min_capacity=0.5)[2] == pytest.approx(short, rel=1e-12)
+    floor = Constraint("capacity_narrow_median", "min", 0.5)
+    ok_record = {**result.metrics, "narrow_joint_area_rad2": 1.0, "modulation_status": "ok"}
+    assert score(ok_record, spec.objective, (floor,))[2] == pytest.approx(short, rel=1e-12)

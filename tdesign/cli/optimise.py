@@ -1,4 +1,4 @@
-"""``tdesign optimise``: geometry that maximises the stiffness modulation range."""
+"""``tdesign optimise``: the shape that maximises the stiffness modulation range in an envelope."""
 
 from __future__ import annotations
 
@@ -81,10 +81,22 @@ def _report(result: OptimiseResult) -> None:
         f"{'feasible':28s} {result.base_feasible!s:>14s} {result.best_feasible!s:>14s}"
     )
     act = result.active
-    bounds = ", ".join(f"{k} at {v}" for k, v in act["bounds"].items()) or "none"
-    cons = ", ".join(act["constraints"]) or "none"
-    typer.echo(f"active bounds: {bounds}; active constraints: {cons}")
+    typer.echo("active set (margin >= 0 holds; * binds):")
+    for d in act["details"]:
+        mark = "*" if d["binding"] else " "
+        typer.echo(f"  {mark} {d['key']:32s} {d['name']:14s} {d['side']:5s} value {d['value']:.6g} "
+                   f"limit {d['limit']:.6g} margin {d['margin']:.3g}")
     typer.echo(f"F_max set by {act['f_max_limit'] or '-'}, F_lo set by {act['f_lo_limit'] or '-'}")
+    if result.sensitivity:
+        typer.echo(f"sensitivity d ln m / d ln p (central differences, step {result.sensitivity_step:g}):")
+        for name, values in result.sensitivity.items():
+            text = "  ".join(f"{m} {'n/a' if v is None else f'{v:+.3g}'}" for m, v in values.items())
+            typer.echo(f"  {name:4s} {text}")
+    if result.pinned_to_bounds:
+        pins = ", ".join(f"{p['name']} at {p['key']} = {p['value']:.6g} m" for p in result.pinned_to_bounds)
+        typer.echo(f"pinned to bounds: {pins}: the search box, not the physics, stops the optimum there")
+    if result.front:
+        typer.echo(f"Pareto front: {len(result.front)} non-dominated designs")
     typer.echo(
         f"{OBJECTIVES[spec.objective]}: {result.base_value:.6g} ({base.name}) -> "
         f"{result.value:.6g} in {len(result.history)} evaluations, {result.seconds:.1f} s "
@@ -100,6 +112,10 @@ def optimise(
     history: Annotated[
         Path | None, typer.Option("--history", help="Write every evaluation here (CSV).")
     ] = None,
+    front: Annotated[
+        Path | None,
+        typer.Option("--front", help="Write the Pareto front here (CSV; needs a [pareto] table)."),
+    ] = None,
     plot_path: PlotOpt = None,
     json_path: JsonOpt = None,
     seed: Annotated[int | None, typer.Option("--seed", help="Seed (overrides the spec's).")] = None,
@@ -109,7 +125,12 @@ def optimise(
     ] = None,
     quiet: QuietOpt = False,
 ) -> None:
-    """Search the geometry for the largest stiffness modulation range (or another objective)."""
+    """Search the shape for the largest stiffness modulation range (or another objective).
+
+    Writes the best design, and on request every evaluation, the Pareto front, a figure
+    and a JSON summary with the active set, the sensitivities and ``pinned_to_bounds``.
+    Exit code 3: no design meets the spec; the least-violating one is written.
+    """
     with cli_errors():
         import pandas as pd
 
@@ -117,7 +138,8 @@ def optimise(
         from tdesign.io import atomic_open, output_lock, provenance, write_csv, write_figure, write_json
         from tdesign.optimise import design_toml, parse_spec
 
-        files = [("--out", out), ("--history", history), ("--json", json_path), ("--plot", plot_path)]
+        files = [("--out", out), ("--history", history), ("--front", front), ("--json", json_path),
+                 ("--plot", plot_path)]
         Outputs(files, [spec_file], stdout=False)
         spec = parse_spec(read_spec(spec_file), source=str(spec_file))
         Outputs(files, [spec_file, spec.base], stdout=False)
@@ -125,6 +147,8 @@ def optimise(
             raise InputError("--seed", f"must be non-negative, got {seed}")
         if workers is not None and workers < 1:
             raise InputError("--workers", f"must be at least 1, got {workers}")
+        if front is not None and spec.pareto is None:
+            raise InputError("--front", "the spec has no [pareto] table")
         n_workers = workers or spec.workers or max(1, min(2, os.cpu_count() or 1))
         base = spec_base(spec.base, spec_file)
 
@@ -148,6 +172,8 @@ def optimise(
                 fh.write(design_toml(result.best_design, comment))
             if history is not None:
                 write_csv(history, pd.DataFrame(result.history), meta)
+            if front is not None:
+                write_csv(front, pd.DataFrame(result.front, columns=list(result.history[0])), meta)
             if json_path is not None:
                 write_json(json_path, {**meta, **result.to_dict()})
             if plot_path is not None:
@@ -155,9 +181,13 @@ def optimise(
 
                 write_figure(plot_path, plot_optimise(result), meta)
         _report(result)
-        for path in (out, history, json_path, plot_path):
+        for path in (out, history, front, json_path, plot_path):
             if path is not None:
                 typer.echo(f"wrote {path}")
+        if not result.best_feasible:
+            typer.echo(f"no feasible design found: {out} holds the least-violating design "
+                       f"(violation {result.best_violation:.3g}; see the negative margins)", err=True)
+            raise typer.Exit(3)
 
 
 def register(app: typer.Typer) -> None:
