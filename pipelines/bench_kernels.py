@@ -95,6 +95,7 @@ def in_process_rows(grid: int) -> list[Row]:
     from tdesign.kinetostatics import equilibria
     from tdesign.modulation import modulation
     from tdesign.optimise import Bound, Problem
+    from tdesign.optimise.problem import Space
     from tdesign.workspace import classify_grid, summarize
 
     fig1a, fig5 = BUILTIN_DESIGNS["fig1a"], BUILTIN_DESIGNS["fig5"]
@@ -126,7 +127,8 @@ def in_process_rows(grid: int) -> list[Row]:
                  "analyses"),
              row("modulation_fig5_numpy", 1, old, "the same analysis on the old numpy Newton", "analyses"),
              ratio("ratio_modulation_fig5", old / new, "speed-up, target >= 10")]
-    problem = Problem(base=fig5, bounds=(Bound("l0", 0.005, 0.03), Bound("h1", 0.03, 0.09)), grid=200)
+    space = Space(base=fig5, bounds=(Bound("l0", 0.005, 0.03), Bound("h1", 0.03, 0.09)))
+    problem = Problem(space, grid=200)
     point = (fig5.l0, fig5.h1)
     problem.evaluate(point)
     new, _ = best_time(lambda: problem.evaluate(point), 7)

@@ -333,13 +333,13 @@ def sweep_designs(
     pandas.DataFrame
         The table as written (one row per design).
     """
+    from pathlib import Path
+
     import pandas as pd
 
     from tdesign.spec import spec_base
     from tdesign.sweep import plan
     from tdesign.sweep_run import run_sweep
-
-    from pathlib import Path
 
     the_spec, path = _sweep_spec(spec)
     the_plan = plan(the_spec, spec_base(the_spec.base, path))

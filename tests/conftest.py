@@ -57,5 +57,6 @@ def pytest_sessionstart(session: pytest.Session) -> None:
 def examples_folder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     """A temporary working folder holding a copy of ``examples/`` (commands run as in the docs)."""
     shutil.copytree(Path(__file__).resolve().parents[1] / "examples", tmp_path / "examples")
+    (tmp_path / "out").mkdir()  # the docs' `mkdir -p out`: outputs need an existing folder
     monkeypatch.chdir(tmp_path)
     return tmp_path

@@ -146,8 +146,11 @@ PIPELINES = {
     "modulation": (["--grid", "40", "--out-dir", "{d}", "--table", "{d}/t.csv"], "t.csv",
                    {"design", "status", "f_lo", "f_max", "modulation_range"}),
     "optimise": (["--spec", "{d}/o.toml", "--workers", "1", "--best", "{d}/t.csv", "--design", "{d}/o_best.toml",
-                  "--history", "{d}/h.csv", "--out-dir", "{d}"], "t.csv", {"metric", "fig5", "optimum"}),
-    "bench": (["--poses", "20", "--fast-poses", "2000", "--grid", "40", "--out", "{d}/t.csv"], "t.csv",
+                  "--history", "{d}/h.csv", "--front", "{d}/f.csv", "--analysis", "{d}/a.csv",
+                  "--out-dir", "{d}"], "t.csv", {"metric", "fig5", "optimum"}),
+    "bench": (["--poses", "20", "--fast-poses", "2000", "--grid", "40", "--capacity-grid", "60",
+               "--robustness-samples", "0", "--memory-grids", "200", "--no-optimise", "--out", "{d}/t.csv"],
+              "t.csv",
               {"case", "poses", "seconds", "poses_per_second", "note"}),
 }
 

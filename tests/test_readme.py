@@ -37,11 +37,12 @@ def _quickstart() -> list[str]:
 def test_quickstart_holds_only_tdesign_commands() -> None:
     lines = _quickstart()
     assert lines[0] == ". .venv/bin/activate"
-    assert all(line.startswith("tdesign ") for line in lines[1:])
+    assert lines[1] == "mkdir -p out"  # outputs go into one folder, which must exist
+    assert all(line.startswith("tdesign ") for line in lines[2:])
     assert "--phi -pi/2" in README
 
 
-@pytest.mark.parametrize("line", _quickstart()[1:])
+@pytest.mark.parametrize("line", _quickstart()[2:])
 def test_quickstart_command_runs_as_written(line: str, examples_folder: Path) -> None:
     result = runner.invoke(app, shlex.split(line)[1:])
     assert result.exit_code == 0, f"{line}\n{result.output}"

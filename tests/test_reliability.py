@@ -126,7 +126,7 @@ def test_kill_9_leaves_no_process_behind_and_the_sweep_resumes(
     assert not out.exists()
     _resume(spec, out)
     assert out.read_bytes() == expected
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.csv"]  # no journal, no lock
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.csv", "s.csv.meta.json"]  # no journal, no lock
 
 
 def test_sigterm_is_handled_like_ctrl_c(tmp_path: Path, reference: tuple[Path, bytes]) -> None:
@@ -186,7 +186,7 @@ def test_two_sweeps_on_one_output_the_second_is_refused(
     _, err = first.communicate(timeout=120)
     assert first.returncode == 0, err
     assert out.read_bytes() == expected
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.csv"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.csv", "s.csv.meta.json"]
 
 
 # ---- the journal -------------------------------------------------------------------------
@@ -364,7 +364,7 @@ def test_a_scheduler_killed_mid_run_is_one_line_and_the_sweep_resumes(
         (["workspace", "fig1a", "--grid", "1000000"], "error: --grid: grid 1000000 would take about 278 h"),
         (["evaluate", "fig1a", "--grid", "1000000"], "error: --grid: grid 1000000 would take about 278 h"),
         (["workspace", "fig1a", "--grid", "200000"],
-         "error: --grid: needs about 3.2 TB of memory (grid 200000, 80 bytes a cell), more than the"),
+         "error: --grid: needs about 400 GB of memory (grid 200000, 10 bytes a cell), more than the"),
         (["curves", "fig1a", "--resolution", "1000000"], "error: --resolution: needs about 270 TB of memory"),
         (["sweep", "--base", "fig5", "--param", "l0=0.01:0.02:1000000000", "--out", "{d}/o.csv"],
          "error: --param l0: 1000000000 designs exceed the limit of 1000000 a sweep"),

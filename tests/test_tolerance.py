@@ -207,3 +207,38 @@ def test_robust_objective_counts_an_invalid_sample_as_the_failed_value(fig5: Des
         RobustObjective((Tolerance("l0", 0.0),), quantile=1.0)
     with pytest.raises(InputError, match="metric"):
         RobustObjective((Tolerance("l0", 0.0),), metric="modulation_status_x")
+
+
+def test_robust_optimisation_never_loses_to_the_nominal_optimum_on_the_same_samples() -> None:
+    from tdesign.design import BUILTIN_DESIGNS
+    from tdesign.optimise import optimise, spec_from_mapping
+    from tdesign.tolerance import RobustObjective, parse_tolerance_table
+
+    # one generation: both searches see the same candidates, so the robust best is the
+    # candidate with the highest p10 over the common samples
+    base = {"base": "fig5", "grid": 600, "congruent": True, "seed": 3,
+            "params": {"l0": {"min": 0.008, "max": 0.03}},
+            "search": {"popsize": 3, "maxiter": 1, "polish": False}}
+    tol = {"l0": 1e-4, "mass": 0.005}
+    robust = {"quantile": 0.1, "samples": 4, "seed": 0}
+    fig5 = BUILTIN_DESIGNS["fig5"]
+    nominal = optimise(spec_from_mapping(base), fig5, workers=1, sensitivity=False)
+    robust_run = optimise(spec_from_mapping({**base, "robust": robust, "tolerance": tol}), fig5,
+                          workers=1, sensitivity=False)
+    p10 = RobustObjective(parse_tolerance_table(tol), quantile=0.1, samples=4, seed=0)
+    assert robust_run.value == pytest.approx(p10.evaluate(robust_run.best_design, grid=600).value,
+                                             rel=1e-12)
+    assert robust_run.value >= p10.evaluate(nominal.best_design, grid=600).value - 1e-12
+    assert {"robust_value", "robust_failed"} <= set(robust_run.history[0])
+
+
+def test_a_robust_objective_needs_a_tolerance_table() -> None:
+    from tdesign.optimise import spec_from_mapping
+
+    spec = {"base": "fig5", "params": {"l0": {"min": 0.008, "max": 0.03}}, "robust": {}}
+    with pytest.raises(InputError) as info:
+        spec_from_mapping(spec)
+    assert info.value.field == "tolerance"
+    with pytest.raises(InputError) as info:
+        spec_from_mapping({**spec, "robust": {"quantiel": 0.1}, "tolerance": {"l0": 1e-4}})
+    assert info.value.field == "robust.quantiel"

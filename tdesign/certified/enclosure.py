@@ -9,7 +9,8 @@ balance reads ``V s = (0, m g, 0)`` with ``s_i = t_i / L_i`` and ``V`` the colum
     ``D``,  ``A_i = L_i Nt_i - t_min D``,  ``B_i = L_i Nt_i - t_max D``   (i = 0, 1, 2),
 
 are ``det W``, ``N_i - t_min det W`` and ``N_i - t_max det W`` times the positive factor
-``L_0 L_1 L_2``: MODEL.md's smooth form, never the tension. A regular pose is feasible
+``L_0 L_1 L_2``: the smooth form of the boundary (the zero sets of ``N_i - bound det W``),
+never the tension. A regular pose is feasible
 exactly when ``A_i sgn D >= 0`` and ``B_i sgn D <= 0`` for every cable. (With ``t_min = 0``
 the row ``A_i`` is ``Nt_i``: the positive ``L_i`` is dropped.)
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -21,6 +21,9 @@ from tdesign.metrics import CAPACITY_KEYS, MODULATION_KEYS, metric_names
 from tdesign.optimise.spec import GEOMETRY, OBJECTIVES, Bound, Constraint, OptimiseSpec
 from tdesign.regions import Regions
 from tdesign.wrench.sets import WrenchSet
+
+if TYPE_CHECKING:
+    from tdesign.tolerance import RobustObjective
 
 __all__ = [
     "EXTRA_KEYS",
@@ -254,13 +257,18 @@ def modulation_record(
     return out
 
 
-def _blank_record(status: str, groups: tuple[str, ...] = _METRICS) -> dict[str, float | int | str]:
-    """A record of zeros whose modulation status says why nothing was computed."""
+def _blank_record(
+    status: str, groups: tuple[str, ...] = _METRICS, robust: bool = False
+) -> dict[str, float | int | str]:
+    """A record of zeros whose modulation status says why nothing was computed (with the
+    robust keys when the problem has a robust objective)."""
     out: dict[str, float | int | str] = {
         k: (0 if k.startswith(("n_", "lp_")) else 0.0) for k in metric_names(groups)
     }
     out.update({"modulation_status": status[:200], "f_lo_limit": "", "f_max_limit": "",
                 "cable_length_min": 0.0})
+    if robust:
+        out.update({"robust_value": 0.0, "robust_failed": 0})
     return out
 
 
@@ -283,6 +291,7 @@ class Problem:
     epsilon: tuple[str, float] | None = None
     wrench: WrenchSet | None = None
     capacity: bool = False
+    robust: RobustObjective | None = None
 
     @classmethod
     def from_spec(cls, spec: OptimiseSpec, base: Design) -> Problem:
@@ -290,7 +299,7 @@ class Problem:
         base = base.replace(**dict(spec.payload)) if spec.payload else base
         return cls(Space.from_spec(spec, base), spec.objective, spec.constraints, spec.cable_min,
                    spec.f_min, spec.grid, spec.ratio, spec.delta, spec.method,
-                   wrench=spec.wrench, capacity=spec.uses_capacity)
+                   wrench=spec.wrench, capacity=spec.uses_capacity, robust=spec.robust)
 
     @property
     def groups(self) -> tuple[str, ...]:
@@ -313,8 +322,23 @@ class Problem:
         return self.space.names
 
     def score(self, metrics: Mapping[str, Any]) -> tuple[float, bool, float]:
-        """:func:`score` under this problem's constraints."""
-        return score(metrics, self.objective, self.constraints, self.epsilon)
+        """:func:`score` under this problem's constraints; with a robust objective a
+        feasible design scores by the quantile ``robust_value`` instead of its nominal value."""
+        objective, feasible, violation = score(metrics, self.objective, self.constraints, self.epsilon)
+        if self.robust is not None and feasible:
+            objective = -float(metrics.get("robust_value", 0.0))
+        return objective, feasible, violation
+
+    def _with_robust(self, design: Design, metrics: dict[str, float | int | str]) -> None:
+        """Add ``robust_value`` (the quantile over the common samples; ``0.0`` unless the
+        nominal design is feasible) and ``robust_failed`` to a record."""
+        if self.robust is None:
+            return
+        metrics["robust_value"], metrics["robust_failed"] = 0.0, 0
+        if score(metrics, self.objective, self.constraints, self.epsilon)[1]:
+            rv = self.robust.evaluate(design, grid=self.grid, ratio=self.ratio, delta=self.delta,
+                                      cable_min=self.cable_min, f_min=self.f_min)
+            metrics["robust_value"], metrics["robust_failed"] = rv.value, rv.failed
 
     def measure(self, design: Design) -> dict[str, float | int | str]:
         """Metrics of ``design`` (keys of :func:`tdesign.metrics.evaluate` for :attr:`groups`
@@ -351,13 +375,16 @@ class Problem:
         point = tuple(float(v) for v in x)
         outside = self.space.violation(point)
         if outside > 0.0:
-            metrics = _blank_record("outside_envelope", self.groups)
+            metrics = _blank_record("outside_envelope", self.groups, self.robust is not None)
             violation = _OUTSIDE_VIOLATION + outside
             return Evaluation(point, INFEASIBLE_OFFSET + violation, False, violation, metrics)
         try:
-            metrics = self.measure(self.space.design(point))
+            design = self.space.design(point)
+            metrics = self.measure(design)
+            self._with_robust(design, metrics)
         except (DesignError, ValueError, ArithmeticError, RuntimeError) as exc:
-            metrics = _blank_record(f"error: {type(exc).__name__}: {exc}", self.groups)
+            metrics = _blank_record(f"error: {type(exc).__name__}: {exc}", self.groups,
+                                    self.robust is not None)
             return Evaluation(point, INFEASIBLE_OFFSET + _ERROR_VIOLATION, False,
                               _ERROR_VIOLATION, metrics)
         objective, feasible, violation = self.score(metrics)
@@ -371,6 +398,7 @@ class Problem:
         point = self.space.point(design)
         outside = self.space.violation(point)
         metrics = self.measure(design)
+        self._with_robust(design, metrics)
         objective, feasible, violation = self.score(metrics)
         if outside > 0.0:
             violation += _OUTSIDE_VIOLATION + outside

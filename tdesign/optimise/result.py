@@ -75,12 +75,17 @@ class OptimiseResult:
 
     @property
     def value(self) -> float:
-        """The best design's objective metric (maximised)."""
+        """The best design's objective metric (maximised): with a robust objective, its
+        quantile over the builds within tolerance (``robust_value``)."""
+        if self.spec.robust is not None:
+            return float(self.best_metrics["robust_value"])
         return float(self.best_metrics[OBJECTIVES[self.spec.objective]])
 
     @property
     def base_value(self) -> float:
-        """The base design's objective metric."""
+        """The base design's objective metric (its quantile with a robust objective)."""
+        if self.spec.robust is not None:
+            return float(self.base_metrics["robust_value"])
         return float(self.base_metrics[OBJECTIVES[self.spec.objective]])
 
     def to_dict(self, history: bool = False) -> dict[str, Any]:

@@ -253,7 +253,8 @@ def optimise(
         pool = process_pool(n_workers)  # workers die with this process, one kernel thread each
     recorder = _Recorder(pool, history, progress)
     runs: list[dict[str, Any]] = []
-    record_keys = (*metric_names(base_problem.groups), *EXTRA_KEYS)
+    record_keys = (*metric_names(base_problem.groups), *EXTRA_KEYS,
+                   *(("robust_value", "robust_failed") if base_problem.robust is not None else ()))
     try:
         base_x = base_problem.space.point(base)
         base_eval = base_problem.evaluate_design(base)

@@ -11,12 +11,15 @@ import hashlib
 import json
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from tdesign import __version__
 from tdesign.errors import InputError
 from tdesign.spec import boolean, check_keys, common_keys, integer, load_toml, number, positive, wrench_keys
 from tdesign.wrench.sets import WrenchSet
+
+if TYPE_CHECKING:
+    from tdesign.tolerance import RobustObjective
 
 __all__ = [
     "GEOMETRY",
@@ -54,8 +57,9 @@ TIED: dict[str, str] = {"b1": "b0", "h1": "h0"}
 _TOP_KEYS = (
     "base", "grid", "ratio", "delta", "method", "objective", "congruent", "cable_min", "f_min",
     "mass", "t_min", "t_max", "seed", "workers", "params", "envelope", "constraints", "search",
-    "pareto", "wrench", "force_disc", "min_capacity_narrow_median",
+    "pareto", "wrench", "force_disc", "min_capacity_narrow_median", "robust", "tolerance",
 )
+_ROBUST_KEYS = ("quantile", "samples", "seed")
 _SEARCH_KEYS = ("popsize", "maxiter", "tol", "mutation", "recombination", "polish", "polish_maxfev")
 _PAYLOAD = ("mass", "t_min", "t_max")
 
@@ -160,6 +164,7 @@ class OptimiseSpec:
     search: Search = field(default_factory=Search)
     pareto: Pareto | None = None
     wrench: WrenchSet | None = None
+    robust: RobustObjective | None = None
 
     @property
     def uses_capacity(self) -> bool:
@@ -208,6 +213,11 @@ class OptimiseSpec:
             out["pareto"] = {"objective": self.pareto.objective, "levels": list(self.pareto.levels)}
         if self.wrench is not None:
             out["wrench"] = self.wrench.label()
+        if self.robust is not None:
+            r = self.robust
+            out["robust"] = {"quantile": r.quantile, "samples": r.samples, "seed": r.seed}
+            out["tolerance"] = {t.name: ({"sigma": t.sigma} if t.sigma else t.halfwidth)
+                                for t in r.table}
         return out
 
     def digest(self) -> str:
@@ -422,7 +432,26 @@ def spec_from_mapping(data: Mapping[str, Any]) -> OptimiseSpec:
         raise InputError("params", "no parameter to search")
     if "pareto" in data:
         kw["pareto"] = _pareto(data["pareto"], kw.get("objective", "modulation_range"))
+    if "robust" in data or "tolerance" in data:
+        kw["robust"] = _robust(data, kw.get("objective", "modulation_range"))
     return OptimiseSpec(**kw)
+
+
+def _robust(data: Mapping[str, Any], objective: str) -> RobustObjective:
+    """``[robust]`` (quantile, samples, seed) and ``[tolerance]``: maximise a quantile of the
+    objective over the builds within tolerance (common random numbers)."""
+    from tdesign.tolerance import RobustObjective, parse_tolerance_table
+
+    if "tolerance" not in data:
+        raise InputError("tolerance", "a [robust] objective needs a [tolerance] table")
+    table = _table("robust", data.get("robust", {}))
+    check_keys({f"robust.{k}": v for k, v in table.items()}, [f"robust.{k}" for k in _ROBUST_KEYS])
+    quantile = number("robust.quantile", table.get("quantile", 0.1))
+    samples = integer("robust.samples", table.get("samples", 32), 1)
+    seed = integer("robust.seed", table.get("seed", 0), 0)
+    tolerances = parse_tolerance_table(data["tolerance"])
+    return RobustObjective(tolerances, metric=OBJECTIVES[objective], quantile=quantile,
+                           samples=samples, seed=seed)
 
 
 def parse_spec(text: str, source: str = "spec") -> OptimiseSpec:
