@@ -251,6 +251,58 @@ def _loads_section(reports: Path) -> list[str]:
     return out
 
 
+def _certified_section(reports: Path) -> list[str]:
+    """Proven bounds of the workspace areas (tdesign.certified) beside the grid estimates."""
+    path = reports / "tables" / "certified.csv"
+    if not path.is_file():
+        return []
+    cert, meta = _read(path)
+    out = ["## Beyond the paper: a certified static workspace", "",
+           "Interval analysis (mean-value enclosures of det W and of the smooth tension conditions, "
+           "outward rounding, branch and prune on the torus) proves boxes of poses feasible or "
+           "infeasible as a whole: the inner bound is the area proven inside, the outer bound adds "
+           "the boxes left undecided. A grid estimate comes with its own discretisation error "
+           "(boundary cells times the cell area); the robust rows hold for every design with each "
+           f"length within the tolerance (`tdesign workspace DESIGN --certified`; {meta.get('method', '')}).",
+           "",
+           _table(cert, ["design", "case", "grid", "tolerance_m", "region", "inner_rad2", "outer_rad2",
+                         "relative_gap", "estimate_rad2", "error_rad2", "within_widened_bounds"]), ""]
+    if (reports / "figures" / "certified.png").is_file():
+        out += [_figure("certified", "Certified workspace: boxes proven inside, undecided boxes, and "
+                        "the grid workspace's outline."), ""]
+    return out
+
+
+def _robustness_section(reports: Path) -> list[str]:
+    """Manufacturing tolerances (tdesign.robustness): survival of the narrow region and of M."""
+    path = reports / "tables" / "robustness.csv"
+    if not path.is_file():
+        return []
+    rob, meta = _read(path)
+    out = ["## Beyond the paper: will it survive the prototype?", "",
+           "Each design is evaluated on scrambled-Sobol samples of its build tolerances (every length "
+           "+-0.1 mm, payload +-5 g): the probability that the narrow region exists, that the "
+           "modulation is admissible, that M keeps at least half its nominal value, the quantiles of "
+           "M, and the parameter with the largest first-order sensitivity index "
+           f"(`tdesign robustness DESIGN --tol ...`; {meta.get('method', '')}).", "",
+           _table(rob, ["design", "samples", "failed", "p_narrow_region", "p_modulation_ok",
+                        "p_keep_half_M", "M_nominal", "M_p5", "M_p10_crn", "M_p50", "M_p95",
+                        "most_influential_M", "S_M", "most_influential_narrow"]), ""]
+    for _, r in rob.iterrows():
+        spread = (float(r["M_p95"]) - float(r["M_p5"])) / float(r["M_nominal"])
+        fragile = float(r["p_narrow_region"]) < 0.95 or float(r["p_keep_half_M"]) < 0.95
+        out.append(f"- {r['design']}: the narrow region survives in {100 * float(r['p_narrow_region']):.0f} % "
+                   f"of the builds, M keeps half its value in {100 * float(r['p_keep_half_M']):.0f} %, "
+                   f"and M's 5-95 % spread is {100 * spread:.0f} % of nominal, mostly from "
+                   f"{r['most_influential_M']} (index {float(r['S_M']):.2f}): "
+                   + ("fragile." if fragile else "not fragile."))
+    out.append("")
+    if (reports / "figures" / "robustness.png").is_file():
+        out += [_figure("robustness", "Distributions of the narrow share and of M under the build "
+                        "tolerances, and the sensitivities."), ""]
+    return out
+
+
 def build(reports: Path) -> str:
     """The Markdown text of the report from the files under ``reports``."""
     tables = reports / "tables"
@@ -362,6 +414,8 @@ def build(reports: Path) -> str:
         "",
     ]
     out += _loads_section(reports)
+    out += _certified_section(reports)
+    out += _robustness_section(reports)
     best = tables / "optimise_best.csv"
     if best.is_file():
         frame, best_meta = _read(best)
