@@ -140,8 +140,15 @@ def _optimisation_account(
             top = m.iloc[0]
             out += ["", f"*Sensitivities* d ln M / d ln p at the optimum (central differences, p (1 +- "
                     f"{step:g}); since M = k_perp_max / k_perp_lo, each is the difference of the two "
-                    f"in brackets): {'; '.join(parts)}. A 1 % longer {top['name']} changes M by about "
-                    f"{float(top['value']):+.2g} %."]
+                    f"in brackets): {'; '.join(parts)}. "
+                    + (f"A 1 % longer {top['name']} changes M by about {float(top['value']):+.2g} %."
+                       if abs(float(top["value"])) * step <= 0.5 else
+                       f"These are not linear rates: a {100 * step:g} % step of {top['name']} would change "
+                       f"M by more than half, so M is not smooth at that scale here (a condition of the "
+                       f"branch, such as the cable margin above, switches within the step). Read them as "
+                       f"directions and orderings (M falls steeply when {top['name']} grows), and "
+                       f"re-evaluate designs near the optimum with `tdesign evaluate` before trusting a "
+                       f"rate.")]
         pinned = a[a["pinned"].astype(str) == "True"]
         if len(pinned):
             items = []
@@ -290,12 +297,14 @@ def _robustness_section(reports: Path) -> list[str]:
                         "most_influential_M", "S_M", "most_influential_narrow"]), ""]
     for _, r in rob.iterrows():
         spread = (float(r["M_p95"]) - float(r["M_p5"])) / float(r["M_nominal"])
-        fragile = float(r["p_narrow_region"]) < 0.95 or float(r["p_keep_half_M"]) < 0.95
+        low = float(r["M_p5"]) / float(r["M_nominal"])
+        fragile = float(r["p_narrow_region"]) < 0.95 or float(r["p_keep_half_M"]) < 0.95 or low < 0.75
         out.append(f"- {r['design']}: the narrow region survives in {100 * float(r['p_narrow_region']):.0f} % "
                    f"of the builds, M keeps half its value in {100 * float(r['p_keep_half_M']):.0f} %, "
                    f"and M's 5-95 % spread is {100 * spread:.0f} % of nominal, mostly from "
-                   f"{r['most_influential_M']} (index {float(r['S_M']):.2f}): "
-                   + ("fragile." if fragile else "not fragile."))
+                   f"{r['most_influential_M']} (index {float(r['S_M']):.2f}); its worst 5 % of builds "
+                   f"keep {100 * low:.0f} % of M: "
+                   + ("fragile at the low end." if fragile else "not fragile."))
     out.append("")
     if (reports / "figures" / "robustness.png").is_file():
         out += [_figure("robustness", "Distributions of the narrow share and of M under the build "
