@@ -10,7 +10,7 @@ import math
 import tomllib
 from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar
 
 from tdesign.errors import InputError
 
@@ -26,9 +26,30 @@ __all__ = [
     "number",
     "positive",
     "read_spec",
+    "replace_named",
     "spec_base",
     "wrench_keys",
 ]
+
+
+class _Named(Protocol):
+    @property
+    def name(self) -> str: ...
+
+
+T = TypeVar("T", bound=_Named)
+
+
+def replace_named(items: Iterable[T], new: Iterable[T]) -> tuple[T, ...]:
+    """``items`` with each of ``new`` in place of the item of the same ``name``, or appended."""
+    out = list(items)
+    for item in new:
+        at = [i for i, old in enumerate(out) if old.name == item.name]
+        if at:
+            out[at[0]] = item
+        else:
+            out.append(item)
+    return tuple(out)
 
 
 def number(key: str, value: Any) -> float:

@@ -47,7 +47,7 @@ from tdesign.design import DESIGN_FIELDS, Design
 from tdesign.errors import InputError
 from tdesign.limits import check_designs, check_grid
 from tdesign.metrics import check_metrics
-from tdesign.spec import check_keys, common_keys, integer, load_toml, number
+from tdesign.spec import check_keys, common_keys, integer, load_toml, number, replace_named
 from tdesign.wrench.sets import WrenchSet
 
 __all__ = [
@@ -247,14 +247,7 @@ def apply_cli_params(spec: SweepSpec, items: Iterable[str], **overrides: Any) ->
     ``overrides`` are spec fields (``base``, ``grid``, ``samples``, ``seed``,
     ``metrics``, ``congruent``, ``cable_min``, ``f_min``); ``None`` values are ignored.
     """
-    params = list(spec.params)
-    for item in items:
-        p = parse_param(item)
-        at = [i for i, q in enumerate(params) if q.name == p.name]
-        if at:
-            params[at[0]] = p
-        else:
-            params.append(p)
+    params = replace_named(spec.params, (parse_param(item) for item in items))
     changes = {k: v for k, v in overrides.items() if v is not None}
     if "metrics" in changes:
         changes["metrics"] = check_metrics(changes["metrics"])
@@ -267,7 +260,7 @@ def apply_cli_params(spec: SweepSpec, items: Iterable[str], **overrides: Any) ->
 
         check_options(spec.ratio, spec.delta, changes.get("cable_min", spec.cable_min),
                       changes.get("f_min", spec.f_min))
-    return _check(replace(spec, params=tuple(params), **changes))
+    return _check(replace(spec, params=params, **changes))
 
 
 @dataclass(frozen=True)

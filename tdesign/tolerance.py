@@ -38,7 +38,7 @@ import numpy.typing as npt
 
 from tdesign.design import DESIGN_FIELDS, Design, DesignError
 from tdesign.errors import InputError
-from tdesign.spec import number
+from tdesign.spec import number, replace_named
 
 __all__ = [
     "TOLERANCEABLE",
@@ -158,15 +158,7 @@ def apply_cli_tolerances(
 ) -> tuple[Tolerance, ...]:
     """``table`` with CLI ``--tol`` items: a same-named entry is replaced in place, a new one
     appended."""
-    out = list(table)
-    for item in items:
-        tol = _parse_cli(item)
-        at = [i for i, t in enumerate(out) if t.name == tol.name]
-        if at:
-            out[at[0]] = tol
-        else:
-            out.append(tol)
-    return tuple(out)
+    return replace_named(table, (_parse_cli(item) for item in items))
 
 
 def check_table(table: Sequence[Tolerance]) -> tuple[Tolerance, ...]:
