@@ -27,7 +27,10 @@ __all__ = [
     "JsonOpt",
     "Outputs",
     "PlotOpt",
+    "ResumeOpt",
+    "SchedulerOpt",
     "SetOpt",
+    "WorkersOpt",
     "WrenchOpt",
     "check_modulation_options",
     "cli_errors",
@@ -56,6 +59,16 @@ WrenchOpt = Annotated[str | None, typer.Option(
     metavar="BOX")]
 ForceDiscOpt = Annotated[str | None, typer.Option(
     "--force-disc", help="Wrench set at P: every force up to RHO [N], any direction.", metavar="RHO")]
+WorkersOpt = Annotated[
+    int | None, typer.Option("--workers", help="Local processes (default all cores; 1 = here).")
+]
+SchedulerOpt = Annotated[
+    str | None,
+    typer.Option("--scheduler", help="Run on a Dask distributed scheduler at this address."),
+]
+ResumeOpt = Annotated[
+    bool, typer.Option("--resume", help="Continue the unfinished run kept in OUT.journal.")
+]
 CableMinOpt = Annotated[
     float,
     typer.Option("--cable-min", help="Shortest lateral cable along the modulation branch [m]."),

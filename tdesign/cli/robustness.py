@@ -7,7 +7,18 @@ from typing import Annotated, Any
 
 import typer
 
-from tdesign.cli._common import DesignArg, JsonOpt, PlotOpt, SetOpt, cli_errors, read_spec, resolve_design
+from tdesign.cli._common import (
+    DesignArg,
+    JsonOpt,
+    PlotOpt,
+    ResumeOpt,
+    SchedulerOpt,
+    SetOpt,
+    WorkersOpt,
+    cli_errors,
+    read_spec,
+    resolve_design,
+)
 from tdesign.cli._progress import Reporter
 from tdesign.cli.sweep import MetricsOpt, _metrics
 
@@ -58,16 +69,9 @@ def robustness(
         float | None,
         typer.Option("--keep", help="A sample keeps M when M > KEEP x nominal M (default 0.5)."),
     ] = None,
-    workers: Annotated[
-        int | None, typer.Option("--workers", help="Local processes (default all cores; 1 = here).")
-    ] = None,
-    scheduler: Annotated[
-        str | None,
-        typer.Option("--scheduler", help="Run on a Dask distributed scheduler at this address."),
-    ] = None,
-    resume: Annotated[
-        bool, typer.Option("--resume", help="Continue the unfinished study in OUT.journal.")
-    ] = False,
+    workers: WorkersOpt = None,
+    scheduler: SchedulerOpt = None,
+    resume: ResumeOpt = False,
     out: Annotated[Path, typer.Option("--out", help="The CSV to write (one row per sample).")] = Path(
         "robustness.csv"
     ),

@@ -16,7 +16,10 @@ from tdesign.cli._common import (
     JsonOpt,
     Outputs,
     PlotOpt,
+    ResumeOpt,
+    SchedulerOpt,
     SetOpt,
+    WorkersOpt,
     WrenchOpt,
     check_modulation_options,
     cli_errors,
@@ -92,16 +95,9 @@ def sweep(
         float | None,
         typer.Option("--f-min", help="Smallest lateral force F = t_left the actuators control [N]."),
     ] = None,
-    workers: Annotated[
-        int | None, typer.Option("--workers", help="Local processes (default all cores; 1 = here).")
-    ] = None,
-    scheduler: Annotated[
-        str | None,
-        typer.Option("--scheduler", help="Run on a Dask distributed scheduler at this address."),
-    ] = None,
-    resume: Annotated[
-        bool, typer.Option("--resume", help="Continue the unfinished sweep in OUT.journal.")
-    ] = False,
+    workers: WorkersOpt = None,
+    scheduler: SchedulerOpt = None,
+    resume: ResumeOpt = False,
     plot_path: PlotOpt = None,
     quiet: QuietOpt = False,
 ) -> None:
