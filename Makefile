@@ -42,7 +42,7 @@ clean:
 # for unchanged functions. Scores and survivors: reports/mutation.csv, mutation_survivors.csv.
 MUTATE ?= statics geometry lp workspace kinetostatics modulation
 mutation: $(VENV_STAMP)
-	for m in $(MUTATE); do $(PY) -m mutmut run --max-children 2 "tdesign.$$m.*" || exit 1; done
+	for m in $(MUTATE); do NUMBA_THREADING_LAYER=workqueue nice -n 15 $(PY) -m mutmut run --max-children 2 "tdesign.$$m.*" || exit 1; done
 	$(PY) pipelines/mutation.py --out $(REPORTS)/mutation.csv --survivors $(REPORTS)/mutation_survivors.csv
 
 # ---- report (pipelines/): real file targets, see `make report` ---------------------------------

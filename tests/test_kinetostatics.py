@@ -8,6 +8,7 @@ import pytest
 from tdesign.design import Design
 from tdesign.geometry import is_antagonistic
 from tdesign.kinetostatics import (
+    TENSION_TOL,
     Equilibrium,
     cable_kinematics,
     equilibria,
@@ -233,3 +234,55 @@ def test_stiffness_at_p_does_not_depend_on_the_length_unit(fig5: Design) -> None
     assert hi_mm.k_perp / lo_mm.k_perp == pytest.approx(hi_m.k_perp / lo_m.k_perp, rel=1e-6)
     assert lo_mm.k_theta == pytest.approx(lo_m.k_theta * scale, rel=1e-6)
     assert hi_mm.k[1] / lo_mm.k[1] < 0.5 * (hi_m.k[1] / lo_m.k[1])
+
+
+# ---- the equilibrium's record, pose vector and admissibility (pinned by mutation testing) ----
+
+KEYS = [
+    "t_left", "t_right", "antagonistic", "stable", "stable_force_control", "x", "y", "theta",
+    "phi", "t_central", "central_length", "residual", "k1", "k2", "k3", "k1_kind", "k2_kind",
+    "k3_kind", "v1_x", "v1_y", "v1_theta", "v2_x", "v2_y", "v2_theta", "v3_x", "v3_y",
+    "v3_theta", "kp_max", "kp_min", "k_perp", "k_theta",
+]
+
+
+@pytest.fixture
+def narrow(fig5: Design) -> Equilibrium:
+    return next(e for e in equilibria(fig5, 20.0, 10.0) if e.antagonistic and e.stable)
+
+
+def test_equilibrium_record_has_every_field_under_its_name(narrow: Equilibrium) -> None:
+    d = narrow.to_dict()
+    assert list(d) == KEYS
+    for name in ("t_left", "t_right", "antagonistic", "stable", "stable_force_control", "x", "y",
+                 "theta", "phi", "t_central", "central_length", "residual", "kp_max", "kp_min",
+                 "k_perp", "k_theta"):
+        assert d[name] == getattr(narrow, name), name
+    for j in range(3):
+        assert d[f"k{j + 1}"] == narrow.k[j]
+        assert d[f"k{j + 1}_kind"] == narrow.kind[j]
+        for c, axis in enumerate(("x", "y", "theta")):
+            assert d[f"v{j + 1}_{axis}"] == narrow.vectors[c, j]
+    assert (d["k1_kind"], d["k2_kind"], d["k3_kind"]) == ("along", "perpendicular", "rotational")
+    assert all(type(d[f"k{j}"]) is float for j in (1, 2, 3))
+
+
+def test_equilibrium_pose_vector_and_mode_lookup(narrow: Equilibrium) -> None:
+    np.testing.assert_array_equal(narrow.q, [narrow.x, narrow.y, narrow.theta])
+    assert narrow.k_of("perpendicular") == narrow.k[1]
+    assert narrow.k_of("rotational") == narrow.k[2]
+
+
+def test_admissible_holds_within_the_tolerance_of_each_bound(fig5: Design, narrow: Equilibrium) -> None:
+    assert TENSION_TOL == 1e-9
+    t = max(narrow.t_central, narrow.t_left, narrow.t_right)
+    assert narrow.admissible(fig5.replace(t_max=t + 1.0))
+    on_max = fig5.replace(t_max=t)
+    assert narrow.admissible(on_max)
+    assert narrow.admissible(fig5.replace(t_max=t - 0.5e-9))  # within the default 1e-9
+    assert not narrow.admissible(fig5.replace(t_max=t - 2e-9))
+    assert not narrow.admissible(fig5.replace(t_max=t - 0.5e-9), tol=0.0)
+    low = min(narrow.t_central, narrow.t_left, narrow.t_right)
+    assert narrow.admissible(fig5.replace(t_min=low + 0.5e-9))
+    assert not narrow.admissible(fig5.replace(t_min=low + 2e-9))
+    assert narrow.admissible(fig5.replace(t_min=low + 0.05), tol=0.1)

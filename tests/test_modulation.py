@@ -67,6 +67,33 @@ def test_to_dict_is_plain_json(fig5_result: ModulationResult) -> None:
     assert all(isinstance(v, float | int | str | dict) for v in d.values())
 
 
+MODULATION_KEYS = [
+    "status", "reason", "ratio", "delta", "cable_min", "f_min", "f_lo", "f_max", "f_lo_limit",
+    "f_max_limit", "drift", "k_perp_lo", "k_perp_max", "modulation_range", "k2_lo", "k2_max",
+    "modulation_range_eig", "x_lo", "y_lo", "x_max", "y_max", "theta_max", "phi_max", "n_branches",
+]
+
+
+def test_to_dict_has_every_field_under_its_name(fig5_result: ModulationResult) -> None:
+    r = fig5_result
+    d = r.to_dict()
+    assert list(d) == MODULATION_KEYS
+    for name in MODULATION_KEYS:
+        if name in ("x_lo", "y_lo", "x_max", "y_max"):
+            continue
+        assert d[name] == getattr(r, name), name
+    assert (d["x_lo"], d["y_lo"]) == r.p_lo
+    assert (d["x_max"], d["y_max"]) == r.p_max
+    assert d["n_branches"] == 1
+    curve = r.to_dict(curve=True)["curve"]
+    assert list(curve) == ["f", "x", "y", "k_perp", "k2", "drift", "t_central", "stable"]
+    for name, arr in (("f", r.curve_f), ("x", r.curve_x), ("y", r.curve_y), ("k_perp", r.curve_k_perp),
+                      ("k2", r.curve_k2), ("drift", r.curve_drift), ("t_central", r.curve_t_central),
+                      ("stable", r.curve_stable)):
+        assert curve[name] == arr.tolist(), name
+    assert {k: v for k, v in r.to_dict(curve=True).items() if k != "curve"} == d
+
+
 def test_a_tighter_drift_narrows_the_range(fig5: Design, fig5_result: ModulationResult) -> None:
     tight = modulation(fig5, delta=2e-4)
     assert tight.ok

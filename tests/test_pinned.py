@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from tdesign.design import Design
-from tdesign.geometry import forward, inverse, inverse_trig
+from tdesign.geometry import attachment_points, forward, inverse, inverse_trig, is_antagonistic, wrap_angle
 from tdesign.lp import DEFAULT_BATCH, feasibility, slack_tolerance
 from tdesign.statics import det_w, gravity_wrench, hadamard_ratio, tensions, wrench_matrix
 
@@ -40,6 +40,23 @@ def test_hadamard_ratio_vanishes_at_a_singular_pose_only(fig5: Design) -> None:
     assert hadamard_ratio(fig5, 0.0, -np.pi / 2) == pytest.approx(0.0, abs=1e-15)
     assert hadamard_ratio(fig5, *POSE) == pytest.approx(0.040031, abs=2e-5)
     assert det_w(fig5, *POSE) != 0.0
+
+
+#: A pose of fig5 where det W is exactly 0.0 in floating point (not merely tiny).
+EXACT_SINGULAR = (np.pi / 10, -0.45 * np.pi)
+
+
+def test_tensions_at_an_exactly_singular_pose_are_infinite_and_quiet(fig5: Design) -> None:
+    # filterwarnings = error: a division by det W = 0.0 must not warn (divide="ignore")
+    assert det_w(fig5, *EXACT_SINGULAR) == 0.0
+    assert np.isposinf(tensions(fig5, *EXACT_SINGULAR)).all()
+    assert hadamard_ratio(fig5, *EXACT_SINGULAR) == 0.0
+
+
+def test_weightless_tensions_at_an_exactly_singular_pose_are_nan_and_quiet(fig5: Design) -> None:
+    # no weight: N = 0 and det W = 0.0, a 0/0 that must not warn either (invalid="ignore")
+    assert np.isnan(tensions(fig5.replace(mass=0.0), *EXACT_SINGULAR)).all()
+    np.testing.assert_array_equal(tensions(fig5.replace(mass=0.0), *POSE), 0.0)
 
 
 # ---- inverse map: annulus boundary, P = C0, l0 = h1 -------------------------------------------
@@ -88,6 +105,62 @@ def test_inverse_with_l0_equal_h1_reaches_close_to_c0() -> None:
     side = (x[:, None] * (c1[..., 1] - d.h0) - (y[:, None] - d.h0) * c1[..., 0])
     assert np.all(side[:, 0] > 0)
     assert np.all(side[:, 1] < 0)
+
+
+def test_inverse_exactly_on_the_tolerant_annulus_edges_is_valid(fig1a: Design) -> None:
+    # the annulus test is inclusive (>= and <=) at both relative tolerances; on the x axis
+    # through C0, d = sqrt(x^2) is x exactly, so P sits on each edge to the last bit
+    inner = abs(fig1a.l0 - fig1a.h1) * (1 - 1e-12)
+    outer = (fig1a.l0 + fig1a.h1) * (1 + 1e-12)
+    for r, cos_phi in ((inner, -1.0), (outer, 1.0)):
+        ct, st, cp, _, valid = inverse_trig(fig1a, r, fig1a.h0)
+        assert valid.all()
+        np.testing.assert_allclose(cp, cos_phi, atol=1e-6)  # C1 on the line C0-P
+        np.testing.assert_allclose(ct**2 + st**2, 1.0, atol=1e-9)
+    assert not inverse_trig(fig1a, np.nextafter(outer, 1.0), fig1a.h0)[4].any()
+    assert not inverse_trig(fig1a, np.nextafter(inner, 0.0), fig1a.h0)[4].any()
+
+
+def test_inverse_at_c0_with_l0_equal_h1_is_invalid() -> None:
+    # l0 = h1: the inner radius is 0, so only d > 0 keeps P = C0 (no direction C0-P) out
+    d = Design(l0=0.03, h1=0.03)
+    ct, *_, valid = inverse_trig(d, 0.0, d.h0)
+    assert not valid.any()
+    assert np.isnan(ct).all()
+
+
+def test_inverse_and_wrap_compute_in_double_precision(fig1a: Design) -> None:
+    rng = np.random.default_rng(4)
+    x = rng.uniform(-0.05, 0.05, 40).astype(np.float32)
+    y = rng.uniform(-0.01, 0.09, 40).astype(np.float32)
+    for single, double in zip(inverse_trig(fig1a, x, y), inverse_trig(fig1a, x.astype(float), y.astype(float)),
+                              strict=True):
+        np.testing.assert_array_equal(single, double)
+    a = np.linspace(-3, 3, 7, dtype=np.float32)
+    b = np.linspace(-2, 2, 7, dtype=np.float32)
+    pts = attachment_points(fig1a, a, b)
+    assert pts.dtype == np.float64
+    np.testing.assert_array_equal(pts, attachment_points(fig1a, a.astype(float), b))
+    np.testing.assert_array_equal(pts, attachment_points(fig1a, a, b.astype(float)))
+    p = forward(fig1a, a, b)
+    assert p.dtype == np.float64
+    np.testing.assert_array_equal(p, forward(fig1a, a.astype(float), b))
+    np.testing.assert_array_equal(p, forward(fig1a, a, b.astype(float)))
+    wrapped = wrap_angle(a)
+    assert wrapped.dtype == np.float64
+    np.testing.assert_array_equal(wrapped, wrap_angle(a.astype(float)))
+
+
+@pytest.mark.parametrize(("theta", "zero"), [(np.pi / 2, 1), (-np.pi / 2, 2)])
+def test_antagonistic_needs_both_lateral_attachments_strictly_above_the_base(theta: float, zero: int) -> None:
+    # b1/2 = h0 - l0 = 0.25 and phi = -pi/2: at theta = +-pi/2 one lateral attachment sits
+    # exactly on the base line (y = 0.0), the other above it; "above" is strict
+    d = Design(b1=0.5, h0=0.75, h1=0.25, l0=0.5)
+    y = attachment_points(d, theta, -np.pi / 2)[..., 1]
+    assert y[zero] == 0.0
+    assert y[3 - zero] > 0.0
+    assert not is_antagonistic(d, theta, -np.pi / 2)
+    assert is_antagonistic(d, 0.0, 0.0)
 
 
 # ---- the LP: t_min > 0, status strings, slack, tolerance --------------------------------------
@@ -157,6 +230,8 @@ def test_batches_of_any_size_agree_with_the_per_pose_solve(fig5: Design) -> None
     shaped = feasibility(fig5, th.reshape(7, 1), ph.reshape(7, 1))
     assert shaped.feasible.shape == (7, 1)
     assert shaped.witness.shape == (7, 1, 3)
+    assert shaped.slack.shape == (7, 1)
+    assert shaped.status.shape == (7, 1)
 
 
 @pytest.mark.parametrize(("margin", "status"), [(-1e-7, "infeasible"), (1e-7, "feasible")])
@@ -178,6 +253,126 @@ def test_a_pose_a_tenth_of_a_micronewton_from_the_bound_is_decided_inside_a_big_
         # decided on its own: the block's answer is 2.4e-3 off
         assert together.slack[0] == pytest.approx(alone.slack[0], rel=1e-6)
     assert not together.feasible[1:].any()
+
+
+def _highs_slack(w: np.ndarray, w_p: np.ndarray, t_min: float, t_max: float) -> float:
+    """The optimal slack of the module docstring's LP, built row by row and solved by HiGHS."""
+    from scipy.optimize import linprog
+
+    rho = 1e-3
+    rows, rhs = [], []
+    for i in range(3):
+        rows += [[*w[i], -rho], [*(-w[i]), -rho]]
+        rhs += [-w_p[i], w_p[i]]
+        upper, lower = np.zeros(4), np.zeros(4)
+        upper[i], upper[3], lower[i], lower[3] = 1.0, -1.0, -1.0, -1.0
+        rows += [upper, lower]
+        rhs += [t_max, -t_min]
+    res = linprog([0.0, 0.0, 0.0, 1.0], A_ub=np.array(rows), b_ub=np.array(rhs),
+                  bounds=[(None, None)] * 3 + [(0.0, None)], method="highs",
+                  options={"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10})
+    assert res.status == 0
+    return float(res.x[3])
+
+
+@pytest.mark.parametrize("t_min", [0.0, 0.5])
+def test_lp_slack_matches_an_independent_highs_solve(fig5: Design, t_min: float) -> None:
+    design = fig5.replace(t_min=t_min)
+    rng = np.random.default_rng(3)
+    th, ph = rng.uniform(-np.pi, np.pi, (2, 30))
+    res = feasibility(design, th, ph)
+    w = wrench_matrix(design, th, ph)
+    ref = np.array([_highs_slack(w[k], gravity_wrench(design), design.t_min, design.t_max) for k in range(30)])
+    assert (ref > 1e-3).sum() >= 10  # mostly infeasible poses: the slack is a real number
+    np.testing.assert_allclose(res.slack, ref, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(res.feasible, ref <= slack_tolerance(design))
+
+
+def test_the_solver_is_quiet(fig5: Design, capfd: pytest.CaptureFixture[str]) -> None:
+    feasibility(fig5, np.array([POSE[0], 0.0]), np.array([POSE[1], 0.0]))
+    out, err = capfd.readouterr()
+    assert out == ""
+    assert err == ""
+
+
+def test_solver_settings_are_the_documented_tight_ones() -> None:
+    from tdesign.lp import solver_settings
+
+    s = solver_settings()
+    assert (s.tol_gap_abs, s.tol_gap_rel, s.tol_feas) == (1e-11, 1e-11, 1e-11)
+    assert s.verbose is False
+    assert s.presolve_enable is False
+
+
+def test_block_diagonal_keeps_trailing_zero_rows_and_columns() -> None:
+    from tdesign.lp import block_diagonal
+
+    block = np.zeros((3, 4, 5))
+    block[:, 0, 0] = [1.0, 2.0, 3.0]
+    block[:, 1, 2] = -1.0
+    a = block_diagonal(block)
+    assert a.shape == (12, 15)
+    expected = np.zeros((12, 15))
+    for k in range(3):
+        expected[4 * k : 4 * k + 4, 5 * k : 5 * k + 5] = block[k]
+    np.testing.assert_array_equal(a.toarray(), expected)
+
+
+def test_a_failed_solve_reports_the_solver_status() -> None:
+    from tdesign.lp import feasibility_from_wrench
+
+    w = np.stack([np.full((3, 3), np.nan), np.eye(3)])
+    res = feasibility_from_wrench(w, np.array([0.0, -0.49, 0.0]), 0.0, 20.0, 1e-9, batch=1)
+    assert res.status.tolist() == ["NumericalError", "feasible"]
+    assert res.feasible.tolist() == [False, True]
+    assert res.slack[0] == np.inf
+
+
+def test_a_slack_equal_to_the_tolerance_is_feasible(fig5: Design) -> None:
+    from tdesign.lp import feasibility_from_wrench
+
+    w = wrench_matrix(fig5, np.array([0.3]), np.array([0.4]))
+    args = (gravity_wrench(fig5), fig5.t_min, fig5.t_max)
+    slack = float(feasibility_from_wrench(w, *args, 1e-9, batch=1).slack[0])
+    assert slack > 0.1
+    assert feasibility_from_wrench(w, *args, slack, batch=1).status.tolist() == ["feasible"]
+    assert feasibility_from_wrench(w, *args, np.nextafter(slack, 0.0), batch=1).status.tolist() == ["infeasible"]
+
+
+def test_batch_one_solves_every_pose_on_its_own(fig5: Design) -> None:
+    rng = np.random.default_rng(9)
+    th, ph = rng.uniform(-np.pi, np.pi, (2, 6))
+    together = feasibility(fig5, th, ph, batch=1)
+    for k in range(6):
+        alone = feasibility(fig5, th[k : k + 1], ph[k : k + 1], batch=1)
+        assert together.slack[k] == alone.slack[0]
+        np.testing.assert_array_equal(together.witness[k], alone.witness[0])
+
+
+@pytest.mark.parametrize(("batch", "solves"), [(1, 3), (2, 3), (3, 2), (100, 2)])
+def test_only_the_ambiguous_pose_of_a_block_is_solved_again(
+    fig5: Design, monkeypatch: pytest.MonkeyPatch, batch: int, solves: int
+) -> None:
+    # a pose 1e-7 N outside the bound (slack between the tolerance and 1e6 times it) and two
+    # grossly infeasible ones: one Clarabel solve per block, plus one for the delicate pose
+    # when it shared a block; batch=1 never re-solves
+    import clarabel
+
+    calls = []
+    real = clarabel.DefaultSolver
+
+    def counting(*args: object) -> object:
+        calls.append(1)
+        return real(*args)
+
+    monkeypatch.setattr(clarabel, "DefaultSolver", counting)
+    design = _near_boundary(fig5, -1e-7)
+    th = np.array([POSE[0], 0.1, -0.2])
+    ph = np.array([POSE[1], 1.0, 2.0])
+    res = feasibility(design, th, ph, batch=batch)
+    assert res.status.tolist() == ["infeasible"] * 3
+    assert slack_tolerance(design) < res.slack[0] < 1e6 * slack_tolerance(design) < res.slack[1:].min()
+    assert len(calls) == solves
 
 
 # ---- components: joined across both seams ----------------------------------------------------

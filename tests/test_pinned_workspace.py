@@ -1,0 +1,92 @@
+"""Tests that pin the workspace numerics mutation testing found loose (small grids, fast)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tdesign.design import BUILTIN_DESIGNS
+from tdesign.regions import NARROW, SUSPENDED, narrow_extent
+from tdesign.statics import tensions
+from tdesign.workspace import WorkspaceSummary, classify_grid, grid_axis, summarize
+
+
+@pytest.mark.parametrize("name", ["fig1a", "fig5"])
+def test_three_methods_agree_on_a_48_grid(name: str) -> None:
+    # The small twin of test_workspace's 400-grid comparison, cheap enough for every mutant.
+    design = BUILTIN_DESIGNS[name]
+    n = 48
+    auto = classify_grid(design, n, "auto")
+    closed = classify_grid(design, n, "closed-form")
+    lp = classify_grid(design, n, "lp")
+    assert lp.lp_poses == n * n
+    assert closed.lp_poses == 0
+    assert (auto.method, closed.method, lp.method) == ("auto", "closed-form", "lp")
+    th, ph = np.meshgrid(grid_axis(n), grid_axis(n), indexing="ij")
+    t = tensions(design, th, ph)
+    with np.errstate(invalid="ignore"):
+        near = np.any((np.abs(t - design.t_min) < 1e-9) | (np.abs(t - design.t_max) < 1e-9), axis=-1)
+        inside = np.all((t >= design.t_min) & (t <= design.t_max), axis=-1)
+    np.testing.assert_array_equal(closed.feasible[~near], inside[~near])
+    for other in (closed, lp):
+        disagree = (auto.feasible != other.feasible) & ~near
+        assert not disagree.any(), f"{other.method}: {int(disagree.sum())} poses disagree"
+    assert 0.05 < auto.feasible.mean() < 0.3
+
+
+SUMMARY_KEYS = [
+    "grid", "method", "joint_fraction", "joint_area_rad2", "narrow_joint_fraction",
+    "narrow_joint_area_rad2", "suspended_joint_area_rad2", "narrow_theta_span_rad",
+    "narrow_mean_width_rad", "narrow_antagonistic_share", "cartesian_area_m2",
+    "narrow_cartesian_area_m2", "suspended_cartesian_area_m2", "cut_radius_rad",
+    "indeterminate_poses", "n_components", "components", "n_narrow_components",
+    "narrow_components", "lp_poses", "classify_seconds", "seconds",
+]
+
+
+@pytest.fixture(scope="module")
+def fig5_summary() -> WorkspaceSummary:
+    return summarize(BUILTIN_DESIGNS["fig5"], 240)
+
+
+def test_summary_record_recomputed_from_its_arrays(fig5_summary: WorkspaceSummary) -> None:
+    s = fig5_summary
+    d = s.to_dict()
+    assert list(d) == SUMMARY_KEYS
+    g, reg, cell = s.grid, s.regions, s.grid.cell_area
+    narrow = reg.labels == NARROW
+    assert narrow.any()
+    assert (d["grid"], d["method"], d["lp_poses"]) == (240, "auto", g.lp_poses)
+    assert d["joint_fraction"] == g.feasible.mean()
+    assert d["joint_area_rad2"] == pytest.approx(g.feasible.sum() * cell, rel=1e-15)
+    assert d["narrow_joint_fraction"] == narrow.mean()
+    assert d["narrow_joint_area_rad2"] == pytest.approx(narrow.sum() * cell, rel=1e-15)
+    assert d["suspended_joint_area_rad2"] == pytest.approx((reg.labels == SUSPENDED).sum() * cell, rel=1e-15)
+    assert d["narrow_antagonistic_share"] == (narrow & g.antagonistic).sum() / narrow.sum()
+    assert 0.0 < d["narrow_antagonistic_share"] <= 1.0
+    assert (d["narrow_theta_span_rad"], d["narrow_mean_width_rad"]) == narrow_extent(narrow)
+    assert d["cartesian_area_m2"] == s.cartesian.feasible.sum() * s.cartesian.cell_area
+    assert d["narrow_cartesian_area_m2"] == s.cartesian.narrow.sum() * s.cartesian.cell_area
+    assert d["suspended_cartesian_area_m2"] == pytest.approx(
+        (s.cartesian.feasible.sum() - s.cartesian.narrow.sum()) * s.cartesian.cell_area, rel=1e-12)
+    assert d["cut_radius_rad"] == reg.eps
+    assert d["indeterminate_poses"] == reg.summary_poses()
+    assert d["n_components"] == len(s.components) == len(d["components"])
+    assert d["components"] == [c.to_dict() for c in s.components]
+    assert d["n_narrow_components"] == len(d["narrow_components"]) == 2
+    assert d["narrow_components"] == [c.to_dict() for c in s.components if c.region == "narrow"]
+    assert d["classify_seconds"] == g.seconds
+    assert 0.0 < g.seconds <= d["seconds"] == s.seconds
+
+
+def test_component_record(fig5_summary: WorkspaceSummary) -> None:
+    for c in fig5_summary.components:
+        d = c.to_dict()
+        assert list(d) == ["area_rad2", "cells", "region", "antagonistic_share", "theta_range",
+                           "phi_range", "theta_span", "phi_span"]
+        assert (d["area_rad2"], d["cells"], d["region"], d["antagonistic_share"]) == (
+            c.area_rad2, c.cells, c.region, c.antagonistic_share)
+        assert d["theta_range"] == list(c.theta_range)
+        assert d["phi_range"] == list(c.phi_range)
+        assert d["theta_span"] == c.theta_range[1] - c.theta_range[0] > 0.0
+        assert d["phi_span"] == c.phi_range[1] - c.phi_range[0] > 0.0
