@@ -286,3 +286,88 @@ def test_admissible_holds_within_the_tolerance_of_each_bound(fig5: Design, narro
     assert narrow.admissible(fig5.replace(t_min=low + 0.5e-9))
     assert not narrow.admissible(fig5.replace(t_min=low + 2e-9))
     assert narrow.admissible(fig5.replace(t_min=low + 0.05), tol=0.1)
+
+
+def test_admissible_bounds_are_inclusive(fig5: Design, narrow: Equilibrium) -> None:
+    top = max(narrow.t_central, narrow.t_left, narrow.t_right)
+    low = min(narrow.t_central, narrow.t_left, narrow.t_right)
+    assert narrow.admissible(fig5.replace(t_max=top), tol=0.0)
+    assert narrow.admissible(fig5.replace(t_min=low, t_max=top), tol=0.0)
+    assert not narrow.admissible(fig5.replace(t_max=float(np.nextafter(top, 0.0))), tol=0.0)
+
+
+def _some_stiffness(n: int) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(12)
+    a = rng.normal(size=(n, 3, 3))
+    k = a @ np.swapaxes(a, -1, -2) + 3.0 * np.eye(3) + np.diag([1e5, 1e3, 0.0])
+    angle = rng.uniform(-np.pi, np.pi, n)
+    return k, np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+
+
+def test_stiffness_at_p_broadcasts_its_two_arguments() -> None:
+    from tdesign.kinetostatics import stiffness_at_p
+
+    k, u = _some_stiffness(6)
+    full = stiffness_at_p(k, u)
+    # one K against many directions, many K against one direction, and a 2-D batch
+    many_u = stiffness_at_p(k[0], u)
+    assert many_u.k_perp.shape == (6,)
+    np.testing.assert_array_equal(many_u.k_perp[0], full.k_perp[0])
+    np.testing.assert_array_equal(many_u.kp_max, np.full(6, full.kp_max[0]))
+    many_k = stiffness_at_p(k, u[0])
+    assert many_k.k_perp.shape == (6,)
+    assert many_k.k_perp[0] == full.k_perp[0]
+    grid = stiffness_at_p(k.reshape(2, 3, 3, 3), u.reshape(2, 3, 2))
+    assert grid.cartesian.shape == (2, 3, 2, 2)
+    np.testing.assert_array_equal(grid.cartesian.reshape(6, 2, 2), full.cartesian)
+    np.testing.assert_array_equal(grid.k_theta.reshape(6), full.k_theta)
+    cross = stiffness_at_p(k[:2, None], u[None, :3])
+    assert cross.k_perp.shape == (2, 3)
+    assert cross.k_perp[1, 2] == stiffness_at_p(k[1], u[2]).k_perp
+    one = stiffness_at_p(k[4], u[4])
+    assert one.cartesian.shape == (2, 2)
+    np.testing.assert_array_equal(one.cartesian, full.cartesian[4])
+
+
+def test_stiffness_at_p_computes_in_double_precision() -> None:
+    from tdesign.kinetostatics import stiffness_at_p
+
+    k, u = _some_stiffness(4)
+    k32, u32 = k.astype(np.float32), u.astype(np.float32)
+    single = stiffness_at_p(k32, u32)
+    double = stiffness_at_p(k32.astype(float), u32.astype(float))
+    assert single.k_perp.dtype == np.float64
+    np.testing.assert_array_equal(single.cartesian, double.cartesian)
+    np.testing.assert_array_equal(single.k_perp, double.k_perp)
+
+
+def test_mode_lookup_by_kind_over_a_batch(fig5: Design) -> None:
+    eqs = equilibria(fig5, 30.0, 12.0)
+    q = np.array([e.q for e in eqs])
+    t = np.array([[e.t_central, e.t_left, e.t_right] for e in eqs])
+    modes = stiffness_modes(fig5, q, t)
+    assert len(eqs) >= 2
+    for kind in ("along", "perpendicular", "rotational"):
+        got = modes.by_kind(kind)
+        assert got.shape == (len(eqs),)
+        index = ("along", "perpendicular", "rotational").index(kind)
+        for i in range(len(eqs)):
+            assert got[i] == modes.values[i][list(modes.kind[i]).index(index)]
+    from tdesign.kinetostatics import MODE_KINDS
+
+    names = np.array(MODE_KINDS)[modes.kind]  # integer indices into MODE_KINDS
+    assert names.tolist() == [list(e.kind) for e in eqs]
+    grid = stiffness_modes(fig5, q[None], t[None])
+    np.testing.assert_array_equal(grid.by_kind("rotational"), modes.by_kind("rotational")[None])
+
+
+def test_body_points_are_the_moving_attachments_at_theta_zero(fig5: Design, fig1a: Design) -> None:
+    from tdesign.geometry import attachment_points, forward
+    from tdesign.kinetostatics import body_points
+
+    for d in (fig5, fig1a):
+        body = body_points(d)
+        np.testing.assert_array_equal(body, [[0.0, -d.h1], [-d.b1 / 2, 0.0], [d.b1 / 2, 0.0]])
+        assert body.dtype == np.float64
+        phi = 0.7
+        np.testing.assert_allclose(attachment_points(d, 0.0, phi) - forward(d, 0.0, phi), body, atol=1e-15)
