@@ -371,3 +371,91 @@ def test_body_points_are_the_moving_attachments_at_theta_zero(fig5: Design, fig1
         assert body.dtype == np.float64
         phi = 0.7
         np.testing.assert_allclose(attachment_points(d, 0.0, phi) - forward(d, 0.0, phi), body, atol=1e-15)
+
+
+def test_cable_kinematics_refuses_a_pose_without_three_coordinates(fig5: Design) -> None:
+    with pytest.raises(ValueError, match=r"trailing axis of length 3, got shape \(4, 2\)"):
+        cable_kinematics(fig5, np.zeros((4, 2)))
+
+
+def test_cable_kinematics_computes_in_double_precision(fig5: Design, narrow: Equilibrium) -> None:
+    q = np.array([narrow.q, narrow.q + 0.01], dtype=np.float32)
+    for single, double in zip(cable_kinematics(fig5, q), cable_kinematics(fig5, q.astype(float)), strict=True):
+        assert single.dtype == np.float64
+        np.testing.assert_array_equal(single, double)
+
+
+def test_refine_keeps_the_model_it_is_asked_for(fig5: Design) -> None:
+    rigid = [e for e in equilibria(fig5, 20.0, 10.0, rigid=True) if e.antagonistic and e.stable][0]
+    moved = refine_equilibrium(fig5, 22.0, 11.0, rigid, rigid=True)
+    assert moved is not None
+    assert moved.rigid is True
+    assert moved.central_length == pytest.approx(fig5.l0, rel=1e-12)  # |C0 C1| = l0 held
+    again = [e for e in equilibria(fig5, 22.0, 11.0, rigid=True) if e.antagonistic and e.stable][0]
+    np.testing.assert_allclose([moved.theta, moved.phi, moved.t_central],
+                               [again.theta, again.phi, again.t_central], rtol=1e-9, atol=1e-12)
+    elastic = _narrow_stable(fig5, 20.0, 10.0)
+    step = refine_equilibrium(fig5, 22.0, 11.0, elastic)
+    assert step is not None
+    assert step.rigid is False
+    assert step.central_length > fig5.l0  # the central cable stretches
+
+
+def test_refine_refuses_a_jump_of_the_angles(fig5: Design) -> None:
+    import dataclasses
+
+    eq = _narrow_stable(fig5, 20.0, 10.0)
+    # Newton from 0.3 rad off comes back (a step below the 0.5 rad limit); from 0.8 rad
+    # off it also comes back, but the jump says it left its branch
+    near = refine_equilibrium(fig5, 20.0, 10.0, dataclasses.replace(eq, theta=eq.theta + 0.3))
+    assert near is not None
+    assert near.theta == pytest.approx(eq.theta, abs=1e-9)
+    assert refine_equilibrium(fig5, 20.0, 10.0, dataclasses.replace(eq, theta=eq.theta + 0.8)) is None
+
+
+@pytest.mark.parametrize("rigid", [False, True])
+def test_every_field_of_an_equilibrium_is_consistent_with_its_pose(fig1a: Design, rigid: bool) -> None:
+    eqs = equilibria(fig1a, 20.0, 10.0, rigid=rigid)
+    assert len(eqs) >= 2
+    assert [e.stable_force_control for e in eqs].count(True) == 1  # the narrow stable one
+    for e in eqs:
+        assert -np.pi <= e.theta < np.pi
+        assert -np.pi <= e.phi < np.pi
+        assert e.rigid is rigid
+        assert e.k.shape == (3,)
+        assert e.stiffness.shape == e.vectors.shape == (3, 3)
+        for flag in (e.antagonistic, e.stable, e.stable_force_control):
+            assert flag is True or flag is False
+        length = cable_kinematics(fig1a, e.q)[0]
+        assert e.central_length == pytest.approx(length[0], rel=1e-12)
+        assert e.lateral_lengths == pytest.approx(tuple(length[1:]), rel=1e-12)
+        assert e.lateral_lengths[0] != e.lateral_lengths[1]
+        # P from the angles and the central length
+        x = e.central_length * np.cos(e.phi) - fig1a.h1 * np.sin(e.theta)
+        y = fig1a.h0 + e.central_length * np.sin(e.phi) + fig1a.h1 * np.cos(e.theta)
+        np.testing.assert_allclose([x, y], [e.x, e.y], rtol=0, atol=1e-12)
+
+
+def test_starts_are_the_cell_centres_of_the_torus() -> None:
+    from tdesign.kinetostatics import _angle_starts
+    from tdesign.workspace import grid_axis
+
+    starts = _angle_starts(4)
+    centres = grid_axis(4)  # -3pi/4, -pi/4, pi/4, 3pi/4
+    np.testing.assert_allclose(centres, [-0.75 * np.pi, -0.25 * np.pi, 0.25 * np.pi, 0.75 * np.pi], rtol=1e-15)
+    assert starts.shape == (16, 2)
+    np.testing.assert_array_equal(starts[:, 0], np.repeat(centres, 4))  # theta slowest
+    np.testing.assert_array_equal(starts[:, 1], np.tile(centres, 4))
+
+
+def test_a_soft_central_cable_is_also_started_from_the_grid(fig5: Design) -> None:
+    # stretch above 5 % of l0: the elastic Newton starts from the whole grid as well
+    soft = fig5.replace(k_central=200.0)
+    eqs = equilibria(soft, 20.0, 10.0)
+    assert eqs
+    assert max(e.central_length for e in eqs) > 1.05 * soft.l0
+    for e in eqs:
+        assert e.residual <= 1e-9
+        t = np.array([e.t_central, e.t_left, e.t_right])
+        np.testing.assert_allclose(equilibrium_residual(soft, e.q, t), 0.0, atol=1e-9)
+        assert e.t_central == pytest.approx(soft.k_central * (e.central_length - soft.l0), rel=1e-9)
