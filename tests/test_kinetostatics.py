@@ -459,3 +459,14 @@ def test_a_soft_central_cable_is_also_started_from_the_grid(fig5: Design) -> Non
         t = np.array([e.t_central, e.t_left, e.t_right])
         np.testing.assert_allclose(equilibrium_residual(soft, e.q, t), 0.0, atol=1e-9)
         assert e.t_central == pytest.approx(soft.k_central * (e.central_length - soft.l0), rel=1e-9)
+
+
+@pytest.mark.parametrize(("k_central", "count"), [(2000.0, 5), (3500.0, 6)])
+def test_soft_central_cables_find_the_equilibria_far_from_the_rigid_ones(
+    fig5: Design, k_central: float, count: int
+) -> None:
+    # stretch 1.5 and 0.87 times l0 at (20, 10) N: the rigid solutions alone start Newton
+    # near only 3 and 5 of the equilibria; the grid of starts finds the others
+    eqs = equilibria(fig5.replace(k_central=k_central), 20.0, 10.0)
+    assert len(eqs) == count
+    assert all(e.residual <= 1e-9 for e in eqs)
