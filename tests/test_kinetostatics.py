@@ -470,3 +470,16 @@ def test_soft_central_cables_find_the_equilibria_far_from_the_rigid_ones(
     eqs = equilibria(fig5.replace(k_central=k_central), 20.0, 10.0)
     assert len(eqs) == count
     assert all(e.residual <= 1e-9 for e in eqs)
+
+
+@pytest.mark.parametrize("rigid", [False, True])
+def test_distinct_equilibria_sharing_an_angle_are_all_kept(fig5: Design, rigid: bool) -> None:
+    # weightless, equal forces: ten equilibria, several sharing theta = -pi or phi = pi/2
+    # (and two at theta = -pi with the same slack central cable): kept apart by both angles
+    eqs = equilibria(fig5.replace(mass=0.0), 10.0, 10.0, rigid=rigid)
+    assert len(eqs) == 10
+    angles = np.array([[e.theta, e.phi] for e in eqs])
+    assert (np.abs(angles[:, 1] - np.pi / 2) < 1e-9).sum() >= 4
+    assert (np.abs(np.abs(angles[:, 0]) - np.pi) < 1e-9).sum() >= 4
+    gap = np.abs(np.angle(np.exp(1j * (angles[:, None, :] - angles[None, :, :])))).max(axis=-1)
+    assert gap[~np.eye(10, dtype=bool)].min() > 1e-3
