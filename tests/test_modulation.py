@@ -221,3 +221,24 @@ def test_every_limit_is_a_named_condition(fig1a: Design, fig5: Design) -> None:
         if r.ok:
             assert r.f_lo_limit in LIMITS
             assert r.f_max_limit in LIMITS
+
+
+def test_a_fold_of_the_branch_sets_f_max_by_bisection(fig5: Design) -> None:
+    from tdesign.modulation import _Branch
+
+    short = fig5.replace(name="short", b0=0.04, b1=0.04, h0=0.03, h1=0.03, l0=0.05)
+    r = modulation(short, f_min=0.05, cable_min=0.0)
+    assert r.ok
+    assert r.f_max_limit == "branch_end"
+    # walk the branch from a curve sample below F_max: it exists just below F_max and not
+    # just above (Newton near a fold is erratic, so the bracket is 1e-4 wide)
+    k = len(r.curve_f) - 5
+    start = min(equilibria(short, r.curve_f[k], r.curve_f[k] / 2.0),
+                key=lambda e: float(np.hypot(e.x - r.curve_x[k], e.y - r.curve_y[k])))
+    branch = _Branch(short, 2.0)
+    at_max = branch.step(start, r.f_max)
+    assert at_max is not None
+    assert (at_max.theta, at_max.phi) == pytest.approx((r.theta_max, r.phi_max), abs=1e-9)
+    assert branch.step(at_max, r.f_max * (1.0 - 1e-4)) is not None
+    assert branch.step(at_max, r.f_max * (1.0 + 1e-4)) is None
+    assert r.f_max == pytest.approx(28.3382335, rel=1e-6)  # this branch's fold, as bisected here
