@@ -386,12 +386,12 @@ def test_cable_kinematics_computes_in_double_precision(fig5: Design, narrow: Equ
 
 
 def test_refine_keeps_the_model_it_is_asked_for(fig5: Design) -> None:
-    rigid = [e for e in equilibria(fig5, 20.0, 10.0, rigid=True) if e.antagonistic and e.stable][0]
+    rigid = next(e for e in equilibria(fig5, 20.0, 10.0, rigid=True) if e.antagonistic and e.stable)
     moved = refine_equilibrium(fig5, 22.0, 11.0, rigid, rigid=True)
     assert moved is not None
     assert moved.rigid is True
     assert moved.central_length == pytest.approx(fig5.l0, rel=1e-12)  # |C0 C1| = l0 held
-    again = [e for e in equilibria(fig5, 22.0, 11.0, rigid=True) if e.antagonistic and e.stable][0]
+    again = next(e for e in equilibria(fig5, 22.0, 11.0, rigid=True) if e.antagonistic and e.stable)
     np.testing.assert_allclose([moved.theta, moved.phi, moved.t_central],
                                [again.theta, again.phi, again.t_central], rtol=1e-9, atol=1e-12)
     elastic = _narrow_stable(fig5, 20.0, 10.0)

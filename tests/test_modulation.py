@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tdesign.design import Design
-from tdesign.kinetostatics import equilibria
+from tdesign.kinetostatics import Equilibrium, equilibria
 from tdesign.modulation import ModulationResult, modulation
 
 
@@ -242,3 +242,54 @@ def test_a_fold_of_the_branch_sets_f_max_by_bisection(fig5: Design) -> None:
     assert branch.step(at_max, r.f_max * (1.0 - 1e-4)) is not None
     assert branch.step(at_max, r.f_max * (1.0 + 1e-4)) is None
     assert r.f_max == pytest.approx(28.3382335, rel=1e-6)  # this branch's fold, as bisected here
+
+
+def test_the_binding_condition_is_the_one_with_the_smallest_margin() -> None:
+    from tdesign.modulation import _binding
+
+    margins = {"f_min": 3.0, "t_left": 0.5, "t_right": -2.0, "drift": -9.0}
+    assert _binding(margins, ("f_min", "t_left", "t_right")) == "t_right"
+    assert _binding(margins, ("f_min", "t_left")) == "t_left"
+    assert _binding(margins, ("t_left", "f_min")) == "t_left"
+
+
+@pytest.fixture(scope="module")
+def fig1a_upper() -> Equilibrium:
+    # the stable equilibrium of fig1a at (10, 5) N near (theta, phi) = (1.716, 1.278) rad
+    from tdesign.design import BUILTIN_DESIGNS
+
+    found = [e for e in equilibria(BUILTIN_DESIGNS["fig1a"], 10.0, 5.0) if e.stable and e.theta > 1.0 and e.phi > 0]
+    assert len(found) == 1
+    return found[0]
+
+
+def test_a_step_too_long_for_newton_is_subdivided(fig1a: Design, fig1a_upper: Equilibrium) -> None:
+    from tdesign.modulation import _Branch
+
+    branch = _Branch(fig1a, 2.0)
+    # 10 N -> 0.05 N in one Newton fails, and so do two levels of halving (in log F);
+    # the default four levels get there
+    assert branch.step(fig1a_upper, 0.05, depth=0) is None
+    assert branch.step(fig1a_upper, 0.05, depth=2) is None
+    e = branch.step(fig1a_upper, 0.05)
+    assert e is not None
+    assert (e.t_left, e.t_right) == (0.05, 0.025)
+    assert e.residual < 1e-9
+    assert e.stable
+    same = [x for x in equilibria(fig1a, 0.05, 0.025) if abs(x.theta - e.theta) < 1e-6 and abs(x.phi - e.phi) < 1e-6]
+    assert len(same) == 1
+
+
+def test_track_continues_the_seed_to_every_level(fig1a: Design, fig1a_upper: Equilibrium) -> None:
+    from tdesign.modulation import _Branch
+
+    levels = np.geomspace(4.0, 16.0, 7)
+    levels[3] = 10.0  # the seed's level
+    out = _Branch(fig1a, 2.0).track(fig1a_upper, 3, levels)
+    assert out[3] is fig1a_upper
+    assert all(e is not None for e in out)
+    for level, e in zip(levels, out, strict=True):
+        assert e is not None
+        assert (e.t_left, e.t_right) == (level, level / 2.0)
+    theta = np.array([e.theta for e in out if e is not None])
+    assert np.all(np.abs(np.diff(theta)) < 0.2)  # one continuous branch
