@@ -90,3 +90,54 @@ def test_component_record(fig5_summary: WorkspaceSummary) -> None:
         assert d["phi_range"] == list(c.phi_range)
         assert d["theta_span"] == c.theta_range[1] - c.theta_range[0] > 0.0
         assert d["phi_span"] == c.phi_range[1] - c.phi_range[0] > 0.0
+
+
+@pytest.mark.parametrize(("theta", "phi", "singular"), [(-2.075, -1.607, False), (0.0, -np.pi / 2, True)])
+def test_pose_report_recomputed_from_the_model(theta: float, phi: float, singular: bool) -> None:
+    from tdesign.geometry import attachment_points, forward
+    from tdesign.lp import feasibility
+    from tdesign.statics import det_w, hadamard_ratio
+    from tdesign.workspace import REGION_GRID, design_regions, pose_report
+
+    d = BUILTIN_DESIGNS["fig5"]
+    r = pose_report(d, theta, phi)
+    assert list(r) == ["theta", "phi", "P", "C1", "A1", "B1", "det_w", "hadamard_ratio", "singular",
+                       "feasible", "antagonistic", "region", "region_grid", "tension_source", "lp_slack",
+                       "tensions"]
+    pts = attachment_points(d, theta, phi)
+    assert (r["theta"], r["phi"]) == (theta, phi)
+    assert r["P"] == forward(d, theta, phi).tolist()
+    assert [r["C1"], r["A1"], r["B1"]] == pts.tolist()
+    assert r["det_w"] == float(det_w(d, theta, phi))
+    assert r["hadamard_ratio"] == float(hadamard_ratio(d, theta, phi))
+    assert r["singular"] is singular
+    lp = feasibility(d, np.array([theta]), np.array([phi]))
+    assert r["feasible"] is bool(lp.feasible[0]) is True
+    assert r["lp_slack"] == float(lp.slack[0])
+    assert r["antagonistic"] is bool(pts[1, 1] > 0 and pts[2, 1] > 0)
+    reg = design_regions(d)[1]
+    assert r["region"] == ("narrow" if reg.region_of(theta, phi, True) == NARROW else "suspended")
+    assert r["region"] == ("narrow" if singular else "suspended")
+    assert r["region_grid"] == REGION_GRID == 1200
+    t = r["tensions"]
+    assert list(t) == ["t_central", "t_left", "t_right"]
+    expected = lp.witness[0] if singular else tensions(d, theta, phi)
+    assert [t["t_central"], t["t_left"], t["t_right"]] == expected.tolist()
+    assert r["tension_source"] == ("lp" if singular else "closed-form")
+
+
+def test_grid_tensions_use_the_lp_witness_only_where_ill_conditioned() -> None:
+    from tdesign.lp import feasibility
+    from tdesign.workspace import GridClassification, grid_tensions
+
+    d = BUILTIN_DESIGNS["fig5"]
+    axis_t, axis_p = np.array([0.0, -2.075]), np.array([-np.pi / 2, -1.607])
+    grid = GridClassification(theta=axis_t, phi=axis_p, feasible=np.ones((2, 2), bool),
+                              antagonistic=np.ones((2, 2), bool), lp_poses=0, method="auto", seconds=0.0)
+    t = grid_tensions(d, grid)
+    assert t.shape == (2, 2, 3)
+    np.testing.assert_array_equal(t[1], tensions(d, -2.075, axis_p))  # well conditioned
+    np.testing.assert_array_equal(t[0, 1], tensions(d, 0.0, -1.607))
+    witness = feasibility(d, np.array([0.0]), np.array([-np.pi / 2])).witness[0]
+    np.testing.assert_array_equal(t[0, 0], witness)  # W singular there: the LP's tensions
+    assert np.isfinite(t).all()
