@@ -293,3 +293,24 @@ def test_track_continues_the_seed_to_every_level(fig1a: Design, fig1a_upper: Equ
         assert (e.t_left, e.t_right) == (level, level / 2.0)
     theta = np.array([e.theta for e in out if e is not None])
     assert np.all(np.abs(np.diff(theta)) < 0.2)  # one continuous branch
+
+
+def test_same_equilibrium_means_both_angles_within_a_microradian_on_the_torus(fig5: Design) -> None:
+    import dataclasses
+
+    from tdesign.modulation import _same
+
+    e = next(x for x in equilibria(fig5, 20.0, 10.0) if x.antagonistic and x.stable)
+
+    def moved(dt: float, dp: float) -> Equilibrium:
+        return dataclasses.replace(e, theta=e.theta + dt, phi=e.phi + dp)
+
+    assert _same(e, moved(0.0, 0.0))
+    assert _same(e, moved(2 * np.pi, -2 * np.pi))  # the same pose one turn away
+    assert _same(e, moved(5e-7, -5e-7))
+    assert not _same(e, moved(2e-6, 0.0))
+    assert not _same(e, moved(0.0, 2e-6))
+    assert not _same(e, moved(0.5, 0.0))
+    assert not _same(e, moved(0.0, 0.5))
+    assert not _same(e, moved(np.pi, 0.0))
+    assert not _same(e, moved(0.0, 3 * np.pi))
