@@ -314,3 +314,34 @@ def test_same_equilibrium_means_both_angles_within_a_microradian_on_the_torus(fi
     assert not _same(e, moved(0.0, 0.5))
     assert not _same(e, moved(np.pi, 0.0))
     assert not _same(e, moved(0.0, 3 * np.pi))
+
+
+@pytest.mark.parametrize(("ratio", "top", "limit"), [(2.0, 60.0, "t_right"), (0.5, 30.0, "t_left")])
+def test_a_top_level_that_holds_is_f_max_named_by_the_larger_lateral_force(
+    fig5: Design, ratio: float, top: float, limit: str
+) -> None:
+    # levels that stop well below where t_central binds: F_max is the top level itself, named
+    # by the lateral force with the smaller margin to a bound (here the smaller force, t_min = 0)
+    from tdesign.modulation import CABLE_MIN, F_MIN, _analyse_branch, _Branch, _Conditions, _seeds
+    from tdesign.workspace import resolving_regions
+
+    conditions = _Conditions(fig5, resolving_regions(fig5), CABLE_MIN, F_MIN)
+    levels = np.geomspace(5.0, top, 12)
+    branch = _Branch(fig5, ratio)
+    idx, seed = _seeds(conditions, ratio, levels)[0]
+    r = _analyse_branch(branch, conditions, branch.track(seed, idx, levels), levels, ratio, 1e-3)
+    assert r.ok
+    assert r.f_max == top
+    assert r.f_max_limit == limit
+    assert (r.ratio, r.delta, r.cable_min, r.f_min) == (ratio, 1e-3, CABLE_MIN, F_MIN)
+    assert r.p_max == pytest.approx((r.curve_x[-1], r.curve_y[-1]), abs=1e-12)
+
+
+def test_no_admissible_narrow_level_says_why(fig5: Design) -> None:
+    short = fig5.replace(name="short", b0=0.04, b1=0.04, h0=0.03, h1=0.03, l0=0.05)
+    r = modulation(short, ratio=2.0, delta=2e-3, cable_min=6e-3, f_min=1.5)
+    assert r.status == "no_admissible_narrow_level"
+    assert r.reason == ("the narrow branch has no level where every condition holds (tensions, "
+                        "stability, region, cable length)")
+    assert (r.ratio, r.delta, r.cable_min, r.f_min) == (2.0, 2e-3, 6e-3, 1.5)
+    assert math.isnan(r.f_max)
