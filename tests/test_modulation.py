@@ -13,7 +13,7 @@ from tdesign.kinetostatics import Equilibrium, equilibria
 from tdesign.modulation import ModulationResult, modulation
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture  # per test: mutmut maps each test to the code its own set-up runs
 def fig5_result() -> ModulationResult:
     from tdesign.design import BUILTIN_DESIGNS
 
@@ -253,7 +253,7 @@ def test_the_binding_condition_is_the_one_with_the_smallest_margin() -> None:
     assert _binding(margins, ("t_left", "f_min")) == "t_left"
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture  # per test: mutmut maps each test to the code its own set-up runs
 def fig1a_upper() -> Equilibrium:
     # the stable equilibrium of fig1a at (10, 5) N near (theta, phi) = (1.716, 1.278) rad
     from tdesign.design import BUILTIN_DESIGNS

@@ -44,7 +44,7 @@ SUMMARY_KEYS = [
 ]
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture  # per test: mutmut maps each test to the code its own set-up runs
 def fig5_summary() -> WorkspaceSummary:
     return summarize(BUILTIN_DESIGNS["fig5"], 240)
 
