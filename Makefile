@@ -37,9 +37,14 @@ bench: $(VENV_STAMP)
 clean:
 	rm -rf .venv .pytest_cache .mypy_cache .ruff_cache build *.egg-info docs/generated docs/gallery docs/modules mutants
 
-# Mutation testing of the core modules (config: [tool.mutmut] in pyproject.toml). Long: run a
-# part with `make mutation MUTATE="statics geometry"`; results are kept in mutants/ and reused
-# for unchanged functions. Scores and survivors: reports/mutation.csv, mutation_survivors.csv.
+# Mutation testing of the core modules (config: [tool.mutmut] in pyproject.toml), about 3500
+# mutants: roughly an hour under nice on a shared 2-core machine (statics 2 min, geometry 9, lp 5,
+# kinetostatics 8, modulation 15, workspace 15). Every mutant of the listed modules is checked
+# again (mutmut re-runs the mutants it is named); run a part with `make mutation
+# MUTATE="statics geometry"`, one mutant with `.venv/bin/mutmut run NAME`. Numba's workqueue
+# threading layer, because its OpenMP one aborts in mutmut's forked workers. Scores and
+# survivors (equivalent ones explained in pipelines/mutation_equivalent.toml):
+# reports/mutation.csv, reports/mutation_survivors.csv.
 MUTATE ?= statics geometry lp workspace kinetostatics modulation
 mutation: $(VENV_STAMP)
 	for m in $(MUTATE); do NUMBA_THREADING_LAYER=workqueue nice -n 15 $(PY) -m mutmut run --max-children 2 "tdesign.$$m.*" || exit 1; done
