@@ -141,3 +141,22 @@ def test_grid_tensions_use_the_lp_witness_only_where_ill_conditioned() -> None:
     witness = feasibility(d, np.array([0.0]), np.array([-np.pi / 2])).witness[0]
     np.testing.assert_array_equal(t[0, 0], witness)  # W singular there: the LP's tensions
     assert np.isfinite(t).all()
+
+
+def test_resolving_regions_use_a_grid_of_at_least_600(fig5_summary: WorkspaceSummary) -> None:
+    from tdesign.workspace import MIN_REGION_GRID, design_regions, grid_regions, resolving_regions
+
+    d = BUILTIN_DESIGNS["fig5"]
+    design_regions.cache_clear()  # computed here, not taken from an earlier test's cache
+    assert MIN_REGION_GRID == 600
+    reg = resolving_regions(d, fig5_summary)  # the summary's 240 grid is too coarse
+    assert reg.n == 600
+    grid = classify_grid(d, 600)
+    np.testing.assert_array_equal(reg.labels, grid_regions(d, grid).labels)
+    assert resolving_regions(d) is reg  # cached per design
+    fine = summarize(d, 600)
+    assert resolving_regions(d, fine) is fine.regions
+    cached_grid, cached_reg = design_regions(d, 600)
+    np.testing.assert_array_equal(cached_grid.feasible, grid.feasible)
+    assert cached_grid.method == "auto"
+    assert cached_reg is reg
