@@ -8,7 +8,7 @@ import pytest
 from tdesign.design import BUILTIN_DESIGNS
 from tdesign.regions import NARROW, SUSPENDED, narrow_extent
 from tdesign.statics import tensions
-from tdesign.workspace import WorkspaceSummary, classify_grid, grid_axis, summarize
+from tdesign.workspace import CartesianWorkspace, WorkspaceSummary, classify_grid, grid_axis, summarize
 
 
 @pytest.mark.parametrize("name", ["fig1a", "fig5"])
@@ -160,3 +160,66 @@ def test_resolving_regions_use_a_grid_of_at_least_600(fig5_summary: WorkspaceSum
     np.testing.assert_array_equal(cached_grid.feasible, grid.feasible)
     assert cached_grid.method == "auto"
     assert cached_reg is reg
+
+
+@pytest.mark.parametrize("method", ["auto", "lp", "closed-form"])
+def test_cartesian_cells_are_their_inverse_branches_classified(
+    fig5_summary: WorkspaceSummary, method: str
+) -> None:
+    from tdesign.geometry import inverse
+    from tdesign.workspace import cartesian_workspace, classify_poses
+
+    d = BUILTIN_DESIGNS["fig5"]
+    reg = fig5_summary.regions
+    n = 40
+
+    def check(cart: CartesianWorkspace) -> None:
+        x, y = np.meshgrid(cart.x, cart.y, indexing="ij")
+        theta, phi, valid = inverse(d, x, y)
+        np.testing.assert_array_equal(cart.reachable, valid.any(axis=-1))
+        ok = np.zeros(valid.shape, dtype=bool)
+        ok[valid] = classify_poses(d, theta[valid], phi[valid], method)
+        np.testing.assert_array_equal(cart.feasible, ok.any(axis=-1))
+        narrow = np.zeros(valid.shape, dtype=bool)
+        narrow[ok] = reg.region_of(theta[ok], phi[ok], True) == NARROW
+        np.testing.assert_array_equal(cart.narrow, narrow.any(axis=-1))
+        assert cart.feasible.sum() > 30
+
+    cart = cartesian_workspace(d, n, method, region_grid=reg)
+    check(cart)
+    zoom = cartesian_workspace(d, n, method, window=((0.015, 0.03), (0.098, 0.112)), region_grid=reg)
+    check(zoom)  # around the paper's section 5 equilibria: in the narrow region
+    assert zoom.narrow.any()
+    assert zoom.cell_area == pytest.approx(0.015 * 0.014 / n**2, rel=1e-12)
+    radius = d.l0 + d.h1
+    assert cart.cell_area == pytest.approx((2 * radius / n) ** 2, rel=1e-12)
+    np.testing.assert_allclose(cart.x, -radius + (np.arange(n) + 0.5) * 2 * radius / n, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(cart.y, d.h0 - radius + (np.arange(n) + 0.5) * 2 * radius / n, rtol=0, atol=1e-15)
+    # an asymmetric window is classified in full, not by the mirror: the same cells here
+    shifted = cartesian_workspace(d, n, method, window=((-radius, radius * (1 + 1e-15)),
+                                                          (d.h0 - radius, d.h0 + radius)), region_grid=reg)
+    np.testing.assert_array_equal(shifted.feasible, cart.feasible)
+    np.testing.assert_array_equal(shifted.narrow, cart.narrow)
+
+
+def test_cartesian_window_must_increase(fig5_summary: WorkspaceSummary) -> None:
+    from tdesign.errors import InputError
+    from tdesign.workspace import cartesian_workspace
+
+    with pytest.raises(InputError, match="window.*increasing"):
+        cartesian_workspace(BUILTIN_DESIGNS["fig5"], 10, window=((0.1, 0.0), (0.0, 0.1)),
+                            region_grid=fig5_summary.regions)
+    with pytest.raises(InputError, match="window"):
+        cartesian_workspace(BUILTIN_DESIGNS["fig5"], 10, window=((0.0, 0.1), (0.1, 0.1)),
+                            region_grid=fig5_summary.regions)
+
+
+def test_classify_poses_in_chunks_matches_the_grid(fig5_summary: WorkspaceSummary) -> None:
+    from tdesign.workspace import classify_poses
+
+    d = BUILTIN_DESIGNS["fig5"]
+    n = 264  # 69 696 poses: two chunks of 65 536
+    grid = classify_grid(d, n)
+    th, ph = np.meshgrid(grid.theta, grid.phi, indexing="ij")
+    np.testing.assert_array_equal(classify_poses(d, th, ph), grid.feasible)
+    assert classify_poses(d, th[:2, :3], ph[:2, :3]).shape == (2, 3)
