@@ -206,7 +206,7 @@ def test_cartesian_window_must_increase(fig5_summary: WorkspaceSummary) -> None:
     from tdesign.errors import InputError
     from tdesign.workspace import cartesian_workspace
 
-    with pytest.raises(InputError, match="window.*increasing"):
+    with pytest.raises(InputError, match=r"window.*increasing"):
         cartesian_workspace(BUILTIN_DESIGNS["fig5"], 10, window=((0.1, 0.0), (0.0, 0.1)),
                             region_grid=fig5_summary.regions)
     with pytest.raises(InputError, match="window"):
