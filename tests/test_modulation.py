@@ -345,3 +345,37 @@ def test_no_admissible_narrow_level_says_why(fig5: Design) -> None:
                         "stability, region, cable length)")
     assert (r.ratio, r.delta, r.cable_min, r.f_min) == (2.0, 2e-3, 6e-3, 1.5)
     assert math.isnan(r.f_max)
+
+
+def test_statuses_without_a_range_say_why_and_keep_the_options(fig1a: Design, fig5: Design) -> None:
+    r = modulation(fig5.replace(t_min=60.0, t_max=100.0), ratio=2.0, delta=3e-3, cable_min=1e-3, f_min=2.0)
+    assert r.status == "no_admissible_level"
+    assert r.reason == "no level F >= 2 N keeps both lateral forces within [60, 100] N at ratio 2"
+    assert (r.ratio, r.delta, r.cable_min, r.f_min) == (2.0, 3e-3, 1e-3, 2.0)
+    r = modulation(fig1a.replace(mass=50.0), ratio=1.5, delta=2e-3, cable_min=1e-3, f_min=0.5)
+    assert r.status == "no_narrow_equilibrium"
+    assert r.reason == ("no stable equilibrium in the narrow region with a taut central cable at any "
+                        "seed level")
+    assert (r.ratio, r.delta, r.cable_min, r.f_min) == (1.5, 2e-3, 1e-3, 0.5)
+    assert r.n_branches == 0
+    assert r.curve_f.size == 0
+
+
+@pytest.mark.parametrize(
+    ("option", "value", "message"),
+    [("ratio", -1.0, "ratio"), ("ratio", float("inf"), "ratio"), ("delta", 0.0, "delta"),
+     ("f_min", float("nan"), "f_min"), ("f_min", "1", "f_min"), ("cable_min", -1e-3, "cable_min"),
+     ("cable_min", float("inf"), "cable_min"), ("cable_min", "0", "cable_min")],
+)
+def test_every_option_is_checked_by_name(fig5: Design, option: str, value: object, message: str) -> None:
+    from tdesign.errors import InputError
+    from tdesign.modulation import check_options
+
+    options: dict[str, object] = {"ratio": 2.0, "delta": 1e-3, "cable_min": 5e-3, "f_min": 1.0}
+    options[option] = value
+    with pytest.raises(InputError, match=message) as info:
+        check_options(**options)  # type: ignore[arg-type]
+    kind = "non-negative" if option == "cable_min" else "positive"
+    assert f"must be a {kind} finite number, got {value!r}" in str(info.value)
+    check_options(2.0, 1e-3, 0.0, 1.0)  # cable_min may be zero
+    check_options(1, 1, 0, 1)  # ints are numbers
