@@ -223,3 +223,71 @@ def test_classify_poses_in_chunks_matches_the_grid(fig5_summary: WorkspaceSummar
     th, ph = np.meshgrid(grid.theta, grid.phi, indexing="ij")
     np.testing.assert_array_equal(classify_poses(d, th, ph), grid.feasible)
     assert classify_poses(d, th[:2, :3], ph[:2, :3]).shape == (2, 3)
+
+
+def test_classify_poses_methods_at_an_exactly_singular_pose() -> None:
+    from tdesign.workspace import classify_poses
+
+    d = BUILTIN_DESIGNS["fig5"]
+    th, ph = np.array([0.0, np.pi / 10, -2.075]), np.array([-np.pi / 2, -0.45 * np.pi, -1.607])
+    # (0, -pi/2) is feasible only through the LP: Cramer's rule fails at det W ~ 0
+    assert classify_poses(d, th, ph, "auto").tolist() == [True, False, True]
+    assert classify_poses(d, th, ph, "lp").tolist() == [True, False, True]
+    assert classify_poses(d, th, ph, "closed-form").tolist() == [False, False, True]
+    out = classify_poses(d, th[:, None], ph[None, :2])
+    assert out.dtype == np.bool_
+    assert out.shape == (3, 2)
+
+
+def test_classify_poses_converts_its_angles_to_double(fig5_summary: WorkspaceSummary) -> None:
+    from tdesign.workspace import classify_poses
+
+    d = BUILTIN_DESIGNS["fig5"]
+    g = fig5_summary.grid
+    th, ph = np.meshgrid(g.theta[::4], g.phi[::4], indexing="ij")
+    half_t, half_p = th.astype(np.float16), ph.astype(np.float16)
+    expected = classify_poses(d, half_t.astype(float), half_p.astype(float))
+    np.testing.assert_array_equal(classify_poses(d, half_t, ph.astype(np.float16).astype(float)), expected)
+    np.testing.assert_array_equal(classify_poses(d, half_t.astype(float), half_p), expected)
+
+
+def test_region_labels_name_every_cell(fig5_summary: WorkspaceSummary) -> None:
+    from tdesign.workspace import region_labels
+
+    reg = fig5_summary.regions
+    names = region_labels(reg)
+    assert names.shape == reg.labels.shape
+    np.testing.assert_array_equal(names == "narrow", reg.labels == NARROW)
+    np.testing.assert_array_equal(names == "suspended", reg.labels == SUSPENDED)
+    np.testing.assert_array_equal(names == "none", ~fig5_summary.grid.feasible)
+    assert set(np.unique(names)) == {"narrow", "suspended", "none"}
+
+
+def test_summarize_passes_its_method_and_regions_on() -> None:
+    from tdesign.workspace import cartesian_workspace
+
+    d = BUILTIN_DESIGNS["fig5"]
+    s = summarize(d, 60, "closed-form")
+    assert s.grid.method == "closed-form"
+    assert s.grid.lp_poses == 0
+    cart = cartesian_workspace(d, 60, "closed-form", region_grid=s.regions)
+    np.testing.assert_array_equal(s.cartesian.feasible, cart.feasible)
+    np.testing.assert_array_equal(s.cartesian.narrow, cart.narrow)
+    assert 0.0 < s.seconds < 60.0
+
+
+def test_a_workspace_without_narrow_cells_has_a_zero_antagonistic_share() -> None:
+    heavy = BUILTIN_DESIGNS["fig1a"].replace(name="heavy", mass=50.0)  # nothing feasible
+    d = summarize(heavy, 20).to_dict()
+    assert d["joint_fraction"] == d["narrow_joint_fraction"] == 0.0
+    assert d["narrow_antagonistic_share"] == 0.0
+
+
+def test_window_errors_name_the_window(fig5_summary: WorkspaceSummary) -> None:
+    from tdesign.errors import InputError
+    from tdesign.workspace import cartesian_workspace
+
+    with pytest.raises(InputError, match="increasing") as info:
+        cartesian_workspace(BUILTIN_DESIGNS["fig5"], 10, window=((0.05, 0.05), (0.0, 0.1)),
+                            region_grid=fig5_summary.regions)
+    assert info.value.field == "window"
