@@ -184,6 +184,7 @@ def test_cartesian_cells_are_their_inverse_branches_classified(
         narrow[ok] = reg.region_of(theta[ok], phi[ok], True) == NARROW
         np.testing.assert_array_equal(cart.narrow, narrow.any(axis=-1))
         assert cart.feasible.sum() > 30
+        assert cart.feasible.dtype == cart.narrow.dtype == cart.reachable.dtype == np.bool_
 
     cart = cartesian_workspace(d, n, method, region_grid=reg)
     check(cart)
@@ -291,3 +292,59 @@ def test_window_errors_name_the_window(fig5_summary: WorkspaceSummary) -> None:
         cartesian_workspace(BUILTIN_DESIGNS["fig5"], 10, window=((0.05, 0.05), (0.0, 0.1)),
                             region_grid=fig5_summary.regions)
     assert info.value.field == "window"
+
+
+def test_a_cartesian_grid_of_several_region_blocks(fig5_summary: WorkspaceSummary) -> None:
+    # 400 cells a side, an asymmetric window (no mirror): the regions are looked up 163 rows
+    # at a time (65 536 // 400), so in three blocks
+    from tdesign.geometry import inverse
+    from tdesign.workspace import cartesian_workspace, classify_poses
+
+    d = BUILTIN_DESIGNS["fig5"]
+    reg = fig5_summary.regions
+    r = d.l0 + d.h1
+    cart = cartesian_workspace(d, 400, window=((-r, r * (1 + 1e-15)), (d.h0 - r, d.h0 + r)), region_grid=reg)
+    x, y = np.meshgrid(cart.x, cart.y, indexing="ij")
+    theta, phi, valid = inverse(d, x, y)
+    ok = np.zeros(valid.shape, dtype=bool)
+    ok[valid] = classify_poses(d, theta[valid], phi[valid])
+    narrow = np.zeros(valid.shape, dtype=bool)
+    narrow[ok] = reg.region_of(theta[ok], phi[ok], True) == NARROW
+    # the Cartesian kernel's own trigonometry may decide a few near-boundary cells otherwise
+    assert (cart.narrow != narrow.any(axis=-1)).sum() <= 10
+    assert cart.narrow[:163].sum() > 20
+    assert cart.narrow[163:326].sum() > 20  # the second block
+
+
+def _torus_components(mask: np.ndarray) -> list:
+    from tdesign.regions import regions
+    from tdesign.workspace import GridClassification, components
+
+    n = mask.shape[0]
+    axis = grid_axis(n)
+    grid = GridClassification(theta=axis, phi=axis.copy(), feasible=mask, antagonistic=mask.copy(),
+                              lp_poses=0, method="auto", seconds=0.0)
+    return components(grid, regions(mask, axis, ()))
+
+
+def test_component_arcs_are_cell_edges_and_wrap_across_the_seam() -> None:
+    n = 20
+    step = 2 * np.pi / n
+    mask = np.zeros((n, n), dtype=bool)
+    mask[5:9, 2:5] = True  # 4 x 3 cells
+    mask[12:14, :] = True  # a ring around phi
+    mask[16:18, [0, 1, n - 1]] = True  # across the phi seam
+    comps = _torus_components(mask)
+    assert [c.cells for c in comps] == [40, 12, 6]
+    ring, box, seam = comps
+    assert box.theta_range == pytest.approx((-np.pi + 5 * step, -np.pi + 9 * step), abs=1e-12)
+    assert box.phi_range == pytest.approx((-np.pi + 2 * step, -np.pi + 5 * step), abs=1e-12)
+    assert ring.phi_range == (-np.pi, np.pi)
+    assert ring.theta_range == pytest.approx((-np.pi + 12 * step, -np.pi + 14 * step), abs=1e-12)
+    assert seam.phi_range == pytest.approx((np.pi - step, np.pi + 2 * step), abs=1e-12)
+    assert box.area_rad2 == pytest.approx(12 * step * step, rel=1e-12)
+    assert box.antagonistic_share == 1.0
+    one = np.zeros((n, n), dtype=bool)
+    one[3:5, 3:5] = True
+    assert [c.cells for c in _torus_components(one)] == [4]
+    assert _torus_components(np.zeros((n, n), dtype=bool)) == []
