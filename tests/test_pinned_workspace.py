@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from tdesign.design import BUILTIN_DESIGNS
+from tdesign.design import BUILTIN_DESIGNS, Design
 from tdesign.regions import NARROW, SUSPENDED, narrow_extent
 from tdesign.statics import tensions
 from tdesign.workspace import CartesianWorkspace, WorkspaceSummary, classify_grid, grid_axis, summarize
@@ -348,3 +348,72 @@ def test_component_arcs_are_cell_edges_and_wrap_across_the_seam() -> None:
     one[3:5, 3:5] = True
     assert [c.cells for c in _torus_components(one)] == [4]
     assert _torus_components(np.zeros((n, n), dtype=bool)) == []
+
+
+def test_grid_regions_cut_at_the_poses_given(fig5_summary: WorkspaceSummary) -> None:
+    from tdesign.regions import regions
+    from tdesign.workspace import grid_regions
+
+    d, g = BUILTIN_DESIGNS["fig5"], fig5_summary.grid
+    uncut = grid_regions(d, g, poses=())
+    np.testing.assert_array_equal(uncut.components, regions(g.feasible, g.theta, ()).components)
+    assert uncut.poses == ()
+    assert uncut.n_components < fig5_summary.regions.n_components  # the cuts split components
+    assert grid_regions(d, g).poses == fig5_summary.regions.poses != ()
+
+
+def test_summary_counts_over_more_than_one_block_of_rows() -> None:
+    # a synthetic 1100-cell grid (the record counts 1024 rows at a time): a band of phi
+    # through Q* (narrow) and one far from it (suspended), both around the whole theta circle
+    from tdesign.regions import Q_STAR, regions
+    from tdesign.workspace import CartesianWorkspace, GridClassification, WorkspaceSummary
+
+    n = 1100
+    axis = grid_axis(n)
+    j = int(np.searchsorted(axis, Q_STAR[1]))
+    feasible = np.zeros((n, n), dtype=bool)
+    feasible[:, j - 3 : j + 4] = True
+    feasible[:, (j + n // 2) % n] = True
+    antagonistic = np.zeros((n, n), dtype=bool)
+    antagonistic[::3] = True
+    grid = GridClassification(theta=axis, phi=axis.copy(), feasible=feasible, antagonistic=antagonistic,
+                              lp_poses=0, method="auto", seconds=0.0)
+    reg = regions(feasible, axis, ())
+    empty = np.zeros((2, 2), dtype=bool)
+    cart = CartesianWorkspace(x=np.zeros(2), y=np.zeros(2), feasible=empty, narrow=empty, reachable=empty,
+                              cell_area=1.0)
+    d = WorkspaceSummary(grid, reg, [], cart, 0.0).to_dict()
+    narrow = reg.labels == NARROW
+    assert narrow.sum() == 7 * n
+    assert d["narrow_joint_fraction"] == 7 * n / n**2
+    assert d["suspended_joint_area_rad2"] == pytest.approx(n * grid.cell_area, rel=1e-12)
+    assert d["narrow_antagonistic_share"] == (narrow & antagonistic).sum() / narrow.sum() == 367 / 1100
+
+
+def test_the_smallest_grid_is_two_cells() -> None:
+    from tdesign.errors import InputError
+
+    d = BUILTIN_DESIGNS["fig5"]
+    assert classify_grid(d, 2).feasible.shape == (2, 2)
+    assert classify_grid(d, 3).feasible.shape == (3, 3)
+    with pytest.raises(InputError, match="must be at least 2, got 1"):
+        classify_grid(d, 1)
+
+
+@pytest.mark.parametrize(
+    ("design", "theta", "phi", "antagonistic"),
+    [
+        (BUILTIN_DESIGNS["fig5"], 2.075, np.pi - (-1.607) - 2 * np.pi, False),  # the mirror of POSE
+        (Design(b1=0.5, h0=0.75, h1=0.25, l0=0.5), np.pi / 2, -np.pi / 2, False),  # A1 at y = 0.0
+        (Design(b1=0.5, h0=0.75, h1=0.25, l0=0.5), -np.pi / 2, -np.pi / 2, False),  # B1 at y = 0.0
+    ],
+)
+def test_pose_report_antagonistic_needs_both_lateral_attachments_above(
+    design: Design, theta: float, phi: float, antagonistic: bool
+) -> None:
+    from tdesign.geometry import attachment_points
+    from tdesign.workspace import pose_report
+
+    y = attachment_points(design, theta, phi)[..., 1]
+    assert max(y[1], y[2]) > 0.0 >= min(y[1], y[2])
+    assert pose_report(design, theta, phi)["antagonistic"] is antagonistic
