@@ -1,8 +1,9 @@
 """What the answer says: the active set, the sensitivities and the bounds a result sits on.
 
-All three read a history row of the optimum (searched fields, geometry and metrics);
-:func:`sensitivities` also evaluates the design at ``2 n`` nearby points (through a
-map-like callable, so a worker pool can do it).
+The active set and the pinned bounds read a history row of the optimum (searched fields,
+geometry and metrics); :func:`sensitivity_analysis` evaluates the design at ``p (1 +- h)``
+for a ladder of steps ``h`` (through a map-like callable, so a worker pool can do it) and
+picks per parameter a step that stays on the same side of every limit of the modulation.
 """
 
 from __future__ import annotations
@@ -18,18 +19,32 @@ from tdesign.optimise.spec import OBJECTIVES, Bound, Constraint
 
 __all__ = [
     "BINDING_RTOL",
+    "REGIME_KEYS",
     "SENSITIVITY_STEP",
+    "SENSITIVITY_STEPS",
+    "SMOOTH_RTOL",
     "active_set",
+    "difference_scheme",
     "measure_point",
     "pinned_to_bounds",
     "sensitivities",
+    "sensitivity_analysis",
 ]
 
 #: A bound or constraint binds when its margin is within this share of the bound's range
 #: (of ``|level|`` for a constraint).
 BINDING_RTOL = 0.01
-#: Relative step of the central differences: ``p (1 +- step)``.
-SENSITIVITY_STEP = 0.01
+#: Relative steps of the sensitivities, ``p (1 +- h)``: the largest at which neither side
+#: switches a limit of the modulation gives the central difference (see
+#: :func:`difference_scheme`).
+SENSITIVITY_STEPS: tuple[float, ...] = (1e-2, 1e-3, 1e-4)
+#: The largest of them (the only step before the ladder).
+SENSITIVITY_STEP = SENSITIVITY_STEPS[0]
+#: Left and right derivatives agree (the metric is smooth at the point) within this share
+#: of ``max(1, |d|)``.
+SMOOTH_RTOL = 0.1
+#: Keys of a metrics record whose change marks a switch of the modulation's active limit.
+REGIME_KEYS: tuple[str, ...] = ("modulation_status", "f_max_limit", "f_lo_limit")
 #: Metrics quantised by the workspace grid: they bind within two cells [rad].
 _GRID_METRICS = ("narrow_theta_span", "narrow_mean_width")
 
@@ -138,21 +153,132 @@ def measure_point(problem: Problem, x: Sequence[float]) -> dict[str, float | int
 
 
 MapLike = Callable[[Callable[..., Any], Iterable[Any], Iterable[Any]], Iterable[Any]]
+Record = Mapping[str, Any]
 
 
-def sensitivities(
+def _regime(record: Record) -> tuple[str, ...]:
+    return tuple(str(record.get(k, "")) for k in REGIME_KEYS)
+
+
+def _slope(metrics: Sequence[str], a: Record, b: Record, ha: float, hb: float) -> dict[str, float | None]:
+    """``(ln m(b) - ln m(a)) / (ln(1 + hb) - ln(1 + ha))`` per metric (``None`` where a
+    value is not positive); ``ha``, ``hb`` signed relative offsets."""
+    denom = math.log1p(hb) - math.log1p(ha)
+    out: dict[str, float | None] = {}
+    for m in metrics:
+        va, vb = float(a.get(m, 0.0)), float(b.get(m, 0.0))
+        out[m] = (math.log(vb) - math.log(va)) / denom if va > 0.0 and vb > 0.0 else None
+    return out
+
+
+def _agree(left: Mapping[str, float | None], right: Mapping[str, float | None]) -> bool:
+    """Left and right derivatives within :data:`SMOOTH_RTOL` of each other, every metric."""
+    for m, a in left.items():
+        b = right[m]
+        if a is None or b is None:
+            return False
+        if abs(a - b) > SMOOTH_RTOL * max(1.0, abs(a), abs(b)):
+            return False
+    return True
+
+
+def difference_scheme(
+    base: Record,
+    ladder: Sequence[tuple[float, Record, Record]],
+    metrics: Sequence[str],
+) -> dict[str, Any]:
+    """The sensitivity of one parameter from its records at ``p (1 +- h)`` (pure).
+
+    The *regime* of a record is its modulation status and the conditions that set
+    ``F_max`` and ``F_lo`` (:data:`REGIME_KEYS`); where it changes, an active limit of the
+    modulation switches and the metrics have a kink (``F_max`` passes from one condition
+    to another). The scheme is the central difference at the largest step whose both
+    sides stay in the base's regime; when a side leaves it at every step (the base sits on
+    the limit), the one-sided difference on the other side; ``"none"`` when neither side
+    stays.
+
+    Parameters
+    ----------
+    base : mapping
+        Metrics record at ``p``.
+    ladder : sequence of (h, up, down)
+        Relative steps ``h`` (any order) with the records at ``p (1 + h)`` and ``p (1 - h)``.
+    metrics : sequence of str
+
+    Returns
+    -------
+    dict
+        ``scheme`` ("central", "forward", "backward" or "none"), ``step`` (relative, 0.0
+        for "none"), ``value`` (``{metric: d ln m / d ln p or None}``), ``left`` and
+        ``right`` (the backward and forward differences at ``check_step``, the smallest
+        step both sides stay in the regime; ``None`` where a side is not used),
+        ``smooth`` (central, and left and right agree within :data:`SMOOTH_RTOL`: a kink
+        that switches no limit shows here) and ``switches``: per side (``"up"``, ``"down"``) that leaves
+        the regime, the smallest such ``step``, the ``limit`` key that changes with its
+        ``from`` and ``to`` values, and ``slope``: the difference between the two smallest
+        steps beyond the switch when both share the new regime (the derivative on that
+        side of the kink), else ``None``.
+    """
+    regime = _regime(base)
+    steps = sorted(ladder, key=lambda t: t[0])
+    # signed offsets and records of each side, smallest step first
+    sides: dict[str, list[tuple[float, Record]]] = {
+        "up": [(h, up) for h, up, _ in steps], "down": [(-h, down) for h, _, down in steps]}
+    none = {m: None for m in metrics}
+
+    def stays(r: Record) -> bool:
+        return _regime(r) == regime and all(float(r.get(m, 0.0)) > 0.0 for m in metrics)
+
+    def one_sided(h: float, r: Record) -> dict[str, float | None]:
+        return _slope(metrics, base, r, 0.0, h) if h > 0 else _slope(metrics, r, base, h, 0.0)
+
+    ok = regime[0] == "ok" and all(float(base.get(m, 0.0)) > 0.0 for m in metrics)
+    both = [t for t in steps if ok and stays(t[1]) and stays(t[2])]
+    out: dict[str, Any] = {"scheme": "none", "step": 0.0, "check_step": 0.0, "value": dict(none),
+                           "left": dict(none), "right": dict(none), "smooth": False, "switches": []}
+    if both:
+        h, up, down = both[-1]
+        hc, up_c, down_c = both[0]  # one-sided at the smallest step: truncation error O(hc)
+        left, right = one_sided(-hc, down_c), one_sided(hc, up_c)
+        out.update(scheme="central", step=h, check_step=hc, value=_slope(metrics, down, up, -h, h),
+                   left=left, right=right, smooth=_agree(left, right))
+    elif ok:
+        kept = {side: [t for t in pts if stays(t[1])] for side, pts in sides.items()}
+        side = max(("up", "down"), key=lambda k: (abs(kept[k][-1][0]) if kept[k] else 0.0, k == "up"))
+        if kept[side]:
+            h, r = kept[side][-1]
+            d = one_sided(h, r)
+            out.update(scheme="forward" if h > 0 else "backward", step=abs(h), check_step=abs(h),
+                       value=d, **{"right" if h > 0 else "left": d})
+    for side, pts in sides.items():
+        beyond = [t for t in pts if _regime(t[1]) != regime]
+        if not ok or not beyond:
+            continue
+        (h, rec), slope = beyond[0], None
+        if len(beyond) > 1 and _regime(beyond[1][1]) == _regime(rec) and _regime(rec)[0] == "ok":
+            h2, rec2 = beyond[1]
+            slope = _slope(metrics, rec, rec2, h, h2) if h > 0 else _slope(metrics, rec2, rec, h2, h)
+        for key, was, now in zip(REGIME_KEYS, regime, _regime(rec), strict=True):
+            if was != now:
+                out["switches"].append({"side": side, "step": abs(h), "limit": key, "from": was,
+                                        "to": now, "slope": slope})
+    return out
+
+
+def sensitivity_analysis(
     problem: Problem,
     x: Sequence[float],
     metrics: Sequence[str],
     mapper: MapLike = map,
-    step: float = SENSITIVITY_STEP,
-) -> dict[str, dict[str, float | None]]:
-    """``d ln m / d ln p`` of each metric ``m`` for each searched field ``p`` at ``x``.
+    steps: Sequence[float] = SENSITIVITY_STEPS,
+) -> dict[str, dict[str, Any]]:
+    """``d ln m / d ln p`` of each metric ``m`` for each searched field ``p`` at ``x``, with
+    its scheme, step and the limits that switch nearby (:func:`difference_scheme`).
 
-    Central differences in ``ln p``: ``(ln m(p (1 + step)) - ln m(p (1 - step))) /
-    (ln(1 + step) - ln(1 - step))``, every other searched field held (the derived fields
-    follow: at a fixed height, ``h1`` takes up a change of ``h0`` or ``l0``). ``None``
-    where the modulation fails at either point or a value is not positive.
+    Each field is moved to ``p (1 +- h)`` for every ``h`` of ``steps``, every other
+    searched field held (the derived fields follow: at a fixed height, ``h1`` takes up a
+    change of ``h0`` or ``l0``); the spec's constraints do not enter (the physics, not
+    the spec's limits). ``1 + 2 n len(steps)`` evaluations.
 
     Parameters
     ----------
@@ -163,31 +289,46 @@ def sensitivities(
         Metric keys of the record.
     mapper : callable
         ``map``-like ``mapper(func, problems, points)``, e.g. an executor's ``map``.
-    step : float
-        Relative step, in (0, 0.5).
+    steps : sequence of float
+        Relative steps, each in (0, 0.5).
 
     Returns
     -------
     dict
-        ``{param: {metric: value or None}}``.
+        ``{param: difference_scheme(...)}``.
     """
+    if not steps or not all(0.0 < h < 0.5 for h in steps):
+        raise ValueError(f"every relative step must be within (0, 0.5), got {list(steps)}")
     base = [float(v) for v in x]
-    points = []
+    points = [tuple(base)]
     for i in range(len(base)):
-        for sign in (1.0, -1.0):
-            p = list(base)
-            p[i] *= 1.0 + sign * step
-            points.append(tuple(p))
-    free = replace(problem, constraints=(), epsilon=None)  # the physics, not the spec's limits
+        for h in steps:
+            for sign in (1.0, -1.0):
+                p = list(base)
+                p[i] *= 1.0 + sign * h
+                points.append(tuple(p))
+    free = replace(problem, constraints=(), epsilon=None)
     records = list(mapper(measure_point, [free] * len(points), points))
-    denom = math.log1p(step) - math.log1p(-step)
-    out: dict[str, dict[str, float | None]] = {}
-    for i, name in enumerate(problem.names):
-        up, down = records[2 * i], records[2 * i + 1]
-        values: dict[str, float | None] = {}
-        for m in metrics:
-            fine = all(r.get("modulation_status") == "ok" for r in (up, down))
-            a, b = (float(r.get(m, 0.0)) if fine else 0.0 for r in (up, down))
-            values[m] = (math.log(a) - math.log(b)) / denom if fine and a > 0 and b > 0 else None
-        out[name] = values
+    out: dict[str, dict[str, Any]] = {}
+    k = 1
+    for name in problem.names:
+        ladder = []
+        for h in steps:
+            ladder.append((float(h), records[k], records[k + 1]))
+            k += 2
+        out[name] = difference_scheme(records[0], ladder, metrics)
     return out
+
+
+def sensitivities(
+    problem: Problem,
+    x: Sequence[float],
+    metrics: Sequence[str],
+    mapper: MapLike = map,
+    step: float | None = None,
+) -> dict[str, dict[str, float | None]]:
+    """``{param: {metric: d ln m / d ln p or None}}``: the values of
+    :func:`sensitivity_analysis` (with ``step``: that single relative step)."""
+    steps = SENSITIVITY_STEPS if step is None else (step,)
+    detail = sensitivity_analysis(problem, x, metrics, mapper, steps)
+    return {name: dict(d["value"]) for name, d in detail.items()}

@@ -7,9 +7,18 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from tdesign.design import DESIGN_FIELDS, Design
+from tdesign.optimise.analysis import SENSITIVITY_STEPS
 from tdesign.optimise.spec import OBJECTIVES, OptimiseSpec
 
-__all__ = ["OptimiseResult", "design_toml"]
+__all__ = ["SENSITIVITY_METHOD", "OptimiseResult", "design_toml"]
+
+#: How the sensitivities are computed, as the JSON states it.
+SENSITIVITY_METHOD = (
+    "d ln m / d ln p by differences in ln p at p (1 +- h), h in sensitivity_steps: central at "
+    "the largest h at which neither side switches a limit of the modulation (status, F_max "
+    "or F_lo limit), else one-sided on the side that keeps them; each parameter's scheme, "
+    "step, left and right derivatives and the switches are in sensitivity_detail"
+)
 
 
 @dataclass(frozen=True)
@@ -42,7 +51,13 @@ class OptimiseResult:
     sensitivity : dict
         ``{param: {metric: d ln metric / d ln param or None}}`` at the optimum.
     sensitivity_step : float
-        Relative step of the central differences.
+        The largest relative step tried (each parameter's own step and scheme are in
+        ``sensitivity_detail``).
+    sensitivity_detail : dict
+        ``{param: ...}`` of :func:`tdesign.optimise.analysis.difference_scheme`: the
+        scheme (central, forward, backward), the step, the left and right derivatives,
+        whether they agree (``smooth``), and the limits of the modulation that switch
+        within the steps (``switches``: side, step, limit, from, to).
     runs : list of dict
         Pareto mode: best of each epsilon level (``epsilon``, fields, metrics, feasible).
     front : list of dict
@@ -70,6 +85,7 @@ class OptimiseResult:
     pinned_to_bounds: list[dict[str, Any]] = field(default_factory=list)
     sensitivity: dict[str, dict[str, float | None]] = field(default_factory=dict)
     sensitivity_step: float = 0.0
+    sensitivity_detail: dict[str, dict[str, Any]] = field(default_factory=dict)
     runs: list[dict[str, Any]] = field(default_factory=list)
     front: list[dict[str, Any]] = field(default_factory=list)
 
@@ -111,7 +127,9 @@ class OptimiseResult:
             "pinned_to_bounds": self.pinned_to_bounds,
             "sensitivity": self.sensitivity,
             "sensitivity_step": self.sensitivity_step,
-            "sensitivity_method": "central differences in ln p: p (1 +- step)",
+            "sensitivity_steps": list(SENSITIVITY_STEPS) if self.sensitivity else [],
+            "sensitivity_method": SENSITIVITY_METHOD,
+            "sensitivity_detail": self.sensitivity_detail,
             "evaluations": len(self.history),
             "seconds": self.seconds,
             "workers": self.workers,
