@@ -40,7 +40,8 @@ a TOML table::
 
     [pareto]                       # optional: epsilon-constraint sweep
     objective = "k_perp_max"
-    levels = [5000.0, 6000.0]      # one run per level: maximise objective s.t. second >= level
+    levels = 8                     # 8 runs spread along the front (see pareto), or a list
+                                   # [5000.0, 6000.0]: one run per level, objective s.t. second >= level
 
 With a height, ``h1 = height - h0 - l0`` (congruent: ``h0 = h1 = (height - l0) / 2``, and
 ``l0`` is searched), so the envelope holds by construction, not by a penalty; a point whose
@@ -51,8 +52,9 @@ bounds. Every objective is maximised; each is a metric of :func:`tdesign.metrics
 What the answer says (:class:`OptimiseResult`): the optimum (or, when nothing is
 feasible, the least-violating design), the active set (which bounds, envelope limits and
 constraints bind, with margins, and which conditions end the modulation), the
-sensitivities ``d ln M / d ln p`` by central differences, the bounds it is pinned to,
-and in Pareto mode the non-dominated front.
+sensitivities ``d ln M / d ln p`` (central differences at a step that switches no limit
+of the modulation, one-sided where the optimum sits on such a limit, with the limit
+named), the bounds it is pinned to, and in Pareto mode the non-dominated front.
 
 Layout: :mod:`~tdesign.optimise.spec` (the TOML table), :mod:`~tdesign.optimise.problem`
 (search space, metrics and score), :mod:`~tdesign.optimise.search` (DE, polish, worker
@@ -65,11 +67,14 @@ from __future__ import annotations
 
 from tdesign.optimise.analysis import (
     SENSITIVITY_STEP,
+    SENSITIVITY_STEPS,
     active_set,
+    difference_scheme,
     pinned_to_bounds,
     sensitivities,
+    sensitivity_analysis,
 )
-from tdesign.optimise.pareto import front
+from tdesign.optimise.pareto import front, widest_gap
 from tdesign.optimise.problem import (
     EXTRA_KEYS,
     INFEASIBLE_OFFSET,
@@ -101,6 +106,7 @@ __all__ = [
     "INFEASIBLE_OFFSET",
     "OBJECTIVES",
     "SENSITIVITY_STEP",
+    "SENSITIVITY_STEPS",
     "Bound",
     "Constraint",
     "Envelope",
@@ -115,6 +121,7 @@ __all__ = [
     "active_set",
     "constraint_metrics",
     "design_toml",
+    "difference_scheme",
     "front",
     "modulation_record",
     "optimise",
@@ -122,5 +129,7 @@ __all__ = [
     "pinned_to_bounds",
     "score",
     "sensitivities",
+    "sensitivity_analysis",
     "spec_from_mapping",
+    "widest_gap",
 ]

@@ -8,6 +8,7 @@ number of workers.
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Executor, ProcessPoolExecutor
@@ -20,11 +21,16 @@ import numpy as np
 from tdesign.design import Design
 from tdesign.errors import InputError, RunAborted
 from tdesign.metrics import metric_names
-from tdesign.optimise.analysis import SENSITIVITY_STEP, active_set, pinned_to_bounds, sensitivities
-from tdesign.optimise.pareto import epsilon_problems, front
+from tdesign.optimise.analysis import (
+    SENSITIVITY_STEP,
+    active_set,
+    pinned_to_bounds,
+    sensitivity_analysis,
+)
+from tdesign.optimise.pareto import anchor_problem, epsilon_problems, front, widest_gap
 from tdesign.optimise.problem import EXTRA_KEYS, INFEASIBLE_OFFSET, Evaluation, Problem
 from tdesign.optimise.result import OptimiseResult
-from tdesign.optimise.spec import GEOMETRY, OBJECTIVES, OptimiseSpec
+from tdesign.optimise.spec import GEOMETRY, OBJECTIVES, OptimiseSpec, Pareto
 
 __all__ = ["Progress", "optimise"]
 
@@ -107,6 +113,7 @@ def _history_row(
         "evaluation": index,
         "run": run,
         "epsilon": level,
+        "maximise": OBJECTIVES[problem.objective],
         "stage": stage,
         "generation": batch,
         **problem.space.geometry(r.x),
@@ -130,16 +137,47 @@ def _scaled(problem: Problem, u: Iterable[float]) -> tuple[float, ...]:
     )
 
 
+def _population(
+    problem: Problem, size: int, rng: np.random.Generator, seeds: Sequence[Sequence[float]]
+) -> np.ndarray[Any, np.dtype[np.float64]]:
+    """DE's first generation: a Latin hypercube of ``size`` points whose first rows are
+    replaced by ``seeds`` (at most half of it) [m]."""
+    from scipy.stats import qmc
+
+    unit = qmc.LatinHypercube(d=len(problem.bounds), rng=rng).random(size)
+    for i, x in enumerate(seeds[: size // 2]):
+        unit[i] = np.clip(_unit(problem, x), 0.0, 1.0)
+    lo = np.array([b.low for b in problem.bounds])
+    width = np.array([b.width for b in problem.bounds])
+    return np.asarray(lo + unit * width, dtype=float)
+
+
+def _seeds(problem: Problem, history: Sequence[dict[str, Any]]) -> list[tuple[float, ...]]:
+    """Distinct earlier search points, best first under ``problem``'s score (feasible ones
+    by their objective, then the least violating)."""
+    ranked = sorted((_rescore(problem, r)[0], r["evaluation"]) for r in history
+                    if r["stage"] in _SEARCH_STAGES)
+    out: dict[tuple[float, ...], None] = {}
+    for _obj, i in ranked:
+        out.setdefault(tuple(float(history[i][n]) for n in problem.names), None)
+    return list(out)
+
+
 def _run(
-    problem: Problem, spec: OptimiseSpec, recorder: _Recorder, run: int, x0: Sequence[float] | None
+    problem: Problem, spec: OptimiseSpec, recorder: _Recorder, run: int,
+    x0: Sequence[float] | None = None, seeds: Sequence[Sequence[float]] = (),
 ) -> None:
-    """One DE + polish run; every evaluation lands in the recorder's history."""
+    """One DE + polish run from DE's Latin hypercube holding ``x0`` or, with ``seeds``,
+    from one whose first half are those; every evaluation lands in the history."""
     from scipy.optimize import differential_evolution, minimize
 
     s = spec.search
     recorder.start(problem, run, "de")
     bounds = [(b.low, b.high) for b in problem.bounds]
-    de = differential_evolution(
+    rng = np.random.default_rng(spec.seed + run)
+    size = max(5, s.popsize * len(bounds))  # as scipy sizes it
+    init: Any = _population(problem, size, rng, seeds) if seeds else "latinhypercube"
+    differential_evolution(
         problem,
         bounds,
         strategy="best1bin",
@@ -148,19 +186,19 @@ def _run(
         tol=s.tol,
         mutation=s.mutation if s.mutation[0] < s.mutation[1] else s.mutation[0],
         recombination=s.recombination,
-        rng=np.random.default_rng(spec.seed + run),
+        rng=rng,
         polish=False,
-        init="latinhypercube",
+        init=init,
         updating="deferred",
         workers=recorder,
-        x0=None if x0 is None else np.asarray(x0, dtype=float),
+        x0=None if x0 is None or seeds else np.asarray(x0, dtype=float),
     )
     if not s.polish:
         return
     recorder.start(problem, run, "polish")
     rows = [r for r in recorder.history if r["run"] == run]
     best = min(rows, key=lambda r: r["objective"])
-    start = tuple(float(best[n]) for n in problem.names) if rows else tuple(de.x)
+    start = tuple(float(best[n]) for n in problem.names)
     if best["objective"] >= INFEASIBLE_OFFSET:
         return  # nothing feasible to polish
 
@@ -190,6 +228,34 @@ def _rescore(problem: Problem, row: dict[str, Any]) -> tuple[float, bool, float]
     if status == "outside_envelope" or status.startswith("error"):
         return float(row["objective"]), False, float(row["violation"])
     return problem.score(row)
+
+
+def _spread(
+    problem: Problem, pareto: Pareto, history: list[dict[str, Any]],
+    search: Callable[[Problem], None],
+) -> None:
+    """Spread levels: search the second anchor, then ``pareto.count`` runs, each splitting
+    the widest gap of the front so far (none when nothing is feasible)."""
+    first, second = OBJECTIVES[problem.objective], OBJECTIVES[pareto.objective]
+
+    def current() -> list[dict[str, Any]]:
+        rows = [{**r, "feasible": _rescore(problem, r)[1]} for r in history
+                if r["stage"] in _SEARCH_STAGES]
+        return front(rows, first, second)
+
+    if not current():
+        return
+    search(anchor_problem(problem, pareto))
+    closed: set[tuple[int, int]] = set()
+    for _ in range(pareto.count):
+        gap = widest_gap(current(), first, second, closed)
+        if gap is None:
+            return
+        search(replace(problem, epsilon=(pareto.objective, gap[1])))
+        ends = [int(r["evaluation"]) for r in current()]
+        pairs = set(itertools.pairwise(ends))
+        if gap[0] in pairs:  # the run found nothing inside the gap
+            closed.add(gap[0])
 
 
 def _sensitivity_metrics(spec: OptimiseSpec) -> tuple[str, ...]:
@@ -224,7 +290,8 @@ def optimise(
         Called after every batch (DE generation or polish step) with a dict: ``run``,
         ``stage``, ``generation``, ``evaluations``, ``best`` (history row), ``objective``.
     sensitivity : bool
-        Also compute the sensitivities at the optimum (``2 n`` more evaluations).
+        Also compute the sensitivities at the optimum (``1 + 6 n`` more evaluations:
+        :func:`~tdesign.optimise.analysis.sensitivity_analysis`).
 
     Returns
     -------
@@ -260,27 +327,31 @@ def optimise(
         base_eval = base_problem.evaluate_design(base)
         x0 = base_x if base_problem.space.contains(base_x) and all(
             b.low <= v <= b.high for b, v in zip(base_problem.bounds, base_x, strict=True)) else None
-        for run, problem in enumerate(epsilon_problems(base_problem, spec.pareto)):
-            seed_x = x0
-            if run > 0:
-                # warm start: the best earlier point that meets this run's constraints
-                obj, i = min((_rescore(problem, r)[0], i) for i, r in enumerate(history))
-                if obj < INFEASIBLE_OFFSET:
-                    seed_x = tuple(float(history[i][n]) for n in problem.names)
-            _run(problem, spec, recorder, run, seed_x)
+
+        def search(problem: Problem) -> None:
+            run = len(runs)
+            # run 0 starts from the base design; later runs from the best earlier points
+            _run(problem, spec, recorder, run, x0, _seeds(problem, history) if run else ())
             best_row = min((r for r in history if r["run"] == run), key=lambda r: r["objective"])
             runs.append({"epsilon": problem.epsilon[1] if problem.epsilon else 0.0,
+                         "maximise": OBJECTIVES[problem.objective],
                          **{k: best_row[k] for k in ("evaluation", *GEOMETRY, "objective",
                                                      "feasible", *record_keys)}})
+
+        for problem in epsilon_problems(base_problem, spec.pareto):
+            search(problem)
+        if spec.pareto is not None and spec.pareto.count:
+            _spread(base_problem, spec.pareto, history, search)
         # the best under the spec's own constraints (in Pareto mode: over all runs)
         candidates = [r for r in history if r["stage"] in _SEARCH_STAGES]
         best_obj, best_index = min((_rescore(base_problem, r)[0], r["evaluation"]) for r in candidates)
         best_row = history[best_index]
         best_x = tuple(float(best_row[n]) for n in base_problem.names)
         feasible = best_obj < INFEASIBLE_OFFSET
-        sens: dict[str, dict[str, float | None]] = {}
+        detail: dict[str, dict[str, Any]] = {}
         if sensitivity and feasible:
-            sens = sensitivities(base_problem, best_x, _sensitivity_metrics(spec), recorder.map)
+            detail = sensitivity_analysis(base_problem, best_x, _sensitivity_metrics(spec),
+                                          recorder.map)
     except BaseException:
         if pool is not None:
             from tdesign.workers import stop_pool
@@ -311,8 +382,9 @@ def optimise(
         history=history,
         active=active,
         pinned_to_bounds=pinned_to_bounds(active),
-        sensitivity=sens,
-        sensitivity_step=SENSITIVITY_STEP if sens else 0.0,
+        sensitivity={name: dict(d["value"]) for name, d in detail.items()},
+        sensitivity_step=SENSITIVITY_STEP if detail else 0.0,
+        sensitivity_detail=detail,
         seconds=time.perf_counter() - start,
         workers=n_workers,
         seed=spec.seed,

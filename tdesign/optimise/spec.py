@@ -130,10 +130,23 @@ class Search:
 
 @dataclass(frozen=True)
 class Pareto:
-    """Epsilon-constraint sweep: maximise the main objective with ``objective >= level``."""
+    """Epsilon-constraint sweep: maximise the main objective with ``objective >= level``.
+
+    ``levels`` are given levels, one run each; with ``count > 0`` instead (``levels = N``
+    in the spec) the search finds the two anchors of the front, then places ``N`` levels
+    one by one, each in the widest gap of the front so far (see
+    :mod:`tdesign.optimise.pareto`), and ``levels`` is empty.
+    """
 
     objective: str
-    levels: tuple[float, ...]
+    levels: tuple[float, ...] = ()
+    count: int = 0
+
+    @property
+    def runs(self) -> int:
+        """Searches of the sweep: one per given level; with spread levels, the main
+        objective's, the second objective's anchor and one per level."""
+        return len(self.levels) if not self.count else self.count + 2
 
 
 @dataclass(frozen=True)
@@ -210,7 +223,8 @@ class OptimiseSpec:
             },
         }
         if self.pareto is not None:
-            out["pareto"] = {"objective": self.pareto.objective, "levels": list(self.pareto.levels)}
+            p = self.pareto
+            out["pareto"] = {"objective": p.objective, "levels": p.count or list(p.levels)}
         if self.wrench is not None:
             out["wrench"] = self.wrench.label()
         if self.robust is not None:
@@ -307,8 +321,11 @@ def _pareto(value: Any, main: str) -> Pareto:
     if second == main:
         raise InputError("pareto.objective", f"must differ from objective = {main!r}")
     levels = table.get("levels")
+    if isinstance(levels, int) and not isinstance(levels, bool):
+        return Pareto(second, (), integer("pareto.levels", levels, 1))
     if not isinstance(levels, list) or not levels:
-        raise InputError("pareto.levels", f"must be a non-empty list of numbers, got {levels!r}")
+        raise InputError("pareto.levels", "must be a count of levels to spread (an integer >= 1) "
+                         f"or a non-empty list of numbers, got {levels!r}")
     values = tuple(number(f"pareto.levels[{i}]", v) for i, v in enumerate(levels))
     return Pareto(second, values)
 
@@ -434,6 +451,9 @@ def spec_from_mapping(data: Mapping[str, Any]) -> OptimiseSpec:
         kw["pareto"] = _pareto(data["pareto"], kw.get("objective", "modulation_range"))
     if "robust" in data or "tolerance" in data:
         kw["robust"] = _robust(data, kw.get("objective", "modulation_range"))
+        if kw.get("pareto") is not None and kw["pareto"].count:
+            raise InputError("pareto.levels", "a robust objective needs explicit levels (a list): "
+                             "the spread levels' anchor maximises the second objective nominally")
     return OptimiseSpec(**kw)
 
 
