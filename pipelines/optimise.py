@@ -15,7 +15,8 @@ congruent triangles, and writes
 - ``reports/tables/optimise_analysis.csv``: the active set (every bound, envelope limit and
   constraint with its margin and whether it binds), the sensitivities d ln m / d ln p and the
   bounds the optimum is pinned to, for both optima;
-- ``reports/tables/optimise_front.csv``: the non-dominated designs in (M, k_perp_max);
+- ``reports/tables/optimise_front.csv``: the non-dominated designs in (M, k_perp_max), with
+  the level of every run in its provenance (``pareto_runs``);
 - ``reports/optimum.toml``: the optimum as a flat design file (``tdesign evaluate`` it);
 - ``reports/tables/optimise_history.csv``: every evaluation of the main run, in order;
 - ``reports/figures/optimise.png``/``.pdf``: convergence, searched space and the front with
@@ -86,26 +87,41 @@ def analysis_table(results: dict[str, OptimiseResult]) -> pd.DataFrame:
     active set: ``key``, ``name``, ``side``, ``value``, ``limit``, ``margin``,
     ``binding``), ``limit`` (what sets F_max and F_lo: ``name``, ``key`` = the condition),
     ``sensitivity`` (``name`` = parameter, ``key`` = metric, ``value`` = d ln m / d ln p,
-    ``limit`` = the relative step; rows where it is undefined are left out).
+    ``side`` = the scheme: central, forward or backward, ``limit`` = its relative step,
+    ``binding`` = smooth: the left and right derivatives agree; rows where it is
+    undefined are left out) and ``switch`` (a limit of the modulation that switches
+    within the steps: ``name`` = parameter, ``key`` = the limit, e.g. f_max_limit,
+    ``side`` = up or down, ``limit`` = the smallest relative step that switches it,
+    ``detail`` = "from -> to", ``value`` = d ln M / d ln p beyond the switch and
+    ``binding`` = whether that slope was resolved, else ``value`` is 0).
     """
     rows: list[dict[str, Any]] = []
+
+    def add(design: str, kind: str, key: str, name: str, side: str, value: float, limit: float,
+            margin: float = 0.0, binding: bool = False, pinned: bool = False,
+            detail: str = "") -> None:
+        rows.append({"design": design, "kind": kind, "key": key, "name": name, "side": side,
+                     "value": value, "limit": limit, "margin": margin, "binding": binding,
+                     "pinned": pinned, "detail": detail})
+
     for design, r in results.items():
         pinned = {(p["name"], p["key"]) for p in r.pinned_to_bounds}
         for d in r.active["details"]:
-            rows.append({"design": design, **{k: d[k] for k in ("kind", "key", "name", "side")},
-                         "value": d["value"], "limit": d["limit"], "margin": d["margin"],
-                         "binding": d["binding"], "pinned": (d["name"], d["key"]) in pinned})
+            add(design, d["kind"], d["key"], d["name"], d["side"], d["value"], d["limit"],
+                d["margin"], d["binding"], (d["name"], d["key"]) in pinned)
         for end in ("f_max_limit", "f_lo_limit"):
-            rows.append({"design": design, "kind": "limit", "key": r.active[end], "name": end,
-                         "side": "", "value": 0.0, "limit": 0.0, "margin": 0.0, "binding": True,
-                         "pinned": False})
-        for name, values in r.sensitivity.items():
-            for metric, v in values.items():
-                if v is None:
-                    continue
-                rows.append({"design": design, "kind": "sensitivity", "key": metric, "name": name,
-                             "side": "", "value": v, "limit": r.sensitivity_step, "margin": 0.0,
-                             "binding": False, "pinned": False})
+            add(design, "limit", r.active[end], end, "", 0.0, 0.0, binding=True)
+        objective = OBJECTIVES[r.spec.objective]
+        for name, s in r.sensitivity_detail.items():
+            for metric, v in s["value"].items():
+                if v is not None:
+                    add(design, "sensitivity", metric, name, s["scheme"], v, s["step"],
+                        binding=s["smooth"])
+            for sw in s["switches"]:
+                slope = sw["slope"][objective] if sw["slope"] is not None else None
+                add(design, "switch", sw["limit"], name, sw["side"],
+                    slope if slope is not None else 0.0, sw["step"], binding=slope is not None,
+                    detail=f"{sw['from']} -> {sw['to'] or '-'}")
     return pd.DataFrame(rows)
 
 
@@ -178,7 +194,9 @@ def main(argv: list[str] | None = None) -> int:
     write_csv(args.best, best_table(result, congruent), meta)
     write_csv(args.analysis, analysis_table({"optimum": result, "congruent": congruent}), meta)
     columns = list(result.history[0])
-    write_csv(args.front, pd.DataFrame(result.front, columns=columns), meta)
+    runs = [{"run": i, "maximise": r["maximise"], "epsilon": r["epsilon"]}
+            for i, r in enumerate(result.runs)]
+    write_csv(args.front, pd.DataFrame(result.front, columns=columns), {**meta, "pareto_runs": runs})
     with atomic_open(args.design) as fh:
         fh.write(design_toml(result.best_design, (
             f"pipelines/optimise.py {args.spec.name}: {spec.objective} = {result.value:.6g} "

@@ -9,6 +9,7 @@ linked relatively (figures/*.png). Nothing is computed here.
 from __future__ import annotations
 
 import argparse
+import itertools
 from pathlib import Path
 from typing import Any
 
@@ -61,10 +62,11 @@ def _claims(frame: pd.DataFrame, section: int) -> str:
 
 def _optimisation_account(
     frame: pd.DataFrame, meta: dict[str, Any], analysis: pd.DataFrame | None,
-    front: pd.DataFrame | None = None,
+    front: pd.DataFrame | None = None, runs: list[dict[str, Any]] | None = None,
 ) -> list[str]:
     """Prose on the optimum, every number read from ``optimise_best.csv``,
-    ``optimise_analysis.csv`` and ``optimise_front.csv``."""
+    ``optimise_analysis.csv`` and ``optimise_front.csv`` (``runs``: the ``pareto_runs`` of
+    the front's provenance, the level of every run)."""
     import json
 
     cols = [c for c in ("fig5", "optimum", "congruent") if c in frame.columns]
@@ -102,9 +104,19 @@ def _optimisation_account(
     if pareto and front is not None and len(front) >= 2:
         second = str(pareto["objective"])
         lo, hi = front.iloc[0], front.iloc[-1]
-        out += ["", f"*The trade-off.* Maximising M subject to {second} >= each of "
-                f"{', '.join(f'{v:g}' for v in pareto['levels'])} gives a front of {len(front)} "
-                f"non-dominated designs (`tables/optimise_front.csv`): from M = "
+        ks = sorted(front[second].astype(float))
+        gap = max(b - a for a, b in itertools.pairwise(ks)) / max(ks[-1] - ks[0], 1e-300)
+        if isinstance(pareto["levels"], list):
+            how = f"{second} >= each of {', '.join(f'{v:g}' for v in pareto['levels'])}"
+        else:
+            eps = [float(r["epsilon"]) for r in runs or () if r["maximise"] == "modulation_range"
+                   and float(r["epsilon"]) > 0.0]
+            how = (f"{second} >= a level, for {len(eps)} levels ({', '.join(f'{v:.5g}' for v in eps)}) "
+                   f"placed one by one in the widest gap of the front so far, between the optimum "
+                   f"of M and the design with the largest {second} found,")
+        out += ["", f"*The trade-off.* Maximising M subject to {how} gives a front of {len(front)} "
+                f"non-dominated designs (`tables/optimise_front.csv`; the widest gap between "
+                f"neighbours is {100 * gap:.0f} % of its {second} span): from M = "
                 f"{float(lo['modulation_range']):.4g} at {second} = {float(lo[second]):.4g} to M = "
                 f"{float(hi['modulation_range']):.4g} at {float(hi[second]):.4g}; every design of it "
                 f"beats fig5 in both (M {num('modulation_range', 0):.4g}, {second} "
@@ -127,28 +139,7 @@ def _optimisation_account(
         sens = a[a["kind"] == "sensitivity"]
         m = sens[sens["key"] == "modulation_range"].copy()
         if len(m):
-            m["size"] = m["value"].astype(float).abs()
-            m = m.sort_values("size", ascending=False)
-
-            def split(param: str, key: str) -> float:
-                r = sens[(sens["name"] == param) & (sens["key"] == key)]
-                return float(r["value"].iloc[0]) if len(r) else float("nan")
-
-            parts = [f"{r['name']} {float(r['value']):+.2f} (k_perp_max {split(r['name'], 'k_perp_max'):+.2f}, "
-                     f"k_perp_lo {split(r['name'], 'k_perp_lo'):+.2f})" for _, r in m.iterrows()]
-            step = float(m["limit"].iloc[0])
-            top = m.iloc[0]
-            out += ["", f"*Sensitivities* d ln M / d ln p at the optimum (central differences, p (1 +- "
-                    f"{step:g}); since M = k_perp_max / k_perp_lo, each is the difference of the two "
-                    f"in brackets): {'; '.join(parts)}. "
-                    + (f"A 1 % longer {top['name']} changes M by about {float(top['value']):+.2g} %."
-                       if abs(float(top["value"])) * step <= 0.5 else
-                       f"These are not linear rates: a {100 * step:g} % step of {top['name']} would change "
-                       f"M by more than half, so M is not smooth at that scale here (a condition of the "
-                       f"branch, such as the cable margin above, switches within the step). Read them as "
-                       f"directions and orderings (M falls steeply when {top['name']} grows), and "
-                       f"re-evaluate designs near the optimum with `tdesign evaluate` before trusting a "
-                       f"rate.")]
+            out += ["", _sensitivity_words(m, sens, a[a["kind"] == "switch"])]
         pinned = a[a["pinned"].astype(str) == "True"]
         if len(pinned):
             items = []
@@ -183,6 +174,56 @@ def _optimisation_account(
                    "below it although every congruent design is a point of its space: with four searched "
                    "lengths and the same small budget, the budget, not the shape, decides this comparison.")]
     return out
+
+
+#: Spec keys behind the conditions that end a modulation branch (f_max_limit / f_lo_limit).
+_LIMIT_KEYS = {"cable_length": "cable_min", "t_central": "t_max", "t_left": "t_max",
+               "t_right": "t_min", "f_min": "f_min", "drift": "delta"}
+
+
+def _sensitivity_words(m: pd.DataFrame, sens: pd.DataFrame, switches: pd.DataFrame) -> str:
+    """The sensitivities of M at the optimum in words, from the ``sensitivity`` and
+    ``switch`` rows of ``optimise_analysis.csv`` (scheme and step per parameter, the
+    limits that switch within the steps, kinks)."""
+    m = m.assign(size=m["value"].astype(float).abs()).sort_values("size", ascending=False)
+
+    def split(param: str, key: str) -> float:
+        r = sens[(sens["name"] == param) & (sens["key"] == key)]
+        return float(r["value"].iloc[0]) if len(r) else float("nan")
+
+    parts = [f"{r['name']} {float(r['value']):+.2f} ({r['side']}, h = {float(r['limit']):g}; "
+             f"k_perp_max {split(r['name'], 'k_perp_max'):+.2f}, k_perp_lo "
+             f"{split(r['name'], 'k_perp_lo'):+.2f})" for _, r in m.iterrows()]
+    text = ("*Sensitivities* d ln M / d ln p at the optimum, by differences in ln p at p (1 +- h): "
+            "per parameter the largest h of 0.01, 0.001, 0.0001 at which neither side switches a "
+            "limit of the modulation (which condition sets F_max or F_lo), central where both sides "
+            "keep them, one-sided where one side switches at every step; since M = k_perp_max / "
+            f"k_perp_lo, each is the difference of the two in brackets: {'; '.join(parts)}.")
+    top = m.iloc[0]
+    text += (f" The largest rate: M changes by about {float(top['value']):+.2g} % per 1 % of "
+             f"{top['name']}, measured within +-{100 * float(top['limit']):g} % of it.")
+    kinks = [f"{r['name']} (left and right derivatives differ)" for _, r in m.iterrows()
+             if str(r["binding"]) != "True" or r["side"] != "central"]
+    if len(switches):
+        items, held = [], []
+        for _, sw in switches.iterrows():
+            grow = "longer" if sw["side"] == "up" else "shorter"
+            frm, to = (x.strip() for x in str(sw["detail"]).split("->"))
+            beyond = (f", beyond which d ln M / d ln {sw['name']} = {float(sw['value']):+.3g}"
+                      if str(sw["binding"]) == "True" else "")
+            items.append(f"a {100 * float(sw['limit']):g} % {grow} {sw['name']} switches "
+                         f"{sw['key']} from {frm} to {to}{beyond}")
+            v = m[m["name"] == sw["name"]]["value"]
+            if len(v) and (float(v.iloc[0]) > 0) == (sw["side"] == "up") and to in _LIMIT_KEYS:
+                held.append(f"{sw['name']} ({to}, i.e. {_LIMIT_KEYS[to]})")
+        text += f" Limits within the steps: {'; '.join(items)}."
+        if held:
+            text += (" M still rises towards these switches in " + ", ".join(held) + ": the optimum "
+                     "is held there by the limit that takes over F_max, not by a smooth maximum, so "
+                     "its rates hold only on the optimum's side of it.")
+    if kinks:
+        text += " Not smooth at the optimum: " + ", ".join(kinks) + "."
+    return text
 
 
 def _stiffness_account(s5: pd.DataFrame) -> list[str]:
@@ -432,9 +473,10 @@ def build(reports: Path) -> str:
         analysis_path = tables / "optimise_analysis.csv"
         analysis = _read(analysis_path)[0] if analysis_path.is_file() else None
         front_path = tables / "optimise_front.csv"
-        front = _read(front_path)[0] if front_path.is_file() else None
+        front, front_meta = _read(front_path) if front_path.is_file() else (None, {})
         out += ["## Optimisation at the designer's scale", "",
-                *_optimisation_account(frame, best_meta, analysis, front), "", _table(shown), ""]
+                *_optimisation_account(frame, best_meta, analysis, front,
+                                       front_meta.get("pareto_runs")), "", _table(shown), ""]
         if (reports / "figures" / "optimise.png").is_file():
             out += [_figure("optimise", "Convergence of the search (left), the searched "
                             "geometry coloured by M (middle) and M against k_perp at F_max (right): "

@@ -45,7 +45,9 @@ def _budget(spec: OptimiseSpec) -> int:
     search = spec.search
     per_run = search.popsize * len(spec.param_names()) * (search.maxiter + 1)
     per_run += search.polish_maxfev if search.polish else 0
-    return per_run * (len(spec.pareto.levels) if spec.pareto else 1)
+    if spec.pareto is None:
+        return per_run
+    return per_run * spec.pareto.runs
 
 
 def _progress(bar: Reporter, spec: OptimiseSpec) -> Callable[[dict[str, Any]], None]:
@@ -63,6 +65,10 @@ def _progress(bar: Reporter, spec: OptimiseSpec) -> Callable[[dict[str, Any]], N
         bar.update(event["evaluations"], max(total, event["evaluations"]), text)
 
     return update
+
+
+def _slopes(values: dict[str, float | None]) -> str:
+    return ", ".join(f"{m} {v:+.3g}" for m, v in values.items() if v is not None)
 
 
 def _report(result: OptimiseResult) -> None:
@@ -87,11 +93,17 @@ def _report(result: OptimiseResult) -> None:
         typer.echo(f"  {mark} {d['key']:32s} {d['name']:14s} {d['side']:5s} value {d['value']:.6g} "
                    f"limit {d['limit']:.6g} margin {d['margin']:.3g}")
     typer.echo(f"F_max set by {act['f_max_limit'] or '-'}, F_lo set by {act['f_lo_limit'] or '-'}")
-    if result.sensitivity:
-        typer.echo(f"sensitivity d ln m / d ln p (central differences, step {result.sensitivity_step:g}):")
-        for name, values in result.sensitivity.items():
-            text = "  ".join(f"{m} {'n/a' if v is None else f'{v:+.3g}'}" for m, v in values.items())
-            typer.echo(f"  {name:4s} {text}")
+    if result.sensitivity_detail:
+        typer.echo("sensitivity d ln m / d ln p (per parameter: scheme and relative step that "
+                   "switch no limit of the modulation; limits switching within the steps):")
+        for name, d in result.sensitivity_detail.items():
+            text = "  ".join(f"{m} {'n/a' if v is None else f'{v:+.3g}'}" for m, v in d["value"].items())
+            smooth = "" if d["smooth"] else "  not smooth: left and right differ"
+            typer.echo(f"  {name:4s} {d['scheme']:8s} {d['step']:<6g} {text}{smooth}")
+            for sw in d["switches"]:
+                typer.echo(f"       {sw['side']} {100 * sw['step']:g} %: {sw['limit']} {sw['from']} -> "
+                           f"{sw['to'] or '-'}" + ("" if sw["slope"] is None else
+                                                   f" (beyond: {_slopes(sw['slope'])})"))
     if result.pinned_to_bounds:
         pins = ", ".join(f"{p['name']} at {p['key']} = {p['value']:.6g} m" for p in result.pinned_to_bounds)
         typer.echo(f"pinned to bounds: {pins}: the search box, not the physics, stops the optimum there")
