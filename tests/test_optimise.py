@@ -52,6 +52,7 @@ ENVELOPE: dict[str, Any] = {
 SMALL: dict[str, Any] = {
     **ENVELOPE,
     "search": {"popsize": 2, "maxiter": 1, "polish_maxfev": 3},
+    "seed": 4,  # a trade-off within the tiny budget (the second run does not dominate the first)
     "pareto": {"objective": "k_perp_max", "levels": [5272.0, 7000.0]},
 }
 
@@ -289,6 +290,65 @@ def test_front_keeps_only_non_dominated_rows() -> None:
     assert [r["evaluation"] for r in front(rows, "a", "b")] == [3, 1, 0]
 
 
+def test_front_keeps_one_of_a_design_evaluated_twice() -> None:
+    # a run's seed is an earlier run's point up to the rounding of DE's unit scaling
+    rows = [{"evaluation": 0, "feasible": True, "a": 3.0, "b": 1.0},
+            {"evaluation": 1, "feasible": True, "a": 3.0 * (1 + 1e-13), "b": 1.0 * (1 - 1e-13)},
+            {"evaluation": 2, "feasible": True, "a": 2.0, "b": 2.0}]
+    assert [r["evaluation"] for r in front(rows, "a", "b")] == [0, 2]
+
+
+#: fig5's envelope at a tiny budget with eight spread levels: 8 designs per generation, two
+#: generations and a 3-step polish per run, ten runs (about 190 evaluations).
+SPREAD: dict[str, Any] = {
+    **ENVELOPE,
+    "search": {"popsize": 2, "maxiter": 1, "polish_maxfev": 3},
+    "pareto": {"objective": "k_perp_max", "levels": 8},
+}
+
+
+@pytest.fixture(scope="module")
+def spread() -> OptimiseResult:
+    return optimise(spec_from_mapping(SPREAD), BUILTIN_DESIGNS["fig5"], workers=1, sensitivity=False)
+
+
+def test_spread_levels_give_eight_non_dominated_designs_that_meet_the_spec(spread: OptimiseResult) -> None:
+    r = spread
+    assert len(r.front) >= 8
+    problem = Problem.from_spec(r.spec, BUILTIN_DESIGNS["fig5"])
+    feasible = [h for h in r.history if problem.score(h)[1] and h["modulation_status"] == "ok"]
+    pts = [(f["modulation_range"], f["k_perp_max"]) for f in r.front]
+    assert len(set(pts)) == len(pts)
+    for a, b in pts:
+        assert not [o for o in feasible if o["modulation_range"] >= a and o["k_perp_max"] >= b
+                    and (o["modulation_range"], o["k_perp_max"]) != (a, b)
+                    and (o["modulation_range"] > a * (1 + 1e-9) or o["k_perp_max"] > b * (1 + 1e-9))]
+    for f in r.front:  # each front design, re-evaluated from its lengths, meets every constraint
+        design = BUILTIN_DESIGNS["fig5"].replace(**{n: f[n] for n in ("b0", "b1", "h0", "l0", "h1")})
+        again = problem.evaluate_design(design)
+        assert again.feasible, f["evaluation"]
+        for key in ("modulation_range", "k_perp_max", "narrow_theta_span"):
+            assert again.metrics[key] == pytest.approx(f[key], rel=1e-9), key
+        assert again.metrics["narrow_theta_span"] >= 1.5
+        assert again.metrics["k_perp_max"] >= 5272.0
+
+
+def test_spread_runs_are_the_two_anchors_then_levels_inside_the_front(spread: OptimiseResult) -> None:
+    runs = spread.runs
+    assert spread.spec.pareto is not None
+    assert len(runs) <= spread.spec.pareto.runs
+    assert [r["maximise"] for r in runs[:2]] == ["modulation_range", "k_perp_max"]
+    assert {r["maximise"] for r in runs[2:]} == {"modulation_range"}
+    levels = [r["epsilon"] for r in runs[2:]]
+    assert len(set(levels)) == len(levels)  # a gap searched in vain is not searched again
+    ks = [f["k_perp_max"] for f in spread.front]
+    for level in levels:
+        assert runs[0]["k_perp_max"] < level < max(ks)
+    for row in spread.history:  # a run's feasible points meet its level
+        if row["run"] >= 2 and row["feasible"]:
+            assert row["k_perp_max"] >= row["epsilon"]
+
+
 def test_active_set_gives_every_bound_and_constraint_a_margin(small: OptimiseResult) -> None:
     act = small.active
     keys = {d["key"] for d in act["details"]}
@@ -407,8 +467,11 @@ def test_report_words_come_from_the_numbers(small: OptimiseResult, tmp_path: Pat
     assert f"front of {len(small.front)}" in text
     for name, values in small.sensitivity.items():
         v = values["modulation_range"]
+        d = small.sensitivity_detail[name]
         if v is not None:
-            assert f"{name} {v:+.2f}" in text
+            assert f"{name} {v:+.2f} ({d['scheme']}, h = {d['step']:g};" in text
+        for sw in d["switches"]:
+            assert f"{name} switches {sw['limit']} from {sw['from']}" in text
     if small.pinned_to_bounds:
         assert "*Pinned to bounds*" in text
         assert small.pinned_to_bounds[0]["key"] in text
