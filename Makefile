@@ -116,15 +116,25 @@ $(OPTIMISE) &: examples/optimise.toml $(DEPS_optimise) | $(VENV_STAMP)
 		--design $(REPORTS)/optimum.toml --history $(TABS)/optimise_history.csv \
 		--front $(TABS)/optimise_front.csv --analysis $(TABS)/optimise_analysis.csv --out-dir $(FIGS)
 
-# Manufacturing tolerances (pipelines/robustness.py): fig5 and, when it exists, the optimum
+# The robust optimum (pipelines/robust_optimise.py): p10 of M over 32 builds within tolerance,
+# started from the nominal optimum.
+ROBUST_OPTIMISE := $(REPORTS)/robust_optimum.toml $(TABS)/optimise_robust.csv
+$(ROBUST_OPTIMISE) &: examples/optimise_robust.toml $(DEPS_robust_optimise) \
+		$(filter %optimum.toml,$(OPTIMISE)) | $(VENV_STAMP)
+	$(PY) pipelines/robust_optimise.py --spec examples/optimise_robust.toml \
+		--start $(REPORTS)/optimum.toml --design $(REPORTS)/robust_optimum.toml \
+		--table $(TABS)/optimise_robust.csv
+
+# Manufacturing tolerances (pipelines/robustness.py): fig5, the optimum and the robust optimum
 # under +-0.1 mm on every length and +-5 g payload. The per-sample tables are kept beside the
 # table (an interrupted run resumes from their journals).
 ROBUSTNESS := $(TABS)/robustness.csv $(FIGS)/robustness.png $(FIGS)/robustness.pdf
-$(ROBUSTNESS) &: $(DEPS_robustness) $(filter %optimum.toml,$(OPTIMISE)) | $(VENV_STAMP)
-	$(PY) pipelines/robustness.py --optimum $(REPORTS)/optimum.toml --table $(TABS)/robustness.csv \
+$(ROBUSTNESS) &: $(DEPS_robustness) $(filter %optimum.toml,$(OPTIMISE) $(ROBUST_OPTIMISE)) | $(VENV_STAMP)
+	$(PY) pipelines/robustness.py --optimum $(REPORTS)/optimum.toml \
+		--robust-optimum $(REPORTS)/robust_optimum.toml --table $(TABS)/robustness.csv \
 		--samples-dir $(TABS) --out-dir $(FIGS)
 
-REPORT_INPUTS := $(TABLES) $(TABS)/reproduction.csv $(FIGURES) $(OPTIMISE) $(ROBUSTNESS) \
+REPORT_INPUTS := $(TABLES) $(TABS)/reproduction.csv $(FIGURES) $(OPTIMISE) $(ROBUST_OPTIMISE) $(ROBUSTNESS) \
 	$(wildcard $(REPORTS)/bench.csv $(REPORTS)/bench_sweep.csv)
 
 $(REPORTS)/report.md: $(DEPS_report) $(REPORT_INPUTS) | $(VENV_STAMP)

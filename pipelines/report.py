@@ -280,6 +280,71 @@ def _certified_section(reports: Path) -> list[str]:
     return out
 
 
+#: The rows of the robust optimum's comparison table the report shows (all are in the CSV).
+_ROBUST_ROWS = ("b0", "b1", "h0", "l0", "h1", "robust_value", "modulation_range", "k_perp_lo",
+                "k_perp_max", "f_max", "f_max_limit", "cable_length_min", "narrow_joint_fraction",
+                "narrow_theta_span", "feasible")
+
+
+def _cable_limited(reports: Path, rob: pd.DataFrame) -> str:
+    """How many builds of each design in the tolerance study have F_max set by the cable length."""
+    parts = []
+    for name in rob["design"]:
+        path = reports / "tables" / f"robustness_{name}_samples.csv"
+        if path.is_file():
+            samples = _read(path)[0]
+            share = float((samples["f_max_limit"].astype(str) == "cable_length").mean())
+            parts.append(f"{100 * share:.0f} % for {name}")
+    return f" In the study, F_max is set by the cable length in {', '.join(parts)}." if parts else ""
+
+
+def _robust_optimum_account(reports: Path, rob: pd.DataFrame) -> list[str]:
+    """The robust optimum against the nominal one (pipelines/robust_optimise.py), in words from
+    the optimiser's own samples and from the tolerance study's rows of both designs."""
+    path = reports / "tables" / "optimise_robust.csv"
+    if not path.is_file():
+        return []
+    cmp, meta = _read(path)
+    value = cmp.set_index("metric")
+    robust = meta.get("spec", {}).get("robust", {})
+    samples, quantile = robust.get("samples", ""), float(robust.get("quantile", 0.1))
+    p10_nom, p10_rob = (float(value.loc["robust_value", c]) for c in ("nominal_optimum", "robust_optimum"))
+    m_nom, m_rob = (float(value.loc["modulation_range", c]) for c in ("nominal_optimum", "robust_optimum"))
+    geometry = ", ".join(f"{n} {1e3 * float(value.loc[n, 'nominal_optimum']):.2f} -> "
+                         f"{1e3 * float(value.loc[n, 'robust_optimum']):.2f} mm"
+                         for n in ("b0", "b1", "h0", "l0", "h1"))
+    out = ["### The robust optimum", "",
+           f"The same problem, with the objective replaced by p{100 * quantile:g} of M over {samples} "
+           "builds within the same tolerances (common random numbers: every candidate gets the same "
+           "deviations), started from the nominal optimum (`examples/optimise_robust.toml`, "
+           "`pipelines/robust_optimise.py`).", "",
+           _table(cmp[cmp["metric"].isin(_ROBUST_ROWS)].map(_short),
+                  ["metric", "nominal_optimum", "robust_optimum", "difference"]), "",
+           f"- On the optimiser's {samples} builds, p{100 * quantile:g} of M rises from {p10_nom:.4g} "
+           f"(nominal optimum) to {p10_rob:.4g} (robust optimum), {100 * (p10_rob / p10_nom - 1):+.1f} %; "
+           f"the nominal M goes from {m_nom:.4g} to {m_rob:.4g} ({100 * (m_rob / m_nom - 1):+.1f} %), "
+           "the price of robustness. Geometry: " + geometry + "."]
+    cable_min = meta.get("spec", {}).get("cable_min")
+    if cable_min is not None:
+        c_nom, c_rob = (1e3 * float(value.loc["cable_length_min", c])
+                        for c in ("nominal_optimum", "robust_optimum"))
+        out.append(f"- Why: the nominal optimum's shortest lateral cable along its branch is {c_nom:.2f} mm, "
+                   f"{c_nom - 1e3 * float(cable_min):.2f} mm above the {1e3 * float(cable_min):g} mm limit, "
+                   "so builds a fraction of a millimetre off lose part of the branch; the robust optimum's "
+                   f"is {c_rob:.2f} mm." + _cable_limited(reports, rob))
+    by_design = rob.set_index("design")
+    names = [n for n in by_design.index if n.endswith("optimum")]
+    if len(names) == 2:
+        nom, rbs = (by_design.loc[n] for n in names)
+        out.append(f"- On the {int(rbs['samples'])} builds of the study above (other samples, same "
+                   f"tolerances), p10 of M is {float(nom['M_p10_crn']):.4g} for {names[0]} and "
+                   f"{float(rbs['M_p10_crn']):.4g} for {names[1]} "
+                   f"({100 * (float(rbs['M_p10_crn']) / float(nom['M_p10_crn']) - 1):+.1f} %); its worst 5 % "
+                   f"keep {100 * float(rbs['M_p5']) / float(rbs['M_nominal']):.0f} % of its M, against "
+                   f"{100 * float(nom['M_p5']) / float(nom['M_nominal']):.0f} % for the nominal optimum.")
+    return [*out, ""]
+
+
 def _robustness_section(reports: Path) -> list[str]:
     """Manufacturing tolerances (tdesign.robustness): survival of the narrow region and of M."""
     path = reports / "tables" / "robustness.csv"
@@ -306,6 +371,7 @@ def _robustness_section(reports: Path) -> list[str]:
                    f"keep {100 * low:.0f} % of M: "
                    + ("fragile at the low end." if fragile else "not fragile."))
     out.append("")
+    out += _robust_optimum_account(reports, rob)
     if (reports / "figures" / "robustness.png").is_file():
         out += [_figure("robustness", "Distributions of the narrow share and of M under the build "
                         "tolerances, and the sensitivities."), ""]

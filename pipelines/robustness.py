@@ -2,7 +2,8 @@
 range survive manufacturing tolerances?
 
     python pipelines/robustness.py [--samples 256] [--grid 300] [--workers 2] [--halfwidth 1e-4]
-        [--mass-halfwidth 5e-3] [--optimum reports/optimum.toml] [--table reports/tables/robustness.csv]
+        [--mass-halfwidth 5e-3] [--optimum reports/optimum.toml]
+        [--robust-optimum reports/robust_optimum.toml] [--table reports/tables/robustness.csv]
         [--samples-dir reports/tables] [--out-dir reports/figures]
 
 Every length of the design (b0, b1, h0, h1, l0) uniform in nominal +- halfwidth (0.1 mm, a
@@ -14,8 +15,9 @@ and p5 / p10 / p50 / p95, and the most influential parameter (first-order index)
 narrow share. Every design gets the same deviations (common random numbers), so p10 is the value
 of the robust objective (tdesign.tolerance.RobustObjective, quantile 0.1) on these samples. The
 per-sample tables are kept (robustness_<design>_samples.csv); an interrupted run resumes from
-their journals, a finished one of the same plan is reused. The optimum is included when its
-file exists.
+their journals, a finished one of the same plan is reused. The nominal optimum
+(pipelines/optimise.py) and the robust optimum (pipelines/robust_optimise.py, which maximised p10
+of M on 32 builds of the same tolerances) are included when their files exist.
 """
 
 from __future__ import annotations
@@ -96,6 +98,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--halfwidth", type=float, default=1e-4, help="on every length [m]")
     parser.add_argument("--mass-halfwidth", type=float, default=5e-3, help="on the payload [kg]")
     parser.add_argument("--optimum", type=Path, default=Path("reports/optimum.toml"))
+    parser.add_argument("--robust-optimum", type=Path, default=Path("reports/robust_optimum.toml"))
     parser.add_argument("--table", type=Path, default=Path("reports/tables/robustness.csv"))
     parser.add_argument("--samples-dir", type=Path, default=Path("reports/tables"))
     parser.add_argument("--out-dir", type=Path, default=Path("reports/figures"))
@@ -104,8 +107,7 @@ def main(argv: list[str] | None = None) -> int:
     tolerances = (*(Tolerance(n, args.halfwidth) for n in LENGTHS), Tolerance("mass", args.mass_halfwidth))
     spec = RobustnessSpec(tolerances=tolerances, samples=args.samples, grid=args.grid)
     designs = [BUILTIN_DESIGNS["fig5"]]
-    if args.optimum.is_file():
-        designs.append(load_design(args.optimum))
+    designs += [load_design(p) for p in (args.optimum, args.robust_optimum) if p.is_file()]
     frames, summaries, rows = [], [], []
     for design in designs:
         frame, summary = study(design, spec, args.samples_dir / f"robustness_{design.name}_samples.csv",

@@ -109,6 +109,8 @@ def test_default_spec_fixes_fig5s_envelope_and_searches_all_five_lengths() -> No
         ({"mass": 0.0}, "mass"),
         ({"search": {"popsize": 1}}, "search.popsize"),
         ({"search": {"speed": 1}}, "search.speed"),
+        ({"search": {"polish_step": 0.0}}, "search.polish_step"),
+        ({"search": {"polish_step": 0.6}}, "search.polish_step"),
         ({"constraints": {"stiffness_min": 1.0}}, "constraints.stiffness_min"),
         ({"constraints": {"k_perp_max": 1.0}}, "constraints.k_perp_max"),
         ({"constraints": {"f_lo_limit_min": 1.0}}, "constraints.f_lo_limit_min"),
@@ -268,6 +270,22 @@ def test_history_records_every_evaluation_in_order(small: OptimiseResult) -> Non
             assert row["k_perp_max"] >= 7000.0
 
 
+def test_polish_starts_from_a_simplex_of_the_stated_step() -> None:
+    # Nelder-Mead evaluates its start, then one vertex per parameter moved by
+    # polish_step x (that parameter's range)
+    spec = spec_from_mapping({**CONGRUENT, "search": {"popsize": 2, "maxiter": 1, "polish_maxfev": 3,
+                                                      "polish_step": 0.01}})
+    r = optimise(spec, BUILTIN_DESIGNS["fig5"], workers=1, sensitivity=False)
+    polish = [row for row in r.history if row["stage"] == "polish"][:3]
+    assert len(polish) == 3
+    start = polish[0]
+    for vertex, name in zip(polish[1:], ("b0", "l0"), strict=True):
+        span = CONGRUENT["params"][name]["max"] - CONGRUENT["params"][name]["min"]
+        assert abs(vertex[name] - start[name]) == pytest.approx(0.01 * span, rel=1e-9)
+        other = "l0" if name == "b0" else "b0"
+        assert vertex[other] == start[other]
+
+
 def test_front_is_non_dominated_among_feasible_evaluations(small: OptimiseResult) -> None:
     r = small
     assert len(r.front) >= 2
@@ -412,3 +430,34 @@ def test_report_words_come_from_the_numbers(small: OptimiseResult, tmp_path: Pat
     if small.pinned_to_bounds:
         assert "*Pinned to bounds*" in text
         assert small.pinned_to_bounds[0]["key"] in text
+
+
+def test_robust_pipeline_starts_from_the_nominal_optimum_and_words_the_gain(tmp_path: Path) -> None:
+    import pandas as pd
+    import tomli_w
+
+    pipe, report = _pipeline("robust_optimise"), _pipeline("report")
+    nominal = optimise(spec_from_mapping(CONGRUENT), BUILTIN_DESIGNS["fig5"], workers=1, sensitivity=False)
+    start = tmp_path / "optimum.toml"
+    start.write_text(design_toml(nominal.best_design), encoding="utf-8")
+    robust = {**CONGRUENT, "robust": {"quantile": 0.1, "samples": 4, "seed": 0},
+              "tolerance": {"l0": 1e-4, "mass": 5e-3}}
+    spec_file = tmp_path / "robust.toml"
+    spec_file.write_text(tomli_w.dumps(robust), encoding="utf-8")
+    tables = tmp_path / "tables"
+    tables.mkdir()
+    out = tmp_path / "robust_optimum.toml"
+    assert pipe.main(["--spec", str(spec_file), "--start", str(start), "--workers", "1",
+                      "--design", str(out), "--table", str(tables / "optimise_robust.csv")]) == 0
+    table, _ = report._read(tables / "optimise_robust.csv")
+    row = table.set_index("metric")
+    p10_start, p10_best = (float(row.loc["robust_value", c]) for c in ("nominal_optimum", "robust_optimum"))
+    # the start is in the first generation, so the robust optimum never loses on these samples
+    assert p10_best >= p10_start > 0.0
+    assert float(row.loc["l0", "nominal_optimum"]) == nominal.best_design.l0
+    best = tomllib.loads(out.read_text(encoding="utf-8"))
+    assert best["name"] == "robust-optimum"
+    assert float(row.loc["l0", "robust_optimum"]) == best["l0"]
+    text = "\n".join(report._robust_optimum_account(tmp_path, pd.DataFrame({"design": []})))
+    assert f"from {p10_start:.4g} (nominal optimum) to {p10_best:.4g}" in text
+    assert f"{100 * (p10_best / p10_start - 1):+.1f} %" in text

@@ -170,9 +170,9 @@ def _run(
     u0 = np.clip(_unit(problem, start), 0.0, 1.0)
     n = len(u0)
     simplex = np.repeat(u0[None, :], n + 1, axis=0)
+    h = s.polish_step
     for i in range(n):
-        step = 0.05 if u0[i] + 0.05 <= 1.0 else -0.05
-        simplex[i + 1, i] += step
+        simplex[i + 1, i] += h if u0[i] + h <= 1.0 else -h
     minimize(
         unit_objective,
         u0,

@@ -60,7 +60,8 @@ _TOP_KEYS = (
     "pareto", "wrench", "force_disc", "min_capacity_narrow_median", "robust", "tolerance",
 )
 _ROBUST_KEYS = ("quantile", "samples", "seed")
-_SEARCH_KEYS = ("popsize", "maxiter", "tol", "mutation", "recombination", "polish", "polish_maxfev")
+_SEARCH_KEYS = ("popsize", "maxiter", "tol", "mutation", "recombination", "polish", "polish_maxfev",
+                "polish_step")
 _PAYLOAD = ("mass", "t_min", "t_max")
 
 
@@ -117,7 +118,12 @@ class Constraint:
 
 @dataclass(frozen=True)
 class Search:
-    """Budget and settings of the differential evolution and of the polish."""
+    """Budget and settings of the differential evolution and of the polish.
+
+    ``polish_step`` is the edge of the Nelder-Mead polish's initial simplex as a share of
+    each searched parameter's range [1]: 0.05 explores around the DE's best, a small value
+    (e.g. 0.005) refines a start whose neighbourhood matters at a fraction of a millimetre.
+    """
 
     popsize: int = 8
     maxiter: int = 12
@@ -126,6 +132,7 @@ class Search:
     recombination: float = 0.7
     polish: bool = True
     polish_maxfev: int = 40
+    polish_step: float = 0.05
 
 
 @dataclass(frozen=True)
@@ -207,6 +214,7 @@ class OptimiseSpec:
                 "recombination": self.search.recombination,
                 "polish": self.search.polish,
                 "polish_maxfev": self.search.polish_maxfev,
+                "polish_step": self.search.polish_step,
             },
         }
         if self.pareto is not None:
@@ -293,6 +301,10 @@ def _search(value: Any) -> Search:
         kw["polish"] = boolean("search.polish", table["polish"])
     if "polish_maxfev" in table:
         kw["polish_maxfev"] = integer("search.polish_maxfev", table["polish_maxfev"], 1)
+    if "polish_step" in table:
+        kw["polish_step"] = number("search.polish_step", table["polish_step"])
+        if not 0.0 < kw["polish_step"] <= 0.5:
+            raise InputError("search.polish_step", f"must be within (0, 0.5], got {kw['polish_step']!r}")
     return Search(**kw)
 
 
