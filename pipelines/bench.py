@@ -181,12 +181,13 @@ def main() -> None:
                              "target < 30 s"})
         print(f"robustness: {args.robustness_samples} samples in {sec:.1f} s")
     if not args.no_optimise:
-        from tdesign.optimise import optimise, parse_spec
+        from tdesign.optimise import SENSITIVITY_STEPS, optimise, parse_spec
 
         spec_path = Path(__file__).resolve().parents[1] / "examples" / "optimise.toml"
         spec = parse_spec(spec_path.read_text(encoding="utf-8"), source=str(spec_path))
         result = optimise(spec, BUILTIN_DESIGNS[spec.base], workers=2)
-        n_eval = len(result.history) + 2 * len(result.sensitivity)
+        n_sens = 1 + 2 * len(SENSITIVITY_STEPS) * len(result.sensitivity) if result.sensitivity else 0
+        n_eval = len(result.history) + n_sens
         rows.append({"case": "optimise_default_spec", "poses": n_eval, "seconds": result.seconds,
                      "poses_per_second": n_eval / result.seconds, "agreement_with_lp": "",
                      "note": f"examples/optimise.toml with its Pareto sweep, 2 workers; "

@@ -202,8 +202,19 @@ def _sensitivity_words(m: pd.DataFrame, sens: pd.DataFrame, switches: pd.DataFra
     top = m.iloc[0]
     text += (f" The largest rate: M changes by about {float(top['value']):+.2g} % per 1 % of "
              f"{top['name']}, measured within +-{100 * float(top['limit']):g} % of it.")
-    kinks = [f"{r['name']} (left and right derivatives differ)" for _, r in m.iterrows()
-             if str(r["binding"]) != "True" or r["side"] != "central"]
+    kinks = []
+    for _, r in m.iterrows():
+        if str(r["binding"]) == "True" and r["side"] == "central":
+            continue
+        own = switches[switches["name"] == r["name"]]
+        words = f"{r['name']} (left and right derivatives differ"
+        if len(own):
+            sw = own.loc[own["limit"].astype(float).idxmin()]
+            to = str(sw["detail"]).split("->")[-1].strip()
+            words += f"; it sits within {100 * float(sw['limit']):g} % of the switch to {to}"
+            if str(sw["binding"]) == "True":
+                words += f": {float(r['value']):+.3g} on its side, {float(sw['value']):+.3g} beyond"
+        kinks.append(words + ")")
     if len(switches):
         items, held = [], []
         for _, sw in switches.iterrows():
@@ -547,7 +558,7 @@ def build(reports: Path) -> str:
             out += [_figure("optimise", "Convergence of the search (left), the searched "
                             "geometry coloured by M (middle) and M against k_perp at F_max (right): "
                             "every feasible evaluation grey, the non-dominated front, fig5 (diamond) "
-                            "and the optimum (star)."), ""]
+                            "and the optimum (star); inset: the front alone, dotted lines: the levels."), ""]
         if (reports / "figures" / "optimum_workspace.png").is_file():
             out += [_figure("optimum_workspace", "Static workspaces in (x, y), same scale: fig5 "
                             "(left), the optimum (middle) and the congruent optimum (right); "

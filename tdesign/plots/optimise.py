@@ -76,8 +76,10 @@ def plot_optimise(result: OptimiseResult) -> Figure:
     for r in rows:
         if r["run"] > 0 and r["evaluation"] > 0 and rows[int(r["evaluation"]) - 1]["run"] != r["run"]:
             ax.axvline(float(r["evaluation"]) - 0.5, color="red", lw=0.8, ls=":", zorder=0)
-            ax.annotate(f"eps {r['epsilon']:g}", (float(r["evaluation"]), 0.98),
-                        xycoords=("data", "axes fraction"), fontsize=6, color="red", va="top")
+            text = (f"eps {r['epsilon']:g}" if r.get("maximise", metric) == metric
+                    else f"max {r['maximise']}")
+            ax.annotate(text, (float(r["evaluation"]), 0.98), xycoords=("data", "axes fraction"),
+                        fontsize=5, color="red", va="top", ha="right", rotation=90)
     gens = [int(r["evaluation"]) for i, r in enumerate(rows)
             if r["stage"] == "de" and (i == 0 or rows[i - 1]["generation"] != r["generation"])]
     for g in gens[1:]:
@@ -136,8 +138,9 @@ def plot_optimise(result: OptimiseResult) -> Figure:
             if run["feasible"]:
                 ax.plot(float(run[second]), float(run[metric]), marker="s", ms=6,
                         mfc="none", mec="red", ls="none")
-        for level in spec.pareto.levels:
-            ax.axvline(level, color="red", lw=0.6, ls=":")
+        for run in result.runs:  # the levels of the runs (given, or spread along the front)
+            if run.get("maximise", metric) == metric and float(run["epsilon"]) > 0.0:
+                ax.axvline(float(run["epsilon"]), color="red", lw=0.6, ls=":")
         ax.plot([], [], marker="s", mfc="none", mec="red", ls="none",
                 label=r"$\epsilon$-constraint optimum")
         ax.plot(float(result.base_metrics[second]), result.base_value, marker="D", ms=8,
@@ -147,10 +150,33 @@ def plot_optimise(result: OptimiseResult) -> Figure:
         ax.set_xlabel(_LABELS.get(second, second))
         ax.set_ylabel(_LABELS.get(metric, metric))
         ax.set_title("Pareto front (dotted: levels)")
-        ax.legend(fontsize=7, loc="best")
+        ax.legend(fontsize=7, loc="lower right")
+        if len(result.front) >= 2:
+            _zoom(ax, result.front, second, metric, sv[feasible], value[feasible])
     fig.tight_layout()
     out: Figure = fig
     return out
+
+
+def _zoom(ax: Any, front: list[dict[str, Any]], second: str, metric: str,
+          sv: np.ndarray[Any, np.dtype[np.float64]], value: np.ndarray[Any, np.dtype[np.float64]]) -> None:
+    """An inset of the front alone when it fills under a quarter of the panel's width."""
+    fx, fy = _column(front, second), _column(front, metric)
+    lo, hi = ax.get_xlim()
+    span = float(fx.max() - fx.min())
+    if span <= 0.0 or span > 0.25 * (hi - lo):
+        return
+    inset = ax.inset_axes((0.08, 0.45, 0.5, 0.45))
+    pad_x, pad_y = 0.1 * span, 0.1 * max(float(fy.max() - fy.min()), 1e-12)
+    near = (sv >= fx.min() - pad_x) & (sv <= fx.max() + pad_x)
+    inset.scatter(sv[near], value[near], s=4, color="0.7")
+    inset.step(fx, fy, where="post", color=COLORS["narrow"], lw=1.0)
+    inset.plot(fx, fy, "o", color=COLORS["narrow"], ms=3)
+    inset.set_xlim(fx.min() - pad_x, fx.max() + pad_x)
+    inset.set_ylim(fy.min() - pad_y, fy.max() + pad_y)
+    inset.tick_params(labelsize=5)
+    inset.locator_params(axis="x", nbins=4)
+    inset.set_title("the front", fontsize=6)
 
 
 def _blocks(rows: list[dict[str, Any]], stage: str) -> list[tuple[int, int]]:
