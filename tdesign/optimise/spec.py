@@ -60,7 +60,8 @@ _TOP_KEYS = (
     "pareto", "wrench", "force_disc", "min_capacity_narrow_median", "robust", "tolerance",
 )
 _ROBUST_KEYS = ("quantile", "samples", "seed")
-_SEARCH_KEYS = ("popsize", "maxiter", "tol", "mutation", "recombination", "polish", "polish_maxfev")
+_SEARCH_KEYS = ("popsize", "maxiter", "tol", "mutation", "recombination", "polish", "polish_maxfev",
+                "polish_step")
 _PAYLOAD = ("mass", "t_min", "t_max")
 
 
@@ -117,7 +118,12 @@ class Constraint:
 
 @dataclass(frozen=True)
 class Search:
-    """Budget and settings of the differential evolution and of the polish."""
+    """Budget and settings of the differential evolution and of the polish.
+
+    ``polish_step`` is the edge of the Nelder-Mead polish's initial simplex as a share of
+    each searched parameter's range [1]: 0.05 explores around the DE's best, a small value
+    (e.g. 0.005) refines a start whose neighbourhood matters at a fraction of a millimetre.
+    """
 
     popsize: int = 8
     maxiter: int = 12
@@ -126,14 +132,28 @@ class Search:
     recombination: float = 0.7
     polish: bool = True
     polish_maxfev: int = 40
+    polish_step: float = 0.05
 
 
 @dataclass(frozen=True)
 class Pareto:
-    """Epsilon-constraint sweep: maximise the main objective with ``objective >= level``."""
+    """Epsilon-constraint sweep: maximise the main objective with ``objective >= level``.
+
+    ``levels`` are given levels, one run each; with ``count > 0`` instead (``levels = N``
+    in the spec) the search finds the two anchors of the front, then places ``N`` levels
+    one by one, each in the widest gap of the front so far (see
+    :mod:`tdesign.optimise.pareto`), and ``levels`` is empty.
+    """
 
     objective: str
-    levels: tuple[float, ...]
+    levels: tuple[float, ...] = ()
+    count: int = 0
+
+    @property
+    def runs(self) -> int:
+        """Searches of the sweep: one per given level; with spread levels, the main
+        objective's, the second objective's anchor and one per level."""
+        return len(self.levels) if not self.count else self.count + 2
 
 
 @dataclass(frozen=True)
@@ -207,10 +227,12 @@ class OptimiseSpec:
                 "recombination": self.search.recombination,
                 "polish": self.search.polish,
                 "polish_maxfev": self.search.polish_maxfev,
+                "polish_step": self.search.polish_step,
             },
         }
         if self.pareto is not None:
-            out["pareto"] = {"objective": self.pareto.objective, "levels": list(self.pareto.levels)}
+            p = self.pareto
+            out["pareto"] = {"objective": p.objective, "levels": p.count or list(p.levels)}
         if self.wrench is not None:
             out["wrench"] = self.wrench.label()
         if self.robust is not None:
@@ -293,6 +315,10 @@ def _search(value: Any) -> Search:
         kw["polish"] = boolean("search.polish", table["polish"])
     if "polish_maxfev" in table:
         kw["polish_maxfev"] = integer("search.polish_maxfev", table["polish_maxfev"], 1)
+    if "polish_step" in table:
+        kw["polish_step"] = number("search.polish_step", table["polish_step"])
+        if not 0.0 < kw["polish_step"] <= 0.5:
+            raise InputError("search.polish_step", f"must be within (0, 0.5], got {kw['polish_step']!r}")
     return Search(**kw)
 
 
@@ -307,8 +333,11 @@ def _pareto(value: Any, main: str) -> Pareto:
     if second == main:
         raise InputError("pareto.objective", f"must differ from objective = {main!r}")
     levels = table.get("levels")
+    if isinstance(levels, int) and not isinstance(levels, bool):
+        return Pareto(second, (), integer("pareto.levels", levels, 1))
     if not isinstance(levels, list) or not levels:
-        raise InputError("pareto.levels", f"must be a non-empty list of numbers, got {levels!r}")
+        raise InputError("pareto.levels", "must be a count of levels to spread (an integer >= 1) "
+                         f"or a non-empty list of numbers, got {levels!r}")
     values = tuple(number(f"pareto.levels[{i}]", v) for i, v in enumerate(levels))
     return Pareto(second, values)
 
@@ -434,6 +463,9 @@ def spec_from_mapping(data: Mapping[str, Any]) -> OptimiseSpec:
         kw["pareto"] = _pareto(data["pareto"], kw.get("objective", "modulation_range"))
     if "robust" in data or "tolerance" in data:
         kw["robust"] = _robust(data, kw.get("objective", "modulation_range"))
+        if kw.get("pareto") is not None and kw["pareto"].count:
+            raise InputError("pareto.levels", "a robust objective needs explicit levels (a list): "
+                             "the spread levels' anchor maximises the second objective nominally")
     return OptimiseSpec(**kw)
 
 
