@@ -335,6 +335,7 @@ def test_a_top_level_that_holds_is_f_max_named_by_the_larger_lateral_force(
     assert r.f_max_limit == limit
     assert (r.ratio, r.delta, r.cable_min, r.f_min) == (ratio, 1e-3, CABLE_MIN, F_MIN)
     assert r.p_max == pytest.approx((r.curve_x[-1], r.curve_y[-1]), abs=1e-12)
+    assert r.f_lo < r.f_max  # the walk down starts below the top level
 
 
 def test_no_admissible_narrow_level_says_why(fig5: Design) -> None:
@@ -375,7 +376,66 @@ def test_every_option_is_checked_by_name(fig5: Design, option: str, value: objec
     options[option] = value
     with pytest.raises(InputError, match=message) as info:
         check_options(**options)  # type: ignore[arg-type]
+    assert info.value.field == option
     kind = "non-negative" if option == "cable_min" else "positive"
     assert f"must be a {kind} finite number, got {value!r}" in str(info.value)
     check_options(2.0, 1e-3, 0.0, 1.0)  # cable_min may be zero
     check_options(1, 1, 0, 1)  # ints are numbers
+
+
+def test_modulation_checks_every_option_itself(fig5: Design) -> None:
+    from tdesign.errors import InputError
+
+    with pytest.raises(InputError) as info:
+        modulation(fig5, cable_min=-1e-3)
+    assert info.value.field == "cable_min"
+    with pytest.raises(InputError) as info:
+        modulation(fig5, f_min=-1.0)
+    assert info.value.field == "f_min"
+
+
+def test_the_result_keeps_the_options_and_the_curve_of_k_perp(fig5: Design) -> None:
+    r = modulation(fig5, cable_min=4e-3, f_min=0.8)
+    assert r.ok
+    assert (r.cable_min, r.f_min) == (4e-3, 0.8)
+    assert len(r.curve_f) == 60  # the whole admissible stretch, sampled down from F_max
+    assert r.curve_k_perp.shape == r.curve_f.shape == r.curve_stable.shape
+    assert r.curve_k_perp[-1] == pytest.approx(r.k_perp_max, rel=1e-12)
+    assert r.curve_k2[-1] == pytest.approx(r.k2_max, rel=1e-12)
+    assert r.curve_k_perp[-1] != r.curve_k2[-1]
+    assert r.curve_stable.dtype == np.bool_
+    assert r.curve_stable.all()
+
+
+def test_the_levels_respect_both_lateral_bounds_and_f_min(fig5: Design) -> None:
+    from tdesign.modulation import _levels
+
+    d = fig5.replace(t_min=2.0)
+    assert _levels(d, 0.5, 1.0) == (2.0, 100.0)  # t_left >= t_min binds below
+    assert _levels(d, 2.0, 1.0) == (4.0, 200.0)  # t_right = F / 2 >= t_min binds
+    assert _levels(d, 2.0, 7.0) == (7.0, 200.0)  # f_min binds
+
+
+def test_small_forces_and_a_single_level_are_still_analysed(fig5: Design) -> None:
+    # t_max under 1 N is a valid range of levels; f_min = t_max leaves exactly one level
+    assert modulation(fig5.replace(t_max=0.9), f_min=0.05).status == "ok"
+    single = modulation(fig5, f_min=fig5.t_max)
+    assert single.status == "no_admissible_narrow_level"
+
+
+def test_margins_of_every_condition(fig5: Design) -> None:
+    from tdesign.modulation import CABLE_MIN, _Conditions
+    from tdesign.workspace import resolving_regions
+
+    d = fig5.replace(t_min=0.05)
+    e = next(x for x in equilibria(d, 20.0, 10.0) if x.antagonistic and x.stable)
+    reg = resolving_regions(fig5)
+    m = _Conditions(d, reg, CABLE_MIN, 1.5).margins(e)
+    assert set(m) == {"t_central", "t_left", "t_right", "stability", "region", "cable_length", "f_min"}
+    for name, t in (("t_central", e.t_central), ("t_left", e.t_left), ("t_right", e.t_right)):
+        assert m[name] == min(t - 0.05, d.t_max - t)
+    assert m["t_right"] == 10.0 - 0.05
+    assert m["stability"] == e.k[2] > 0.0
+    assert m["cable_length"] == min(e.lateral_lengths) - CABLE_MIN
+    assert m["f_min"] == 20.0 - 1.5
+    assert m["region"] == reg.eps - float(reg.distance_to_narrow(e.theta, e.phi))
