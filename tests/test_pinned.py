@@ -275,16 +275,17 @@ def _highs_slack(w: np.ndarray, w_p: np.ndarray, t_min: float, t_max: float) -> 
     return float(res.x[3])
 
 
-@pytest.mark.parametrize("t_min", [0.0, 0.5])
-def test_lp_slack_matches_an_independent_highs_solve(fig5: Design, t_min: float) -> None:
-    design = fig5.replace(t_min=t_min)
+@pytest.mark.parametrize(("t_min", "t_max"), [(0.0, 200.0), (0.5, 200.0), (0.0, 0.3)])
+def test_lp_slack_matches_an_independent_highs_solve(fig5: Design, t_min: float, t_max: float) -> None:
+    design = fig5.replace(t_min=t_min, t_max=t_max)
     rng = np.random.default_rng(3)
     th, ph = rng.uniform(-np.pi, np.pi, (2, 30))
     res = feasibility(design, th, ph)
     w = wrench_matrix(design, th, ph)
     ref = np.array([_highs_slack(w[k], gravity_wrench(design), design.t_min, design.t_max) for k in range(30)])
     assert (ref > 1e-3).sum() >= 10  # mostly infeasible poses: the slack is a real number
-    np.testing.assert_allclose(res.slack, ref, rtol=0, atol=1e-9)
+    # 1e-9 N; relative 1e-9 for the slacks of tens of N that t_max = 0.3 N gives
+    np.testing.assert_allclose(res.slack, ref, rtol=0.0 if t_max > 1.0 else 1e-9, atol=1e-9)
     np.testing.assert_array_equal(res.feasible, ref <= slack_tolerance(design))
 
 
