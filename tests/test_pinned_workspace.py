@@ -417,3 +417,53 @@ def test_pose_report_antagonistic_needs_both_lateral_attachments_above(
     y = attachment_points(design, theta, phi)[..., 1]
     assert max(y[1], y[2]) > 0.0 >= min(y[1], y[2])
     assert pose_report(design, theta, phi)["antagonistic"] is antagonistic
+
+
+def test_an_odd_grid_without_the_mirror_and_its_two_ill_conditioned_cells() -> None:
+    # n = 101: no mirror (odd), and exactly two cells whose conditioning sends them to the LP
+    from tdesign.workspace import classify_poses
+
+    d = BUILTIN_DESIGNS["fig5"]
+    auto = classify_grid(d, 101, "auto")
+    closed = classify_grid(d, 101, "closed-form")
+    assert auto.lp_poses == 2
+    assert closed.lp_poses == 0
+    th, ph = np.meshgrid(auto.theta, auto.phi, indexing="ij")
+    np.testing.assert_array_equal(auto.feasible, classify_poses(d, th, ph))
+    np.testing.assert_array_equal(closed.feasible, classify_poses(d, th, ph, "closed-form"))
+
+
+def test_an_unknown_method_is_named() -> None:
+    from tdesign.errors import InputError
+
+    d = BUILTIN_DESIGNS["fig5"]
+    with pytest.raises(InputError) as info:
+        classify_grid(d, 10, "fast")
+    assert info.value.field == "method"
+    assert str(info.value) == "method: unknown method 'fast' (choose auto, closed-form, lp)"
+    with pytest.raises(InputError) as info:
+        classify_grid(d, 1)
+    assert info.value.field == "grid"
+
+
+def test_a_component_missing_one_cell_of_a_ring_is_an_arc() -> None:
+    n = 20
+    step = 2 * np.pi / n
+    mask = np.zeros((n, n), dtype=bool)
+    mask[4:6, :] = True
+    mask[4:6, 7] = False  # the band around phi, open at column 7: a gap of one cell
+    (comp,) = _torus_components(mask)
+    assert comp.phi_range == pytest.approx((-np.pi + 8 * step, -np.pi + 8 * step + 19 * step), abs=1e-12)
+
+
+def test_cartesian_narrow_cells_follow_the_regions_given(fig5_summary: WorkspaceSummary) -> None:
+    from tdesign.workspace import cartesian_workspace
+
+    d = BUILTIN_DESIGNS["fig5"]
+    other = summarize(BUILTIN_DESIGNS["fig1a"], 240).regions  # any Regions decide "narrow"
+    window = ((0.015, 0.03), (0.098, 0.112))
+    own = cartesian_workspace(d, 40, window=window, region_grid=fig5_summary.regions)
+    foreign = cartesian_workspace(d, 40, window=window, region_grid=other)
+    np.testing.assert_array_equal(foreign.feasible, own.feasible)
+    assert own.narrow.sum() > 20
+    assert not foreign.narrow.any()
