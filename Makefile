@@ -37,9 +37,9 @@ bench: $(VENV_STAMP)
 clean:
 	rm -rf .venv .pytest_cache .mypy_cache .ruff_cache build *.egg-info docs/generated docs/gallery docs/modules mutants
 
-# Mutation testing of the core modules (config: [tool.mutmut] in pyproject.toml), about 3500
-# mutants: roughly an hour under nice on a shared 2-core machine (statics 2 min, geometry 9, lp 5,
-# kinetostatics 8, modulation 15, workspace 15). Every mutant of the listed modules is checked
+# Mutation testing of the core modules (config: [tool.mutmut] in pyproject.toml), 3476 mutants:
+# about 45-60 min under nice on a shared 2-core machine (measured: statics 2 min, geometry 9, lp 5,
+# kinetostatics 8, modulation 13, workspace 10). Every mutant of the listed modules is checked
 # again (mutmut re-runs the mutants it is named); run a part with `make mutation
 # MUTATE="statics geometry"`, one mutant with `.venv/bin/mutmut run NAME`. Numba's workqueue
 # threading layer, because its OpenMP one aborts in mutmut's forked workers. Scores and
