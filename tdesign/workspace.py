@@ -175,20 +175,15 @@ def classify_grid(design: Design, n: int, method: Method | str = "auto") -> Grid
     antagonistic = np.empty((n, n), dtype=bool)
     # Mirror symmetry x -> -x of every design: (theta, phi) -> (-theta, pi - phi) with
     # the lateral cables swapped maps feasible poses to feasible poses. On an even grid
-    # it maps cell (i, j) to (n-1-i, n/2-1-j mod n), so half the rows suffice.
+    # it maps cell (i, j) to (n-1-i, n/2-1-j mod n), so half the rows suffice (the kernel
+    # writes each row's image while the row is in cache).
     mirror = n % 2 == 0
     first_row = n // 2 if mirror else 0
     parallel = _parallel(n * n)
     rows = kg.grid_rows if parallel else kg.grid_rows_serial
     counts = np.zeros(n, dtype=np.int64)
     rows(design_params(design), _condition_scale(design), cos, sin, cos, sin, first_row,
-         method == "closed-form", state, antagonistic, counts)
-    if mirror:
-        cols = (n // 2 - 1 - np.arange(n)) % n
-        mirror_rows = kg.mirror_rows if parallel else kg.mirror_rows_serial
-        mirror_rows(state, cols)
-        mirror_rows(antagonistic, cols)
-        counts[: n // 2] = counts[n // 2 :][::-1]
+         method == "closed-form", mirror, state, antagonistic, counts)
     if method == "lp":
         state.fill(kg.UNDECIDED)
         counts.fill(n)

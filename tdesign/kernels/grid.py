@@ -59,23 +59,38 @@ def pose_state(p, scale, ct, st, cp, sp, decide):  # type: ignore[no-untyped-def
 
 
 @kernel(inline=True)
-def _grid_row(p, scale, ct, st, cp, sp, decide, state, antagonistic, counts, i):  # type: ignore[no-untyped-def]
+def _grid_row(p, scale, ct, st, cp, sp, decide, mirror, state, antagonistic, counts, i):  # type: ignore[no-untyped-def]
     """Row ``i`` of a grid: theta rows ``(ct, st)``, phi columns ``(cp, sp)``.
 
-    ``counts[i]``: UNDECIDED poses in the row.
+    ``counts[i]``: UNDECIDED poses in the row. With ``mirror`` (an even square grid on one
+    axis) every value is also written to its mirror image, cell ``(n-1-i, n/2-1-j mod n)``
+    (see :func:`tdesign.workspace.classify_grid`): the image of a row is that row stored
+    backwards from two offsets, so it costs a write per cell and no second pass.
     """
     b1h = p[1] / 2.0
     h0, h1, l0 = p[2], p[3], p[4]
     c = ct[i]
     s = st[i]
     arm = b1h * np.abs(s)
+    m = cp.size
+    half = m // 2
     undecided = 0
-    for j in range(cp.size):
+    for j in range(m):
         v = pose_state(p, scale, c, s, cp[j], sp[j], decide)
         state[i, j] = v
         undecided += v >> np.uint8(1)
         antagonistic[i, j] = ((h0 + l0 * sp[j]) + h1 * c) > arm
+    if mirror:  # while the row is in cache
+        image = ct.size - 1 - i
+        for j in range(half):
+            state[image, half - 1 - j] = state[i, j]
+            antagonistic[image, half - 1 - j] = antagonistic[i, j]
+        for j in range(half, m):
+            state[image, m + half - 1 - j] = state[i, j]
+            antagonistic[image, m + half - 1 - j] = antagonistic[i, j]
     counts[i] = undecided
+    if mirror:
+        counts[ct.size - 1 - i] = undecided
 
 
 # Each parallel kernel has a serial twin: a separate function (numba's cache tells
@@ -83,39 +98,17 @@ def _grid_row(p, scale, ct, st, cp, sp, decide, state, antagonistic, counts, i):
 
 
 @kernel(parallel=True)
-def grid_rows(p, scale, ct, st, cp, sp, first_row, decide, state, antagonistic, counts):  # type: ignore[no-untyped-def]
+def grid_rows(p, scale, ct, st, cp, sp, first_row, decide, mirror, state, antagonistic, counts):  # type: ignore[no-untyped-def]
     """:func:`_grid_row` for the rows ``first_row..``, in parallel."""
     for i in prange(first_row, ct.size):
-        _grid_row(p, scale, ct, st, cp, sp, decide, state, antagonistic, counts, i)
+        _grid_row(p, scale, ct, st, cp, sp, decide, mirror, state, antagonistic, counts, i)
 
 
 @kernel()
-def grid_rows_serial(p, scale, ct, st, cp, sp, first_row, decide, state, antagonistic, counts):  # type: ignore[no-untyped-def]
+def grid_rows_serial(p, scale, ct, st, cp, sp, first_row, decide, mirror, state, antagonistic, counts):  # type: ignore[no-untyped-def]
     """:func:`_grid_row` for the rows ``first_row..``."""
     for i in range(first_row, ct.size):
-        _grid_row(p, scale, ct, st, cp, sp, decide, state, antagonistic, counts, i)
-
-
-@kernel(inline=True)
-def _mirror_row(a, cols, i):  # type: ignore[no-untyped-def]
-    """``a[i, j] = a[n-1-i, cols[j]]`` (mirror symmetry)."""
-    src = a.shape[0] - 1 - i
-    for j in range(cols.size):
-        a[i, j] = a[src, cols[j]]
-
-
-@kernel(parallel=True)
-def mirror_rows(a, cols):  # type: ignore[no-untyped-def]
-    """:func:`_mirror_row` for the first half of the rows, in parallel."""
-    for i in prange(a.shape[0] // 2):
-        _mirror_row(a, cols, i)
-
-
-@kernel()
-def mirror_rows_serial(a, cols):  # type: ignore[no-untyped-def]
-    """:func:`_mirror_row` for the first half of the rows."""
-    for i in range(a.shape[0] // 2):
-        _mirror_row(a, cols, i)
+        _grid_row(p, scale, ct, st, cp, sp, decide, mirror, state, antagonistic, counts, i)
 
 
 @kernel()
