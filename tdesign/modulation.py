@@ -228,8 +228,20 @@ class _Conditions:
     region: Regions
     cable_min: float
     f_min: float
+    # margins per equilibrium (the analysis asks for those of one equilibrium several times)
+    _seen: dict[int, tuple[Equilibrium, dict[str, float]]] = field(
+        default_factory=dict, init=False, repr=False, compare=False
+    )
 
     def margins(self, e: Equilibrium) -> dict[str, float]:
+        hit = self._seen.get(id(e))
+        if hit is not None and hit[0] is e:
+            return dict(hit[1])
+        out = self._margins(e)
+        self._seen[id(e)] = (e, out)  # holds e, so its id stays its own
+        return dict(out)
+
+    def _margins(self, e: Equilibrium) -> dict[str, float]:
         d = self.design
         out = {
             name: min(t - d.t_min, d.t_max - t)

@@ -22,7 +22,7 @@ property of a pose, reported as a share; it does not define a region.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -151,11 +151,15 @@ def indeterminate_poses(design: Design, start_grid: int = _START_GRID) -> tuple[
     gauss_newton(params, starts, _GN_ITER, z, r)
     size = max(design.b0, design.b1, design.h0, design.h1, design.l0)
     ok = np.abs(r).max(axis=-1) <= _Z_TOL * size
-    found: list[tuple[float, float]] = []
     # angles within rounding of pi map to -pi, so that a point is reported once, the same way
-    for t, p in wrap_angle(np.round(z[ok], 12)):
-        if not any(float(torus_distance(t, p, a, b)) < _SAME_POSE for a, b in found):
-            found.append((float(t), float(p)))
+    cand = wrap_angle(np.round(z[ok], 12))
+    # a start is kept unless it lies within _SAME_POSE of one kept before it
+    near = torus_distance(cand[:, None, 0], cand[:, None, 1], cand[None, :, 0], cand[None, :, 1]) < _SAME_POSE
+    kept: list[int] = []
+    for k in range(len(cand)):
+        if not near[k, kept].any():
+            kept.append(k)
+    found = [(float(cand[k, 0]), float(cand[k, 1])) for k in kept]
     out = []
     for t, p in sorted(found, key=lambda a: (round(a[0], 9), round(a[1], 9))):
         pt = forward(design, t, p)
@@ -225,6 +229,7 @@ class Regions:
     narrow_components: tuple[int, ...]
     poses: tuple[IndeterminatePose, ...]
     eps: float
+    _distances: dict[tuple[int, int], float] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
     def narrow(self) -> npt.NDArray[np.bool_]:
@@ -287,14 +292,34 @@ class Regions:
         Exact for distances up to ``2 eps`` (the grid is padded periodically by that much);
         ``inf`` beyond.
         """
+        if isinstance(theta, float) and isinstance(phi, float) and math.isfinite(theta + phi):
+            cell = self._cell_of(theta, phi)
+            hit = self._distances.get(cell)  # continuation and root finding revisit cells
+            if hit is None:
+                hit = self._distances[cell] = float(self._cell_distances(*(np.array([c]) for c in cell))[0])
+            return np.asarray(hit)
+        i, j = self.cell_index(theta, phi)
+        return np.asarray(self._cell_distances(i, j).reshape(i.shape))
+
+    def _cell_distances(self, i: npt.NDArray[np.intp], j: npt.NDArray[np.intp]) -> FloatArray:
+        """Distances from the centres of the cells ``(i, j)`` to the nearest narrow cell centre,
+        flat [rad]."""
         from tdesign.kernels.labels import distances_to
 
-        i, j = self.cell_index(theta, phi)
         step = 2.0 * np.pi / self.n
         out = np.empty(i.size)
         rows, cols = (np.ascontiguousarray(a.ravel(), dtype=np.int64) for a in (i, j))
         distances_to(self.labels, rows, cols, NARROW, math.ceil(2.0 * self.eps / step) + 1, out)
-        return np.asarray(out.reshape(i.shape) * step)
+        return np.asarray(out * step)
+
+    def _cell_of(self, theta: float, phi: float) -> tuple[int, int]:
+        """:meth:`cell_index` of one pose on Python floats (the same operations)."""
+        n = self.n
+        step = 2.0 * math.pi / n
+        wrap = 2.0 * math.pi
+        i = math.floor((((theta + math.pi) % wrap - math.pi) + math.pi) / step) % n
+        j = math.floor((((phi + math.pi) % wrap - math.pi) + math.pi) / step) % n
+        return i, j
 
     def contacts(self) -> list[tuple[IndeterminatePose, tuple[int, ...]]]:
         """Components that touch at each point of ``Z``: those with a cell within ``eps`` +
