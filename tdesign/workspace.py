@@ -21,14 +21,13 @@ from __future__ import annotations
 import functools
 import time
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
 
 from tdesign.design import Design
 from tdesign.geometry import FloatArray, attachment_points, forward, inverse_trig
-from tdesign.lp import feasibility
 from tdesign.regions import (
     NARROW,
     REGION_NAMES,
@@ -40,6 +39,9 @@ from tdesign.regions import (
     regions,
 )
 from tdesign.statics import det_w, hadamard_ratio, tensions
+
+if TYPE_CHECKING:
+    from tdesign.lp import FeasibilityResult
 
 __all__ = [
     "METHODS",
@@ -86,6 +88,14 @@ def grid_axis(n: int) -> FloatArray:
 def _condition_scale(design: Design) -> float:
     arm = max(design.h1, design.b1 / 2.0)
     return float(CONDITION_THRESHOLD * (1.0 + arm * arm) ** 1.5)
+
+
+def _lp(design: Design, theta: npt.ArrayLike, phi: npt.ArrayLike) -> FeasibilityResult:
+    """:func:`tdesign.lp.feasibility`, imported on first use: most grids need no LP, and its
+    solver and ``scipy.sparse`` cost a one-shot command a noticeable part of its start-up."""
+    from tdesign.lp import feasibility
+
+    return feasibility(design, theta, phi)
 
 
 #: Grids smaller than this run the serial kernels: starting threads costs more than it saves.
@@ -189,7 +199,7 @@ def classify_grid(design: Design, n: int, method: Method | str = "auto") -> Grid
         counts.fill(n)
     idx = kg.undecided(state, counts)
     if idx.size:
-        result = feasibility(design, axis[idx // n], axis[idx % n])
+        result = _lp(design, axis[idx // n], axis[idx % n])
         state.reshape(-1)[idx] = result.feasible
     seconds = time.perf_counter() - start
     return GridClassification(
@@ -223,7 +233,7 @@ def _classify_trig(
     idx = kg.undecided(state[None, :], np.array([ct.size]))
     if idx.size:
         angles = (np.arctan2(st[idx], ct[idx]), np.arctan2(sp[idx], cp[idx]))
-        state[idx] = feasibility(design, *angles).feasible
+        state[idx] = _lp(design, *angles).feasible
     return state.view(np.bool_)
 
 
@@ -451,7 +461,7 @@ def cartesian_workspace(
         code[half:] = (code[half:] & np.uint8(0xFF ^ both)) | reach * np.uint8(kc.UNDEC * 3)
     todo = kc.branches(code, half, n, kc.UNDEC)
     if len(todo):
-        ok = feasibility(design, *_branch_angles(design, x, y, todo)).feasible
+        ok = _lp(design, *_branch_angles(design, x, y, todo)).feasible
         np.bitwise_or.at(code, (todo[ok, 0], todo[ok, 1]), (kc.FEAS << todo[ok, 2]).astype(np.uint8))
     reg = design_regions(design)[1] if region_grid is None else region_grid
     rows = max(1, _CHUNK_POSES // n)
@@ -567,7 +577,7 @@ def grid_tensions(design: Design, grid: GridClassification) -> FloatArray:
     t = tensions(design, th, ph)
     bad = ~np.isfinite(t).all(axis=-1) | (hadamard_ratio(design, th, ph) < CONDITION_THRESHOLD)
     if bad.any():
-        t[bad] = feasibility(design, th[bad], ph[bad]).witness
+        t[bad] = _lp(design, th[bad], ph[bad]).witness
     return t
 
 
@@ -584,7 +594,7 @@ def pose_report(design: Design, theta: float, phi: float) -> dict[str, Any]:
     det = float(det_w(design, th, ph))
     ratio = float(hadamard_ratio(design, th, ph))
     singular = ratio < CONDITION_THRESHOLD
-    lp = feasibility(design, th[None], ph[None])
+    lp = _lp(design, th[None], ph[None])
     if singular:
         t = lp.witness[0]
         source = "lp"

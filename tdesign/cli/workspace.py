@@ -65,10 +65,13 @@ def workspace(
         from tdesign.io import provenance, write_json
         from tdesign.limits import check_grid
         from tdesign.workspace import summarize
-        from tdesign.wrench.summary import wrench_set_option
 
         out = Outputs([("--json", json_path), ("--csv", csv_path), ("--plot", plot_path)], [design])
-        wrench_set = wrench_set_option(wrench, force_disc)
+        wrench_set = None
+        if wrench is not None or force_disc is not None:  # the wrench modules load the conic solver
+            from tdesign.wrench.summary import wrench_set_option
+
+            wrench_set = wrench_set_option(wrench, force_disc)
         check_grid("--grid", grid)
         d = resolve_design(design, sets)
         tolerances: dict[str, float] = {}

@@ -43,15 +43,33 @@ def branch_trig(p, px, py, branch):  # type: ignore[no-untyped-def]
 
 @kernel(inline=True)
 def _code_row(p, scale, x, y, decide, code, i):  # type: ignore[no-untyped-def]
-    """Codes of row ``i`` of the ``(x, y)`` grid."""
-    for j in range(y.size):
+    """Codes of row ``i`` of the ``(x, y)`` grid.
+
+    Two passes over the row: the inverse kinematics of both branches into a scratch row
+    (branchy), then the closed form on all of them in one loop without branches (it
+    vectorises); a branch outside the annulus gets state INFEASIBLE and no REACHABLE bit.
+    """
+    m = y.size
+    ok = np.empty(2 * m, dtype=np.bool_)
+    ct = np.empty(2 * m)
+    st = np.empty(2 * m)
+    cp = np.empty(2 * m)
+    sp = np.empty(2 * m)
+    for j in range(m):
+        for b in range(2):
+            k = 2 * j + b
+            ok[k], ct[k], st[k], cp[k], sp[k] = branch_trig(p, x[i], y[j], b)
+    state = np.empty(2 * m, dtype=np.uint8)
+    for k in range(2 * m):
+        state[k] = pose_state(p, scale, ct[k], st[k], cp[k], sp[k], decide)
+    for j in range(m):
         c = 0
         for b in range(2):
-            ok, ct, st, cp, sp = branch_trig(p, x[i], y[j], b)
-            if not ok:
+            k = 2 * j + b
+            if not ok[k]:
                 continue
             c |= REACHABLE
-            s = pose_state(p, scale, ct, st, cp, sp, decide)
+            s = state[k]
             if s == FEASIBLE:
                 c |= FEAS << b
             elif s == UNDECIDED:

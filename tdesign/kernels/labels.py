@@ -284,15 +284,27 @@ def disc_codes(theta, phi, ok, centres, codes, radius, out):  # type: ignore[no-
     Distances on the flat torus, ``hypot(|wrap(d theta)|, |wrap(d phi)|)`` [rad]; a later
     centre wins over an earlier one.
     """
-    two_pi = 2.0 * np.pi
     for k in range(theta.size):
         if not ok[k]:
             continue
         for c in range(centres.shape[0]):
-            dt = abs((theta[k] - centres[c, 0] + np.pi) % two_pi - np.pi)
-            dp = abs((phi[k] - centres[c, 1] + np.pi) % two_pi - np.pi)
+            dt = _torus_gap(theta[k], centres[c, 0])
+            if dt > radius:  # then hypot(dt, dp) >= dt > radius too: skip the rest
+                continue
+            dp = _torus_gap(phi[k], centres[c, 1])
             if np.hypot(dt, dp) <= radius:
                 out[k] = codes[c]
+
+
+@kernel(inline=True)
+def _torus_gap(a, b):  # type: ignore[no-untyped-def]
+    """``|wrap(a - b)|`` [rad], with ``wrap(x) = (x + pi) % 2 pi - pi``; the remainder is
+    skipped where it is the identity (the same result, bit for bit)."""
+    two_pi = 2.0 * np.pi
+    x = a - b + np.pi
+    if x < 0.0 or x >= two_pi or x != x:
+        x = x % two_pi
+    return abs(x - np.pi)
 
 
 @kernel()
