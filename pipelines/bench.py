@@ -13,7 +13,7 @@ Then the rows of :mod:`bench_kernels` (compiled kernels next to the numpy code t
 replaced, CLI wall times, first-run compile time, peak memory).
 
 Usage: ``python pipelines/bench.py [--out reports/bench.csv] [--poses N] [--kernels-only]
-[--no-optimise]``
+[--no-optimise] [--cli-repeat N]``
 """
 
 from __future__ import annotations
@@ -96,11 +96,12 @@ def main() -> None:
                         help="samples of the fig5 tolerance study at grid 300 on 2 workers (0: skip)")
     parser.add_argument("--memory-grids", default="2000,8000,20000",
                         help="grids of the peak-memory rows (comma separated; empty for none)")
+    parser.add_argument("--cli-repeat", type=int, default=3, help="runs of each warm CLI command (best taken)")
     parser.add_argument("--kernels-only", action="store_true", help="only the compiled-kernel rows")
     parser.add_argument("--no-optimise", action="store_true", help="skip the optimisation row")
     args = parser.parse_args()
     kernel_rows = in_process_rows(args.grid)
-    kernel_rows += subprocess_rows([int(g) for g in args.memory_grids.split(",") if g])
+    kernel_rows += subprocess_rows([int(g) for g in args.memory_grids.split(",") if g], args.cli_repeat)
     if args.kernels_only:
         write_csv(args.out, pd.DataFrame(kernel_rows), provenance(BUILTIN_DESIGNS["fig1a"], "bench"))
         return

@@ -46,17 +46,30 @@ def best_time(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
     return best, out
 
 
-def row(case: str, count: int, seconds: float, note: str, unit: str = "poses") -> Row:
+def row(case: str, count: int, seconds: float, note: str, unit: str = "poses", cpu: float | None = None) -> Row:
+    """A bench row; ``cpu``: CPU time of the same run [s] (user + system, every thread)."""
     rate = count / seconds if seconds > 0 else 0.0
-    print(f"{case:36s} {seconds * 1e3:10.2f} ms  {rate:14.4g} {unit}/s  {note}")
+    cpu_text = "" if cpu is None else f" (cpu {cpu * 1e3:.0f} ms)"
+    print(f"{case:36s} {seconds * 1e3:10.2f} ms{cpu_text}  {rate:14.4g} {unit}/s  {note}")
     return {"case": case, "poses": count, "seconds": seconds, "poses_per_second": rate,
-            "agreement_with_lp": "", "note": note, "peak_rss_mb": ""}
+            "agreement_with_lp": "", "note": note, "peak_rss_mb": "",
+            "cpu_seconds": "" if cpu is None else cpu}
+
+
+def best_times(fn: Callable[[], Any], repeat: int) -> tuple[float, float]:
+    """Smallest wall time and smallest CPU time (every thread) of ``repeat`` calls [s]."""
+    wall, cpu = np.inf, np.inf
+    for _ in range(repeat):
+        start, start_cpu = time.perf_counter(), time.process_time()
+        fn()
+        wall, cpu = min(wall, time.perf_counter() - start), min(cpu, time.process_time() - start_cpu)
+    return wall, cpu
 
 
 def ratio(case: str, value: float, note: str) -> Row:
     print(f"{case:36s} {value:10.2f}x  {note}")
     return {"case": case, "poses": 0, "seconds": value, "poses_per_second": 0.0,
-            "agreement_with_lp": "", "note": note, "peak_rss_mb": ""}
+            "agreement_with_lp": "", "note": note, "peak_rss_mb": "", "cpu_seconds": ""}
 
 
 @contextmanager
@@ -101,10 +114,13 @@ def in_process_rows(grid: int) -> list[Row]:
     fig1a, fig5 = BUILTIN_DESIGNS["fig1a"], BUILTIN_DESIGNS["fig5"]
     rows = []
     classify_grid(fig1a, 64)
-    new, g = best_time(lambda: classify_grid(fig1a, grid), 7)
+    g = classify_grid(fig1a, grid)
+    new, new_cpu = best_times(lambda: classify_grid(fig1a, grid), 9)
     old, ref = best_time(lambda: legacy.classify_grid_numpy(fig1a, grid), 3)
     same = "identical feasible set" if np.array_equal(g.feasible, ref) else "FEASIBLE SETS DIFFER"
-    rows += [row(f"kernel_grid_{grid}", grid**2, new, f"compiled, prange over rows; {same}"),
+    rows += [row(f"kernel_grid_{grid}", grid**2, new,
+                 f"compiled, prange over rows, mirror rows written in the same pass, LP included; {same}; "
+                 "target >= 5e8 poses/s", cpu=new_cpu),
              row(f"numpy_grid_{grid}", grid**2, old, "old numpy kernel (one thread; its pool gave 1.05x)"),
              ratio(f"ratio_grid_{grid}_kernel_over_numpy", old / new, "speed-up")]
     summarize(fig1a, 64)
@@ -131,23 +147,52 @@ def in_process_rows(grid: int) -> list[Row]:
     problem = Problem(space, grid=200)
     point = (fig5.l0, fig5.h1)
     problem.evaluate(point)
-    new, _ = best_time(lambda: problem.evaluate(point), 7)
-    rows.append(row("optimiser_eval_grid200", 1, new, "fig5, workspace + modulation; target <= 15 ms",
-                    "evaluations"))
+    new, new_cpu = best_times(lambda: problem.evaluate(point), 9)
+    rows.append(row("optimiser_eval_grid200", 1, new,
+                    "fig5, workspace + modulation, the same point again (its 600-grid regions and Z cached); "
+                    "target <= 15 ms", "evaluations", cpu=new_cpu))
+    # what an optimiser meets: a new design every time (600-grid regions and Z computed)
+    step = iter(range(1, 10_000))
+    new, new_cpu = best_times(lambda: problem.evaluate((fig5.l0 * (1.0 + 1e-9 * next(step)), fig5.h1)), 9)
+    rows.append(row("optimiser_eval_grid200_new_design", 1, new,
+                    "fig5 moved by 1e-9 l0 each call: nothing cached; target <= 15 ms", "evaluations",
+                    cpu=new_cpu))
     return rows
+
+
+def _run(cmd: list[str], env: dict[str, str] | None = None) -> tuple[float, float, int]:
+    """Wall time [s], CPU time (user + system) [s] and peak RSS [kB] of a command in a subprocess."""
+    probe = ("import resource, subprocess, sys, time; s = time.perf_counter(); "
+             "subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL); "
+             "w = time.perf_counter() - s; r = resource.getrusage(resource.RUSAGE_CHILDREN); "
+             "print(w, r.ru_utime + r.ru_stime, r.ru_maxrss)")
+    out = subprocess.run([sys.executable, "-c", probe, *cmd], check=True, capture_output=True,
+                         text=True, env=env, cwd=tempfile.gettempdir()).stdout.split()
+    return float(out[0]), float(out[1]), int(out[2])
 
 
 def _wall(cmd: list[str], env: dict[str, str] | None = None, repeat: int = 1) -> tuple[float, int]:
     """Smallest wall time [s] and largest peak RSS [kB] of a command run in a subprocess."""
-    probe = ("import resource, subprocess, sys, time; s = time.perf_counter(); "
-             "subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL); "
-             "print(time.perf_counter() - s, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")
-    best, peak = np.inf, 0
+    runs = [_run(cmd, env) for _ in range(repeat)]
+    return min(r[0] for r in runs), max(r[2] for r in runs)
+
+
+def _side_by_side(
+    cmds: dict[str, tuple[list[str], dict[str, str] | None]], repeat: int
+) -> dict[str, tuple[float, float]]:
+    """Smallest wall and CPU time [s] of each command, the commands taking turns (a noisy
+    machine then slows all of them alike)."""
+    best = {name: (np.inf, np.inf) for name in cmds}
     for _ in range(repeat):
-        out = subprocess.run([sys.executable, "-c", probe, *cmd], check=True, capture_output=True,
-                             text=True, env=env, cwd=tempfile.gettempdir()).stdout.split()
-        best, peak = min(best, float(out[0])), max(peak, int(out[1]))
-    return best, peak
+        for name, (cmd, env) in cmds.items():
+            wall, cpu, _ = _run(cmd, env)
+            best[name] = (min(best[name][0], wall), min(best[name][1], cpu))
+    return best
+
+
+#: A cached kernel of one line, run once: numba's import, its start-up and one kernel load.
+_ONE_KERNEL = ("import numpy as np; from tdesign.kernels.grid import undecided; "
+               "undecided(np.zeros((1, 1), dtype=np.uint8), np.zeros(1, dtype=np.int64))")
 
 
 def _old_tree(where: Path) -> dict[str, str] | None:
@@ -161,28 +206,55 @@ def _old_tree(where: Path) -> dict[str, str] | None:
     return {**os.environ, "PYTHONPATH": str(where)}
 
 
-def subprocess_rows(memory_grids: list[int]) -> list[Row]:
+def subprocess_rows(memory_grids: list[int], repeat: int = 3) -> list[Row]:
+    """CLI rows; the warm commands run ``repeat`` times each, taking turns (best of them)."""
     cli = [sys.executable, "-m", "tdesign.cli"]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         old_env = _old_tree(Path(tmp))
         env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
         cache = Path(tmp) / "numba-cache"
-        first, _ = _wall([*cli, "modulation", "fig5"], {**env, "NUMBA_CACHE_DIR": str(cache)})
-        warm, _ = _wall([*cli, "modulation", "fig5"], {**env, "NUMBA_CACHE_DIR": str(cache)}, 3)
-        rows += [row("cli_modulation_fig5_first_run", 1, first, "fresh NUMBA_CACHE_DIR: compiles its kernels",
-                     "runs"),
-                 row("cli_modulation_fig5_warm", 1, warm, "one-shot, cached kernels; target < 0.6 s", "runs")]
-        first, _ = _wall([*cli, "workspace", "fig1a", "--grid", "200"], {**env, "NUMBA_CACHE_DIR": str(cache)})
+        cached = {**env, "NUMBA_CACHE_DIR": str(cache)}
+        first, _ = _wall([*cli, "modulation", "fig5"], cached)
+        rows.append(row("cli_modulation_fig5_first_run", 1, first, "fresh NUMBA_CACHE_DIR: compiles its kernels",
+                        "runs"))
+        first, _ = _wall([*cli, "workspace", "fig1a", "--grid", "200"], cached)
         rows.append(row("cli_workspace_first_run", 1, first, "fresh cache for the grid kernels, grid 200", "runs"))
-        new, _ = _wall([*cli, "workspace", "fig1a", "--grid", "2000"], env, 3)
-        rows.append(row("cli_workspace_fig1a_2000", 2000**2, new, "end to end, warm cache"))
+        # warm runs in the package's own cache, the commands taking turns
+        turns: dict[str, tuple[list[str], dict[str, str] | None]] = {
+            "modulation": ([*cli, "modulation", "fig5"], env),
+            "workspace": ([*cli, "workspace", "fig1a", "--grid", "2000"], env),
+            "numba_import": ([sys.executable, "-c", "import numba"], env),
+            "one_kernel": ([sys.executable, "-c", _ONE_KERNEL], env),
+            "designs": ([*cli, "designs"], env),
+        }
         if old_env is not None:
-            old_mod, _ = _wall([*cli, "modulation", "fig5"], old_env, 3)
-            old, _ = _wall([*cli, "workspace", "fig1a", "--grid", "2000"], old_env, 3)
-            rows += [row("cli_modulation_fig5_old", 1, old_mod, f"one-shot, code of {OLD_COMMIT}", "runs"),
-                     row("cli_workspace_fig1a_2000_old", 2000**2, old, f"end to end, code of {OLD_COMMIT}"),
-                     ratio("ratio_cli_workspace_2000", old / new, "speed-up end to end, target >= 2")]
+            turns["modulation_old"] = ([*cli, "modulation", "fig5"], old_env)
+            turns["workspace_old"] = ([*cli, "workspace", "fig1a", "--grid", "2000"], old_env)
+        _side_by_side(turns, 1)  # compiles what the package cache does not hold yet
+        t = _side_by_side(turns, repeat)
+        rows += [
+            row("cli_modulation_fig5_warm", 1, t["modulation"][0], "one-shot, cached kernels; target < 0.6 s",
+                "runs", cpu=t["modulation"][1]),
+            row("cli_workspace_fig1a_2000", 2000**2, t["workspace"][0], "end to end, warm cache",
+                cpu=t["workspace"][1]),
+            row("floor_python_import_numba", 1, t["numba_import"][0], "python -c 'import numba'", "runs",
+                cpu=t["numba_import"][1]),
+            row("floor_numba_one_kernel", 1, t["one_kernel"][0],
+                "import numba, its start-up and one cached one-line kernel: the floor of any command "
+                "that runs a kernel", "runs", cpu=t["one_kernel"][1]),
+            row("floor_cli_designs", 1, t["designs"][0], "tdesign designs: Python, typer and the CLI, no numba",
+                "runs", cpu=t["designs"][1]),
+        ]
+        if old_env is not None:
+            rows += [row("cli_modulation_fig5_old", 1, t["modulation_old"][0], f"one-shot, code of {OLD_COMMIT}",
+                         "runs", cpu=t["modulation_old"][1]),
+                     row("cli_workspace_fig1a_2000_old", 2000**2, t["workspace_old"][0],
+                         f"end to end, code of {OLD_COMMIT}", cpu=t["workspace_old"][1]),
+                     ratio("ratio_cli_workspace_2000", t["workspace_old"][0] / t["workspace"][0],
+                           "speed-up end to end (wall), target >= 2"),
+                     ratio("ratio_cli_workspace_2000_cpu", t["workspace_old"][1] / t["workspace"][1],
+                           "speed-up end to end (CPU time)")]
         for n in memory_grids:
             sec, peak = _wall([*cli, "workspace", "fig1a", "--grid", str(n)], env)
             rows.append(row(f"peak_rss_workspace_fig1a_{n}", n * n, sec,

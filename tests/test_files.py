@@ -149,7 +149,8 @@ PIPELINES = {
                   "--history", "{d}/h.csv", "--front", "{d}/f.csv", "--analysis", "{d}/a.csv",
                   "--out-dir", "{d}"], "t.csv", {"metric", "fig5", "optimum"}),
     "bench": (["--poses", "20", "--fast-poses", "2000", "--grid", "40", "--capacity-grid", "60",
-               "--robustness-samples", "0", "--memory-grids", "200", "--no-optimise", "--out", "{d}/t.csv"],
+               "--robustness-samples", "0", "--memory-grids", "200", "--no-optimise", "--cli-repeat", "1",
+               "--out", "{d}/t.csv"],
               "t.csv",
               {"case", "poses", "seconds", "poses_per_second", "note"}),
 }

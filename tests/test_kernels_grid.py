@@ -226,3 +226,16 @@ def test_distance_to_narrow_is_that_of_the_distance_transform(fig5: Design) -> N
     assert np.array_equal(got, ref[reg.cell_index(th, ph)])
     assert np.isfinite(got).mean() > 0.05
     assert (got > 0).mean() > 0.05
+
+
+def test_distance_of_one_pose_is_that_of_the_array_path(fig5: Design) -> None:
+    reg = grid_regions(fig5, classify_grid(fig5, 600))
+    rng = np.random.default_rng(10)
+    th = np.concatenate([rng.normal(0.0, 0.4, 2000), rng.uniform(-12.0, 12.0, 200), [np.pi, -np.pi, 0.0]])
+    ph = np.concatenate([rng.normal(-np.pi / 2, 0.4, 2000), rng.uniform(-12.0, 12.0, 200), [np.pi, -np.pi, -np.pi]])
+    batch = reg.distance_to_narrow(th, ph)
+    one = np.array([float(reg.distance_to_narrow(float(t), float(p))) for t, p in zip(th, ph, strict=True)])
+    again = np.array([float(reg.distance_to_narrow(float(t), float(p))) for t, p in zip(th, ph, strict=True)])
+    assert np.array_equal(one, batch)
+    assert np.array_equal(again, batch)  # remembered per cell
+    assert np.isfinite(batch).mean() > 0.05
