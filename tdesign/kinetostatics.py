@@ -430,9 +430,14 @@ def _angle_starts(n: int) -> FloatArray:
 
 
 def _from_row(row: FloatArray, rigid: bool) -> Equilibrium:
-    """An :class:`Equilibrium` from a row of :data:`tdesign.kernels.equilibrium.FIELDS`."""
+    """An :class:`Equilibrium` from a row of :data:`tdesign.kernels.equilibrium.FIELDS`.
+
+    Filled in like the dataclass's ``__init__`` would, without its 22 ``object.__setattr__``
+    calls (a frozen dataclass): they cost more than the Newton step of a continuation.
+    """
     v = row.tolist()
-    return Equilibrium(
+    e = object.__new__(Equilibrium)
+    e.__dict__.update(
         x=v[0],
         y=v[1],
         theta=(v[2] + math.pi) % (2.0 * math.pi) - math.pi,  # wrap_angle, on a float
@@ -449,13 +454,14 @@ def _from_row(row: FloatArray, rigid: bool) -> Equilibrium:
         stiffness=row[11:20].reshape(3, 3),
         k=row[20:23],
         vectors=row[23:32].reshape(3, 3),
-        kind=tuple(MODE_KINDS[int(j)] for j in v[32:35]),  # type: ignore[arg-type]
+        kind=(MODE_KINDS[int(v[32])], MODE_KINDS[int(v[33])], MODE_KINDS[int(v[34])]),
         kp_max=v[38],
         kp_min=v[39],
         k_perp=v[40],
         k_theta=v[41],
         rigid=rigid,
     )
+    return e
 
 
 def _finish(

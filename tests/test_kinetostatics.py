@@ -233,3 +233,16 @@ def test_stiffness_at_p_does_not_depend_on_the_length_unit(fig5: Design) -> None
     assert hi_mm.k_perp / lo_mm.k_perp == pytest.approx(hi_m.k_perp / lo_m.k_perp, rel=1e-6)
     assert lo_mm.k_theta == pytest.approx(lo_m.k_theta * scale, rel=1e-6)
     assert hi_mm.k[1] / lo_mm.k[1] < 0.5 * (hi_m.k[1] / lo_m.k[1])
+
+
+def test_equilibria_from_kernel_rows_are_those_of_the_dataclass_constructor(fig5: Design) -> None:
+    import dataclasses
+
+    found = equilibria(fig5, 20.0, 10.0)
+    assert found
+    for e in found:
+        built = Equilibrium(**{f.name: getattr(e, f.name) for f in dataclasses.fields(Equilibrium)})
+        assert set(vars(e)) == {f.name for f in dataclasses.fields(Equilibrium)}
+        assert repr(built) == repr(e)
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            e.x = 0.0  # type: ignore[misc]
