@@ -197,7 +197,7 @@ def classify_grid(design: Design, n: int, method: Method | str = "auto") -> Grid
     if method == "lp":
         state.fill(kg.UNDECIDED)
         counts.fill(n)
-    idx = kg.undecided(state, counts)
+    idx = kg.undecided(state, counts) if counts.any() else np.empty(0, dtype=np.int64)
     if idx.size:
         result = _lp(design, axis[idx // n], axis[idx % n])
         state.reshape(-1)[idx] = result.feasible
