@@ -2,8 +2,10 @@
 
 Rows (appended to ``reports/bench.csv`` by ``pipelines/bench.py``): grid classification,
 workspace summary, multi-start equilibria, the modulation analysis and one optimiser
-evaluation, each new next to old; end-to-end CLI commands in subprocesses (the old ones
-run from a ``git archive`` of the commit before the kernels, :data:`OLD_COMMIT`); the
+evaluation (the same point again, and a new design each call), each new next to old;
+end-to-end CLI commands in subprocesses, taking turns with the old ones (run from a
+``git archive`` of the commit before the kernels, :data:`OLD_COMMIT`) and with two floors
+(``import numba``; numba with one cached one-line kernel), wall and CPU time; the
 first-run compile time (fresh ``NUMBA_CACHE_DIR``); peak memory of ``tdesign workspace``.
 
 The old numpy kernels live in ``tests/legacy.py`` (the tests' reference), not in the package.

@@ -239,3 +239,17 @@ def test_distance_of_one_pose_is_that_of_the_array_path(fig5: Design) -> None:
     assert np.array_equal(one, batch)
     assert np.array_equal(again, batch)  # remembered per cell
     assert np.isfinite(batch).mean() > 0.05
+
+
+def test_a_grid_without_lp_poses_loads_neither_scipy_linalg_nor_the_lp() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from tdesign.design import BUILTIN_DESIGNS; from tdesign.workspace import classify_grid; "
+        "g = classify_grid(BUILTIN_DESIGNS['fig5'], 60); import numba.np.arraymath as a, numba.np.linalg as l; "
+        "print(g.lp_poses, 'scipy.linalg' in sys.modules, 'tdesign.lp' in sys.modules, a._HAVE_BLAS, "
+        "a.ensure_blas is l.ensure_blas, l.ensure_blas.__module__)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300)
+    assert out.stdout.split() == ["0", "False", "False", "True", "True", "numba.np.linalg"]
