@@ -27,7 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from tdesign.design import Design
-from tdesign.geometry import FloatArray, attachment_points, forward, inverse_trig
+from tdesign.geometry import FloatArray, attachment_points, forward
 from tdesign.regions import (
     NARROW,
     REGION_NAMES,
@@ -486,10 +486,17 @@ def cartesian_workspace(
 def _branch_angles(
     design: Design, x: FloatArray, y: FloatArray, where: npt.NDArray[np.int64]
 ) -> tuple[FloatArray, FloatArray]:
-    """``(theta, phi)`` of the branches ``where[:, 2]`` at the points ``(x[i], y[j])`` [rad]."""
-    ct, st, cp, sp, _ = inverse_trig(design, x[where[:, 0]], y[where[:, 1]])
-    rows, b = np.arange(len(where)), where[:, 2]
-    return np.arctan2(st[rows, b], ct[rows, b]), np.arctan2(sp[rows, b], cp[rows, b])
+    """``(theta, phi)`` of the branches ``where[:, 2]`` at the points ``(x[i], y[j])`` [rad].
+
+    The cosines and sines come from the kernel's inverse of Eq 1 (the operations of
+    :func:`tdesign.geometry.inverse_trig`), one branch per row; the angles from numpy.
+    """
+    from tdesign.kernels import cartesian as kc
+    from tdesign.kernels import design_params
+
+    trig = np.empty((4, len(where)))
+    kc.branch_cos_sin(design_params(design), x, y, np.ascontiguousarray(where), trig)
+    return np.arctan2(trig[1], trig[0]), np.arctan2(trig[3], trig[2])
 
 
 @dataclass(frozen=True)

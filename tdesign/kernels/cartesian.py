@@ -114,6 +114,14 @@ def branches(code, first_row, last_row, bit):  # type: ignore[no-untyped-def]
     return out
 
 
+@kernel()
+def branch_cos_sin(p, x, y, where, out):  # type: ignore[no-untyped-def]
+    """``cos theta, sin theta, cos phi, sin phi`` of the branches ``where[k] = (i, j, b)`` at
+    P = (x[i], y[j]), into the rows of ``out`` ``(4, k)`` (NaN outside the annulus)."""
+    for k in range(where.shape[0]):
+        _, out[0, k], out[1, k], out[2, k], out[3, k] = branch_trig(p, x[where[k, 0]], y[where[k, 1]], where[k, 2])
+
+
 @kernel(inline=True)
 def _finish_row(code, narrow, reachable, i):  # type: ignore[no-untyped-def]
     for j in range(code.shape[1]):
