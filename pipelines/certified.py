@@ -52,7 +52,7 @@ def main(argv: list[str] | None = None) -> int:
             rows.append({"design": name, "case": "certified", "grid": 0, "tolerance_m": 0.0, "region": region,
                          "inner_rad2": lo, "outer_rad2": hi, "relative_gap": (hi - lo) / lo,
                          "estimate_rad2": 0.5 * (lo + hi), "error_rad2": 0.5 * (hi - lo),
-                         "within_widened_bounds": True, "seconds": cert.seconds})
+                         "within_widened_bounds": True})
         poses = indeterminate_poses(design)
         grid = None
         for n in GRIDS:
@@ -65,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
                 rows.append({"design": name, "case": "grid", "grid": n, "tolerance_m": 0.0, "region": region,
                              "inner_rad2": lo, "outer_rad2": hi, "relative_gap": (hi - lo) / lo,
                              "estimate_rad2": est, "error_rad2": err,
-                             "within_widened_bounds": bool(lo - err <= est <= hi + err), "seconds": grid.seconds})
+                             "within_widened_bounds": bool(lo - err <= est <= hi + err)})
         draw_certified(ax, f"{name}: certified static workspace", work.boxes, grid)
         robust = certified_workspace(design, args.robust_precision, dict.fromkeys(LENGTH_FIELDS, args.tol))
         for region, lo, hi in (("joint", robust.workspace.inner_rad2, robust.workspace.outer_rad2),
@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
             rows.append({"design": name, "case": "robust", "grid": 0, "tolerance_m": args.tol, "region": region,
                          "inner_rad2": lo, "outer_rad2": hi, "relative_gap": (hi - lo) / lo,
                          "estimate_rad2": 0.5 * (lo + hi), "error_rad2": 0.5 * (hi - lo),
-                         "within_widened_bounds": True, "seconds": robust.seconds})
+                         "within_widened_bounds": True})
     fig.tight_layout()
     frame = pd.DataFrame(rows)
     frame["torus_share_gap"] = (frame["outer_rad2"] - frame["inner_rad2"]) / (4.0 * np.pi**2)
