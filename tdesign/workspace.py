@@ -21,14 +21,13 @@ from __future__ import annotations
 import functools
 import time
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
 
 from tdesign.design import Design
-from tdesign.geometry import FloatArray, attachment_points, forward, inverse_trig
-from tdesign.lp import feasibility
+from tdesign.geometry import FloatArray, attachment_points, forward
 from tdesign.regions import (
     NARROW,
     REGION_NAMES,
@@ -40,6 +39,9 @@ from tdesign.regions import (
     regions,
 )
 from tdesign.statics import det_w, hadamard_ratio, tensions
+
+if TYPE_CHECKING:
+    from tdesign.lp import FeasibilityResult
 
 __all__ = [
     "METHODS",
@@ -86,6 +88,14 @@ def grid_axis(n: int) -> FloatArray:
 def _condition_scale(design: Design) -> float:
     arm = max(design.h1, design.b1 / 2.0)
     return float(CONDITION_THRESHOLD * (1.0 + arm * arm) ** 1.5)
+
+
+def _lp(design: Design, theta: npt.ArrayLike, phi: npt.ArrayLike) -> FeasibilityResult:
+    """:func:`tdesign.lp.feasibility`, imported on first use: most grids need no LP, and its
+    solver and ``scipy.sparse`` cost a one-shot command a noticeable part of its start-up."""
+    from tdesign.lp import feasibility
+
+    return feasibility(design, theta, phi)
 
 
 #: Grids smaller than this run the serial kernels: starting threads costs more than it saves.
@@ -175,26 +185,21 @@ def classify_grid(design: Design, n: int, method: Method | str = "auto") -> Grid
     antagonistic = np.empty((n, n), dtype=bool)
     # Mirror symmetry x -> -x of every design: (theta, phi) -> (-theta, pi - phi) with
     # the lateral cables swapped maps feasible poses to feasible poses. On an even grid
-    # it maps cell (i, j) to (n-1-i, n/2-1-j mod n), so half the rows suffice.
+    # it maps cell (i, j) to (n-1-i, n/2-1-j mod n), so half the rows suffice (the kernel
+    # writes each row's image while the row is in cache).
     mirror = n % 2 == 0
     first_row = n // 2 if mirror else 0
     parallel = _parallel(n * n)
     rows = kg.grid_rows if parallel else kg.grid_rows_serial
     counts = np.zeros(n, dtype=np.int64)
     rows(design_params(design), _condition_scale(design), cos, sin, cos, sin, first_row,
-         method == "closed-form", state, antagonistic, counts)
-    if mirror:
-        cols = (n // 2 - 1 - np.arange(n)) % n
-        mirror_rows = kg.mirror_rows if parallel else kg.mirror_rows_serial
-        mirror_rows(state, cols)
-        mirror_rows(antagonistic, cols)
-        counts[: n // 2] = counts[n // 2 :][::-1]
+         method == "closed-form", mirror, state, antagonistic, counts)
     if method == "lp":
         state.fill(kg.UNDECIDED)
         counts.fill(n)
-    idx = kg.undecided(state, counts)
+    idx = kg.undecided(state, counts) if counts.any() else np.empty(0, dtype=np.int64)
     if idx.size:
-        result = feasibility(design, axis[idx // n], axis[idx % n])
+        result = _lp(design, axis[idx // n], axis[idx % n])
         state.reshape(-1)[idx] = result.feasible
     seconds = time.perf_counter() - start
     return GridClassification(
@@ -228,7 +233,7 @@ def _classify_trig(
     idx = kg.undecided(state[None, :], np.array([ct.size]))
     if idx.size:
         angles = (np.arctan2(st[idx], ct[idx]), np.arctan2(sp[idx], cp[idx]))
-        state[idx] = feasibility(design, *angles).feasible
+        state[idx] = _lp(design, *angles).feasible
     return state.view(np.bool_)
 
 
@@ -456,7 +461,7 @@ def cartesian_workspace(
         code[half:] = (code[half:] & np.uint8(0xFF ^ both)) | reach * np.uint8(kc.UNDEC * 3)
     todo = kc.branches(code, half, n, kc.UNDEC)
     if len(todo):
-        ok = feasibility(design, *_branch_angles(design, x, y, todo)).feasible
+        ok = _lp(design, *_branch_angles(design, x, y, todo)).feasible
         np.bitwise_or.at(code, (todo[ok, 0], todo[ok, 1]), (kc.FEAS << todo[ok, 2]).astype(np.uint8))
     reg = design_regions(design)[1] if region_grid is None else region_grid
     rows = max(1, _CHUNK_POSES // n)
@@ -481,10 +486,17 @@ def cartesian_workspace(
 def _branch_angles(
     design: Design, x: FloatArray, y: FloatArray, where: npt.NDArray[np.int64]
 ) -> tuple[FloatArray, FloatArray]:
-    """``(theta, phi)`` of the branches ``where[:, 2]`` at the points ``(x[i], y[j])`` [rad]."""
-    ct, st, cp, sp, _ = inverse_trig(design, x[where[:, 0]], y[where[:, 1]])
-    rows, b = np.arange(len(where)), where[:, 2]
-    return np.arctan2(st[rows, b], ct[rows, b]), np.arctan2(sp[rows, b], cp[rows, b])
+    """``(theta, phi)`` of the branches ``where[:, 2]`` at the points ``(x[i], y[j])`` [rad].
+
+    The cosines and sines come from the kernel's inverse of Eq 1 (the operations of
+    :func:`tdesign.geometry.inverse_trig`), one branch per row; the angles from numpy.
+    """
+    from tdesign.kernels import cartesian as kc
+    from tdesign.kernels import design_params
+
+    trig = np.empty((4, len(where)))
+    kc.branch_cos_sin(design_params(design), x, y, np.ascontiguousarray(where), trig)
+    return np.arctan2(trig[1], trig[0]), np.arctan2(trig[3], trig[2])
 
 
 @dataclass(frozen=True)
@@ -572,7 +584,7 @@ def grid_tensions(design: Design, grid: GridClassification) -> FloatArray:
     t = tensions(design, th, ph)
     bad = ~np.isfinite(t).all(axis=-1) | (hadamard_ratio(design, th, ph) < CONDITION_THRESHOLD)
     if bad.any():
-        t[bad] = feasibility(design, th[bad], ph[bad]).witness
+        t[bad] = _lp(design, th[bad], ph[bad]).witness
     return t
 
 
@@ -589,7 +601,7 @@ def pose_report(design: Design, theta: float, phi: float) -> dict[str, Any]:
     det = float(det_w(design, th, ph))
     ratio = float(hadamard_ratio(design, th, ph))
     singular = ratio < CONDITION_THRESHOLD
-    lp = feasibility(design, th[None], ph[None])
+    lp = _lp(design, th[None], ph[None])
     if singular:
         t = lp.witness[0]
         source = "lp"
