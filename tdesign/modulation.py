@@ -30,8 +30,9 @@ end: the lowest level searched is where ``f_min`` or a lateral ``t_min`` binds.
 to the central cable (:func:`tdesign.kinetostatics.stiffness_at_p`, unit-independent);
 ``M_eig`` is the same ratio of the paper's eigenvalue ``k2``.
 
-A design can hold more than one narrow stable branch (fig1a holds two); each is analysed
-and the one with the largest ``M`` is returned. Designs without a narrow equilibrium or
+A design can hold more than one narrow stable branch; each is analysed and the one with
+the largest ``M`` is returned (``n_branches`` says how many; fig1a and fig5 hold one at
+the default force ratio). Designs without a narrow equilibrium or
 without an admissible level give a result whose ``status`` says so; nothing raises for a
 valid design, so sweeps and optimisers can call :func:`modulation` on any design.
 """
