@@ -60,6 +60,10 @@ def _claims(frame: pd.DataFrame, section: int) -> str:
     return _table(part, ["quantity", "paper", "ours", "tolerance", "pass"])
 
 
+#: A constraint met by less than this share of its limit is reported as nearly binding.
+NEAR_LIMIT = 0.05
+
+
 def _optimisation_account(
     frame: pd.DataFrame, meta: dict[str, Any], analysis: pd.DataFrame | None,
     front: pd.DataFrame | None = None, runs: list[dict[str, Any]] | None = None,
@@ -133,9 +137,14 @@ def _optimisation_account(
         slack = a[(a["binding"].astype(str) != "True") & a["kind"].isin(["constraint", "modulation",
                                                                          "envelope"])]
         words = "; ".join(f"{r['key']} ({r['name']} = {float(r['value']):.4g})" for _, r in binding.iterrows())
-        spare = "; ".join(f"{r['key']} by {float(r['margin']):.3g}" for _, r in slack.iterrows())
-        out += ["", f"*What binds.* At the optimum: {words or 'nothing'}. Met with room to spare: "
-                f"{spare or 'nothing'}."]
+        close = slack["margin"].astype(float).abs() < NEAR_LIMIT * slack["limit"].astype(float).abs()
+
+        def listed(rows: pd.DataFrame) -> str:
+            return "; ".join(f"{r['key']} by {float(r['margin']):.3g}" for _, r in rows.iterrows()) or "nothing"
+
+        out += ["", f"*What binds.* At the optimum: {words or 'nothing'}. Met within "
+                f"{100 * NEAR_LIMIT:g} % of the limit: {listed(slack[close])}. Met with room to spare: "
+                f"{listed(slack[~close])}."]
         sens = a[a["kind"] == "sensitivity"]
         m = sens[sens["key"] == "modulation_range"].copy()
         if len(m):

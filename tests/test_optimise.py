@@ -493,6 +493,14 @@ def test_report_words_come_from_the_numbers(small: OptimiseResult, tmp_path: Pat
     if small.pinned_to_bounds:
         assert "*Pinned to bounds*" in text
         assert small.pinned_to_bounds[0]["key"] in text
+    # every constraint met is listed once, as nearly binding (margin < 5 % of the limit) or not
+    binds = text.split("*What binds.*", 1)[1].split("\n", 1)[0]
+    near, spare = binds.split("Met within 5 % of the limit: ", 1)[1].split(". Met with room to spare: ")
+    for d in small.active["details"]:
+        if d["binding"] or d["kind"] not in ("constraint", "modulation", "envelope"):
+            continue
+        entry = f"{d['key']} by {d['margin']:.3g}"
+        assert entry in (near if abs(d["margin"]) < 0.05 * abs(d["limit"]) else spare)
 
 
 def test_robust_pipeline_starts_from_the_nominal_optimum_and_words_the_gain(tmp_path: Path) -> None:
