@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from tdesign.certified.branch import INSIDE, UNDECIDED, BoxSet
-from tdesign.plots.style import COLORS, new_figure
+from tdesign.plots.style import COLORS, new_figure, torus_axes
 from tdesign.workspace import GridClassification
 
 __all__ = ["draw_boxes", "draw_certified", "plot_certified"]
@@ -40,12 +40,7 @@ def draw_certified(ax: Any, title: str, boxes: BoxSet, grid: GridClassification 
         handles.append(Line2D([], [], color="black", lw=0.5, label=f"grid {grid.n} outline"))
     ax.set_xlim(-np.pi, np.pi)
     ax.set_ylim(-np.pi, np.pi)
-    ticks = np.linspace(-np.pi, np.pi, 5)
-    labels = ["$-\\pi$", "$-\\pi/2$", "0", "$\\pi/2$", "$\\pi$"]
-    ax.set_xticks(ticks, labels)
-    ax.set_yticks(ticks, labels)
-    ax.set_xlabel(r"$\theta$ [rad]")
-    ax.set_ylabel(r"$\phi$ [rad]")
+    torus_axes(ax)
     ax.set_title(title)
     ax.legend(handles=handles, loc="upper right", fontsize=8)
 

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
-from tdesign.plots.style import COLORS, LINESTYLES, new_figure
+from tdesign.plots.style import COLORS, LINESTYLES, new_figure, torus_axes
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -88,12 +88,7 @@ def plot_curves(
     if space == "joint":
         ax.set_xlim(-np.pi, np.pi)
         ax.set_ylim(-np.pi, np.pi)
-        ax.set_xlabel(r"$\theta$ [rad]")
-        ax.set_ylabel(r"$\phi$ [rad]")
-        ticks = [-np.pi, -np.pi / 2, 0.0, np.pi / 2, np.pi]
-        names = [r"$-\pi$", r"$-\pi/2$", "0", r"$\pi/2$", r"$\pi$"]
-        ax.set_xticks(ticks, names)
-        ax.set_yticks(ticks, names)
+        torus_axes(ax)
     else:
         r = d.l0 + d.h1
         ax.set_xlim(-1.05 * r, 1.05 * r)

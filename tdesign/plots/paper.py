@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from tdesign.plots.style import COLORS, LINESTYLES, new_figure
+from tdesign.plots.style import COLORS, LINESTYLES, new_figure, torus_axes
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -44,9 +44,6 @@ CURVE_LABELS: dict[str, str] = {
     "t_right_max": r"$t_{right} = t_{max}$",
 }
 _STYLE_KEY = {f"t_{c}_{b}": f"t_{c}" for c in ("central", "left", "right") for b in ("min", "max")}
-_PI_TICKS = ([-np.pi, -np.pi / 2, 0.0, np.pi / 2, np.pi],
-             [r"$-\pi$", r"$-\pi/2$", "0", r"$\pi/2$", r"$\pi$"])
-
 
 def _rgba(mask: np.ndarray, color: str) -> np.ndarray:
     from matplotlib.colors import to_rgba
@@ -97,10 +94,7 @@ def _draw_serial(ax: Any, design: Design, space: str, width: float = 1.4) -> Any
 def _joint_axes(ax: Any) -> None:
     ax.set_xlim(-np.pi, np.pi)
     ax.set_ylim(-np.pi, np.pi)
-    ax.set_xticks(*_PI_TICKS)
-    ax.set_yticks(*_PI_TICKS)
-    ax.set_xlabel(r"$\theta$ [rad]")
-    ax.set_ylabel(r"$\phi$ [rad]")
+    torus_axes(ax)
     ax.set_aspect("equal")
 
 
