@@ -36,7 +36,6 @@ import pandas as pd
 from tdesign.design import Design, load_design
 from tdesign.io import atomic_open, provenance, write_csv, write_figure
 from tdesign.optimise import (
-    GEOMETRY,
     OBJECTIVES,
     OptimiseResult,
     OptimiseSpec,
@@ -57,23 +56,11 @@ ROOT = Path(__file__).resolve().parents[1]
 def best_table(result: OptimiseResult, congruent: OptimiseResult | None = None) -> pd.DataFrame:
     """One row per metric: ``metric``, ``fig5`` (the base design), ``optimum`` and
     ``congruent`` (the congruent optimum, empty without one) values."""
-    base, best = result.base_design, result.best_design
-    other = congruent
-
-    def alt(value: Any) -> Any:
-        return value if other is not None else ""
-
-    rows: list[dict[str, Any]] = []
-    for name in GEOMETRY:
-        rows.append({"metric": name, "fig5": getattr(base, name), "optimum": getattr(best, name),
-                     "congruent": alt(getattr(other.best_design, name) if other else "")})
-    for key, value in result.best_metrics.items():
-        rows.append({"metric": key, "fig5": result.base_metrics.get(key, ""), "optimum": value,
-                     "congruent": alt(other.best_metrics[key] if other else "")})
-    rows.append({"metric": "feasible", "fig5": result.base_feasible,
-                 "optimum": result.best_feasible, "congruent": alt(other.best_feasible if other else "")})
+    other = {m: best for m, _, best in congruent.comparison()} if congruent is not None else {}
+    rows: list[dict[str, Any]] = [{"metric": m, "fig5": base, "optimum": best, "congruent": other.get(m, "")}
+                                  for m, base, best in result.comparison()]
     rows.append({"metric": "evaluations", "fig5": "", "optimum": len(result.history),
-                 "congruent": alt(len(other.history) if other else "")})
+                 "congruent": len(congruent.history) if congruent else ""})
     rows.append({"metric": "front_size", "fig5": "", "optimum": len(result.front), "congruent": ""})
     frame = pd.DataFrame(rows)
     # mixed columns: keep numbers exact, strings as they are

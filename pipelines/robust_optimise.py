@@ -29,7 +29,7 @@ import pandas as pd
 
 from tdesign.design import load_design
 from tdesign.io import atomic_open, provenance, write_csv
-from tdesign.optimise import GEOMETRY, OBJECTIVES, OptimiseResult, design_toml, optimise, parse_spec
+from tdesign.optimise import OBJECTIVES, OptimiseResult, design_toml, optimise, parse_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 NAME = "robust-optimum"
@@ -42,14 +42,7 @@ def comparison_table(result: OptimiseResult) -> pd.DataFrame:
     (p10 of M for the default spec); ``feasible`` says whether the nominal design meets
     the spec's constraints. ``difference`` is robust minus nominal (empty for flags).
     """
-    start, best = result.base_design, result.best_design
-    rows: list[dict[str, Any]] = [
-        {"metric": n, "nominal_optimum": getattr(start, n), "robust_optimum": getattr(best, n)}
-        for n in GEOMETRY]
-    rows += [{"metric": k, "nominal_optimum": result.base_metrics.get(k, ""), "robust_optimum": v}
-             for k, v in result.best_metrics.items()]
-    rows.append({"metric": "feasible", "nominal_optimum": result.base_feasible,
-                 "robust_optimum": result.best_feasible})
+    rows = [{"metric": m, "nominal_optimum": a, "robust_optimum": b} for m, a, b in result.comparison()]
     for r in rows:
         a, b = r["nominal_optimum"], r["robust_optimum"]
         numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (a, b))

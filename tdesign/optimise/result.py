@@ -8,7 +8,7 @@ from typing import Any
 
 from tdesign.design import DESIGN_FIELDS, Design
 from tdesign.optimise.analysis import SENSITIVITY_STEPS
-from tdesign.optimise.spec import OBJECTIVES, OptimiseSpec
+from tdesign.optimise.spec import GEOMETRY, OBJECTIVES, OptimiseSpec
 
 __all__ = ["SENSITIVITY_METHOD", "OptimiseResult", "design_toml"]
 
@@ -103,6 +103,16 @@ class OptimiseResult:
         if self.spec.robust is not None:
             return float(self.base_metrics["robust_value"])
         return float(self.base_metrics[OBJECTIVES[self.spec.objective]])
+
+    def comparison(self) -> list[tuple[str, Any, Any]]:
+        """``(metric, base value, best value)`` for the geometry, every metric of the best
+        design's record (``""`` where the base has none) and ``feasible``: the rows of a
+        table that sets the base design beside the optimum."""
+        rows: list[tuple[str, Any, Any]] = [
+            (n, getattr(self.base_design, n), getattr(self.best_design, n)) for n in GEOMETRY]
+        rows += [(k, self.base_metrics.get(k, ""), v) for k, v in self.best_metrics.items()]
+        rows.append(("feasible", self.base_feasible, self.best_feasible))
+        return rows
 
     def to_dict(self, history: bool = False) -> dict[str, Any]:
         """Plain-Python view for JSON (``None`` where a sensitivity is undefined); the
