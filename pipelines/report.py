@@ -394,8 +394,8 @@ def _robust_optimum_account(reports: Path, rob: pd.DataFrame) -> list[str]:
                    "so builds a fraction of a millimetre off lose part of the branch; the robust optimum's "
                    f"is {c_rob:.2f} mm." + _cable_limited(reports, rob))
     by_design = rob.set_index("design")
-    names = [n for n in by_design.index if n.endswith("optimum")]
-    if len(names) == 2:
+    names = [meta.get("start", {}).get("name"), meta.get("design", {}).get("name")]
+    if all(n in by_design.index for n in names):
         nom, rbs = (by_design.loc[n] for n in names)
         out.append(f"- On the {int(rbs['samples'])} builds of the study above (other samples, same "
                    f"tolerances), p10 of M is {float(nom['M_p10_crn']):.4g} for {names[0]} and "
