@@ -30,7 +30,7 @@ import numpy as np
 import pandas as pd
 
 from tdesign.design import BUILTIN_DESIGNS, Design, load_design
-from tdesign.io import provenance, write_csv, write_figure
+from tdesign.io import provenance, read_meta, write_csv, write_figure
 from tdesign.metrics import evaluate
 from tdesign.plots.robustness import plot_comparison
 from tdesign.robustness import RobustnessSpec, robustness_plan, summarize_study
@@ -40,23 +40,11 @@ from tdesign.tolerance import Tolerance
 LENGTHS = ("b0", "b1", "h0", "h1", "l0")
 
 
-def _digest(table: Path) -> str:
-    """The ``spec_sha256`` a sweep table records in its header ("" when absent)."""
-    if not table.is_file():
-        return ""
-    with table.open(encoding="utf-8") as fh:
-        for line in fh:
-            if not line.startswith("#"):
-                break
-            if line.startswith("# spec_sha256: "):
-                return line.split(": ", 1)[1].strip()
-    return ""
-
-
 def study(design: Design, spec: RobustnessSpec, out: Path, workers: int) -> tuple[pd.DataFrame, dict[str, Any]]:
     """Run (or resume) one design's study; its per-sample table and summary."""
     plan = robustness_plan(spec, design)
-    if _digest(out) != plan.digest():  # a finished table of this very plan is kept as it is
+    if not out.is_file() or read_meta(out).get("spec_sha256") != plan.digest():
+        # a finished table of this very plan (its sidecar says which) is kept as it is
         run_sweep(plan, out, workers=workers, resume=journal_path(out).exists())
     record = evaluate(design, grid=spec.grid, metrics=spec.metrics, ratio=spec.ratio,
                       delta=spec.delta, cable_min=spec.cable_min, f_min=spec.f_min)

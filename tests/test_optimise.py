@@ -532,3 +532,24 @@ def test_robust_pipeline_starts_from_the_nominal_optimum_and_words_the_gain(tmp_
     text = "\n".join(report._robust_optimum_account(tmp_path, pd.DataFrame({"design": []})))
     assert f"from {p10_start:.4g} (nominal optimum) to {p10_best:.4g}" in text
     assert f"{100 * (p10_best / p10_start - 1):+.1f} %" in text
+
+
+def test_robustness_pipeline_reuses_a_finished_study_of_the_same_plan_only(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from tdesign.robustness import RobustnessSpec
+    from tdesign.tolerance import Tolerance
+
+    pipe = _pipeline("robustness")
+    fig5 = BUILTIN_DESIGNS["fig5"]
+    spec = RobustnessSpec(tolerances=(Tolerance("l0", 1e-4),), samples=2, grid=60, metrics=("workspace",))
+    out = tmp_path / "samples.csv"
+    first, _ = pipe.study(fig5, spec, out, 1)
+    runs: list[Any] = []
+    real = pipe.run_sweep
+    monkeypatch.setattr(pipe, "run_sweep", lambda *a, **k: runs.append(a) or real(*a, **k))
+    again, _ = pipe.study(fig5, spec, out, 1)
+    assert runs == []  # its sidecar names this plan: the table is read, not recomputed
+    assert again.equals(first)
+    pipe.study(fig5, RobustnessSpec(tolerances=spec.tolerances, samples=3, grid=60, metrics=("workspace",)),
+               out, 1)
+    assert len(runs) == 1  # another plan is run again
