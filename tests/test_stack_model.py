@@ -129,3 +129,14 @@ def test_bad_stack_files_name_the_module_and_field(tmp_path, text, overrides, fi
         load_stack(path, overrides)
     assert info.value.field == field
     assert "\n" not in str(info.value)
+
+
+def test_split_stacks_keep_fig5s_height_mass_and_forces() -> None:
+    for n in (2, 3):
+        stack = BUILTIN_STACKS[f"fig5-{n}"]
+        assert stack.n_modules == n
+        assert stack.height == pytest.approx(FIG5.h0 + FIG5.l0 + FIG5.h1, rel=1e-15)
+        assert stack.total_mass == pytest.approx(FIG5.mass, rel=1e-15)
+        for d in stack:
+            assert d.k_lateral == pytest.approx(FIG5.k_lateral * n, rel=1e-15)
+            assert (d.t_min, d.t_max) == (FIG5.t_min, FIG5.t_max)

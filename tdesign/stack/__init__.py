@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from tdesign.stack.files import is_stack_file, load_stack, load_system, stack_from_mapping
 from tdesign.stack.frames import StackPose, module_loads, stack_pose
-from tdesign.stack.model import BUILTIN_STACKS, MAX_MODULES, Stack, StackError
+from tdesign.stack.model import BUILTIN_STACKS, MAX_MODULES, Stack, StackError, scaled
 
 __all__ = [
     "BUILTIN_STACKS",
@@ -23,6 +23,7 @@ __all__ = [
     "load_stack",
     "load_system",
     "module_loads",
+    "scaled",
     "stack_from_mapping",
     "stack_pose",
 ]

@@ -16,7 +16,7 @@ from typing import Any
 
 from tdesign.design import BUILTIN_DESIGNS, Design, DesignError
 
-__all__ = ["BUILTIN_STACKS", "MAX_MODULES", "Stack", "StackError"]
+__all__ = ["BUILTIN_STACKS", "MAX_MODULES", "Stack", "StackError", "scaled"]
 
 #: Most modules in a stack (the joint space is the 2N-torus).
 MAX_MODULES = 16
@@ -118,14 +118,35 @@ class Stack:
         return {"name": self.name, "module": [d.to_dict() for d in self.modules]}
 
 
+def scaled(design: Design, factor: float, **changes: Any) -> Design:
+    """``design`` with every length times ``factor`` and both cable stiffnesses divided by it.
+
+    The exact similarity of the model guide ("Stiffness modulation"): forces, tensions and
+    angles are unchanged, every stiffness at P scales by ``1 / factor`` (a cable of the same
+    section and a ``factor`` times the length is ``1 / factor`` times as stiff).
+    """
+    lengths = {f: getattr(design, f) * factor for f in ("b0", "b1", "h0", "h1", "l0")}
+    stiff = {f: getattr(design, f) / factor for f in ("k_central", "k_lateral")}
+    return design.replace(**{**lengths, **stiff, **changes})
+
+
+def _split(design: Design, n: int, name: str) -> Stack:
+    module = scaled(design, 1.0 / n, mass=design.mass / n)
+    return Stack(tuple(module.replace(name=f"{name}.{k}") for k in range(1, n + 1)), name=name)
+
+
 def _builtin_stacks() -> dict[str, Stack]:
     fig5 = BUILTIN_DESIGNS["fig5"]
     return {
         "s2": Stack(
             (fig5.replace(name="s2.1", mass=0.02), fig5.replace(name="s2.2", mass=0.05)), name="s2"
         ),
+        "fig5-2": _split(fig5, 2, "fig5-2"),
+        "fig5-3": _split(fig5, 3, "fig5-3"),
     }
 
 
-#: Built-in stacks: ``s2`` is fig5 on fig5 with body masses 0.02 kg and 0.05 kg.
+#: Built-in stacks. ``s2``: fig5 on fig5, body masses 0.02 kg and 0.05 kg. ``fig5-2`` and
+#: ``fig5-3``: fig5's height and mass split over 2 and 3 modules (each fig5 scaled by 1/N
+#: with :func:`scaled`, body masses 0.05/N kg), for comparing arms of one height.
 BUILTIN_STACKS: dict[str, Stack] = _builtin_stacks()
