@@ -206,6 +206,8 @@ def load_design(spec: str | Path, overrides: Iterable[str] = ()) -> Design:
             values = tomllib.loads(path.read_text(encoding="utf-8"))
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
             raise DesignError(str(path), f"bad TOML: {exc}") from None
+        except RecursionError:
+            raise DesignError(str(path), "bad TOML: nested too deeply") from None
         nested = [k for k, v in values.items() if isinstance(v, dict)]
         if nested:
             raise DesignError(nested[0], "design files are flat: tables are not allowed")

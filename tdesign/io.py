@@ -22,6 +22,7 @@ same provenance keys inline.
 
 from __future__ import annotations
 
+import enum
 import errno
 import fcntl
 import json
@@ -48,13 +49,18 @@ if TYPE_CHECKING:
 __all__ = [
     "FIGURE_FORMATS",
     "STDOUT",
+    "Kind",
     "NonFiniteOutputError",
     "atomic_open",
     "check_outputs",
     "command_line",
+    "companions",
+    "input_files",
+    "journal_path",
     "lock_path",
     "meta_path",
     "output_lock",
+    "printable",
     "provenance",
     "read_meta",
     "read_table",
@@ -88,6 +94,18 @@ def command_line(argv: Sequence[str] | None = None) -> str:
     return shlex.join(head + args[1:])
 
 
+def printable(text: str) -> str:
+    """``text`` with every character that is not printable escaped as Python writes it.
+
+    A design name or file name holding control characters (a terminal escape sequence, a
+    NUL, a line break) would otherwise reach the terminal raw or break a TOML comment:
+    ``"a\x1b[31m"`` becomes ``"a\\x1b[31m"``. Printable text is returned as it is.
+    """
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def provenance(design: Any = None, method: str | None = None, **extra: Any) -> dict[str, Any]:
     """What made an output: package version, command line, design fields and method."""
     out: dict[str, Any] = {"tdesign_version": __version__, "command": command_line()}
@@ -115,8 +133,100 @@ def _same_file(a: Path, b: Path) -> bool:
         return os.path.realpath(a) == os.path.realpath(b)
 
 
+class Kind(enum.Enum):
+    """What an output file brings with it (the files written or created beside it).
+
+    ``FILE``: the file alone (a JSON summary, a TOML design). ``FIGURE``: the file alone,
+    with a figure suffix. ``CSV``: the file and its provenance sidecar ``PATH.meta.json``.
+    ``LOCKED``: the file and its lock ``PATH.lock`` (held while a run writes it).
+    ``JOURNALED``: a CSV written from a journal: the file, its sidecar, ``PATH.journal``
+    and ``PATH.lock``.
+    """
+
+    FILE = "file"
+    FIGURE = "figure"
+    CSV = "csv"
+    LOCKED = "locked"
+    JOURNALED = "journaled"
+
+
+def journal_path(path: str | Path) -> Path:
+    """The journal of an output: ``OUT.journal`` beside ``OUT``."""
+    target = Path(path)
+    return target.with_name(target.name + ".journal")
+
+
+def companions(path: str | Path, kind: Kind) -> list[tuple[str, Path]]:
+    """Every file an output of ``kind`` writes, creates or removes: ``(role, path)``.
+
+    The first is ``("file", path)``; then the sidecar, the journal and the lock, as
+    ``kind`` brings them. Standard output and special files (a device, a FIFO) have none
+    (nothing is written beside them).
+    """
+    out: list[tuple[str, Path]] = [("file", Path(path))]
+    if str(path) == STDOUT or _is_special(Path(os.path.realpath(path))):
+        return out
+    if kind in (Kind.CSV, Kind.JOURNALED):
+        out.append(("sidecar", meta_path(path)))
+    if kind is Kind.JOURNALED:
+        out.append(("journal", journal_path(path)))
+    if kind in (Kind.LOCKED, Kind.JOURNALED):
+        out.append(("lock", lock_path(path)))
+    return out
+
+
+def _toml_table(path: Path) -> dict[str, Any]:
+    import tomllib
+
+    try:
+        if not path.is_file() or path.stat().st_size > (1 << 20):
+            return {}
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError, RecursionError):  # unreadable or bad TOML: the command says so
+        return {}
+    return data
+
+
+def input_files(paths: Iterable[str | Path | None]) -> list[Path]:
+    """The files a command reads: ``paths`` and every design file they name, as it resolves them.
+
+    A specification's ``base`` is taken beside the specification when it exists there,
+    else as given; a stack file's ``[[module]]`` tables name their ``base`` relative to
+    the stack file's folder. References are followed to any depth (each file once).
+    Names that are not existing files (built-in designs, ``-``) are left out.
+    """
+    out: list[Path] = []
+    todo = [Path(p) for p in paths if p is not None and str(p) != STDOUT]
+    while todo:
+        path = todo.pop()
+        if not path.is_file() or any(_same_file(path, seen) for seen in out):
+            continue
+        out.append(path)
+        data = _toml_table(path)
+        base = data.get("base")
+        if isinstance(base, str) and base:
+            beside = path.parent / base
+            todo.append(beside if not Path(base).is_absolute() and beside.is_file() else Path(base))
+        modules = data.get("module")
+        if isinstance(modules, list):
+            for table in modules:
+                ref = table.get("base") if isinstance(table, Mapping) else None
+                if isinstance(ref, str) and ref:
+                    todo.append(Path(ref) if Path(ref).is_absolute() else path.parent / ref)
+    return out
+
+
+def _kind_of(option: str) -> Kind:
+    """The kind an output option has when the caller names none (``--csv``: CSV, ...)."""
+    if option.startswith("--plot"):
+        return Kind.FIGURE
+    if option in ("--csv", "--history", "--front"):
+        return Kind.CSV
+    return Kind.FILE
+
+
 def check_outputs(
-    outputs: Iterable[tuple[str, str | Path | None]],
+    outputs: Iterable[tuple[str, str | Path | None] | tuple[str, str | Path | None, Kind]],
     inputs: Iterable[str | Path | None] = (),
     stdout: bool = False,
 ) -> None:
@@ -124,45 +234,63 @@ def check_outputs(
 
     Parameters
     ----------
-    outputs : iterable of (option, path)
-        The option that names the file (``--csv``) and its path (``None``: not asked for).
+    outputs : iterable of (option, path) or (option, path, kind)
+        The option that names the file (``--csv``), its path (``None``: not asked for)
+        and its :class:`Kind` (by default from the option: ``--plot*`` a figure, ``--csv``,
+        ``--history`` and ``--front`` a CSV, anything else a plain file).
     inputs : iterable of path
-        Files the command reads (specification, design file): no output may be one of them.
+        Files the command reads (specification, design or stack file), with the design
+        files they name (:func:`input_files`): no output, and no file an output brings
+        with it (:func:`companions`), may be one of them. Symbolic links are followed on
+        both sides.
     stdout : bool
-        Whether ``-`` (standard output) is allowed.
+        Whether ``-`` (standard output) is allowed; at most one output may use it.
 
     Each path must be ``-`` (when allowed), a special file that can be opened for
     writing, or a regular file (existing or new) in an existing folder where a file can
-    be created; not a directory, not an input, not the same file as another output. A
-    figure (option ``--plot``, ``--plot-*`` or a ``.png``/``.pdf`` target) must have a
-    known suffix.
+    be created; not a directory (nor written as one, ``out.json/``), not an input, not
+    the same file as another output or as a file another output brings with it. A
+    figure must have a known suffix.
     """
-    ins = [Path(p) for p in inputs if p is not None and str(p) != STDOUT and Path(p).exists()]
-    seen: list[tuple[str, Path]] = []
-    for option, raw in outputs:
+    ins = input_files(inputs)
+    seen: list[tuple[str, Path]] = []  # (what, real path) of every file claimed so far
+    to_stdout: str | None = None
+    for item in outputs:
+        option, raw = item[0], item[1]
         if raw is None:
             continue
+        kind = item[2] if len(item) == 3 else _kind_of(option)
         text = str(raw)
         key = f"{option} {text}"
         if text == STDOUT:
             if not stdout:
                 raise InputError(key, "standard output is not available for this file")
+            if to_stdout is not None:
+                raise InputError(key, f"{to_stdout} already goes to standard output: one output a stream")
+            to_stdout = option
             continue
+        if text.endswith(("/", os.sep)):
+            raise InputError(key, "names a folder (ends in /): give a file name")
         path = Path(text)
-        if option.startswith("--plot"):
+        if kind is Kind.FIGURE or option.startswith("--plot"):
             fmt = path.suffix.lstrip(".").lower()
             if fmt not in FIGURE_FORMATS:
                 raise InputError(key, f"a figure must end in {', '.join('.' + f for f in FIGURE_FORMATS)}")
+        for role, member in companions(path, kind):
+            what = option if role == "file" else f"the {role} {member} of {option}"
+            real = Path(os.path.realpath(member))
+            if real.is_dir():
+                raise InputError(key, "is a directory" if role == "file" else f"its {role} {member} is a directory")
+            for other in ins:
+                if _same_file(real, other):
+                    subject = "is" if role == "file" else f"its {role} {member} is"
+                    raise InputError(key, f"{subject} an input of this command ({other}): refusing to overwrite it")
+            for other_what, other in seen:
+                if str(other) == str(real):
+                    subject = "is" if role == "file" else f"its {role} {member} is"
+                    raise InputError(key, f"{subject} also {other_what}")
+            seen.append((what if role != "file" else f"the {option} output", real))
         real = Path(os.path.realpath(path))
-        if real.is_dir():
-            raise InputError(key, "is a directory")
-        for other in ins:
-            if _same_file(real, other):
-                raise InputError(key, f"is an input of this command ({other}): refusing to overwrite it")
-        for other_option, other in seen:
-            if os.path.realpath(other) == str(real):
-                raise InputError(key, f"is also the {other_option} output")
-        seen.append((option, path))
         if _is_special(real):
             if not os.access(real, os.W_OK):
                 raise InputError(key, "cannot be written (permission denied)")

@@ -86,11 +86,13 @@ def boolean(key: str, value: Any) -> bool:
 
 
 def load_toml(text: str, source: str) -> dict[str, Any]:
-    """Parse TOML text; bad TOML is an :class:`InputError` naming ``source``."""
+    """Parse TOML text; bad TOML (nested too deeply included) is an :class:`InputError` naming ``source``."""
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(source, f"bad TOML: {exc}") from None
+    except RecursionError:
+        raise InputError(source, "bad TOML: nested too deeply") from None
 
 
 def check_keys(data: Mapping[str, Any], known: Iterable[str]) -> None:
@@ -158,9 +160,12 @@ def spec_base(base: str, spec_path: Path | None) -> Design:
     """The base design of a specification: a built-in name, or a design file taken relative
     to the specification's folder when it exists there (else as given)."""
     from tdesign.design import BUILTIN_DESIGNS, load_design
+    from tdesign.io import printable
 
+    ref: str | Path = base
     if base not in BUILTIN_DESIGNS and spec_path is not None and not Path(base).is_absolute():
         beside = spec_path.parent / base
         if beside.is_file():
-            return load_design(beside)
-    return load_design(base)
+            ref = beside
+    design = load_design(ref)
+    return design if design.name.isprintable() else design.replace(name=printable(design.name))

@@ -12,8 +12,11 @@ Journal
     Every finished row is appended to ``OUT.journal`` (JSON lines, next to the output)
     as soon as its chunk completes, flushed at once and fsynced at least every second
     or every 50 rows. The first line holds the plan's sha256 (:meth:`SweepPlan.digest`);
-    every row carries the sha256 of its own content (``sha``), so a corrupt or edited
-    row is detected, reported and recomputed. The journal is created only once the run
+    every row carries a sha256 of that digest and its own content (``sha``), so a corrupt
+    or edited row, or a row of another run, is detected, reported and recomputed; so is a
+    row whose content cannot be trusted even with a valid checksum (NaN, an overflow
+    such as ``1e400``, a missing or unknown key, a point that is not the plan's). The
+    checksum guards against accidents and edits, not against forgery. The journal is created only once the run
     can start (the scheduler reached), and removed again when the run stops before any
     design finished. When every design is done the CSV is written atomically from the
     journal rows, sorted by index, and the journal is removed. Floats go through JSON
@@ -61,6 +64,7 @@ from typing import IO, Any
 from tdesign import __version__
 from tdesign.design import Design
 from tdesign.errors import InputError, RunAborted
+from tdesign.io import journal_path
 from tdesign.metrics import evaluate, metric_names
 from tdesign.sweep import SweepPlan
 from tdesign.wrench.sets import WrenchSet
@@ -81,7 +85,7 @@ __all__ = [
     "write_result",
 ]
 
-JOURNAL_FORMAT = "tdesign-sweep-journal/2"
+JOURNAL_FORMAT = "tdesign-sweep-journal/3"
 #: Seconds to reach a Dask scheduler and hear it answer.
 CONNECT_TIMEOUT = 10.0
 #: Local worker processes that may die in one run before it stops.
@@ -92,12 +96,6 @@ _FSYNC_ROWS = 50
 Row = dict[str, Any]
 Item = tuple[int, dict[str, float]]
 ProgressCallback = Callable[[int, int], None]
-
-
-def journal_path(out: str | Path) -> Path:
-    """The journal next to the output file: ``OUT.journal``."""
-    target = Path(out)
-    return target.with_name(target.name + ".journal")
 
 
 def result_columns(plan: SweepPlan) -> list[str]:
@@ -173,28 +171,64 @@ class SweepRows:
     rejected: list[int] = field(default_factory=list)
 
 
-def row_digest(row: Mapping[str, Any]) -> str:
-    """The checksum of a journal row: sha256 (first 16 hex digits) of its canonical JSON."""
+def row_digest(row: Mapping[str, Any], key: str = "") -> str:
+    """The checksum of a journal row: sha256 (first 16 hex digits) of the run's ``key`` (the
+    plan's digest) and the row's canonical JSON, so that a row of another run does not check."""
     text = json.dumps(dict(row), allow_nan=False, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+    return hashlib.sha256(f"{key}\n{text}".encode()).hexdigest()[:16]
 
 
-def _row_line(row: Mapping[str, Any]) -> str:
-    return json.dumps({**row, "sha": row_digest(row)}, allow_nan=False, separators=(",", ":")) + "\n"
+def _row_line(row: Mapping[str, Any], key: str) -> str:
+    return json.dumps({**row, "sha": row_digest(row, key)}, allow_nan=False, separators=(",", ":")) + "\n"
 
 
-def read_journal(path: str | Path) -> SweepRows:
-    """Read a journal: header digest and the rows whose checksum holds (first wins)."""
+def _plain(value: Any) -> bool:
+    """A value a row may hold: a string, a bool, an integer or a finite float."""
+    if isinstance(value, float):
+        return math.isfinite(value)
+    return isinstance(value, str | bool | int)
+
+
+def _row_ok(record: Mapping[str, Any], columns: Sequence[str], plan: SweepPlan | None) -> bool:
+    """Whether a journal row can be trusted as it is: known keys only, plain finite values,
+    every column of a design that succeeded, the plan's own point at its index."""
+    index = record.get("index")
+    if not isinstance(index, int) or isinstance(index, bool) or index < 0:
+        return False
+    if not isinstance(record.get("error"), str) or not all(_plain(v) for v in record.values()):
+        return False
+    if columns and (set(record) - set(columns) or (not record["error"] and set(columns) - set(record))):
+        return False
+    if plan is not None:
+        if index >= plan.n:
+            return False
+        point = plan.points[index]
+        if any(record.get(name) != value for name, value in point.items()):
+            return False
+    return True
+
+
+def read_journal(path: str | Path, plan: SweepPlan | None = None) -> SweepRows:
+    """Read a journal: header digest and the rows that can be trusted (first wins).
+
+    A row is kept when it is valid JSON, its checksum (keyed to the header's plan
+    digest) holds and its content is whole (:func:`_row_ok`: no NaN or overflow, no
+    missing or unknown key, with ``plan`` the plan's own point at its index); any other
+    row is listed in ``rejected`` and computed again on resume.
+    """
     data = Path(path).read_bytes()
     lines = data.splitlines(keepends=True)
     if not lines or not lines[0].endswith(b"\n"):
         raise InputError(str(path), "empty or unreadable sweep journal: remove it")
     try:
         header = json.loads(lines[0])
-    except (json.JSONDecodeError, UnicodeDecodeError):
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError):
         header = None
     if not isinstance(header, dict) or header.get("format") != JOURNAL_FORMAT:
         raise InputError(str(path), "not a tdesign sweep journal of this version: remove it")
+    key = str(header.get("sha256", ""))
+    columns = header.get("columns")
+    columns = [str(c) for c in columns] if isinstance(columns, list) else []
     rows: dict[int, Row] = {}
     rejected: list[int] = []
     for n, line in enumerate(lines[1:], start=2):
@@ -202,25 +236,26 @@ def read_journal(path: str | Path) -> SweepRows:
             break  # torn tail of a killed run
         try:
             record = json.loads(line)
-        except (json.JSONDecodeError, UnicodeDecodeError):
+        except (json.JSONDecodeError, UnicodeDecodeError, RecursionError):
             rejected.append(n)
             continue
-        if not isinstance(record, dict) or not isinstance(record.get("index"), int):
+        if not isinstance(record, dict):
             rejected.append(n)
             continue
         sha = record.pop("sha", None)
-        if sha != row_digest(record):
+        if not _row_ok(record, columns, plan) or sha != row_digest(record, key):
             rejected.append(n)
             continue
         rows.setdefault(record["index"], record)
-    return SweepRows(digest=str(header.get("sha256", "")), rows=rows, rejected=rejected)
+    return SweepRows(digest=key, rows=rows, rejected=rejected)
 
 
 class _Journal:
     """Append-only JSON-lines file, flushed per batch and fsynced every second or 50 rows."""
 
-    def __init__(self, path: Path, fh: IO[str], created: bool) -> None:
+    def __init__(self, path: Path, fh: IO[str], created: bool, key: str) -> None:
         self.path = path
+        self.key = key  # the plan's digest: every row's checksum is keyed to it
         self.created = created
         self.written = 0  # rows handed to the file by this run (counted before writing)
         self._fh = fh
@@ -238,7 +273,7 @@ class _Journal:
                 "a journal of an unfinished sweep exists: pass --resume to continue it "
                 "or remove the file to start again",
             )
-        found = read_journal(path)
+        found = read_journal(path, plan)
         digest = plan.digest()
         if found.digest != digest:
             raise InputError(
@@ -246,7 +281,6 @@ class _Journal:
                 f"the sweep changed since this journal was written (spec hash "
                 f"{found.digest[:12]}, now {digest[:12]}): remove the journal to start again",
             )
-        found.rows = {i: r for i, r in found.rows.items() if 0 <= i < plan.n}
         return found
 
     @classmethod
@@ -254,9 +288,10 @@ class _Journal:
         """Write the header and the kept ``rows`` atomically, then open for appending."""
         from tdesign.io import atomic_open
 
+        key = plan.digest()
         header = {
             "format": JOURNAL_FORMAT,
-            "sha256": plan.digest(),
+            "sha256": key,
             "designs": plan.n,
             "tdesign_version": __version__,
             "columns": result_columns(plan),
@@ -265,13 +300,13 @@ class _Journal:
         with atomic_open(path) as fh:
             fh.write(json.dumps(header, sort_keys=True) + "\n")
             for row in (rows or {}).values():
-                fh.write(_row_line(row))
-        return cls(path, path.open("a", encoding="utf-8", newline="\n"), created=rows is None)
+                fh.write(_row_line(row, key))
+        return cls(path, path.open("a", encoding="utf-8", newline="\n"), created=rows is None, key=key)
 
     def append(self, rows: Iterable[Row]) -> None:
         for row in rows:
             self.written += 1
-            self._fh.write(_row_line(row))
+            self._fh.write(_row_line(row, self.key))
             self._unsynced += 1
         self._fh.flush()
         if self._unsynced >= _FSYNC_ROWS or time.monotonic() - self._last_sync >= _FSYNC_SECONDS:
@@ -603,7 +638,10 @@ def run_sweep(
                 path.unlink(missing_ok=True)  # nothing finished: leave no journal behind
             raise
         journal.close()
-        final = read_journal(path).rows
+        final = read_journal(path, plan).rows
+        missing = [i for i in range(plan.n) if i not in final]
+        if missing:  # a row that does not read back as it was written: keep the journal
+            raise RunAborted(f"{path}: {len(missing)} row(s) did not read back; run again with --resume")
         write_result(out, plan, {i: final[i] for i in range(plan.n)})
         path.unlink()
     return SweepOutcome(

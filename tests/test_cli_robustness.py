@@ -77,7 +77,8 @@ def test_p50_agrees_with_a_plain_sweep_of_the_same_designs(tmp_path: Path) -> No
 
 def test_a_sample_that_is_an_invalid_design_is_a_failed_row(tmp_path: Path) -> None:
     out, js = tmp_path / "r.csv", tmp_path / "r.json"
-    code, text = _run("fig5", "--tol", "l0=0.02", "--samples", "8", "--grid", "40", "--metrics",
+    # a normal tolerance reaches past l0 = 0 (one sigma below: 16 %, at least one of 8 Sobol points)
+    code, text = _run("fig5", "--tol", "l0=sigma:0.01", "--samples", "8", "--grid", "40", "--metrics",
                       "workspace", "--workers", "1", "--quiet", "--out", str(out), "--json", str(js))
     assert code == 0, text
     frame = pd.read_csv(out, keep_default_na=False)
@@ -193,3 +194,49 @@ def test_kill_9_then_resume_gives_the_uninterrupted_file(tmp_path: Path) -> None
     assert out.read_bytes() == reference.read_bytes()
     assert js.read_bytes() == ref_json.read_bytes()
     assert not journal.exists()
+
+
+def test_sigterm_exits_143_and_the_study_resumes(tmp_path: Path) -> None:
+    reference = tmp_path / "ref.csv"
+    res = runner.invoke(app, _cmd(reference, "--workers", "1")[3:])
+    assert res.exit_code == 0, res.output
+    out = tmp_path / "r.csv"
+    journal = journal_path(out)
+    proc = subprocess.Popen(_cmd(out, "--workers", "1"), cwd=ROOT, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120.0
+    while not (journal.exists() and len(read_journal(journal).rows) >= 4):
+        assert proc.poll() is None, "the study finished before it could be interrupted"
+        assert time.monotonic() < deadline, "the journal never filled"
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1
+    assert lines[0].startswith("terminated: "), err
+    assert "--resume" in lines[0]
+    res = runner.invoke(app, _cmd(out, "--workers", "1", "--resume")[3:])
+    assert res.exit_code == 0, res.output
+    assert out.read_bytes() == reference.read_bytes()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--tol", "l0=1"], "--tol l0: the tolerance range +- 1 about 0.01 leaves the valid designs"),
+        (["--tol", "t_min=150", "--tol", "t_max=60"], "--tol t_min: the tolerance range +- 150 about 0"),
+        (["--tol", "l0=1e-4", "--samples", "10000000"], "--samples: 1e+07 samples exceed the limit of 1000000"),
+        (["--tol", "l0=1e-4", "--workers", "0"], "--workers: must be at least 1"),
+    ],
+)
+def test_tolerances_that_leave_the_valid_designs_and_oversized_studies_are_refused(
+    tmp_path: Path, args: list[str], message: str
+) -> None:
+    out = tmp_path / "r.csv"
+    res = runner.invoke(app, ["robustness", "fig5", *args, "--out", str(out), "--quiet"])
+    assert res.exit_code == 2, res.output
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1, res.stderr
+    assert lines[0].startswith(f"error: {message}"), res.stderr
+    assert list(tmp_path.iterdir()) == []

@@ -18,6 +18,7 @@ from typing import Annotated
 import typer
 
 from tdesign.cli import basic, capacity, curves, optimise, robustness, stiffness, sweep, workspace
+from tdesign.cli._common import OneLineErrors
 
 __all__ = ["app", "main"]
 
@@ -28,6 +29,7 @@ app = typer.Typer(
         "workspace, stiffness, sweeps and optimisation. Lengths in m, angles in rad, forces in N, "
         "stiffness in N/m. DESIGN is a built-in name (tdesign designs) or a TOML design file."
     ),
+    cls=OneLineErrors,
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,

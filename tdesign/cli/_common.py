@@ -1,30 +1,50 @@
-"""Shared pieces of the CLI: design arguments, error handling, output paths."""
+"""Shared pieces of the CLI: design arguments, error handling, the files of each command.
+
+Every command is registered with :func:`command`, which declares in one call the
+parameters that name files it reads and the ones that name files it writes (with their
+:class:`~tdesign.io.Kind`). Before the command's body runs, every output, and every file
+an output brings with it (sidecar, journal, lock), is checked against every input and
+every design file an input names (:func:`tdesign.io.check_outputs`); the declarations
+are kept in :data:`COMMAND_FILES`, where the tests find them.
+"""
 
 from __future__ import annotations
 
 import ast
+import copy
+import functools
+import inspect
 import math
 import operator
 import os
 import sys
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any, TypeVar, get_args, get_origin, get_type_hints
 
 import typer
+from typer._click.exceptions import NoArgsIsHelpError, UsageError
+from typer.core import TyperGroup
+from typer.models import OptionInfo
 
 from tdesign.design import Design, load_design
 from tdesign.errors import InputError, RunAborted, Terminated
+from tdesign.io import Kind
 from tdesign.spec import read_spec, spec_base
 
 __all__ = [
+    "COMMAND_FILES",
     "CableMinOpt",
+    "CommandFiles",
     "CsvOpt",
     "DesignArg",
     "FMinOpt",
     "ForceDiscOpt",
     "JsonOpt",
+    "Kind",
+    "OneLineErrors",
     "Outputs",
     "PlotOpt",
     "ResumeOpt",
@@ -34,6 +54,7 @@ __all__ = [
     "WrenchOpt",
     "check_modulation_options",
     "cli_errors",
+    "command",
     "parse_angle",
     "read_spec",
     "resolve_design",
@@ -138,8 +159,15 @@ def parse_angle(text: str, option: str = "angle") -> float:
 
 
 def resolve_design(design: str, sets: list[str] | None) -> Design:
-    """Design from a built-in name or TOML path, with ``--set`` overrides applied."""
-    return load_design(design, sets or ())
+    """Design from a built-in name or TOML path, with ``--set`` overrides applied.
+
+    A name holding control characters is kept with them escaped (:func:`tdesign.io.printable`),
+    so that neither the terminal nor an output file receives them raw.
+    """
+    from tdesign.io import printable
+
+    d = load_design(design, sets or ())
+    return d if d.name.isprintable() else d.replace(name=printable(d.name))
 
 
 class Outputs:
@@ -170,8 +198,11 @@ class Outputs:
         self.to_stdout = any(p is not None and str(p) == STDOUT for _, p in pairs)
 
     def echo(self, text: str) -> None:
-        """Print a line of the summary (on stderr when a file goes to standard output)."""
-        typer.echo(text, err=self.to_stdout)
+        """Print a line of the summary (on stderr when a file goes to standard output), escaped
+        where it holds control characters."""
+        from tdesign.io import printable
+
+        typer.echo(printable(text), err=self.to_stdout)
 
 
 def _quiet_stdout() -> None:
@@ -186,7 +217,9 @@ def _quiet_stdout() -> None:
 
 def fail(message: str, code: int = 2) -> typer.Exit:
     """Print ``error: message`` on stderr and return the exit to raise."""
-    typer.echo(f"error: {message}", err=True)
+    from tdesign.io import printable
+
+    typer.echo(f"error: {printable(message)}", err=True)
     return typer.Exit(code)
 
 
@@ -223,3 +256,157 @@ def cli_errors() -> Iterator[None]:
         if "--traceback" in sys.argv:
             raise
         raise fail(f"internal error: {type(exc).__name__}: {exc}", code=1) from None
+
+
+def _output_path(text: str | Path) -> Path:
+    """An output path as typed: a trailing ``/`` (a folder) is refused, since ``Path`` drops it."""
+    text = str(text)
+    if text.endswith(("/", os.sep)) and text != "/":
+        raise ValueError(f"{text!r} names a folder (ends in /): give a file name")
+    return Path(text)
+
+
+@dataclass(frozen=True)
+class CommandFiles:
+    """The files of one command, by parameter name.
+
+    ``inputs`` name files the command reads (a design or stack file, a specification, a
+    base design; a value may be a list); ``outputs`` map each file it writes to its
+    :class:`~tdesign.io.Kind`; ``stdout``: whether ``-`` may be given for one output.
+    """
+
+    inputs: tuple[str, ...] = ()
+    outputs: Mapping[str, Kind] = field(default_factory=dict)
+    stdout: bool = True
+
+
+#: The declared files of every command, by command name.
+COMMAND_FILES: dict[str, CommandFiles] = {}
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _option_names() -> dict[str, str]:
+    """Parameter name -> the option a user typed for it (``csv_path`` -> ``--csv``)."""
+    from typer._click.globals import get_current_context
+
+    ctx = get_current_context(silent=True)
+    if ctx is None:
+        return {}
+    return {str(p.name): (p.opts[0] if p.opts else str(p.name)) for p in ctx.command.params}
+
+
+def _values(value: Any) -> list[Any]:
+    if value is None:
+        return []
+    if isinstance(value, str | Path):
+        return [value]
+    if isinstance(value, Sequence):
+        return list(value)
+    return [value]
+
+
+def check_command_files(files: CommandFiles, arguments: Mapping[str, Any]) -> None:
+    """Check the outputs of a call (``arguments`` by parameter name) against its inputs."""
+    from tdesign.io import check_outputs
+
+    names = _option_names()
+    option = {name: names.get(name, "--" + name.removesuffix("_path").replace("_", "-"))
+              for name in files.outputs}
+    inputs = [v for name in files.inputs for v in _values(arguments.get(name))]
+    outputs = [(option[name], arguments.get(name), kind) for name, kind in files.outputs.items()]
+    check_outputs(outputs, inputs, stdout=files.stdout)
+
+
+def _with_output_parser(annotation: Any) -> Any:
+    """``Annotated[T, Option(...)]`` with a copy of the option that parses :func:`_output_path`."""
+    if get_origin(annotation) is not Annotated:
+        return annotation
+    base, *extras = get_args(annotation)
+    marked = []
+    for meta in extras:
+        if isinstance(meta, OptionInfo) and meta.parser is None:
+            meta = copy.copy(meta)
+            meta.parser = _output_path
+        marked.append(meta)
+    return Annotated[(base, *marked)]
+
+
+def command(
+    app: typer.Typer,
+    func: F,
+    inputs: Iterable[str] = (),
+    outputs: Mapping[str, Kind] | None = None,
+    stdout: bool = True,
+) -> F:
+    """Add ``func`` to ``app`` as a command whose files are declared and checked before it runs.
+
+    Parameters
+    ----------
+    app : typer.Typer
+    func : callable
+        The command (its name is the command's name).
+    inputs : iterable of str
+        Parameters that name files the command reads.
+    outputs : mapping of str to Kind
+        Parameters that name files it writes, with what each brings along.
+    stdout : bool
+        Whether an output may be ``-``.
+
+    An output path typed with a trailing ``/`` is refused as a usage error (exit 2).
+    """
+    files = CommandFiles(tuple(inputs), dict(outputs or {}), stdout)
+    params = inspect.signature(func).parameters
+    for name in (*files.inputs, *files.outputs):
+        if name not in params:
+            raise TypeError(f"{func.__name__}: no parameter {name!r} to declare")
+    hints = get_type_hints(func, include_extras=True)
+
+    @functools.wraps(func)
+    def checked(**kwargs: Any) -> Any:
+        with cli_errors():
+            check_command_files(files, kwargs)
+        return func(**kwargs)
+
+    checked.__annotations__ = {
+        name: _with_output_parser(hint) if name in files.outputs else hint for name, hint in hints.items()
+    }
+
+    COMMAND_FILES[func.__name__] = files
+    app.command()(checked)
+    return func
+
+
+class _UsageLine(UsageError):
+    """A usage error of the command line shown as one line (the usage block is for --help)."""
+
+    def __init__(self, error: UsageError) -> None:
+        super().__init__(error.format_message(), ctx=None)
+        self.command = error.ctx.command_path if error.ctx is not None else "tdesign"
+
+    def show(self, file: Any = None) -> None:
+        text = " ".join(self.message.split())
+        typer.echo(f"error: {text} (see {self.command} --help)", err=True)
+
+
+class OneLineErrors(TyperGroup):
+    """The command group: typer's own checks (a bad number, a value out of range, an
+    unknown option) print one line ``error: ...`` and exit 2, like every other error."""
+
+    def make_context(self, *args: Any, **kwargs: Any) -> Any:
+        try:
+            return super().make_context(*args, **kwargs)
+        except NoArgsIsHelpError:
+            raise
+        except UsageError as exc:
+            raise _UsageLine(exc) from None
+
+    def invoke(self, ctx: Any) -> Any:
+        try:
+            return super().invoke(ctx)
+        except NoArgsIsHelpError:
+            raise
+        except _UsageLine:
+            raise
+        except UsageError as exc:
+            raise _UsageLine(exc) from None

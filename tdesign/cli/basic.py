@@ -6,7 +6,17 @@ from typing import Annotated, Any
 
 import typer
 
-from tdesign.cli._common import DesignArg, JsonOpt, Outputs, SetOpt, cli_errors, parse_angle, resolve_design
+from tdesign.cli._common import (
+    DesignArg,
+    JsonOpt,
+    Kind,
+    Outputs,
+    SetOpt,
+    cli_errors,
+    command,
+    parse_angle,
+    resolve_design,
+)
 
 __all__ = ["register"]
 
@@ -65,5 +75,5 @@ def pose(
 
 def register(app: typer.Typer) -> None:
     """Add the commands of this module to ``app``."""
-    app.command()(designs)
-    app.command()(pose)
+    command(app, designs)
+    command(app, pose, inputs=["design"], outputs={"json_path": Kind.FILE})

@@ -11,10 +11,12 @@ from tdesign.cli._common import (
     CsvOpt,
     DesignArg,
     JsonOpt,
+    Kind,
     Outputs,
     PlotOpt,
     SetOpt,
     cli_errors,
+    command,
     resolve_design,
 )
 from tdesign.cli._progress import QuietOpt, spinner
@@ -36,7 +38,7 @@ def capacity(
     with cli_errors():
         start = time.perf_counter()
         from tdesign.io import provenance, write_json
-        from tdesign.limits import check_grid
+        from tdesign.limits import CSV_FILE_BYTES_PER_CELL, bytes_per_cell, check_disk, check_grid
         from tdesign.workspace import _check_method
         from tdesign.wrench.maps import capacity_map, narrow_mask
         from tdesign.wrench.summary import capacity_summary
@@ -44,7 +46,9 @@ def capacity(
         out = Outputs([("--json", json_path), ("--csv", csv_path), ("--plot", plot_path)], [design])
         d = resolve_design(design, sets)
         _check_method(method)
-        check_grid("--grid", grid)
+        check_grid("--grid", grid, per_cell=bytes_per_cell(capacity=True, csv=csv_path is not None))
+        if csv_path is not None:
+            check_disk("--csv", csv_path, float(grid) ** 2 * CSV_FILE_BYTES_PER_CELL)
         with spinner(f"capacity {d.name}: {grid} x {grid} grid ({method})", quiet):
             cmap = capacity_map(d, grid, method)
         narrow = narrow_mask(d, cmap.grid)
@@ -84,4 +88,5 @@ def capacity(
 
 def register(app: typer.Typer) -> None:
     """Add ``capacity`` to ``app``."""
-    app.command()(capacity)
+    command(app, capacity, inputs=["design"],
+            outputs={"json_path": Kind.FILE, "csv_path": Kind.CSV, "plot_path": Kind.FIGURE})

@@ -10,10 +10,12 @@ from tdesign.cli._common import (
     CsvOpt,
     DesignArg,
     JsonOpt,
+    Kind,
     Outputs,
     PlotOpt,
     SetOpt,
     cli_errors,
+    command,
     resolve_design,
 )
 from tdesign.cli._progress import QuietOpt, spinner
@@ -142,5 +144,5 @@ def polynomial(
 
 def register(app: typer.Typer) -> None:
     """Add the commands of this module to ``app``."""
-    app.command()(curves)
-    app.command()(polynomial)
+    command(app, curves, inputs=["design"], outputs={"csv_path": Kind.CSV, "plot_path": Kind.FIGURE})
+    command(app, polynomial, inputs=["design"], outputs={"json_path": Kind.FILE})

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from tdesign.cli._common import JsonOpt, Outputs, PlotOpt, cli_errors, read_spec, spec_base
+from tdesign.cli._common import JsonOpt, Kind, Outputs, PlotOpt, cli_errors, command, read_spec, spec_base
 from tdesign.cli._progress import QuietOpt, Reporter
 
 if TYPE_CHECKING:
@@ -159,9 +159,15 @@ def optimise(
             raise InputError("--seed", f"must be non-negative, got {seed}")
         if workers is not None and workers < 1:
             raise InputError("--workers", f"must be at least 1, got {workers}")
+        from tdesign.limits import check_evaluations
+
+        check_evaluations("search.popsize", _budget(spec), "popsize x parameters x (maxiter + 1)")
         if front is not None and spec.pareto is None:
             raise InputError("--front", "the spec has no [pareto] table")
         n_workers = workers or spec.workers or max(1, min(2, os.cpu_count() or 1))
+        from tdesign.limits import bytes_per_cell, check_grid
+
+        check_grid("grid", spec.grid, copies=n_workers, per_cell=bytes_per_cell(capacity=spec.wrench is not None))
         base = spec_base(spec.base, spec_file)
 
         from tdesign.optimise import optimise as run_optimise
@@ -204,4 +210,6 @@ def optimise(
 
 def register(app: typer.Typer) -> None:
     """Add ``optimise`` to ``app``."""
-    app.command()(optimise)
+    command(app, optimise, inputs=["spec_file"], stdout=False,
+            outputs={"out": Kind.LOCKED, "history": Kind.CSV, "front": Kind.CSV, "json_path": Kind.FILE,
+                     "plot_path": Kind.FIGURE})

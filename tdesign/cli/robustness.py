@@ -2,27 +2,38 @@
 
 from __future__ import annotations
 
+import os
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
 from tdesign.cli._common import (
     DesignArg,
     JsonOpt,
+    Kind,
     PlotOpt,
     ResumeOpt,
     SchedulerOpt,
     SetOpt,
     WorkersOpt,
     cli_errors,
+    command,
     read_spec,
     resolve_design,
 )
 from tdesign.cli._progress import Reporter
 from tdesign.cli.sweep import MetricsOpt, _metrics
 
-__all__ = ["register"]
+if TYPE_CHECKING:
+    from tdesign.design import Design
+    from tdesign.tolerance import Tolerance
+
+__all__ = ["check_tolerance_range", "register"]
+
+#: Uniform tolerances checked corner by corner (2**N designs) up to this many fields.
+MAX_CORNER_FIELDS = 14
 
 TolOpt = Annotated[
     list[str] | None,
@@ -34,6 +45,35 @@ TolOpt = Annotated[
         metavar="NAME=WIDTH",
     ),
 ]
+
+
+def check_tolerance_range(nominal: Design, tolerances: Sequence[Tolerance]) -> None:
+    """Refuse uniform tolerances whose box leaves the valid designs, as ``--certified --tol`` does.
+
+    Every corner of the box ``nominal +- halfwidth`` (all uniform fields at once) must be a
+    valid design, so that a sample fails only in its metrics, never because the tolerance
+    itself asks for a length below 0 or ``t_min > t_max``. A normal tolerance has tails
+    past any bound: its invalid samples are failed rows, counted as losses.
+    """
+    import itertools
+
+    from tdesign.design import DesignError
+    from tdesign.errors import InputError
+
+    box = [t for t in tolerances if t.sigma is None and t.halfwidth > 0.0]
+    if not box or len(box) > MAX_CORNER_FIELDS:
+        return
+    for signs in itertools.product((-1.0, 1.0), repeat=len(box)):
+        changes = {t.name: float(getattr(nominal, t.name)) + s * t.halfwidth for t, s in zip(box, signs, strict=True)}
+        try:
+            nominal.replace(**changes)
+        except DesignError as exc:
+            tol = next((t for t in box if t.name == exc.field), box[0])
+            raise InputError(
+                f"--tol {tol.name}",
+                f"the tolerance range +- {tol.halfwidth:g} about {getattr(nominal, tol.name):g} leaves the "
+                f"valid designs ({exc}); narrow it",
+            ) from None
 
 
 def _summary_lines(summary: dict[str, Any]) -> list[str]:
@@ -83,7 +123,8 @@ def robustness(
     """Propagate manufacturing tolerances through the metrics of a design (a Sobol sample,
     run as a journaled, resumable sweep): distributions, survival probabilities, sensitivities."""
     with cli_errors():
-        from tdesign.errors import InputError
+        from tdesign.errors import InputError, Terminated
+        from tdesign.limits import check_grid, check_samples, metrics_bytes_per_cell
         from tdesign.robustness import RobustnessSpec, apply_cli, parse_spec, robustness_plan
         from tdesign.sweep_run import journal_path, run_sweep
 
@@ -93,7 +134,14 @@ def robustness(
                 if spec_file is not None else RobustnessSpec())
         spec = apply_cli(spec, tol or (), samples=samples, seed=seed, grid=grid,
                          metrics=_metrics(metrics), keep=keep)
+        check_samples("--samples" if samples is not None else "samples", spec.samples)
+        if workers is not None and workers < 1:
+            raise InputError("--workers", f"must be at least 1, got {workers}")
         nominal = resolve_design(design, sets)
+        check_tolerance_range(nominal, spec.tolerances)
+        local = 1 if scheduler is not None else min(workers or os.cpu_count() or 1, spec.samples)
+        check_grid("--grid" if grid is not None else "grid", spec.grid, copies=local,
+                   per_cell=metrics_bytes_per_cell(spec.metrics))
         the_plan = robustness_plan(spec, nominal)
         journal = journal_path(out)
         done = 0
@@ -108,10 +156,15 @@ def robustness(
 
                 outcome = run_sweep(the_plan, out, workers=workers, scheduler=scheduler,
                                     resume=resume, progress=progress)
-        except KeyboardInterrupt:
-            typer.echo(f"interrupted: {done} of {the_plan.n} samples are saved in {journal}; "
-                       "run the same command with --resume to continue", err=True)
-            raise typer.Exit(130) from None
+        except KeyboardInterrupt as exc:
+            word, code = ("terminated", 143) if isinstance(exc, Terminated) else ("interrupted", 130)
+            if journal.exists():
+                saved = (f"{done} of {the_plan.n} samples are saved in {journal}; "
+                         "run the same command with --resume to continue")
+            else:
+                saved = "no sample had finished: nothing to resume"
+            typer.echo(f"{word}: {saved}", err=True)
+            raise typer.Exit(code) from None
 
         import pandas as pd
 
@@ -146,4 +199,5 @@ def robustness(
 
 def register(app: typer.Typer) -> None:
     """Add ``robustness`` to ``app``."""
-    app.command()(robustness)
+    command(app, robustness, inputs=["design", "spec_file"],
+            outputs={"out": Kind.JOURNALED, "json_path": Kind.FILE, "plot_path": Kind.FIGURE}, stdout=False)

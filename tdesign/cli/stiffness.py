@@ -13,11 +13,13 @@ from tdesign.cli._common import (
     DesignArg,
     FMinOpt,
     JsonOpt,
+    Kind,
     Outputs,
     PlotOpt,
     SetOpt,
     check_modulation_options,
     cli_errors,
+    command,
     resolve_design,
 )
 from tdesign.cli._progress import QuietOpt, spinner
@@ -35,7 +37,7 @@ ForcesOpt = Annotated[
 ]
 
 def parse_forces(items: list[str] | None) -> list[tuple[float, float]]:
-    """Parse ``LEFT,RIGHT`` strings into pairs of finite forces [N]."""
+    """Parse ``LEFT,RIGHT`` strings into pairs of finite, non-negative cable forces [N]."""
     if not items:
         raise InputError("--forces", "give at least one LEFT,RIGHT pair, e.g. --forces 20,10")
     out = []
@@ -49,6 +51,8 @@ def parse_forces(items: list[str] | None) -> list[tuple[float, float]]:
             raise InputError("--forces", f"expected two numbers LEFT,RIGHT, got {item!r}") from None
         if not (math.isfinite(left) and math.isfinite(right)):
             raise InputError("--forces", f"forces must be finite, got {item!r}")
+        if left < 0.0 or right < 0.0:
+            raise InputError("--forces", f"cable forces pull: they must be >= 0 N, got {item!r}")
         out.append((left, right))
     return out
 
@@ -187,5 +191,5 @@ def modulation(
 
 def register(app: typer.Typer) -> None:
     """Add the commands of this module to ``app``."""
-    app.command()(stiffness)
-    app.command()(modulation)
+    command(app, stiffness, inputs=["design"], outputs={"csv_path": Kind.CSV})
+    command(app, modulation, inputs=["design"], outputs={"json_path": Kind.FILE, "plot_path": Kind.FIGURE})

@@ -14,6 +14,7 @@ from tdesign.cli._common import (
     FMinOpt,
     ForceDiscOpt,
     JsonOpt,
+    Kind,
     Outputs,
     PlotOpt,
     ResumeOpt,
@@ -23,6 +24,7 @@ from tdesign.cli._common import (
     WrenchOpt,
     check_modulation_options,
     cli_errors,
+    command,
     read_spec,
     resolve_design,
     spec_base,
@@ -113,7 +115,7 @@ def sweep(
     resume_hint = "run the same command with --resume to continue"
     with cli_errors():
         from tdesign.errors import InputError, RunAborted, Terminated
-        from tdesign.limits import check_grid
+        from tdesign.limits import check_grid, metrics_bytes_per_cell
         from tdesign.sweep import SweepSpec, apply_cli_params, parse_spec, plan
         from tdesign.sweep_run import run_sweep, scheduler_address
 
@@ -136,7 +138,8 @@ def sweep(
             _silence_dask()
         else:
             local = min(workers or os.cpu_count() or 1, the_plan.n)
-            check_grid("--grid", spec.grid, copies=local)
+            check_grid("--grid" if grid is not None else "grid", spec.grid, copies=local,
+                       per_cell=metrics_bytes_per_cell(spec.metrics, spec.wrench))
 
         def stopped() -> str:
             if not journal.exists():
@@ -207,7 +210,7 @@ def evaluate(
     """
     with cli_errors():
         from tdesign.io import provenance, write_json
-        from tdesign.limits import check_grid
+        from tdesign.limits import check_grid, metrics_bytes_per_cell
         from tdesign.metrics import METRIC_GROUPS, check_metrics
         from tdesign.metrics import evaluate as evaluate_design
         from tdesign.wrench.summary import wrench_set_option
@@ -216,7 +219,7 @@ def evaluate(
         groups = check_metrics(_metrics(metrics) or tuple(METRIC_GROUPS))
         check_modulation_options(ratio, delta, cable_min, f_min)
         wrench_set = wrench_set_option(wrench, force_disc)
-        check_grid("--grid", grid)
+        check_grid("--grid", grid, per_cell=metrics_bytes_per_cell(groups, wrench_set))
         d = resolve_design(design, sets)
         with spinner(f"evaluate {d.name} (grid {grid})", quiet):
             record = evaluate_design(d, grid=grid, metrics=groups, ratio=ratio, delta=delta,
@@ -232,5 +235,6 @@ def evaluate(
 
 def register(app: typer.Typer) -> None:
     """Add ``sweep`` and ``evaluate`` to ``app``."""
-    app.command()(sweep)
-    app.command()(evaluate)
+    command(app, sweep, inputs=["spec_file", "base"],
+            outputs={"out": Kind.JOURNALED, "plot_path": Kind.FIGURE}, stdout=False)
+    command(app, evaluate, inputs=["design"], outputs={"json_path": Kind.FILE})

@@ -12,11 +12,13 @@ from tdesign.cli._common import (
     DesignArg,
     ForceDiscOpt,
     JsonOpt,
+    Kind,
     Outputs,
     PlotOpt,
     SetOpt,
     WrenchOpt,
     cli_errors,
+    command,
     fail,
     resolve_design,
 )
@@ -63,7 +65,7 @@ def workspace(
     with cli_errors():
         start = time.perf_counter()
         from tdesign.io import provenance, write_json
-        from tdesign.limits import check_grid
+        from tdesign.limits import CSV_FILE_BYTES_PER_CELL, bytes_per_cell, check_disk, check_grid
         from tdesign.workspace import summarize
 
         out = Outputs([("--json", json_path), ("--csv", csv_path), ("--plot", plot_path)], [design])
@@ -72,13 +74,17 @@ def workspace(
             from tdesign.wrench.summary import wrench_set_option
 
             wrench_set = wrench_set_option(wrench, force_disc)
-        check_grid("--grid", grid)
+        check_grid("--grid", grid, per_cell=bytes_per_cell(wrench=wrench_set is not None, csv=csv_path is not None))
+        if csv_path is not None:
+            check_disk("--csv", csv_path, float(grid) ** 2 * CSV_FILE_BYTES_PER_CELL)
         d = resolve_design(design, sets)
         tolerances: dict[str, float] = {}
         if certified:
             from tdesign.certified import check_precision
             from tdesign.certified.robust import param_box, parse_tolerances
+            from tdesign.limits import check_precision as precision_limit
 
+            precision_limit("--precision", precision)
             check_precision(precision)
             tolerances = parse_tolerances(tols or ())
             param_box(d, tolerances)
@@ -172,8 +178,16 @@ def workspace(
                 f"[{data['narrow_certified_inner_rad2']:.6f}, {data['narrow_certified_outer_rad2']:.6f}] rad^2, "
                 f"{data['boxes']['total']} boxes in {data['certified_seconds']:.2f} s"
             )
+            if not data["certified_relative_gap"] <= precision:
+                typer.echo(
+                    f"certified: stopped short of --precision {precision:g} at a gap of "
+                    f"{data['certified_relative_gap']:.3g} (the certifier's subdivision limit); "
+                    "the bounds above hold, the target was not met", err=True,
+                )
+                raise typer.Exit(3)
 
 
 def register(app: typer.Typer) -> None:
     """Add ``workspace`` to ``app``."""
-    app.command()(workspace)
+    command(app, workspace, inputs=["design"],
+            outputs={"json_path": Kind.FILE, "csv_path": Kind.CSV, "plot_path": Kind.FIGURE})

@@ -165,5 +165,7 @@ def design_toml(design: Design, comment: Iterable[str] = ()) -> str:
     fields = design.to_dict()
     if set(fields) != set(DESIGN_FIELDS):  # pragma: no cover - to_dict is exhaustive
         raise ValueError("design fields changed")
-    head = "".join(f"# {line}\n" for text in comment for line in str(text).splitlines())
+    from tdesign.io import printable
+
+    head = "".join(f"# {printable(line)}\n" for text in comment for line in str(text).splitlines())
     return head + tomli_w.dumps(fields)
