@@ -292,6 +292,8 @@ def check_outputs(
             seen.append((what if role != "file" else f"the {option} output", real))
         real = Path(os.path.realpath(path))
         if _is_special(real):
+            if kind in (Kind.LOCKED, Kind.JOURNALED):
+                raise InputError(key, "must be a regular file: a lock (and a journal) is kept beside it")
             if not os.access(real, os.W_OK):
                 raise InputError(key, "cannot be written (permission denied)")
             continue

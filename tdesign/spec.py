@@ -146,12 +146,26 @@ def common_keys(data: Mapping[str, Any]) -> dict[str, Any]:
     return kw
 
 
+#: Largest specification file read [bytes]: a spec is a page of TOML, not a data file.
+MAX_SPEC_BYTES = 1 << 20
+
+
 def read_spec(path: Path) -> str:
-    """Text of a TOML specification file; a missing or binary file is an :class:`InputError`."""
+    """Text of a TOML specification file (a FIFO too); a missing, binary, folder or oversized
+    (over :data:`MAX_SPEC_BYTES`, ``/dev/zero``) file is an :class:`InputError`."""
     try:
-        return path.read_text(encoding="utf-8")
+        with Path(path).open("rb") as fh:
+            data = fh.read(MAX_SPEC_BYTES + 1)
     except FileNotFoundError:
         raise InputError(str(path), "no such specification file") from None
+    except IsADirectoryError:
+        raise InputError(str(path), "is a directory, not a specification file") from None
+    except OSError as exc:
+        raise InputError(str(path), f"cannot be read: {exc.strerror or exc}") from None
+    if len(data) > MAX_SPEC_BYTES:
+        raise InputError(str(path), f"larger than {MAX_SPEC_BYTES >> 20} MB: not a specification file")
+    try:
+        return data.decode("utf-8")
     except UnicodeDecodeError:
         raise InputError(str(path), "not a text file") from None
 

@@ -293,3 +293,77 @@ def test_the_walks_specs_are_valid_so_each_refusal_is_the_output_check() -> None
     assert sweep_spec(SWEEP_SPEC.format(base="fig5")).grid == 20
     assert robustness_spec(ROBUSTNESS_SPEC).samples == 2
     assert optimise_spec(OPTIMISE_SPEC.format(base="fig5")).search.popsize == 2
+
+
+DEEP = "x = " + "[" * 5000 + "]" * 5000 + "\n"
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["workspace", "{deep}", "--grid", "20"],
+        ["sweep", "{deep}", "--out", "{tmp}/s.csv"],
+        ["robustness", "fig5", "--spec", "{deep}", "--out", "{tmp}/r.csv"],
+        ["optimise", "{deep}", "--out", "{tmp}/b.toml"],
+    ],
+)
+def test_a_toml_nested_5000_deep_is_one_line_and_exit_2(tmp_path: Path, argv: list[str]) -> None:
+    deep = tmp_path / "deep.toml"
+    deep.write_text(DEEP, encoding="utf-8")
+    res = runner.invoke(app, [a.format(deep=deep, tmp=tmp_path) for a in argv])
+    assert res.exit_code == 2, res.output
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1, res.stderr
+    assert lines[0] == f"error: {deep}: bad TOML: nested too deeply"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["deep.toml"]
+
+
+def test_control_characters_of_a_name_reach_neither_the_terminal_nor_a_file(tmp_path: Path) -> None:
+    import json
+
+    name = "red\x1b[31m\x07bell\x00"
+    design = tmp_path / "d.toml"
+    design.write_text(tomli_w.dumps({**BUILTIN_DESIGNS["fig5"].to_dict(), "name": name}), encoding="utf-8")
+    js = tmp_path / "w.json"
+    res = runner.invoke(app, ["workspace", str(design), "--grid", "20", "--json", str(js)])
+    assert res.exit_code == 0, res.output
+    assert "\x1b" not in res.output
+    assert "\x07" not in res.output
+    assert res.stdout.startswith("red\\x1b[31m\\x07bell\\x00: grid 20x20")
+    assert json.loads(js.read_text(encoding="utf-8"))["design"]["name"] == "red\\x1b[31m\\x07bell\\x00"
+    res = runner.invoke(app, ["pose", str(design), "--theta", "0", "--phi", "-pi/2", "--set", "name=a\x1bb"])
+    assert res.exit_code == 0, res.output
+    assert "design a\\x1bb " in res.stdout
+
+
+def test_a_toml_comment_never_holds_a_control_character() -> None:
+    import tomllib
+
+    from tdesign.optimise import design_toml
+
+    d = BUILTIN_DESIGNS["fig5"].replace(name="x\x1b\x00y\u2028z")
+    text = design_toml(d, [f"base {d.name}: value 1", "second\x0bline"])
+    assert tomllib.loads(text)["name"] == "x\x1b\x00y\u2028z"  # the value itself is escaped by tomli_w
+    head = [line for line in text.split("\n") if line.startswith("#")]  # line breaks start new comments
+    assert head == ["# base x\\x1b\\x00y", "# z: value 1", "# second", "# line"]
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["sweep", "/dev/zero", "--out", "{tmp}/s.csv"],
+         "error: /dev/zero: larger than 1 MB: not a specification file"),
+        (["robustness", "fig5", "--spec", "{tmp}", "--tol", "l0=1e-4", "--out", "{tmp}/r.csv"],
+         "error: {tmp}: is a directory, not a specification file"),
+        (["robustness", "fig5", "--tol", "l0=1e-4", "--samples", "2", "--grid", "20", "--out", "/dev/null"],
+         "error: --out /dev/null: must be a regular file: a lock (and a journal) is kept beside it"),
+    ],
+)
+def test_specs_that_never_end_and_journals_beside_a_device_are_refused(
+    tmp_path: Path, argv: list[str], message: str
+) -> None:
+    res = runner.invoke(app, [a.format(tmp=tmp_path) for a in argv])
+    assert res.exit_code == 2, res.output
+    assert res.stderr.strip().splitlines() == [message.format(tmp=tmp_path)]
+    assert list(tmp_path.iterdir()) == []
+    assert not Path("/dev/null.lock").exists()
