@@ -385,7 +385,9 @@ class _UsageLine(UsageError):
         self.command = error.ctx.command_path if error.ctx is not None else "tdesign"
 
     def show(self, file: Any = None) -> None:
-        text = " ".join(self.message.split())
+        from tdesign.io import printable
+
+        text = printable(" ".join(self.message.split()))
         typer.echo(f"error: {text} (see {self.command} --help)", err=True)
 
 
