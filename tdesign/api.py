@@ -319,7 +319,8 @@ def sweep_designs(
         A sweep specification: the object, the mapping of a TOML table, or a TOML file
         (a design file named as ``base`` is looked for beside it).
     out : str or Path
-        The CSV to write (its folder is created if missing); the journal ``OUT.journal``
+        The CSV to write; its folder is created if missing (``tdesign sweep --out``, in a
+        shell, refuses a missing folder instead, to catch a typo); the journal ``OUT.journal``
         lives beside it while it runs.
     workers : int, optional
         Local processes (``None``: every core; ``1``: this process).

@@ -146,19 +146,35 @@ def design_from_mapping(values: Mapping[str, Any], base: Design | None = None) -
     """Build a design from a flat mapping of field names to values.
 
     Missing fields are taken from ``base`` (default: the dataclass defaults);
-    unknown keys are refused with :class:`DesignError`.
+    unknown keys are refused with :class:`DesignError`. A value may be a string with a
+    unit (``"10 mm"``, ``"50 g"``, ``"7.7 kN/m"``), converted to SI by
+    :func:`tdesign.units.to_si`; plain numbers are SI.
     """
     unknown = sorted(set(values) - set(DESIGN_FIELDS))
     if unknown:
         raise DesignError(unknown[0], f"unknown design field (known: {', '.join(DESIGN_FIELDS)})")
     start = base if base is not None else Design()
-    return dataclasses.replace(start, **dict(values))
+    return dataclasses.replace(start, **{k: _si(k, v) for k, v in values.items()})
+
+
+def _si(field: str, value: Any) -> Any:
+    """A field's value in SI: strings with a unit converted, everything else as given."""
+    if field == "name" or not isinstance(value, str):
+        return value
+    from tdesign.units import to_si
+
+    try:
+        return to_si(field, value)
+    except InputError as exc:
+        raise DesignError(exc.field, str(exc).split(": ", 1)[1]) from None
 
 
 def parse_overrides(items: Iterable[str]) -> dict[str, float | str]:
     """Parse ``KEY=VALUE`` strings into a mapping of design fields.
 
-    ``name`` keeps its value as a string; every other field must parse as a float.
+    ``name`` keeps its value as a string; every other field is a number in SI or a
+    number with a unit (``l0=10mm``, ``mass=50 g``, ``k_lateral=7.7 kN/m``), see
+    :mod:`tdesign.units`.
     """
     out: dict[str, float | str] = {}
     for item in items:
@@ -171,10 +187,9 @@ def parse_overrides(items: Iterable[str]) -> dict[str, float | str]:
         if key == "name":
             out[key] = raw.strip()
             continue
-        try:
-            out[key] = float(raw)
-        except ValueError:
-            raise DesignError(key, f"expected a number, got {raw.strip()!r}") from None
+        if not raw.strip():
+            raise DesignError(key, "expected a number, got ''")
+        out[key] = float(_si(key, raw))
     return out
 
 

@@ -11,7 +11,9 @@ Groups of metrics
     Cartesian areas, component counts, the antagonistic share of the narrow region) and
     the extent of the narrow region on the torus: ``narrow_theta_span`` and
     ``narrow_mean_width``. Regions are those of :mod:`tdesign.regions` (cut at the
-    indeterminate poses).
+    indeterminate poses), taken on ``region_grid`` cells per axis: the workspace grid
+    when it resolves the narrow bands, else the finer grid of
+    :func:`tdesign.workspace.region_grid` (at least 600), whatever ``grid`` is.
 ``modulation``
     Stiffness modulation along a force ratio, from :func:`tdesign.modulation.modulation`
     on the regions of the same grid: ``f_lo``, ``f_max``, ``modulation_range`` (with the
@@ -64,6 +66,7 @@ WORKSPACE_KEYS: tuple[str, ...] = (
     "joint_fraction",
     "joint_area_rad2",
     "narrow_joint_fraction",
+    "region_grid",
     "narrow_joint_area_rad2",
     "suspended_joint_area_rad2",
     "narrow_antagonistic_share",
@@ -134,7 +137,7 @@ def workspace_record(summary: WorkspaceSummary) -> dict[str, float | int]:
     out: dict[str, float | int] = {}
     for key in WORKSPACE_KEYS:
         value = data[key]
-        out[key] = int(value) if key.startswith(("n_", "lp_")) else float(value)
+        out[key] = int(value) if key.startswith(("n_", "lp_", "region_")) else float(value)
     return out
 
 
@@ -175,10 +178,12 @@ def evaluate(
     ----------
     design : Design
     grid : int
-        Cells per axis of the workspace grid (joint torus and Cartesian box). The narrow
-        bands are resolved from 600 cells on (coarser grids report no narrow region); the
-        modulation's region check uses this grid's regions when it is at least 600, else
-        those of a 600 grid (:func:`tdesign.workspace.resolving_regions`).
+        Cells per axis of the workspace grid (joint torus and Cartesian box). Every
+        region figure (narrow and suspended shares and areas, components, the
+        modulation's region check, the capacity over the narrow region) is taken on the
+        grid that resolves the narrow bands, ``region_grid`` in the record: this grid
+        when it is at least :func:`tdesign.workspace.region_grid` of the design (600 or
+        finer), else that grid.
     metrics : iterable of {"workspace", "modulation", "capacity"}
         Groups to compute; the keys are :func:`metric_names` of them, in that order.
     ratio : float

@@ -60,6 +60,8 @@ __all__ = [
     "grid_axis",
     "grid_regions",
     "pose_report",
+    "projected_regions",
+    "region_grid",
     "region_labels",
     "resolving_regions",
     "summarize",
@@ -358,12 +360,36 @@ def grid_regions(
     return regions(grid.feasible, grid.theta, z)
 
 
+#: A narrow band counts as resolved when its mean phi-width is at least this many cells.
+BAND_CELLS = 6
+#: Finest grid :func:`region_grid` chooses.
+MAX_REGION_GRID = 2400
+
+
+@functools.lru_cache(maxsize=64)
+def region_grid(design: Design) -> int:
+    """Cells per axis of the grid on which the design's regions are taken [1].
+
+    :data:`MIN_REGION_GRID` (600), doubled while the narrow region's mean phi-width spans
+    fewer than :data:`BAND_CELLS` cells, up to :data:`MAX_REGION_GRID`. The
+    classifications are cached (:func:`design_regions`).
+    """
+    n = MIN_REGION_GRID
+    while n < MAX_REGION_GRID:
+        _, width = narrow_extent(design_regions(design, n)[1].narrow)
+        if width == 0.0 or width * n / (2.0 * np.pi) >= BAND_CELLS:
+            break
+        n *= 2
+    return n
+
+
 def resolving_regions(design: Design, summary: WorkspaceSummary | None = None) -> Regions:
-    """Regions on a grid that resolves the narrow bands: ``summary``'s own when its grid is
-    at least :data:`MIN_REGION_GRID`, else those of :func:`design_regions` on that grid."""
-    if summary is not None and summary.grid.n >= MIN_REGION_GRID:
-        return summary.regions
-    return design_regions(design, MIN_REGION_GRID)[1]
+    """Regions on a grid that resolves the narrow bands: ``summary``'s (always on such a
+    grid, :attr:`WorkspaceSummary.resolved`), else those of :func:`design_regions` on the
+    grid of :func:`region_grid`."""
+    if summary is not None:
+        return summary.resolved
+    return design_regions(design, region_grid(design))[1]
 
 
 @functools.lru_cache(maxsize=8)
@@ -371,6 +397,20 @@ def design_regions(design: Design, n: int = REGION_GRID) -> tuple[GridClassifica
     """Classified ``n x n`` grid (method ``auto``) and its regions, cached per design."""
     grid = classify_grid(design, n)
     return grid, grid_regions(design, grid)
+
+
+def projected_regions(design: Design, grid: GridClassification, resolved: Regions) -> Regions:
+    """Regions of a coarse grid whose labels come from a resolving grid's.
+
+    Each feasible cell of ``grid`` takes the region of its centre on ``resolved``
+    (:meth:`~tdesign.regions.Regions.region_of`); the components are those of ``grid``'s
+    own cut (kept for their shape only: region figures come from ``resolved``).
+    """
+    import dataclasses
+
+    own = grid_regions(design, grid)
+    th, ph = np.meshgrid(grid.theta, grid.phi, indexing="ij")
+    return dataclasses.replace(own, labels=resolved.region_of(th, ph, grid.feasible))
 
 
 @dataclass(frozen=True)
@@ -503,8 +543,12 @@ def _branch_angles(
 class WorkspaceSummary:
     """Figures of a static workspace (joint and Cartesian), see :func:`summarize`.
 
-    ``components`` are those of the whole workspace after the cut at the indeterminate
-    poses (each narrow or suspended); ``narrow_components`` the narrow ones among them.
+    ``grid``, ``regions`` and ``cartesian`` are on the user's grid (``regions`` labelled
+    from the resolving grid when that is finer); ``components`` and every region figure of
+    :meth:`to_dict` come from the grid that resolves the narrow bands
+    (:attr:`region_classification`, :attr:`resolved`, :attr:`region_cartesian`), which is
+    the user's grid itself when it is at least :func:`region_grid` of the design.
+    ``narrow_components`` are the narrow ones among ``components``.
     """
 
     grid: GridClassification
@@ -513,6 +557,24 @@ class WorkspaceSummary:
     cartesian: CartesianWorkspace
     seconds: float
     extra: dict[str, Any] = field(default_factory=dict)
+    resolved_grid: GridClassification | None = None
+    resolved_regions: Regions | None = None
+    resolved_cartesian: CartesianWorkspace | None = None
+
+    @property
+    def region_classification(self) -> GridClassification:
+        """The classified grid the regions are taken on."""
+        return self.grid if self.resolved_grid is None else self.resolved_grid
+
+    @property
+    def resolved(self) -> Regions:
+        """The regions on :attr:`region_classification`."""
+        return self.regions if self.resolved_regions is None else self.resolved_regions
+
+    @property
+    def region_cartesian(self) -> CartesianWorkspace:
+        """The Cartesian workspace whose narrow and suspended areas are reported."""
+        return self.cartesian if self.resolved_cartesian is None else self.resolved_cartesian
 
     @property
     def narrow_components(self) -> list[Component]:
@@ -520,35 +582,46 @@ class WorkspaceSummary:
         return [c for c in self.components if c.region == "narrow"]
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON summary of ``tdesign workspace``."""
+        """The JSON summary of ``tdesign workspace``.
+
+        ``joint_*``, ``cartesian_area_m2`` and ``lp_poses`` are of the user's grid; the
+        narrow and suspended figures, the components and the cut radius of the
+        ``region_grid`` (``region_source`` says whether that is the user's grid or a
+        finer one chosen from the design).
+        """
         g = self.grid
-        total = g.n * g.n
+        r = self.region_classification
+        reg = self.resolved
+        total = r.n * r.n
         # counted a block of rows at a time: no second image-sized temporary
-        blocks = [slice(k, k + 1024) for k in range(0, g.n, 1024)]
-        n_suspended = sum(int(np.count_nonzero(self.regions.labels[b] == SUSPENDED)) for b in blocks)
-        narrow = self.regions.narrow
+        blocks = [slice(k, k + 1024) for k in range(0, r.n, 1024)]
+        n_suspended = sum(int(np.count_nonzero(reg.labels[b] == SUSPENDED)) for b in blocks)
+        narrow = reg.narrow
         n_narrow = int(narrow.sum())
-        n_narrow_antag = sum(int(np.count_nonzero(narrow[b] & g.antagonistic[b])) for b in blocks)
+        n_narrow_antag = sum(int(np.count_nonzero(narrow[b] & r.antagonistic[b])) for b in blocks)
         narrow_comps = self.narrow_components
         span, width = narrow_extent(narrow)
+        cart = self.region_cartesian
         return {
             "grid": g.n,
             "method": g.method,
-            "joint_fraction": float(g.feasible.sum() / total),
+            "region_grid": r.n,
+            "region_source": "grid" if self.resolved_grid is None else "resolving grid",
+            "joint_fraction": float(g.feasible.sum() / (g.n * g.n)),
             "joint_area_rad2": float(g.feasible.sum() * g.cell_area),
             "narrow_joint_fraction": float(n_narrow / total),
-            "narrow_joint_area_rad2": float(n_narrow * g.cell_area),
-            "suspended_joint_area_rad2": float(n_suspended * g.cell_area),
+            "narrow_joint_area_rad2": float(n_narrow * r.cell_area),
+            "suspended_joint_area_rad2": float(n_suspended * r.cell_area),
             "narrow_theta_span_rad": span,
             "narrow_mean_width_rad": width,
             "narrow_antagonistic_share": float(n_narrow_antag / n_narrow)
             if n_narrow
             else 0.0,
             "cartesian_area_m2": self.cartesian.area,
-            "narrow_cartesian_area_m2": self.cartesian.narrow_area,
-            "suspended_cartesian_area_m2": self.cartesian.area - self.cartesian.narrow_area,
-            "cut_radius_rad": self.regions.eps,
-            "indeterminate_poses": self.regions.summary_poses(),
+            "narrow_cartesian_area_m2": cart.narrow_area,
+            "suspended_cartesian_area_m2": cart.area - cart.narrow_area,
+            "cut_radius_rad": reg.eps,
+            "indeterminate_poses": reg.summary_poses(),
             "n_components": len(self.components),
             "components": [c.to_dict() for c in self.components],
             "n_narrow_components": len(narrow_comps),
@@ -569,13 +642,37 @@ def summarize(design: Design, n: int, method: Method | str = "auto") -> Workspac
     n : int
         Cells per axis, in joint space and in the Cartesian box.
     method : {"auto", "closed-form", "lp"}
+
+    Notes
+    -----
+    The regions (narrow share, span, width, narrow Cartesian area, components) are taken
+    on ``n`` when ``n`` is at least :func:`region_grid` of the design, else on that grid
+    (method ``auto``, cached per design, and its Cartesian box of the same size): a coarse
+    ``n`` misses the narrow bands, a few cells wide at 600. ``to_dict()["region_grid"]``
+    says which grid it was.
     """
     start = time.perf_counter()
     grid = classify_grid(design, n, method)
-    reg = grid_regions(design, grid)
-    comps = components(grid, reg)
-    cart = cartesian_workspace(design, n, method, region_grid=reg)
-    return WorkspaceSummary(grid, reg, comps, cart, time.perf_counter() - start)
+    fine = region_grid(design)
+    if n >= fine:
+        reg = grid_regions(design, grid)
+        comps = components(grid, reg)
+        cart = cartesian_workspace(design, n, method, region_grid=reg)
+        return WorkspaceSummary(grid, reg, comps, cart, time.perf_counter() - start)
+    fine_grid, fine_reg = design_regions(design, fine)
+    comps = components(fine_grid, fine_reg)
+    cart = cartesian_workspace(design, n, method, region_grid=fine_reg)
+    fine_cart = _resolved_cartesian(design, fine)
+    reg = projected_regions(design, grid, fine_reg)
+    return WorkspaceSummary(grid, reg, comps, cart, time.perf_counter() - start,
+                            resolved_grid=fine_grid, resolved_regions=fine_reg, resolved_cartesian=fine_cart)
+
+
+@functools.lru_cache(maxsize=8)
+def _resolved_cartesian(design: Design, n: int) -> CartesianWorkspace:
+    """:func:`cartesian_workspace` at ``n`` (method ``auto``) with the regions of
+    :func:`design_regions` there, cached per design."""
+    return cartesian_workspace(design, n, region_grid=design_regions(design, n)[1])
 
 
 def grid_tensions(design: Design, grid: GridClassification) -> FloatArray:

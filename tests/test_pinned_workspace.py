@@ -35,7 +35,7 @@ def test_three_methods_agree_on_a_48_grid(name: str) -> None:
 
 
 SUMMARY_KEYS = [
-    "grid", "method", "joint_fraction", "joint_area_rad2", "narrow_joint_fraction",
+    "grid", "method", "region_grid", "region_source", "joint_fraction", "joint_area_rad2", "narrow_joint_fraction",
     "narrow_joint_area_rad2", "suspended_joint_area_rad2", "narrow_theta_span_rad",
     "narrow_mean_width_rad", "narrow_antagonistic_share", "cartesian_area_m2",
     "narrow_cartesian_area_m2", "suspended_cartesian_area_m2", "cut_radius_rad",
@@ -53,22 +53,27 @@ def test_summary_record_recomputed_from_its_arrays(fig5_summary: WorkspaceSummar
     s = fig5_summary
     d = s.to_dict()
     assert list(d) == SUMMARY_KEYS
-    g, reg, cell = s.grid, s.regions, s.grid.cell_area
+    g = s.grid
+    # the 240 grid is too coarse for the narrow bands: the regions are those of the 600 grid
+    r, reg, cart = s.region_classification, s.resolved, s.region_cartesian
+    assert (d["region_grid"], d["region_source"]) == (r.n, "resolving grid") == (600, "resolving grid")
+    assert reg.n == cart.x.size == 600 and s.cartesian.x.size == 240
+    cell = r.cell_area
     narrow = reg.labels == NARROW
     assert narrow.any()
     assert (d["grid"], d["method"], d["lp_poses"]) == (240, "auto", g.lp_poses)
     assert d["joint_fraction"] == g.feasible.mean()
-    assert d["joint_area_rad2"] == pytest.approx(g.feasible.sum() * cell, rel=1e-15)
+    assert d["joint_area_rad2"] == pytest.approx(g.feasible.sum() * g.cell_area, rel=1e-15)
     assert d["narrow_joint_fraction"] == narrow.mean()
     assert d["narrow_joint_area_rad2"] == pytest.approx(narrow.sum() * cell, rel=1e-15)
     assert d["suspended_joint_area_rad2"] == pytest.approx((reg.labels == SUSPENDED).sum() * cell, rel=1e-15)
-    assert d["narrow_antagonistic_share"] == (narrow & g.antagonistic).sum() / narrow.sum()
+    assert d["narrow_antagonistic_share"] == (narrow & r.antagonistic).sum() / narrow.sum()
     assert 0.0 < d["narrow_antagonistic_share"] <= 1.0
     assert (d["narrow_theta_span_rad"], d["narrow_mean_width_rad"]) == narrow_extent(narrow)
     assert d["cartesian_area_m2"] == s.cartesian.feasible.sum() * s.cartesian.cell_area
-    assert d["narrow_cartesian_area_m2"] == s.cartesian.narrow.sum() * s.cartesian.cell_area
+    assert d["narrow_cartesian_area_m2"] == cart.narrow.sum() * cart.cell_area
     assert d["suspended_cartesian_area_m2"] == pytest.approx(
-        (s.cartesian.feasible.sum() - s.cartesian.narrow.sum()) * s.cartesian.cell_area, rel=1e-12)
+        (cart.feasible.sum() - cart.narrow.sum()) * cart.cell_area, rel=1e-12)
     assert d["cut_radius_rad"] == reg.eps
     assert d["indeterminate_poses"] == reg.summary_poses()
     assert d["n_components"] == len(s.components) == len(d["components"])
@@ -147,11 +152,14 @@ def test_resolving_regions_use_a_grid_of_at_least_600(fig5_summary: WorkspaceSum
     from tdesign.workspace import MIN_REGION_GRID, design_regions, grid_regions, resolving_regions
 
     d = BUILTIN_DESIGNS["fig5"]
-    design_regions.cache_clear()  # computed here, not taken from an earlier test's cache
     assert MIN_REGION_GRID == 600
     reg = resolving_regions(d, fig5_summary)  # the summary's 240 grid is too coarse
+    assert reg is fig5_summary.resolved
     assert reg.n == 600
     grid = classify_grid(d, 600)
+    np.testing.assert_array_equal(reg.labels, grid_regions(d, grid).labels)
+    design_regions.cache_clear()  # computed here, not taken from an earlier test's cache
+    reg = resolving_regions(d)
     np.testing.assert_array_equal(reg.labels, grid_regions(d, grid).labels)
     assert resolving_regions(d) is reg  # cached per design
     fine = summarize(d, 600)
@@ -460,9 +468,12 @@ def test_cartesian_narrow_cells_follow_the_regions_given(fig5_summary: Workspace
     from tdesign.workspace import cartesian_workspace
 
     d = BUILTIN_DESIGNS["fig5"]
-    other = summarize(BUILTIN_DESIGNS["fig1a"], 240).regions  # any Regions decide "narrow"
+    from tdesign.workspace import grid_regions
+
+    fig1a = BUILTIN_DESIGNS["fig1a"]
+    other = grid_regions(fig1a, classify_grid(fig1a, 240))  # any Regions decide "narrow"
     window = ((0.015, 0.03), (0.098, 0.112))
-    own = cartesian_workspace(d, 40, window=window, region_grid=fig5_summary.regions)
+    own = cartesian_workspace(d, 40, window=window, region_grid=fig5_summary.resolved)
     foreign = cartesian_workspace(d, 40, window=window, region_grid=other)
     np.testing.assert_array_equal(foreign.feasible, own.feasible)
     assert own.narrow.sum() > 20

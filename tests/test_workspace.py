@@ -118,3 +118,77 @@ def test_bad_method_and_grid_are_refused(fig1a: Design) -> None:
         classify_grid(fig1a, 10, "fast")
     with pytest.raises(InputError, match="grid"):
         classify_grid(fig1a, 1)
+
+
+# ---- regions at any grid --------------------------------------------------------------------
+# MODEL.md's reference (independent implementation) of the narrow share at a 1200 grid, and
+# three designs no other test uses (each keeps a narrow region), whose reference is this
+# package's narrow share on a 2000 grid taken directly (regions cut on that grid itself).
+_NARROW_REFERENCE = {"fig1a": 0.00303, "fig5": 0.00448}
+_UNSEEN = {
+    "fig5 l0=15mm b1=75mm": ("fig5", {"l0": 0.015, "b1": 0.075}),
+    "fig1a h1=28mm mass=80g": ("fig1a", {"h1": 0.028, "mass": 0.08}),
+    "fig5 h0=55mm t_max=150N": ("fig5", {"h0": 0.055, "t_max": 150.0}),
+}
+_USER_GRIDS = (60, 100, 150, 200, 300, 600, 1200)
+
+
+def _design_and_reference(name: str) -> tuple[Design, float]:
+    from tdesign.workspace import grid_regions
+
+    if name in _NARROW_REFERENCE:
+        return BUILTIN_DESIGNS[name], _NARROW_REFERENCE[name]
+    base, changes = _UNSEEN[name]
+    d = BUILTIN_DESIGNS[base].replace(**changes)
+    g = classify_grid(d, 2000)
+    return d, float(grid_regions(d, g).narrow.mean())
+
+
+@pytest.mark.parametrize("name", [*_NARROW_REFERENCE, *_UNSEEN])
+def test_narrow_share_is_right_at_every_user_grid(name: str) -> None:
+    from tdesign.workspace import region_grid, summarize
+
+    d, reference = _design_and_reference(name)
+    assert reference > 1e-3  # the design keeps a narrow region
+    for n in _USER_GRIDS:
+        data = summarize(d, n).to_dict()
+        assert data["narrow_joint_fraction"] == pytest.approx(reference, rel=0.03), n
+        assert data["region_grid"] == max(n, region_grid(d))
+        assert data["region_source"] == ("grid" if n >= region_grid(d) else "resolving grid")
+        assert data["n_narrow_components"] >= 1
+
+
+def test_a_coarse_grid_keeps_its_own_joint_fraction_and_takes_the_regions_of_the_fine_one(fig5: Design) -> None:
+    from tdesign.regions import NARROW
+    from tdesign.workspace import design_regions, region_grid, summarize
+
+    coarse = summarize(fig5, 100)
+    fine_grid, fine = design_regions(fig5, region_grid(fig5))
+    data = coarse.to_dict()
+    assert data["joint_fraction"] == coarse.grid.feasible.mean()  # the user's grid
+    assert data["narrow_joint_fraction"] == fine.narrow.mean()
+    assert coarse.resolved is fine and coarse.region_classification is fine_grid
+    assert coarse.regions.labels.shape == (100, 100)
+    th, ph = np.meshgrid(coarse.grid.theta, coarse.grid.phi, indexing="ij")
+    expected = fine.region_of(th, ph, coarse.grid.feasible)
+    assert np.array_equal(coarse.regions.labels, expected)
+    assert ((coarse.regions.labels == NARROW) <= coarse.grid.feasible).all()
+    # the narrow Cartesian area is that of the fine box, the total that of the user's
+    assert data["narrow_cartesian_area_m2"] == coarse.region_cartesian.narrow_area > 0
+    assert data["cartesian_area_m2"] == coarse.cartesian.area
+
+
+def test_region_grid_refines_until_the_bands_span_enough_cells() -> None:
+    from tdesign.regions import narrow_extent
+    from tdesign.workspace import BAND_CELLS, MIN_REGION_GRID, design_regions, region_grid
+
+    for d in (BUILTIN_DESIGNS["fig1a"], BUILTIN_DESIGNS["fig5"]):
+        n = region_grid(d)
+        assert n == MIN_REGION_GRID
+        width = narrow_extent(design_regions(d, n)[1].narrow)[1]
+        assert width * n / (2 * np.pi) >= BAND_CELLS
+    # fig5 at 2 kg: a band of 5.98 cells at 600, so its regions are taken at 1200
+    thin = BUILTIN_DESIGNS["fig5"].replace(mass=2.0)
+    width = narrow_extent(design_regions(thin, MIN_REGION_GRID)[1].narrow)[1]
+    assert 0 < width * MIN_REGION_GRID / (2 * np.pi) < BAND_CELLS
+    assert region_grid(thin) == 2 * MIN_REGION_GRID

@@ -19,6 +19,8 @@ from tdesign.errors import InputError, RunAborted, Terminated
 from tdesign.spec import read_spec, spec_base
 
 __all__ = [
+    "EMPTY_EXIT",
+    "AllowEmptyOpt",
     "CableMinOpt",
     "CsvOpt",
     "DesignArg",
@@ -34,6 +36,7 @@ __all__ = [
     "WrenchOpt",
     "check_modulation_options",
     "cli_errors",
+    "empty_workspace_exit",
     "parse_angle",
     "read_spec",
     "resolve_design",
@@ -73,6 +76,10 @@ CableMinOpt = Annotated[
     float,
     typer.Option("--cable-min", help="Shortest lateral cable along the modulation branch [m]."),
 ]
+AllowEmptyOpt = Annotated[bool, typer.Option(
+    "--allow-empty", help="Report an empty static workspace with exit code 0 instead of 3.")]
+#: Exit code of a command whose design has an empty static workspace (without --allow-empty).
+EMPTY_EXIT = 3
 FMinOpt = Annotated[
     float,
     typer.Option("--f-min", help="Smallest lateral force F = t_left the actuators control [N]."),
@@ -138,8 +145,34 @@ def parse_angle(text: str, option: str = "angle") -> float:
 
 
 def resolve_design(design: str, sets: list[str] | None) -> Design:
-    """Design from a built-in name or TOML path, with ``--set`` overrides applied."""
-    return load_design(design, sets or ())
+    """Design from a built-in name or TOML path, with ``--set`` overrides applied.
+
+    A size that is implausible in SI (:func:`tdesign.units.implausible_sizes`) gets a
+    one-line warning on stderr naming the field and the unit it was probably written in.
+    """
+    from tdesign.units import implausible_sizes
+
+    d = load_design(design, sets or ())
+    for message in implausible_sizes(d.to_dict()):
+        typer.echo(f"warning: {message}", err=True)
+    return d
+
+
+def empty_workspace_exit(design: Design, grid: int) -> typer.Exit:
+    """The one-line error of an empty static workspace, with its likely cause, and exit code 3."""
+    from tdesign.units import implausible_sizes
+
+    sizes = implausible_sizes(design.to_dict())
+    if sizes:
+        cause = f"the sizes look wrong ({sizes[0]})"
+    elif 3.0 * design.t_max < design.weight:
+        cause = f"three cables at t_max = {design.t_max:g} N cannot hold the weight m g = {design.weight:g} N"
+    else:
+        cause = (f"no pose of the {grid} x {grid} grid balances the weight with tensions in "
+                 f"[{design.t_min:g}, {design.t_max:g}] N: check the units of the sizes and the "
+                 "tension bounds, or try a finer --grid")
+    return fail(f"{design.name}: the static workspace is empty: {cause} (--allow-empty to accept it)",
+                code=EMPTY_EXIT)
 
 
 class Outputs:

@@ -105,13 +105,35 @@ class Reporter:
             self._progress = None
 
 
+_told_compiling = False
+
+
+def _compiling_note() -> str:
+    """``" (first run: compiling ...)"`` once a process when the kernels are not cached on disk yet."""
+    global _told_compiling
+    if _told_compiling:
+        return ""
+    _told_compiling = True
+    from tdesign.kernels import kernels_cached
+
+    if kernels_cached():
+        return ""
+    return " (first run: compiling the numba kernels, about a minute, once; later runs load them)"
+
+
 @contextmanager
 def spinner(description: str, quiet: bool = False, console: Console | None = None) -> Iterator[None]:
-    """A spinner with the elapsed time while a step without progress callback runs."""
+    """A spinner with the elapsed time while a step without progress callback runs.
+
+    The first spinner of a process says so when the compiled kernels are not cached on
+    disk yet (a fresh install: that step compiles them first).
+    """
     if not enabled(quiet, console):
         yield
         return
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+    description += _compiling_note()
 
     with Progress(
         SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),

@@ -25,6 +25,11 @@ def designs() -> None:
         typer.echo("  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)).rstrip())
 
 
+def _clean(value: float, scale: float) -> float:
+    """``value``, or 0 when it is round-off: below 1e-12 of ``scale`` (the design's size)."""
+    return 0.0 if abs(value) <= 1e-12 * scale else value
+
+
 def pose(
     design: DesignArg,
     theta: Annotated[
@@ -51,16 +56,22 @@ def pose(
 
             write_json(json_path, {**report, **provenance(d, report["tension_source"])})
         t = report["tensions"]
+        size = max(d.b0, d.b1, d.h0, d.h1, d.l0)  # lengths [m]; det W is a length too
+        force = max(d.weight, d.t_max)  # [N]
         out.echo(f"design {d.name}  theta = {theta_rad:.6g} rad  phi = {phi_rad:.6g} rad")
-        out.echo(f"P = ({report['P'][0]:.6g}, {report['P'][1]:.6g}) m")
-        for key in ("C1", "A1", "B1"):
-            out.echo(f"{key} = ({report[key][0]:.6g}, {report[key][1]:.6g}) m")
-        out.echo(f"det W = {report['det_w']:.6g} m   singular: {report['singular']}")
+        for key in ("P", "C1", "A1", "B1"):
+            x, y = (_clean(v, size) for v in report[key])
+            out.echo(f"{key} = ({x:.6g}, {y:.6g}) m")
+        out.echo(f"det W = {_clean(report['det_w'], size):.6g} m   singular: {report['singular']}")
+        central, left, right = (_clean(t[k], force) for k in ("t_central", "t_left", "t_right"))
         out.echo(
-            f"tensions [N] ({report['tension_source']}): central {t['t_central']:.6g}, "
-            f"left {t['t_left']:.6g}, right {t['t_right']:.6g}"
+            f"tensions [N] ({report['tension_source']}): central {central:.6g}, "
+            f"left {left:.6g}, right {right:.6g}"
         )
-        out.echo(f"feasible: {report['feasible']}   region: {report['region']}")
+        out.echo(
+            f"feasible: {report['feasible']}   region: {report['region']} "
+            f"(component on a {report['region_grid']} grid)"
+        )
 
 
 def register(app: typer.Typer) -> None:

@@ -166,12 +166,12 @@ def modulation(
         if result.ok:
             out.echo(
                 f"F_lo  = {result.f_lo:.6g} N  (limit: {result.f_lo_limit})  "
-                f"k_perp = {result.k_perp_lo:.6g} N/m  k2 = {result.k2_lo:.6g} N/m  "
+                f"k_perp = {result.k_perp_lo:.6g} N/m  k2 = {result.k2_lo:.6g} (eigenvalue of K, mixed units)  "
                 f"P = ({result.p_lo[0]:.6g}, {result.p_lo[1]:.6g}) m"
             )
             out.echo(
                 f"F_max = {result.f_max:.6g} N  (limit: {result.f_max_limit})  "
-                f"k_perp = {result.k_perp_max:.6g} N/m  k2 = {result.k2_max:.6g} N/m  "
+                f"k_perp = {result.k_perp_max:.6g} N/m  k2 = {result.k2_max:.6g} (eigenvalue of K, mixed units)  "
                 f"P = ({result.p_max[0]:.6g}, {result.p_max[1]:.6g}) m"
             )
             out.echo(

@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from tdesign.cli._common import (
+    AllowEmptyOpt,
     CableMinOpt,
     DesignArg,
     FMinOpt,
@@ -23,6 +24,7 @@ from tdesign.cli._common import (
     WrenchOpt,
     check_modulation_options,
     cli_errors,
+    empty_workspace_exit,
     read_spec,
     resolve_design,
     spec_base,
@@ -199,11 +201,14 @@ def evaluate(
     json_path: JsonOpt = None,
     wrench: WrenchOpt = None,
     force_disc: ForceDiscOpt = None,
+    allow_empty: AllowEmptyOpt = False,
     quiet: QuietOpt = False,
 ) -> None:
     """Figures of merit of one design: workspace, stiffness modulation and loads (the sweep's row).
 
     --wrench or --force-disc sets the wrench set of wrench_feasible_fraction (capacity group).
+    Region figures are taken on a grid that resolves the narrow bands (region_grid), whatever
+    --grid is. An empty static workspace is an error (exit code 3) unless --allow-empty is given.
     """
     with cli_errors():
         from tdesign.io import provenance, write_json
@@ -221,6 +226,8 @@ def evaluate(
         with spinner(f"evaluate {d.name} (grid {grid})", quiet):
             record = evaluate_design(d, grid=grid, metrics=groups, ratio=ratio, delta=delta,
                                      cable_min=cable_min, f_min=f_min, wrench=wrench_set)
+        if record.get("joint_fraction") == 0.0 and not allow_empty:
+            raise empty_workspace_exit(d, grid)
         if json_path is not None:
             meta = provenance(d, "auto", grid=grid, metrics=list(groups), ratio=ratio, delta=delta,
                               cable_min=cable_min, f_min=f_min,

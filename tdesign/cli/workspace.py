@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import time
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
 from tdesign.cli._common import (
+    AllowEmptyOpt,
     CsvOpt,
     DesignArg,
     ForceDiscOpt,
@@ -17,6 +18,7 @@ from tdesign.cli._common import (
     SetOpt,
     WrenchOpt,
     cli_errors,
+    empty_workspace_exit,
     fail,
     resolve_design,
 )
@@ -52,6 +54,7 @@ def workspace(
     tols: Annotated[list[str] | None, typer.Option(
         "--tol", help="Certify for every design with this field within +- HW (repeatable).", metavar="NAME=HW"
     )] = None,
+    allow_empty: AllowEmptyOpt = False,
     quiet: QuietOpt = False,
 ) -> None:
     """Static workspace on an N x N grid of the torus and in (x, y): areas, components, regions.
@@ -87,6 +90,8 @@ def workspace(
         with spinner(f"workspace {d.name}: {grid} x {grid} grid ({method})", quiet):
             summary = summarize(d, grid, method)
         data = summary.to_dict()
+        if data["joint_fraction"] == 0.0 and not allow_empty:
+            raise empty_workspace_exit(d, grid)
         loaded = None
         if wrench_set is not None:
             from tdesign.wrench.summary import wrench_workspace
@@ -133,8 +138,8 @@ def workspace(
                 from tdesign.plots.certified import plot_certified
 
                 fig = plot_certified(f"{d.name}: certified static workspace", cert.workspace.boxes, summary.grid)
-            elif loaded is None:
-                fig = plot_workspace(d, summary.grid, summary.cartesian, summary.regions)
+            elif loaded is None:  # the joint panel on the grid that resolves the narrow bands
+                fig = plot_workspace(d, summary.region_classification, summary.cartesian, summary.resolved)
             else:
                 from tdesign.plots.capacity import plot_wrench_workspace
 
@@ -144,6 +149,10 @@ def workspace(
         data["seconds"] = time.perf_counter() - start
         if json_path is not None:
             write_json(json_path, {**provenance(d, method), **data})
+        region_note = (
+            f"regions on the {grid} grid" if data["region_source"] == "grid"
+            else f"regions on a {data['region_grid']} grid, finer than --grid to resolve the narrow bands"
+        )
         out.echo(
             f"{d.name}: grid {grid}x{grid} ({method}), joint fraction {data['joint_fraction']:.5f} "
             f"(narrow {data['narrow_joint_fraction']:.5f}), {data['n_components']} components "
@@ -152,17 +161,23 @@ def workspace(
             f"(narrow {data['narrow_cartesian_area_m2']:.4e} m^2), "
             f"classified in {data['classify_seconds']:.3f} s"
         )
+        out.echo(f"  {region_note}")
         if loaded is not None:
             out.echo(
                 f"  wrench-feasible ({loaded.label}): joint fraction {data['wrench_feasible_fraction']:.5f} "
                 f"(narrow {data['wrench_narrow_fraction']:.5f}), Cartesian area "
                 f"{data['wrench_cartesian_area_m2']:.4e} m^2"
             )
-        for comp in data["components"][:8]:
+        shown = data["components"][:_SHOWN_COMPONENTS]
+        for comp in shown:
+            out.echo(_component_line(comp))
+        rest = data["components"][len(shown):]
+        if rest:
+            regions = sorted({c["region"] for c in rest})
             out.echo(
-                f"  component {comp['region']:9s} area {comp['area_rad2']:.4f} rad^2  "
-                f"theta [{comp['theta_range'][0]:+.3f}, {comp['theta_range'][1]:+.3f}]  "
-                f"phi [{comp['phi_range'][0]:+.3f}, {comp['phi_range'][1]:+.3f}]"
+                f"  ... and {len(rest)} smaller components ({', '.join(regions)}), each at most "
+                f"{rest[0]['area_rad2']:.4f} rad^2, {sum(c['area_rad2'] for c in rest):.4f} rad^2 together "
+                "(all in --json)"
             )
         if cert is not None:
             out.echo(
@@ -172,6 +187,26 @@ def workspace(
                 f"[{data['narrow_certified_inner_rad2']:.6f}, {data['narrow_certified_outer_rad2']:.6f}] rad^2, "
                 f"{data['boxes']['total']} boxes in {data['certified_seconds']:.2f} s"
             )
+
+
+_SHOWN_COMPONENTS = 8
+
+
+def _component_line(comp: dict[str, Any]) -> str:
+    """One component: area and its theta and phi arcs, on [-pi, pi), a seam crossing said."""
+    import math
+
+    def arc(lo: float, hi: float) -> str:
+        if hi - lo >= 2.0 * math.pi - 1e-12:
+            return "[-pi, pi) all round"
+        if hi > math.pi:  # the arc runs across the seam at pi
+            return f"[{lo:+.3f}, pi) + [-pi, {hi - 2.0 * math.pi:+.3f}]"
+        return f"[{lo:+.3f}, {hi:+.3f}]"
+
+    return (
+        f"  component {comp['region']:9s} area {comp['area_rad2']:.4f} rad^2  "
+        f"theta {arc(*comp['theta_range'])}  phi {arc(*comp['phi_range'])}"
+    )
 
 
 def register(app: typer.Typer) -> None:

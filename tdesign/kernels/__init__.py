@@ -20,7 +20,7 @@ import numpy as np
 
 from tdesign.geometry import FloatArray
 
-__all__ = ["PARAMS", "design_params", "kernel_threads", "limit_threads"]
+__all__ = ["PARAMS", "design_params", "kernel_threads", "kernels_cached", "limit_threads"]
 
 #: Order of the entries of :func:`design_params`.
 PARAMS: tuple[str, ...] = (
@@ -68,3 +68,16 @@ def kernel_threads() -> int:
     import numba
 
     return int(numba.get_num_threads())
+
+
+def kernels_cached() -> bool:
+    """True when the grid kernel has been compiled and cached on disk (numba's index file).
+
+    False on a fresh install or with a new ``NUMBA_CACHE_DIR``: the first grid then
+    compiles the kernels it needs (about a minute for all of them).
+    """
+    from tdesign.kernels import grid as kg
+
+    cache = getattr(kg.grid_rows_serial, "_cache", None)
+    path = getattr(cache, "_index_path", None)
+    return path is None or os.path.exists(path)

@@ -22,14 +22,14 @@ from tdesign.geometry import FloatArray, inverse_trig
 from tdesign.regions import NARROW
 from tdesign.statics import wrench_matrix
 from tdesign.workspace import (
-    MIN_REGION_GRID,
     GridClassification,
     Method,
     _check_method,
     classify_grid,
-    design_regions,
     grid_axis,
     grid_regions,
+    region_grid,
+    resolving_regions,
 )
 from tdesign.wrench import closed_form, conic
 from tdesign.wrench.sets import WrenchSet
@@ -80,12 +80,12 @@ def narrow_mask(design: Design, grid: GridClassification) -> npt.NDArray[np.bool
     """The narrow region (:mod:`tdesign.regions`) on a classified torus grid, shape ``(n, n)``.
 
     The grid's own regions when it resolves the narrow bands (at least
-    :data:`tdesign.workspace.MIN_REGION_GRID` cells), else each feasible cell takes the
+    :func:`tdesign.workspace.region_grid` cells), else each feasible cell takes the
     region of its pose on the cached grid that does.
     """
-    if grid.n >= MIN_REGION_GRID:
+    if grid.n >= region_grid(design):
         return np.asarray(grid_regions(design, grid).narrow)
-    reg = design_regions(design, MIN_REGION_GRID)[1]
+    reg = resolving_regions(design)
     th, ph = np.meshgrid(grid.theta, grid.phi, indexing="ij")
     return np.asarray(reg.region_of(th, ph, grid.feasible) == NARROW)
 
