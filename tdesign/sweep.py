@@ -132,6 +132,10 @@ def _param(name: str, value: Any) -> Param:
     key = f"params.{name}"
     if name not in SWEEPABLE:
         raise InputError(key, f"unknown parameter (sweepable: {', '.join(SWEEPABLE)})")
+    if isinstance(value, str | list | dict):  # values with a unit ("10 mm") in SI
+        from tdesign.units import si_entry
+
+        value = si_entry(name, value, key)
     if isinstance(value, list):
         if not value:
             raise InputError(key, "empty list of values")
@@ -211,6 +215,18 @@ def spec_from_mapping(data: Mapping[str, Any]) -> SweepSpec:
     return _check(spec) if spec.params else spec
 
 
+def _number(name: str, text: str, key: str) -> float:
+    """A CLI number of parameter ``name`` [SI]: plain, or with a unit (``10mm``)."""
+    try:
+        return float(text)
+    except ValueError:
+        if name not in SWEEPABLE:
+            raise
+        from tdesign.units import to_si
+
+        return float(to_si(name, text, key=key))
+
+
 def parse_param(item: str) -> Param:
     """Parse a CLI ``NAME=MIN:MAX:NUM`` or ``NAME=MIN:MAX`` (range) or ``NAME=V1,V2,...`` (list)."""
     name, sep, raw = item.partition("=")
@@ -223,14 +239,14 @@ def parse_param(item: str) -> Param:
             parts = raw.split(":")
             if len(parts) not in (2, 3):
                 raise InputError(key, f"a range is MIN:MAX:NUM (or MIN:MAX with samples), got {raw!r}")
-            value: Any = {"min": float(parts[0]), "max": float(parts[1])}
+            value: Any = {"min": _number(name, parts[0], key), "max": _number(name, parts[1], key)}
             if len(parts) == 3:
                 num_f = float(parts[2])
                 if not math.isfinite(num_f) or num_f != int(num_f):
                     raise InputError(key, f"num must be an integer, got {parts[2]!r}")
                 value["num"] = int(num_f)
         else:
-            value = [float(v) for v in raw.split(",")]
+            value = [_number(name, v, key) for v in raw.split(",")]
     except InputError:
         raise
     except (ValueError, OverflowError):

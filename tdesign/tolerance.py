@@ -114,6 +114,10 @@ def parse_tolerance(name: str, value: Any, key: str | None = None) -> Tolerance:
     key = key or f"tolerance.{name}"
     if name not in TOLERANCEABLE:
         raise InputError(key, f"unknown design field (known: {', '.join(TOLERANCEABLE)})")
+    if isinstance(value, str | dict):  # widths with a unit ("0.1 mm") in SI
+        from tdesign.units import si_entry
+
+        value = si_entry(name, value, key)
     if isinstance(value, Mapping):
         unknown = sorted(set(value) - {"halfwidth", "sigma"})
         if unknown:
@@ -146,7 +150,11 @@ def _parse_cli(item: str) -> Tolerance:
         raise InputError(key, f"expected HALFWIDTH or sigma:SIGMA, got {raw!r}")
     text = text if colon else raw
     try:
-        width = float(text)
+        from tdesign.units import to_si
+
+        width = float(to_si(name, text, key=key)) if name in TOLERANCEABLE else float(text)
+    except InputError:
+        raise
     except ValueError:
         raise InputError(key, f"expected a number, got {text.strip()!r}") from None
     value: Any = {kind.strip(): width} if colon else width

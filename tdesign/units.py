@@ -23,6 +23,7 @@ __all__ = [
     "FIELD_DIMENSIONS",
     "FIELD_UNITS",
     "implausible_sizes",
+    "si_entry",
     "to_si",
 ]
 
@@ -59,7 +60,7 @@ def _registry() -> Any:
     return pint.UnitRegistry()
 
 
-def to_si(field: str, value: Any, dimension: str | None = None) -> Any:
+def to_si(field: str, value: Any, dimension: str | None = None, key: str | None = None) -> Any:
     """``value`` in the SI unit of ``field`` [SI]; values that are not strings are returned as given.
 
     A converted value is rounded to 15 significant digits (below double precision's
@@ -74,6 +75,8 @@ def to_si(field: str, value: Any, dimension: str | None = None) -> Any:
         ``"10 mm"``, ``"50 g"``, ``"7.7 kN/m"``, ``"0.08"`` (SI), or a number (returned as is).
     dimension : str, optional
         pint dimension, e.g. ``"[length]"``; default that of ``field``.
+    key : str, optional
+        What the error names (``params.l0.min``, ``--tol l0``); default ``field``.
 
     Raises
     ------
@@ -82,12 +85,13 @@ def to_si(field: str, value: Any, dimension: str | None = None) -> Any:
     """
     if not isinstance(value, str):
         return value
+    field, name = key or field, field
     text = value.strip()
     try:
         return float(text)  # a bare number in a string: SI, no need for pint
     except ValueError:
         pass
-    dim = dimension if dimension is not None else FIELD_DIMENSIONS.get(field)
+    dim = dimension if dimension is not None else FIELD_DIMENSIONS.get(name)
     if dim is None:
         raise InputError(field, f"expected a number, got {text!r}")
     import pint
@@ -102,7 +106,7 @@ def to_si(field: str, value: Any, dimension: str | None = None) -> Any:
     if quantity.dimensionless and quantity.unitless:
         out = float(quantity.magnitude)
     elif not quantity.check(dim):
-        unit = FIELD_UNITS.get(field, dim)
+        unit = FIELD_UNITS.get(name, dim)
         raise InputError(field, f"expected a {_dimension_name(dim)} (e.g. {unit}), got {text!r}")
     else:
         # to 15 significant digits: "80 mm" is 0.08 exactly, not 0.08 plus the round-off of
@@ -111,6 +115,23 @@ def to_si(field: str, value: Any, dimension: str | None = None) -> Any:
     if not math.isfinite(out):
         raise InputError(field, f"must be finite, got {text!r}")
     return out
+
+
+def si_entry(field: str, value: Any, key: str) -> Any:
+    """A specification's entry for a design field with its strings in SI (:func:`to_si`).
+
+    A string is converted; a list element-wise; a table's ``min``, ``max``, ``halfwidth``
+    and ``sigma`` (``num`` is a count); anything else is returned as given, for the
+    caller's own checks. Errors name ``key`` (``params.l0[1]``, ``tolerance.l0.sigma``).
+    """
+    if isinstance(value, str):
+        return to_si(field, value, key=key)
+    if isinstance(value, list):
+        return [si_entry(field, v, f"{key}[{i}]") for i, v in enumerate(value)]
+    if isinstance(value, dict):
+        return {k: si_entry(field, v, f"{key}.{k}") if k in ("min", "max", "halfwidth", "sigma") else v
+                for k, v in value.items()}
+    return value
 
 
 def _dimension_name(dim: str) -> str:

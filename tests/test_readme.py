@@ -60,7 +60,9 @@ def test_python_example_runs_as_written(examples_folder: Path) -> None:
         exec(compile(code, "README.md", "exec"), {})
     lines = printed.getvalue().splitlines()
     assert len(lines) == 3
-    assert 0 < float(lines[0]) < 0.05
+    # fig5's narrow share (the model guide's reference at a 1200 grid, 0.00448) within 3 %,
+    # although the example's grid of 200 is far too coarse to resolve the narrow bands
+    assert float(lines[0]) == pytest.approx(0.00448, rel=0.03)
     assert lines[2] == "ok"
 
 

@@ -39,7 +39,8 @@ def test_table_entries_are_uniform_halfwidths_or_normal_sigmas() -> None:
         ({"l0": {"sigma": -1.0}}, "tolerance.l0.sigma", "non-negative"),
         ({"l0": {"halfwidth": 1e-4, "sigma": 1e-4}}, "tolerance.l0", "exactly one"),
         ({"l0": {"width": 1e-4}}, "tolerance.l0.width", "unknown key"),
-        ({"l0": "0.1 mm"}, "tolerance.l0", "expected a halfwidth"),
+        ({"l0": "0.1 kg"}, "tolerance.l0", "expected a length"),  # "0.1 mm" is 1e-4 (tests/test_units.py)
+        ({"l0": True}, "tolerance.l0", "expected a halfwidth"),
         ({"l0": float("nan")}, "tolerance.l0", "finite"),
     ],
 )

@@ -94,3 +94,27 @@ def test_a_design_file_in_mm_is_the_design_in_m(tmp_path: Path) -> None:
                  "mass = 0.05\nt_max = 200.0\nk_lateral = 7735.0\n", encoding="utf-8")
     a, b = load_design(mm), load_design(m)
     assert a == b  # exactly: a converted value is rounded to 15 significant digits
+
+
+def test_sweep_params_and_tolerances_take_units() -> None:
+    from tdesign.certified.robust import parse_tolerances
+    from tdesign.sweep import parse_param, spec_from_mapping
+    from tdesign.tolerance import apply_cli_tolerances, parse_tolerance
+
+    p = parse_param("l0=5mm:20mm:4")
+    assert (p.low, p.high, p.num) == (0.005, 0.02, 4)
+    assert parse_param("mass=50g,0.1").values == (0.05, 0.1)
+    spec = spec_from_mapping({"params": {"l0": {"min": "5 mm", "max": "2 cm", "num": 3}, "mass": ["50 g"]}})
+    assert [(q.low, q.high, q.values) for q in spec.params] == [(0.005, 0.02, None), (0.0, 0.0, (0.05,))]
+    with pytest.raises(InputError, match=r"^params.l0.max: expected a length \(e.g. m\), got '2 kg'$"):
+        spec_from_mapping({"params": {"l0": {"min": "5 mm", "max": "2 kg"}}})
+    with pytest.raises(InputError, match=r"^--param l0: expected a length"):
+        parse_param("l0=5mm:2kg")
+    (tol,) = apply_cli_tolerances((), ["l0=0.1mm"])
+    assert tol.halfwidth == pytest.approx(1e-4, rel=1e-15)
+    (tol,) = apply_cli_tolerances((), ["mass=sigma:5 g"])
+    assert tol.sigma == pytest.approx(0.005, rel=1e-15)
+    assert parse_tolerance("l0", {"sigma": "0.05 mm"}).sigma == pytest.approx(5e-5, rel=1e-15)
+    with pytest.raises(InputError, match=r"^--tol l0: expected a length"):
+        apply_cli_tolerances((), ["l0=1 N"])
+    assert parse_tolerances(["l0=0.1 mm"]) == {"l0": pytest.approx(1e-4, rel=1e-15)}
