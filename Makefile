@@ -33,6 +33,7 @@ lint: $(VENV_STAMP)
 bench: $(VENV_STAMP)
 	$(PY) pipelines/bench.py --out reports/bench.csv
 	$(PY) pipelines/bench_sweep.py
+	$(PY) pipelines/bench_regions.py
 
 clean:
 	rm -rf .venv .pytest_cache .mypy_cache .ruff_cache build *.egg-info docs/generated docs/gallery docs/modules mutants

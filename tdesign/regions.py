@@ -268,7 +268,8 @@ class Regions:
         from tdesign.kernels.labels import disc_codes
 
         i, j = self.cell_index(th, ph)
-        out = np.where(ok, self._nearest_labels(i, j), NONE).astype(np.int8)
+        out = np.full(th.shape, NONE, dtype=np.int8)
+        out[ok] = self._nearest_labels(i[ok], j[ok])  # the window search only where it is needed
         if self.poses:
             centres = np.array([(z.theta, z.phi) for z in self.poses])
             codes = np.array([NARROW if _is_q_star(z) else SUSPENDED for z in self.poses], dtype=np.int8)

@@ -409,8 +409,10 @@ def projected_regions(design: Design, grid: GridClassification, resolved: Region
     import dataclasses
 
     own = grid_regions(design, grid)
-    th, ph = np.meshgrid(grid.theta, grid.phi, indexing="ij")
-    return dataclasses.replace(own, labels=resolved.region_of(th, ph, grid.feasible))
+    i, j = np.nonzero(grid.feasible)  # only these need a look-up (the nearest-cell search is the cost)
+    labels = np.zeros(grid.feasible.shape, dtype=np.int8)
+    labels[i, j] = resolved.region_of(grid.theta[i], grid.phi[j], True)
+    return dataclasses.replace(own, labels=labels)
 
 
 @dataclass(frozen=True)

@@ -57,7 +57,8 @@ def test_summary_record_recomputed_from_its_arrays(fig5_summary: WorkspaceSummar
     # the 240 grid is too coarse for the narrow bands: the regions are those of the 600 grid
     r, reg, cart = s.region_classification, s.resolved, s.region_cartesian
     assert (d["region_grid"], d["region_source"]) == (r.n, "resolving grid") == (600, "resolving grid")
-    assert reg.n == cart.x.size == 600 and s.cartesian.x.size == 240
+    assert reg.n == cart.x.size == 600
+    assert s.cartesian.x.size == 240
     cell = r.cell_area
     narrow = reg.labels == NARROW
     assert narrow.any()

@@ -68,9 +68,9 @@ def test_overrides_and_mappings_take_units() -> None:
                              "t_max": "200 N", "name": "fig5"})
     ref = BUILTIN_DESIGNS["fig5"]
     assert (d.b0, d.b1, d.h0, d.h1, d.l0, d.t_max) == pytest.approx((ref.b0, ref.b1, ref.h0, ref.h1, ref.l0, 200.0))
-    with pytest.raises(DesignError, match="^b0: expected a length"):
+    with pytest.raises(DesignError, match=r"^b0: expected a length"):
         design_from_mapping({"b0": "5 kg"})
-    with pytest.raises(DesignError, match="^l0: expected a number with a unit"):
+    with pytest.raises(DesignError, match=r"^l0: expected a number with a unit"):
         parse_overrides(["l0=abc"])
 
 

@@ -167,7 +167,8 @@ def test_a_coarse_grid_keeps_its_own_joint_fraction_and_takes_the_regions_of_the
     data = coarse.to_dict()
     assert data["joint_fraction"] == coarse.grid.feasible.mean()  # the user's grid
     assert data["narrow_joint_fraction"] == fine.narrow.mean()
-    assert coarse.resolved is fine and coarse.region_classification is fine_grid
+    assert coarse.resolved is fine
+    assert coarse.region_classification is fine_grid
     assert coarse.regions.labels.shape == (100, 100)
     th, ph = np.meshgrid(coarse.grid.theta, coarse.grid.phi, indexing="ij")
     expected = fine.region_of(th, ph, coarse.grid.feasible)

@@ -80,4 +80,6 @@ def kernels_cached() -> bool:
 
     cache = getattr(kg.grid_rows_serial, "_cache", None)
     path = getattr(cache, "_index_path", None)
-    return path is None or os.path.exists(path)
+    from pathlib import Path
+
+    return path is None or Path(path).exists()
