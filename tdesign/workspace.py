@@ -692,7 +692,8 @@ def pose_report(design: Design, theta: float, phi: float) -> dict[str, Any]:
 
     At an ill-conditioned pose the tensions are the LP witness, and ``tension_source``
     says ``"lp"``; elsewhere they are Cramer's (``"closed-form"``). The region is that
-    of the component the pose lies in on the :data:`REGION_GRID` grid (``region_grid``).
+    of the component the pose lies in on the :data:`REGION_GRID` grid, or on the finer one
+    of :func:`region_grid` when the design's bands need it (``region_grid``).
     """
     th, ph = np.asarray(float(theta)), np.asarray(float(phi))
     pts = attachment_points(design, th, ph)
@@ -709,7 +710,8 @@ def pose_report(design: Design, theta: float, phi: float) -> dict[str, Any]:
         source = "closed-form"
     feasible = bool(lp.feasible[0])
     antag = bool(pts[1, 1] > 0.0 and pts[2, 1] > 0.0)
-    reg = design_regions(design)[1]
+    n = max(REGION_GRID, region_grid(design))
+    reg = design_regions(design, n)[1]
     region = REGION_NAMES[int(reg.region_of(th, ph, feasible))]
     return {
         "theta": float(theta),
@@ -724,7 +726,7 @@ def pose_report(design: Design, theta: float, phi: float) -> dict[str, Any]:
         "feasible": feasible,
         "antagonistic": antag,
         "region": region,
-        "region_grid": REGION_GRID,
+        "region_grid": n,
         "tension_source": source,
         "lp_slack": float(lp.slack[0]),
         "tensions": {"t_central": float(t[0]), "t_left": float(t[1]), "t_right": float(t[2])},

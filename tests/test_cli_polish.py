@@ -123,3 +123,25 @@ def test_gitignore_lists_no_tracked_file_and_covers_the_quickstart_folder() -> N
     assert proc.stdout == ""
     check = subprocess.run(["git", "check-ignore", "-q", "out/workspace.json"], cwd=ROOT, timeout=60, check=False)
     assert check.returncode == 0
+
+
+def test_the_first_spinner_says_once_that_the_kernels_compile(monkeypatch: pytest.MonkeyPatch) -> None:
+    import tdesign.kernels
+    from tdesign.cli import _progress
+
+    monkeypatch.setattr(_progress, "_told_compiling", False)
+    monkeypatch.setattr(tdesign.kernels, "kernels_cached", lambda: False)
+    assert "compiling the numba kernels, about a minute, once" in _progress._compiling_note()
+    assert _progress._compiling_note() == ""  # once a process
+    monkeypatch.setattr(_progress, "_told_compiling", False)
+    monkeypatch.setattr(tdesign.kernels, "kernels_cached", lambda: True)
+    assert _progress._compiling_note() == ""
+
+
+def test_kernels_cached_reads_numba_s_index_file(tmp_path: Path) -> None:
+    import os
+
+    code = "from tdesign.kernels import kernels_cached; print(kernels_cached())"
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "empty")}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
+    assert out.stdout.strip() == "False"

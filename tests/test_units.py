@@ -118,3 +118,54 @@ def test_sweep_params_and_tolerances_take_units() -> None:
     with pytest.raises(InputError, match=r"^--tol l0: expected a length"):
         apply_cli_tolerances((), ["l0=1 N"])
     assert parse_tolerances(["l0=0.1 mm"]) == {"l0": pytest.approx(1e-4, rel=1e-15)}
+
+
+_FIG5_MM = ('name = "d"\nb0 = "80 mm"\nb1 = "80 mm"\nh0 = "60 mm"\nh1 = "60 mm"\nl0 = "10 mm"\n'
+            'mass = "50 g"\nt_max = "0.2 kN"\nk_central = "1.26 kN/mm"\nk_lateral = "7.735 kN/m"\n')
+_FIG5_M = ('name = "d"\nb0 = 0.08\nb1 = 0.08\nh0 = 0.06\nh1 = 0.06\nl0 = 0.01\n'
+           "mass = 0.05\nt_max = 200.0\nk_central = 1.26e6\nk_lateral = 7735.0\n")
+
+
+def test_cli_workspace_of_a_design_in_mm_prints_what_the_design_in_m_prints(tmp_path: Path) -> None:
+    import re
+
+    from typer.testing import CliRunner
+
+    from tdesign.cli import app
+
+    runner = CliRunner()
+    (tmp_path / "mm.toml").write_text(_FIG5_MM, encoding="utf-8")
+    (tmp_path / "m.toml").write_text(_FIG5_M, encoding="utf-8")
+    out = [runner.invoke(app, ["workspace", str(tmp_path / f), "--grid", "60"]) for f in ("mm.toml", "m.toml")]
+    assert [r.exit_code for r in out] == [0, 0]
+    assert out[0].stderr == out[1].stderr == ""  # nothing implausible
+    printed = [re.sub(r"classified in [0-9.]+ s", "", r.stdout) for r in out]
+    assert printed[0] == printed[1]
+    assert "Cartesian area 1.6" in printed[0]  # about 1.67e-3 m^2, not 1.67e3
+
+
+def test_cli_warns_of_a_bare_80_for_b0_and_names_it(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from tdesign.cli import app
+
+    (tmp_path / "bad.toml").write_text(_FIG5_M.replace("b0 = 0.08", "b0 = 80"), encoding="utf-8")
+    result = CliRunner().invoke(app, ["workspace", str(tmp_path / "bad.toml"), "--grid", "40", "--allow-empty"])
+    assert result.exit_code == 0
+    assert result.stderr == "warning: b0 = 80 m is implausible, a length above 2 m (in mm? write '80 mm')\n"
+
+
+def test_cli_an_empty_workspace_exits_3_with_its_cause_unless_allowed() -> None:
+    from typer.testing import CliRunner
+
+    from tdesign.cli import app
+
+    runner = CliRunner()
+    empty = ["fig5", "--set", "t_max=0.1", "--grid", "40"]
+    for command in (["workspace", *empty], ["evaluate", *empty, "--metrics", "workspace"]):
+        result = runner.invoke(app, command)
+        assert result.exit_code == 3, command
+        assert result.stderr == ("error: fig5: the static workspace is empty: three cables at t_max = 0.1 N "
+                                 "cannot hold the weight m g = 0.4905 N (--allow-empty to accept it)\n")
+        assert result.stdout == ""
+        assert runner.invoke(app, [*command, "--allow-empty"]).exit_code == 0

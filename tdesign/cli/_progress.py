@@ -109,7 +109,7 @@ _told_compiling = False
 
 
 def _compiling_note() -> str:
-    """``" (first run: compiling ...)"`` once a process when the kernels are not cached on disk yet."""
+    """``"first run: compiling ..."`` once a process when the kernels are not cached on disk yet, else ``""``."""
     global _told_compiling
     if _told_compiling:
         return ""
@@ -118,7 +118,7 @@ def _compiling_note() -> str:
 
     if kernels_cached():
         return ""
-    return " (first run: compiling the numba kernels, about a minute, once; later runs load them)"
+    return "first run: compiling the numba kernels (about a minute, once; later runs load them from disk)"
 
 
 @contextmanager
@@ -133,7 +133,9 @@ def spinner(description: str, quiet: bool = False, console: Console | None = Non
         return
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 
-    description += _compiling_note()
+    note = _compiling_note()
+    if note:  # a line of its own, before the spinner: a long description would be cut
+        _console(console).print(note, highlight=False)
 
     with Progress(
         SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),

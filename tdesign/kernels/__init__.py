@@ -78,8 +78,8 @@ def kernels_cached() -> bool:
     """
     from tdesign.kernels import grid as kg
 
-    cache = getattr(kg.grid_rows_serial, "_cache", None)
-    path = getattr(cache, "_index_path", None)
+    cache = getattr(getattr(kg.grid_rows_serial, "_cache", None), "_cache_file", None)
+    path = getattr(cache, "_index_path", None)  # numba's own name of the cache index
     from pathlib import Path
 
     return path is None or Path(path).exists()
