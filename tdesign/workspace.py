@@ -361,7 +361,7 @@ def grid_regions(
 
 
 #: A narrow band counts as resolved when its mean phi-width is at least this many cells.
-BAND_CELLS = 6
+BAND_CELLS = 4
 #: Finest grid :func:`region_grid` chooses.
 MAX_REGION_GRID = 2400
 

@@ -188,8 +188,8 @@ def test_region_grid_refines_until_the_bands_span_enough_cells() -> None:
         assert n == MIN_REGION_GRID
         width = narrow_extent(design_regions(d, n)[1].narrow)[1]
         assert width * n / (2 * np.pi) >= BAND_CELLS
-    # fig5 at 2 kg: a band of 5.98 cells at 600, so its regions are taken at 1200
-    thin = BUILTIN_DESIGNS["fig5"].replace(mass=2.0)
+    # fig5 at 6 kg: a band of 3.6 cells at 600, so its regions are taken at 1200
+    thin = BUILTIN_DESIGNS["fig5"].replace(mass=6.0)
     width = narrow_extent(design_regions(thin, MIN_REGION_GRID)[1].narrow)[1]
     assert 0 < width * MIN_REGION_GRID / (2 * np.pi) < BAND_CELLS
     assert region_grid(thin) == 2 * MIN_REGION_GRID

@@ -150,8 +150,9 @@ def workspace(
         if json_path is not None:
             write_json(json_path, {**provenance(d, method), **data})
         region_note = (
-            f"regions on the {grid} grid" if data["region_source"] == "grid"
-            else f"regions on a {data['region_grid']} grid, finer than --grid to resolve the narrow bands"
+            f"regions on the {grid} x {grid} grid itself" if data["region_source"] == "grid"
+            else f"regions on a {data['region_grid']} x {data['region_grid']} grid (auto), finer than --grid "
+            "to resolve the narrow bands"
         )
         out.echo(
             f"{d.name}: grid {grid}x{grid} ({method}), joint fraction {data['joint_fraction']:.5f} "
