@@ -129,7 +129,8 @@ def workspace(
             })
             if loaded is not None:
                 frame["wrench_feasible"] = loaded.joint.ravel()
-            write_csv(csv_path, frame, provenance(d, method, grid=grid))
+            # the region column: each feasible cell's region on the grid that resolves the bands
+            write_csv(csv_path, frame, provenance(d, method, grid=grid, region_grid=data["region_grid"]))
         if plot_path is not None:
             from tdesign.io import write_figure
             from tdesign.plots.workspace import plot_workspace
