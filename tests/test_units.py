@@ -169,3 +169,14 @@ def test_cli_an_empty_workspace_exits_3_with_its_cause_unless_allowed() -> None:
                                  "cannot hold the weight m g = 0.4905 N (--allow-empty to accept it)\n")
         assert result.stdout == ""
         assert runner.invoke(app, [*command, "--allow-empty"]).exit_code == 0
+
+
+def test_stack_files_and_overrides_take_units(tmp_path: Path) -> None:
+    from tdesign.stack.files import load_stack
+
+    path = tmp_path / "s.toml"
+    path.write_text('[[module]]\nbase = "fig5"\nmass = "20 g"\n[[module]]\nbase = "fig5"\nl0 = "12 mm"\n',
+                    encoding="utf-8")
+    stack = load_stack(path, ["module.1.h1=55 mm"])
+    assert [m.mass for m in stack.modules] == [0.02, 0.05]
+    assert (stack.modules[1].l0, stack.modules[0].h1) == (0.012, 0.055)
