@@ -131,7 +131,8 @@ def test_the_first_spinner_says_once_that_the_kernels_compile(monkeypatch: pytes
 
     monkeypatch.setattr(_progress, "_told_compiling", False)
     monkeypatch.setattr(tdesign.kernels, "kernels_cached", lambda: False)
-    assert "compiling the numba kernels, about a minute, once" in _progress._compiling_note()
+    assert _progress._compiling_note() == (
+        "first run: compiling the numba kernels (about a minute, once; later runs load them from disk)")
     assert _progress._compiling_note() == ""  # once a process
     monkeypatch.setattr(_progress, "_told_compiling", False)
     monkeypatch.setattr(tdesign.kernels, "kernels_cached", lambda: True)
