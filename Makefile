@@ -4,7 +4,7 @@ VENV_STAMP := .venv/.installed
 
 DOCS_STAMP := .venv/.docs-installed
 
-.PHONY: all test lint bench docs clean mutation
+.PHONY: all test lint bench docs clean mutation check-report
 
 all: report
 
@@ -147,3 +147,14 @@ $(REPORTS)/report.md: $(DEPS_report) $(REPORT_INPUTS) | $(VENV_STAMP)
 
 .PHONY: report
 report: $(REPORTS)/report.md
+
+# Does the committed report reproduce? A fresh clone of HEAD, its generated files deleted,
+# `make report` there with a fresh numba cache, 1 thread and numba's generic x86-64 target
+# (not this machine's), then `git status` in the clone must be clean; every difference is
+# printed. About as long as a full `make report` (not run in `make test`; see
+# tests/test_digits.py for what the suite checks instead). CHECK_REPORT_OPTIONS: e.g.
+# "--threads 2 --cpu host" (this machine's settings) or "--numpy-baseline" (numpy without
+# AVX-512), see pipelines/check_report.py.
+CHECK_REPORT_OPTIONS ?=
+check-report: $(VENV_STAMP)
+	$(PY) pipelines/check_report.py $(CHECK_REPORT_OPTIONS)

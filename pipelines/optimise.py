@@ -56,14 +56,14 @@ ROOT = Path(__file__).resolve().parents[1]
 def best_table(result: OptimiseResult, congruent: OptimiseResult | None = None) -> pd.DataFrame:
     """One row per metric: ``metric``, ``fig5`` (the base design), ``optimum`` and
     ``congruent`` (the congruent optimum, empty without one) values."""
-    other = {m: best for m, _, best in congruent.comparison()} if congruent is not None else {}
+    other = {m: best for m, _, best in congruent.comparison().itertuples(index=False)} if congruent else {}
     rows: list[dict[str, Any]] = [{"metric": m, "fig5": base, "optimum": best, "congruent": other.get(m, "")}
-                                  for m, base, best in result.comparison()]
+                                  for m, base, best in result.comparison().itertuples(index=False)]
     rows.append({"metric": "evaluations", "fig5": "", "optimum": len(result.history),
                  "congruent": len(congruent.history) if congruent else ""})
     rows.append({"metric": "front_size", "fig5": "", "optimum": len(result.front), "congruent": ""})
     frame = pd.DataFrame(rows)
-    # mixed columns: keep numbers exact, strings as they are
+    # mixed columns: numbers, strings and flags as they are (digits: tdesign.digits)
     return frame.astype({"fig5": object, "optimum": object, "congruent": object})
 
 

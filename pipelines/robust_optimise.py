@@ -42,7 +42,8 @@ def comparison_table(result: OptimiseResult) -> pd.DataFrame:
     (p10 of M for the default spec); ``feasible`` says whether the nominal design meets
     the spec's constraints. ``difference`` is robust minus nominal (empty for flags).
     """
-    rows = [{"metric": m, "nominal_optimum": a, "robust_optimum": b} for m, a, b in result.comparison()]
+    rows = [{"metric": m, "nominal_optimum": a, "robust_optimum": b}
+            for m, a, b in result.comparison().itertuples(index=False)]
     for r in rows:
         a, b = r["nominal_optimum"], r["robust_optimum"]
         numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (a, b))

@@ -38,6 +38,9 @@ _API: dict[str, str] = {
     "evaluate": "tdesign.api",  # evaluate
     "sweep_designs": "tdesign.api",  # sweep
     "optimise_design": "tdesign.api",  # optimise
+    "capacity_map": "tdesign.api",  # capacity
+    "certified_workspace": "tdesign.api",  # workspace --certified
+    "PoseReport": "tdesign.api",
 }
 
 __all__ = ["__version__", *_API]
@@ -71,7 +74,10 @@ def __dir__() -> list[str]:
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only (redundant aliases re-export)
     __version__: str
+    from tdesign.api import PoseReport as PoseReport
     from tdesign.api import as_design as as_design
+    from tdesign.api import capacity_map as capacity_map
+    from tdesign.api import certified_workspace as certified_workspace
     from tdesign.api import evaluate as evaluate
     from tdesign.api import implicit_polynomial as implicit_polynomial
     from tdesign.api import modulation_range as modulation_range

@@ -48,6 +48,7 @@ import sympy as sp
 
 from tdesign.curves import BOUNDARY_KINDS, boundary_cable
 from tdesign.design import Design
+from tdesign.display import Shown
 
 __all__ = [
     "CURVE_KINDS",
@@ -103,8 +104,8 @@ class Factor:
         }
 
 
-@dataclass(frozen=True)
-class ImplicitPolynomial:
+@dataclass(frozen=True, repr=False)
+class ImplicitPolynomial(Shown):
     """Result of :func:`implicit_polynomial`.
 
     Attributes

@@ -9,16 +9,27 @@ imported only when first used, so ``import tdesign`` stays fast.
 =====================  =====================================  ==========================
 command                function                               returns
 =====================  =====================================  ==========================
-``tdesign pose``       :func:`pose`                           dict
+``tdesign pose``       :func:`pose`                           :class:`PoseReport` (a dict)
 ``tdesign workspace``  :func:`static_workspace`               ``WorkspaceSummary``
 ``tdesign curves``     :func:`trace_curves`                   ``CurveSet``
 ``tdesign polynomial`` :func:`implicit_polynomial`            ``ImplicitPolynomial``
 ``tdesign stiffness``  :func:`stiffness`                      ``pandas.DataFrame``
 ``tdesign modulation`` :func:`modulation_range`               ``ModulationResult``
-``tdesign evaluate``   :func:`evaluate`                       dict
+``tdesign capacity``   :func:`capacity_map`                   ``CapacityMap``
+``workspace --certif`` :func:`certified_workspace`            ``CertifiedSummary``
+``tdesign evaluate``   :func:`evaluate`                       ``pandas.Series``
 ``tdesign sweep``      :func:`sweep_designs`                  ``pandas.DataFrame``
 ``tdesign optimise``   :func:`optimise_design`                ``OptimiseResult``
 =====================  =====================================  ==========================
+
+Every result shows itself in a few lines (``repr``; an HTML table in a notebook), and
+the ones with a figure draw it with ``result.plot(ax=None)``, which returns the axes:
+:class:`~tdesign.workspace.WorkspaceSummary`, :class:`~tdesign.curves.CurveSet`,
+:class:`~tdesign.modulation.ModulationResult`, :class:`~tdesign.wrench.maps.CapacityMap`,
+:class:`~tdesign.certified.CertifiedSummary` and :class:`~tdesign.optimise.OptimiseResult`.
+Tables come back as pandas objects: :func:`stiffness`, :func:`sweep_designs`,
+``PoseReport.tension_table``, :func:`evaluate` (a Series), ``OptimiseResult.history_frame()``
+and ``OptimiseResult.comparison()``.
 
 The names differ from the command names where a module of the package already has
 that name (``tdesign.workspace``, ``tdesign.curves``, ``tdesign.modulation``,
@@ -33,20 +44,26 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from tdesign.design import Design, load_design
+from tdesign.display import Shown
 
 if TYPE_CHECKING:
     import pandas as pd
 
     from tdesign.algebra import ImplicitPolynomial
+    from tdesign.certified import CertifiedSummary
     from tdesign.curves import CurveSet
     from tdesign.modulation import ModulationResult
     from tdesign.optimise import OptimiseResult, OptimiseSpec
     from tdesign.sweep import SweepSpec
     from tdesign.workspace import WorkspaceSummary
+    from tdesign.wrench.maps import CapacityMap
 
 __all__ = [
     "STIFFNESS_COLUMNS",
+    "PoseReport",
     "as_design",
+    "capacity_map",
+    "certified_workspace",
     "evaluate",
     "implicit_polynomial",
     "modulation_range",
@@ -73,7 +90,36 @@ def as_design(design: DesignLike) -> Design:
     return design if isinstance(design, Design) else load_design(design)
 
 
-def pose(design: DesignLike, theta: float, phi: float) -> dict[str, Any]:
+class PoseReport(Shown, dict[str, Any]):
+    """The statics of one pose (:func:`pose`): the dict ``tdesign pose --json`` prints, shown in a few lines.
+
+    Keys as before (``P``, ``tensions``, ``feasible``, ...); :attr:`tension_table` is
+    the tensions as a table beside the design's bounds.
+    """
+
+    __slots__ = ("design",)
+
+    def __init__(self, data: dict[str, Any], design: Design) -> None:
+        super().__init__(data)
+        self.design = design
+
+    @property
+    def tension_table(self) -> pd.DataFrame:
+        """One row per cable (``central``, ``left``, ``right``): ``tension`` [N], the bounds
+        ``t_min``, ``t_max`` [N] and ``within_bounds``."""
+        import pandas as pd
+
+        t = self["tensions"]
+        d = self.design
+        values = [float(t["t_central"]), float(t["t_left"]), float(t["t_right"])]
+        return pd.DataFrame(
+            {"tension": values, "t_min": d.t_min, "t_max": d.t_max,
+             "within_bounds": [d.t_min <= v <= d.t_max for v in values]},
+            index=pd.Index(["central", "left", "right"], name="cable"),
+        )
+
+
+def pose(design: DesignLike, theta: float, phi: float) -> PoseReport:
     """Statics of one pose (``tdesign pose``).
 
     Parameters
@@ -86,9 +132,10 @@ def pose(design: DesignLike, theta: float, phi: float) -> dict[str, Any]:
 
     Returns
     -------
-    dict
-        ``P``, ``C1``, ``A1``, ``B1`` [m], ``det_w`` [m], ``singular``, ``tensions`` [N]
-        with ``tension_source`` (``cramer`` or ``lp``), ``feasible`` and ``region``.
+    PoseReport
+        A dict: ``P``, ``C1``, ``A1``, ``B1`` [m], ``det_w`` [m], ``singular``, ``tensions``
+        [N] with ``tension_source`` (``cramer`` or ``lp``), ``feasible`` and ``region``;
+        ``.tension_table`` the tensions as a DataFrame.
 
     Examples
     --------
@@ -96,10 +143,13 @@ def pose(design: DesignLike, theta: float, phi: float) -> dict[str, Any]:
     >>> r = tdesign.pose("fig5", 0.0, -math.pi / 2)
     >>> r["feasible"], r["singular"]
     (True, True)
+    >>> list(r.tension_table.index)
+    ['central', 'left', 'right']
     """
     from tdesign.workspace import pose_report
 
-    return pose_report(as_design(design), float(theta), float(phi))
+    d = as_design(design)
+    return PoseReport(pose_report(d, float(theta), float(phi)), d)
 
 
 def static_workspace(design: DesignLike, grid: int = 400, method: str = "auto") -> WorkspaceSummary:
@@ -262,7 +312,7 @@ def evaluate(
     grid: int = 300,
     metrics: tuple[str, ...] = ("workspace", "modulation"),
     **options: Any,
-) -> dict[str, float | int | str]:
+) -> pd.Series:
     """Figures of merit of one design, the row a sweep writes (``tdesign evaluate``).
 
     Parameters
@@ -277,19 +327,68 @@ def evaluate(
 
     Returns
     -------
-    dict
-        Flat record of finite numbers and the ``modulation_status`` string.
+    pandas.Series
+        The flat record (finite numbers and the ``modulation_status`` string), indexed by
+        metric name (object dtype: each value keeps its type); ``record["f_max"]`` reads
+        as from the dict this returned before, ``record.to_dict()`` gives that dict.
 
     Examples
     --------
     >>> import tdesign
     >>> record = tdesign.evaluate("fig5", grid=60, metrics=("workspace",))
-    >>> record["joint_fraction"] > 0
+    >>> bool(record["joint_fraction"] > 0)
     True
     """
+    import pandas as pd
+
     from tdesign.metrics import evaluate as evaluate_design
 
-    return evaluate_design(as_design(design), grid=int(grid), metrics=metrics, **options)
+    record = evaluate_design(as_design(design), grid=int(grid), metrics=metrics, **options)
+    return pd.Series(record, dtype=object, name=as_design(design).name)
+
+
+def capacity_map(design: DesignLike, grid: int = 300, method: str = "auto") -> CapacityMap:
+    """Capacity margin over the static workspace, in (theta, phi) and in (x, y) (``tdesign capacity``).
+
+    Parameters
+    ----------
+    design : Design, str or Path
+    grid : int
+        Cells per axis of the torus grid and of the plane grid [1].
+    method : {"auto", "closed-form", "lp"}
+
+    Returns
+    -------
+    CapacityMap
+        ``joint`` and ``plane`` maps of the largest force radius resisted at P [N];
+        ``.plot(space="joint" or "cartesian")`` draws one.
+    """
+    from tdesign.wrench.maps import capacity_map as build
+
+    return build(as_design(design), int(grid), method)
+
+
+def certified_workspace(
+    design: DesignLike, precision: float = 1e-3, tolerances: Mapping[str, float] | None = None
+) -> CertifiedSummary:
+    """Proven bounds of the static workspace's area and of the narrow region's (``workspace --certified``).
+
+    Parameters
+    ----------
+    design : Design, str or Path
+    precision : float
+        Target relative gap ``(outer - inner) / inner`` of the joint area [1].
+    tolerances : mapping of str to float, optional
+        Half-widths of design fields [m, kg, N]: bounds valid for every design within them.
+
+    Returns
+    -------
+    CertifiedSummary
+        ``to_dict()`` gives the bounds [rad^2]; ``.plot()`` draws the boxes.
+    """
+    from tdesign.certified import certified_workspace as certify
+
+    return certify(as_design(design), precision=float(precision), tolerances=tolerances)
 
 
 def _sweep_spec(spec: SweepSpec | Mapping[str, Any] | str | Path) -> tuple[SweepSpec, Path | None]:
@@ -306,21 +405,22 @@ def _sweep_spec(spec: SweepSpec | Mapping[str, Any] | str | Path) -> tuple[Sweep
 
 def sweep_designs(
     spec: SweepSpec | Mapping[str, Any] | str | Path,
-    out: str | Path,
+    out: str | Path | None = None,
     workers: int | None = 1,
     resume: bool = False,
     progress: Callable[[int, int], None] | None = None,
 ) -> pd.DataFrame:
-    """Evaluate a family of designs and write the table (``tdesign sweep``).
+    """Evaluate a family of designs, and write the table if asked (``tdesign sweep``).
 
     Parameters
     ----------
     spec : SweepSpec, mapping, str or Path
         A sweep specification: the object, the mapping of a TOML table, or a TOML file
         (a design file named as ``base`` is looked for beside it).
-    out : str or Path
+    out : str or Path, optional
         The CSV to write (its folder is created if missing); the journal ``OUT.journal``
-        lives beside it while it runs.
+        lives beside it while it runs. ``None``: nothing is kept on disk (the run uses a
+        temporary folder), the table is only returned.
     workers : int, optional
         Local processes (``None``: every core; ``1``: this process).
     resume : bool
@@ -332,6 +432,13 @@ def sweep_designs(
     -------
     pandas.DataFrame
         The table as written (one row per design).
+
+    Examples
+    --------
+    >>> import tdesign
+    >>> spec = {"base": "fig5", "grid": 40, "metrics": ["workspace"], "params": {"l0": [0.01, 0.02]}}
+    >>> tdesign.sweep_designs(spec)["l0"].tolist()
+    [0.01, 0.02]
     """
     from pathlib import Path
 
@@ -343,6 +450,13 @@ def sweep_designs(
 
     the_spec, path = _sweep_spec(spec)
     the_plan = plan(the_spec, spec_base(the_spec.base, path))
+    if out is None:
+        import tempfile
+
+        with tempfile.TemporaryDirectory(prefix="tdesign-sweep-") as tmp:
+            table = Path(tmp) / "sweep.csv"
+            run_sweep(the_plan, table, workers=workers, resume=False, progress=progress)
+            return pd.read_csv(table)
     Path(out).parent.mkdir(parents=True, exist_ok=True)  # as the other writers of the API do
     run_sweep(the_plan, out, workers=workers, resume=resume, progress=progress)
     return pd.read_csv(out)

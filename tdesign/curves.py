@@ -48,6 +48,7 @@ import numpy as np
 import numpy.typing as npt
 
 from tdesign.design import Design
+from tdesign.display import Plotted, Shown
 from tdesign.geometry import CABLE_NAMES, FloatArray, forward
 from tdesign.statics import cramer_numerators, tensions
 
@@ -94,8 +95,8 @@ _RESIDUAL_RTOL = 1e-6
 Function = Callable[[FloatArray, FloatArray], FloatArray]
 
 
-@dataclass(frozen=True)
-class Polyline:
+@dataclass(frozen=True, repr=False)
+class Polyline(Shown):
     """One traced piece of a curve, inside ``[-pi, pi]^2``.
 
     Attributes
@@ -121,8 +122,8 @@ class Polyline:
         return int(self.theta.shape[0])
 
 
-@dataclass(frozen=True)
-class CurveSet:
+@dataclass(frozen=True, repr=False)
+class CurveSet(Plotted):
     """All traced curves of a design (result of :func:`trace_curves`).
 
     Attributes

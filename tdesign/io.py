@@ -39,6 +39,7 @@ from typing import IO, TYPE_CHECKING, Any
 import numpy as np
 
 from tdesign import __version__
+from tdesign.digits import stable_frame
 from tdesign.errors import InputError
 
 if TYPE_CHECKING:
@@ -391,8 +392,9 @@ def write_csv(
     ``pandas.read_csv(path)``, ``polars.read_csv(path)`` and the :mod:`csv` module
     read it as it is; a table without rows still has its header. The provenance
     ``meta`` (with the package version and the command line) goes to the sidecar
-    ``PATH.meta.json`` (:func:`meta_path`). Floats are written with 12 significant
-    digits so that the same inputs give the same bytes.
+    ``PATH.meta.json`` (:func:`meta_path`). Floats are written with the digits that
+    are stable across machines, and round-off as 0 (:mod:`tdesign.digits`, one
+    policy for every table), so that the same inputs give the same bytes.
 
     Parameters
     ----------
@@ -417,7 +419,7 @@ def write_csv(
     clean = _jsonable(side)
     _check_finite(clean)
     with atomic_open(path) as fh:
-        frame.to_csv(fh, index=False, float_format="%.12g", lineterminator="\n")
+        stable_frame(frame).to_csv(fh, index=False, lineterminator="\n")
     if str(path) == STDOUT or _is_special(Path(path)):
         return  # a stream or a device has no sidecar
     with atomic_open(meta_path(path)) as fh:

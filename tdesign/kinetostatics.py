@@ -39,6 +39,7 @@ import numpy as np
 import numpy.typing as npt
 
 from tdesign.design import Design
+from tdesign.display import Shown
 from tdesign.geometry import FloatArray, wrap_angle
 
 __all__ = [
@@ -283,8 +284,8 @@ def stiffness_at_p(stiffness: npt.ArrayLike, unit_central: npt.ArrayLike) -> Poi
 # Equilibria
 
 
-@dataclass(frozen=True)
-class Equilibrium:
+@dataclass(frozen=True, repr=False)
+class Equilibrium(Shown):
     """One equilibrium pose under given lateral forces.
 
     Attributes

@@ -48,6 +48,7 @@ from typing import Any
 import numpy as np
 
 from tdesign.design import Design
+from tdesign.display import Plotted
 from tdesign.geometry import FloatArray
 from tdesign.kinetostatics import Equilibrium, equilibria, refine_equilibrium
 from tdesign.regions import Regions
@@ -92,8 +93,8 @@ _XTOL = 1e-12  # brentq absolute tolerance on F, relative to the level scale
 _FOLD_RTOL = 1e-9  # bisection tolerance on the end (fold) of a branch, relative
 
 
-@dataclass(frozen=True)
-class ModulationResult:
+@dataclass(frozen=True, repr=False)
+class ModulationResult(Plotted):
     """Outcome of :func:`modulation` for one design.
 
     Attributes

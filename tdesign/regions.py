@@ -29,6 +29,7 @@ import numpy as np
 import numpy.typing as npt
 
 from tdesign.design import Design
+from tdesign.display import Shown
 from tdesign.geometry import FloatArray, forward, wrap_angle
 from tdesign.statics import wrench_matrix
 
@@ -200,8 +201,8 @@ def _labels(mask: npt.NDArray[np.bool_], dtype: Any) -> tuple[npt.NDArray[Any], 
     return out, int(count)
 
 
-@dataclass(frozen=True)
-class Regions:
+@dataclass(frozen=True, repr=False)
+class Regions(Shown):
     """Narrow and suspended regions of a feasibility grid of the torus.
 
     Attributes

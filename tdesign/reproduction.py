@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from tdesign.design import BUILTIN_DESIGNS, Design
+from tdesign.digits import format_residual
 from tdesign.geometry import FloatArray
 
 __all__ = [
@@ -83,6 +84,8 @@ MODEL_MODULATION_FIG5: dict[str, float | str] = {
 
 
 def _fmt(value: float) -> str:
+    """7 significant digits: a claim's value beside a reference of 3-6 digits (a residual,
+    whose digits are round-off, goes through :func:`tdesign.digits.format_residual`)."""
     return f"{value:.7g}"
 
 
@@ -389,7 +392,7 @@ def _section3(fig1a: Design, fig5: Design, curves1: Any, grid: int) -> list[Clai
         "3", "fig1a serial singularities phi = theta +- pi/2 in (x, y): max distance "
         "from the circles about C0 [m]",
         "two circles about C0 of radii |l0 - h1| and l0 + h1",
-        _fmt(dev), "abs 1e-12 m", bool(serial) and dev <= 1e-12,
+        format_residual(dev, 1e-12), "abs 1e-12 m", bool(serial) and dev <= 1e-12,
     ))
     return out
 
@@ -547,7 +550,8 @@ def _section5_regions(fig1a: Design, fig5: Design, grids: tuple[int, ...], grid:
         "5", "fig5 pose theta = 0, phi = -pi/2: conditioning |det W|/prod|w_i|; max balance "
         "residual of t_l = t_r = (t_c - m g)/2 for t_c = m g + 1, 50, 150, 200 N [N]; LP",
         "singular (all cables vertical), feasible with t_left = t_right = (t_central - m g)/2",
-        f"{_fmt(ratio)}; {_fmt(residual)}; LP feasible: {lp_ok}",
+        f"{format_residual(ratio, CONDITION_THRESHOLD)}; {format_residual(residual, 1e-9)}; "
+        f"LP feasible: {lp_ok}",
         f"conditioning < {CONDITION_THRESHOLD:g}, residual <= 1e-9 N",
         ratio < CONDITION_THRESHOLD and residual <= 1e-9 and lp_ok and within,
     ))

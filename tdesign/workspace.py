@@ -27,6 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from tdesign.design import Design
+from tdesign.display import Plotted, Shown
 from tdesign.geometry import FloatArray, attachment_points, forward
 from tdesign.regions import (
     NARROW,
@@ -109,8 +110,8 @@ def _parallel(cells: int) -> bool:
     return cells >= _PARALLEL_CELLS and kernel_threads() > 1
 
 
-@dataclass(frozen=True)
-class GridClassification:
+@dataclass(frozen=True, repr=False)
+class GridClassification(Shown):
     """Feasibility of every pose of an ``n x n`` cell-centred grid of the torus.
 
     Arrays are indexed ``[i, j]`` for ``(theta[i], phi[j])``.
@@ -268,8 +269,8 @@ def region_labels(reg: Regions) -> npt.NDArray[np.str_]:
     return np.asarray(np.array(REGION_NAMES)[reg.labels])
 
 
-@dataclass(frozen=True)
-class Component:
+@dataclass(frozen=True, repr=False)
+class Component(Shown):
     """A connected component of the static workspace on the torus, after the cut at ``Z``.
 
     ``theta_range`` and ``phi_range`` are the shortest arcs ``[lo, hi]`` covering the
@@ -373,8 +374,8 @@ def design_regions(design: Design, n: int = REGION_GRID) -> tuple[GridClassifica
     return grid, grid_regions(design, grid)
 
 
-@dataclass(frozen=True)
-class CartesianWorkspace:
+@dataclass(frozen=True, repr=False)
+class CartesianWorkspace(Shown):
     """Static workspace in the plane of P, on an ``n x n`` grid of the annulus' box.
 
     A point belongs when either assembly branch is feasible; it is narrow when a
@@ -499,8 +500,8 @@ def _branch_angles(
     return np.arctan2(trig[1], trig[0]), np.arctan2(trig[3], trig[2])
 
 
-@dataclass(frozen=True)
-class WorkspaceSummary:
+@dataclass(frozen=True, repr=False)
+class WorkspaceSummary(Plotted):
     """Figures of a static workspace (joint and Cartesian), see :func:`summarize`.
 
     ``components`` are those of the whole workspace after the cut at the indeterminate

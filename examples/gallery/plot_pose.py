@@ -21,7 +21,7 @@ fixed = fixed_points(design)  # C0, A0, B0 [m]
 moving = attachment_points(design, theta, phi)  # C1, A1, B1 [m]
 p = forward(design, theta, phi)  # P [m]
 
-fig, ax = plt.subplots(figsize=(5, 4.5))
+fig, ax = plt.subplots(figsize=(5.2, 4.6), layout="constrained")
 for tri, colour in ((fixed, "0.3"), (moving, "tab:blue")):
     c, a, b = tri
     ax.fill([a[0], b[0], c[0]], [a[1], b[1], c[1]], color=colour, alpha=0.25)
@@ -34,5 +34,5 @@ ax.set_aspect("equal")
 ax.set_xlabel("x [m]")
 ax.set_ylabel("y [m]")
 ax.set_title(f"{design.name} at theta = {theta:.2f} rad, phi = {phi:.2f} rad")
-ax.legend(loc="lower right", fontsize=8)
+fig.legend(loc="outside lower center", ncol=3, fontsize=8)  # below the axes: never over a cable
 plt.show()

@@ -19,7 +19,7 @@ narrow = table[(table["region"] == "narrow") & table["stable"]].drop_duplicates(
 where = narrow[["x", "y"]].to_numpy()
 drift = np.hypot(*(where - where[-1]).T)
 
-fig, ax = plt.subplots(figsize=(5.5, 4))
+fig, ax = plt.subplots(figsize=(5.5, 4.4), layout="constrained")
 ax.plot(narrow["t_left"], narrow["k_perp"], "o-", label="k_perp [N/m]")
 ax.set_xlabel("t_left [N] (t_right = t_left / 2)")
 ax.set_ylabel("k_perp [N/m]")
@@ -27,5 +27,5 @@ twin = ax.twinx()
 twin.plot(narrow["t_left"], 1e3 * drift, "s--", color="tab:red", label="drift of P [mm]")
 twin.set_ylabel("|P - P(120 N)| [mm]")
 ax.set_title("fig5: stiffness rises, P stays")
-fig.legend(loc="upper center", fontsize=8)
+fig.legend(loc="outside lower center", ncol=2, fontsize=8)  # below the axes: off the title and the data
 plt.show()

@@ -17,6 +17,7 @@ from tdesign.certified.branch import INSIDE, UNDECIDED, CertifiedWorkspace, cert
 from tdesign.certified.robust import param_box
 from tdesign.certified.topology import NarrowBounds, narrow_bounds
 from tdesign.design import Design
+from tdesign.display import Plotted
 from tdesign.errors import InputError
 
 __all__ = ["CertifiedSummary", "certified_workspace", "check_precision", "grid_discretisation_error"]
@@ -27,8 +28,8 @@ MAX_LEVEL = 12
 MAX_LEVEL_ROBUST = 8
 
 
-@dataclass(frozen=True)
-class CertifiedSummary:
+@dataclass(frozen=True, repr=False)
+class CertifiedSummary(Plotted):
     """A certification and the narrow region's bounds from it."""
 
     workspace: CertifiedWorkspace

@@ -40,6 +40,7 @@ import numpy.typing as npt
 
 from tdesign.certified.enclosure import Enclosure, ParamBox, enclose
 from tdesign.certified.polygon import box_polygons, clip, polygon_area
+from tdesign.display import Shown
 from tdesign.errors import InputError
 
 __all__ = ["INSIDE", "OUTSIDE", "UNDECIDED", "BoxSet", "CertifiedWorkspace", "certify", "decide"]
@@ -123,8 +124,8 @@ class BoxSet:
         return out
 
 
-@dataclass(frozen=True)
-class CertifiedWorkspace:
+@dataclass(frozen=True, repr=False)
+class CertifiedWorkspace(Shown):
     """Proven bounds of the static workspace's area on the torus.
 
     Attributes

@@ -4,11 +4,15 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from tdesign.design import DESIGN_FIELDS, Design
+from tdesign.display import Plotted
 from tdesign.optimise.analysis import SENSITIVITY_STEPS
 from tdesign.optimise.spec import GEOMETRY, OBJECTIVES, OptimiseSpec
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["SENSITIVITY_METHOD", "OptimiseResult", "design_toml"]
 
@@ -21,8 +25,8 @@ SENSITIVITY_METHOD = (
 )
 
 
-@dataclass(frozen=True)
-class OptimiseResult:
+@dataclass(frozen=True, repr=False)
+class OptimiseResult(Plotted):
     """Outcome of :func:`tdesign.optimise.optimise`.
 
     Attributes
@@ -104,15 +108,31 @@ class OptimiseResult:
             return float(self.base_metrics["robust_value"])
         return float(self.base_metrics[OBJECTIVES[self.spec.objective]])
 
-    def comparison(self) -> list[tuple[str, Any, Any]]:
-        """``(metric, base value, best value)`` for the geometry, every metric of the best
-        design's record (``""`` where the base has none) and ``feasible``: the rows of a
-        table that sets the base design beside the optimum."""
+    def comparison(self) -> pd.DataFrame:
+        """The base design beside the optimum: one row per geometry field, per metric of the
+        best design's record (``""`` where the base has none) and ``feasible``.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``metric``, ``base``, ``best`` (object dtype: numbers, strings and
+            flags as they are); ``.itertuples(index=False)`` gives the
+            ``(metric, base, best)`` triples this returned as a list before.
+        """
+        import pandas as pd
+
         rows: list[tuple[str, Any, Any]] = [
             (n, getattr(self.base_design, n), getattr(self.best_design, n)) for n in GEOMETRY]
         rows += [(k, self.base_metrics.get(k, ""), v) for k, v in self.best_metrics.items()]
         rows.append(("feasible", self.base_feasible, self.best_feasible))
-        return rows
+        return pd.DataFrame(rows, columns=["metric", "base", "best"], dtype=object)
+
+    def history_frame(self) -> pd.DataFrame:
+        """Every evaluation in order, one row each (the columns of :attr:`history`, the CSV
+        ``tdesign optimise --history`` writes)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.history)
 
     def to_dict(self, history: bool = False) -> dict[str, Any]:
         """Plain-Python view for JSON (``None`` where a sensitivity is undefined); the

@@ -9,7 +9,7 @@ import numpy.typing as npt
 
 from tdesign.design import Design
 from tdesign.plots.style import COLORS, new_figure, torus_axes
-from tdesign.plots.workspace import _rgba, draw_cartesian, draw_joint
+from tdesign.plots.workspace import _rgba, draw_cartesian, draw_joint, outline
 from tdesign.workspace import CartesianWorkspace, GridClassification
 from tdesign.wrench.branch import BranchCapacity
 from tdesign.wrench.maps import CapacityMap
@@ -36,23 +36,32 @@ def draw_capacity(
         nx, ny = narrow.shape
         xs = np.linspace(extent[0], extent[1], nx + 1)
         ys = np.linspace(extent[2], extent[3], ny + 1)
-        ax.contour((xs[:-1] + xs[1:]) / 2, (ys[:-1] + ys[1:]) / 2, narrow.T.astype(float), levels=[0.5],
-                   colors=COLORS["pose"], linewidths=0.8)
+        outline(ax, (xs[:-1] + xs[1:]) / 2, (ys[:-1] + ys[1:]) / 2, narrow, width=0.8)
     return image
 
 
-def plot_capacity(design: Design, cmap: CapacityMap, narrow: npt.NDArray[np.bool_] | None = None) -> Any:
+def plot_capacity(
+    design: Design, cmap: CapacityMap, narrow: npt.NDArray[np.bool_] | None = None,
+    plane_narrow: npt.NDArray[np.bool_] | None = None,
+) -> Any:
     """Capacity margin over the static workspace: joint space left, the plane of P right.
 
-    ``narrow`` (the narrow region on the torus grid) is outlined in the joint panel.
+    ``narrow`` (the narrow region on the torus grid) is outlined in the joint panel,
+    ``plane_narrow`` (on the plane grid of ``cmap``; default: the narrow region of
+    :func:`tdesign.workspace.cartesian_workspace` on that grid) in the plane panel.
     """
     from matplotlib.ticker import MaxNLocator
 
+    if plane_narrow is None and narrow is not None:
+        from tdesign.workspace import cartesian_workspace
+
+        plane_narrow = cartesian_workspace(design, int(cmap.x.size)).narrow
     fig, (ax_j, ax_c) = new_figure(2, width=5.4)
     fig.set_layout_engine("constrained")
     vmax = float(max(cmap.joint.max(), cmap.plane.max(), 1e-12))
     draw_capacity(ax_j, cmap.joint, cmap.grid.feasible, _TORUS, vmax, narrow)
-    image = draw_capacity(ax_c, cmap.plane, cmap.plane_feasible, _plane_extent(cmap.x, cmap.y), vmax)
+    image = draw_capacity(ax_c, cmap.plane, cmap.plane_feasible, _plane_extent(cmap.x, cmap.y), vmax,
+                          plane_narrow)
     torus_axes(ax_j)
     ax_c.set_aspect("equal")
     ax_c.xaxis.set_major_locator(MaxNLocator(5))
@@ -60,7 +69,8 @@ def plot_capacity(design: Design, cmap: CapacityMap, narrow: npt.NDArray[np.bool
     ax_c.set_ylabel("y [m]")
     ax_j.set_title("joint space")
     ax_c.set_title("plane of P (better branch)")
-    fig.suptitle(f"{design.name}: capacity margin (narrow region outlined)")
+    outlined = " (narrow region outlined)" if narrow is not None else ""
+    fig.suptitle(f"{design.name}: capacity margin{outlined}")
     fig.colorbar(image, ax=[ax_j, ax_c], label="largest force radius resisted [N]", shrink=0.9)
     return fig
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from tdesign.plots.style import COLORS
 
-__all__ = ["DEFAULT_METRICS", "plot_sweep"]
+__all__ = ["DEFAULT_METRICS", "LABELS", "label", "plot_sweep"]
 
 #: Metrics drawn by default, when present and varying.
 DEFAULT_METRICS: tuple[str, ...] = (
@@ -33,6 +33,50 @@ DEFAULT_METRICS: tuple[str, ...] = (
     "f_max",
     "k_perp_max",
 )
+
+
+#: Axis and colour-bar labels with units; a column not named here is labelled by its name.
+LABELS: dict[str, str] = {
+    **{f: f"{f} [m]" for f in ("b0", "b1", "h0", "h1", "l0")},
+    "mass": "mass [kg]", "t_min": "t_min [N]", "t_max": "t_max [N]", "g": "g [m/s^2]",
+    "k_central": "k_central [N/m]", "k_lateral": "k_lateral [N/m]",
+    "joint_fraction": "joint fraction [1]", "joint_area_rad2": "joint area [rad^2]",
+    "narrow_joint_fraction": "narrow joint fraction [1]",
+    "narrow_joint_area_rad2": "narrow joint area [rad^2]",
+    "suspended_joint_area_rad2": "suspended joint area [rad^2]",
+    "narrow_antagonistic_share": "narrow antagonistic share [1]",
+    "cartesian_area_m2": "Cartesian area [m^2]", "narrow_cartesian_area_m2": "narrow Cartesian area [m^2]",
+    "suspended_cartesian_area_m2": "suspended Cartesian area [m^2]",
+    "n_components": "components [count]", "n_narrow_components": "narrow components [count]",
+    "n_indeterminate_poses": "indeterminate poses [count]",
+    "narrow_theta_span": "narrow theta span [rad]", "narrow_mean_width": "narrow mean width [rad]",
+    "f_lo": "F_lo [N]", "f_max": "F_max [N]", "drift": "drift [m]",
+    "modulation_range": "modulation range M [1]", "modulation_range_eig": "M_eig [1]",
+    "k_perp_lo": "k_perp at F_lo [N/m]", "k_perp_max": "k_perp at F_max [N/m]",
+    "k2_lo": "k2 at F_lo (mixed units)", "k2_max": "k2 at F_max (mixed units)",
+    "wrench_feasible_fraction": "wrench-feasible fraction [1]",
+    "capacity_narrow_median": "narrow capacity median [N]", "capacity_narrow_max": "narrow capacity max [N]",
+}
+
+
+def label(name: str) -> str:
+    """The axis label of a sweep column, with its unit."""
+    return LABELS.get(name, name)
+
+
+def _plain(ax: Any) -> None:
+    """Tick labels as the numbers themselves: no offset (``+1.33e2``) to add in one's head."""
+    for axis in (ax.xaxis, ax.yaxis):
+        fmt = axis.get_major_formatter()
+        if hasattr(fmt, "set_useOffset"):
+            fmt.set_useOffset(False)
+
+
+def _colorbar(fig: Any, mappable: Any, ax: Any, name: str) -> None:
+    bar = fig.colorbar(mappable, ax=ax, label=label(name))
+    fmt = bar.ax.yaxis.get_major_formatter()
+    if hasattr(fmt, "set_useOffset"):
+        fmt.set_useOffset(False)
 
 
 def _varying(frame: Any, names: Sequence[str]) -> tuple[list[str], list[str]]:
@@ -105,10 +149,11 @@ def plot_sweep(
                 ax = axes[r, c]
                 ax.scatter(ok[par], ok[name], s=8, color=COLORS["workspace_edge"], alpha=0.7)
                 if c == 0:
-                    ax.set_ylabel(name, fontsize=8)
+                    ax.set_ylabel(label(name), fontsize=8)
                 if r == len(names) - 1:
-                    ax.set_xlabel(par)
+                    ax.set_xlabel(label(par))
                 ax.tick_params(labelsize=7)
+                _plain(ax)
     failed = len(frame) - len(ok)
     title = f"sweep of {len(frame)} designs over {', '.join(params)}"
     if failed:
@@ -124,9 +169,10 @@ def plot_sweep(
 def _line(ax: Any, frame: Any, par: str, name: str) -> None:
     data = frame[[par, name]].astype(float).sort_values(par)
     ax.plot(data[par], data[name], "o-", color=COLORS["workspace_edge"], markersize=3)
-    ax.set_xlabel(par)
-    ax.set_ylabel(name)
+    ax.set_xlabel(label(par))
+    ax.set_ylabel(label(name))
     ax.grid(alpha=0.3)
+    _plain(ax)
 
 
 def _heat(fig: Any, ax: Any, frame: Any, px: str, py: str, name: str) -> None:
@@ -138,10 +184,11 @@ def _heat(fig: Any, ax: Any, frame: Any, px: str, py: str, name: str) -> None:
         mesh = ax.pcolormesh(_edges(xs), _edges(ys), np.ma.masked_invalid(z), cmap="viridis")
     else:
         mesh = ax.scatter(frame[px], frame[py], c=frame[name].astype(float), cmap="viridis", s=18)
-    fig.colorbar(mesh, ax=ax)
-    ax.set_xlabel(px)
-    ax.set_ylabel(py)
-    ax.set_title(name, fontsize=9)
+    _colorbar(fig, mesh, ax, name)
+    ax.set_xlabel(label(px))
+    ax.set_ylabel(label(py))
+    ax.set_title(label(name), fontsize=9)
+    _plain(ax)
 
 
 def _edges(centres: np.ndarray[Any, np.dtype[np.float64]]) -> np.ndarray[Any, np.dtype[np.float64]]:

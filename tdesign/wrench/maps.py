@@ -18,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from tdesign.design import Design
+from tdesign.display import Plotted
 from tdesign.geometry import FloatArray, inverse_trig
 from tdesign.regions import NARROW
 from tdesign.statics import wrench_matrix
@@ -277,8 +278,8 @@ def capacity_cartesian(
     return x, y, np.maximum(values, 0.0)
 
 
-@dataclass(frozen=True)
-class CapacityMap:
+@dataclass(frozen=True, repr=False)
+class CapacityMap(Plotted):
     """Capacity margin over the static workspace, in joint space and in the plane of P.
 
     Attributes
