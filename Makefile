@@ -142,6 +142,20 @@ $(ROBUSTNESS) &: $(DEPS_robustness) $(filter %optimum.toml,$(OPTIMISE) $(ROBUST_
 REPORT_INPUTS := $(TABLES) $(TABS)/reproduction.csv $(FIGURES) $(OPTIMISE) $(ROBUST_OPTIMISE) $(ROBUSTNESS) \
 	$(wildcard $(REPORTS)/bench.csv $(REPORTS)/bench_sweep.csv)
 
+# The report's arithmetic is the same on every x86-64 machine (make check-report):
+# - numpy runs its baseline loops: its AVX2 / AVX-512 variants of exp, log, arctan2, power,
+#   arcsin, ... round a last bit differently from the baseline ones (measured: 1 ulp on 5-10 %
+#   of the values), so a table would depend on the CPU that made it. The list is numpy's own
+#   (its names change between versions), read when a recipe runs.
+# - numba's kernels are compiled without fast-math: the code for this CPU and numba's generic
+#   x86-64 give the same bits, and their parallel loops write independent rows, so the thread
+#   count does not change a result (measured: identical tables with NUMBA_CPU_NAME=generic
+#   and NUMBA_NUM_THREADS=1 against host code on 2 threads).
+# - what remains (the C library's libm on another system) is below the digits the tables
+#   print (tdesign/digits.py).
+NUMPY_DISPATCH = $(shell $(PY) -c "from numpy._core._multiarray_umath import __cpu_dispatch__ as d; print(' '.join(d))" 2>/dev/null)
+$(REPORTS)/report.md $(REPORT_INPUTS): export NPY_DISABLE_CPU_FEATURES = $(NUMPY_DISPATCH)
+
 $(REPORTS)/report.md: $(DEPS_report) $(REPORT_INPUTS) | $(VENV_STAMP)
 	$(PY) pipelines/report.py --reports $(REPORTS) --out $@
 
@@ -151,10 +165,9 @@ report: $(REPORTS)/report.md
 # Does the committed report reproduce? A fresh clone of HEAD, its generated files deleted,
 # `make report` there with a fresh numba cache, 1 thread and numba's generic x86-64 target
 # (not this machine's), then `git status` in the clone must be clean; every difference is
-# printed. About as long as a full `make report` (not run in `make test`; see
-# tests/test_digits.py for what the suite checks instead). CHECK_REPORT_OPTIONS: e.g.
-# "--threads 2 --cpu host" (this machine's settings) or "--numpy-baseline" (numpy without
-# AVX-512), see pipelines/check_report.py.
+# printed. As long as a full `make report` from scratch, so not part of `make test` (the
+# suite checks the digit policy itself: tests/test_digits.py). CHECK_REPORT_OPTIONS: e.g.
+# "--threads 2 --cpu host" (this machine's settings), "--keep"; see pipelines/check_report.py.
 CHECK_REPORT_OPTIONS ?=
 check-report: $(VENV_STAMP)
 	$(PY) pipelines/check_report.py $(CHECK_REPORT_OPTIONS)

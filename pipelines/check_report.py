@@ -1,6 +1,6 @@
 """Does the committed report reproduce? Regenerate it in a fresh clone and compare (``make check-report``).
 
-    python pipelines/check_report.py [--keep] [--threads N] [--cpu generic] [--numpy-baseline]
+    python pipelines/check_report.py [--keep] [--threads N] [--cpu NAME]
 
 Clones the repository's committed state (``HEAD``) into a temporary folder, deletes every
 file ``make report`` generates there (the tables, figures, design files and the report;
@@ -16,8 +16,9 @@ more than "the same machine gives the same bytes":
 * ``--threads N``: ``NUMBA_NUM_THREADS`` (and the BLAS thread counts) of the clone's run.
 * ``--cpu NAME``: numba's code-generation target (``NUMBA_CPU_NAME``; ``generic`` is
   plain x86-64, no AVX), as on an older machine.
-* ``--numpy-baseline``: numpy without the loops it dispatches to above its baseline
-  (AVX2, AVX-512: ``NPY_DISABLE_CPU_FEATURES``), as on an older machine.
+
+numpy runs its baseline loops in every report recipe (the Makefile sets
+``NPY_DISABLE_CPU_FEATURES``), here as in the committed run.
 """
 
 from __future__ import annotations
@@ -45,19 +46,11 @@ def _generated(clone: Path) -> list[Path]:
     return [clone / n for n in names if not Path(n).name.startswith(KEPT)]
 
 
-def _numpy_baseline(python: str) -> str:
-    """The CPU features this numpy dispatches to above its baseline (AVX2, AVX-512, ...)."""
-    code = ("from numpy._core._multiarray_umath import __cpu_dispatch__ as d, __cpu_features__ as f;"
-            "print(' '.join(x for x in d if f.get(x)))")
-    return subprocess.run([python, "-c", code], check=True, capture_output=True, text=True).stdout.strip()
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--python", default=str(ROOT / ".venv" / "bin" / "python"))
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--cpu", default="generic", help="NUMBA_CPU_NAME of the clone's run ('host': this CPU)")
-    parser.add_argument("--numpy-baseline", action="store_true")
     parser.add_argument("--keep", action="store_true", help="keep the clone (its path is printed)")
     args = parser.parse_args()
 
@@ -81,12 +74,7 @@ def main() -> int:
         })
         if args.cpu != "host":
             env["NUMBA_CPU_NAME"] = args.cpu
-        if args.numpy_baseline:
-            disabled = _numpy_baseline(args.python)
-            if disabled:
-                env["NPY_DISABLE_CPU_FEATURES"] = disabled
-        settings = {k: env[k] for k in ("NUMBA_NUM_THREADS", "NUMBA_CPU_NAME", "NPY_DISABLE_CPU_FEATURES")
-                    if k in env}
+        settings = {k: env[k] for k in ("NUMBA_NUM_THREADS", "NUMBA_CPU_NAME") if k in env}
         print(f"check-report: clone of {head} in {clone}; {len(removed)} generated files removed; "
               f"make report with {settings or 'this machine settings'}", flush=True)
         stamp = ROOT / ".venv" / ".installed"

@@ -6,17 +6,18 @@ nothing else. The policy, per kind of column:
 
 * **Integers, booleans and text** are printed as they are (counts, flags, names).
 * **Floats** are printed with :data:`SIGNIFICANT` (10) significant digits, a column
-  named in :data:`COLUMN_DIGITS` with its own number. Why 10: the numbers are computed
-  in IEEE double precision by kernels compiled without fast-math (no reassociation, no
-  fused multiply-add), so a machine differs from another only where a math library
-  (``sin``, ``exp``, ``arctan2`` in numpy's or the C library's SIMD variants) rounds a
-  last bit differently. Root finders and continuations stop at a relative tolerance
-  of 1e-12 (:mod:`tdesign.modulation`), the optimiser's objective is such a root, and
-  the differences measured between code-generation targets and thread counts (numba
-  ``generic`` against ``host``, numpy without its AVX-512 paths, 1 and 2 threads; see
-  ``make check-report``) stay within 2e-12 relative. Ten digits keep two decades
-  of margin above that and still show every digit a reader can use: the model's
-  inputs are given to 4 digits, the paper's references to 3-5.
+  named in :data:`COLUMN_DIGITS` with its own number. Why 10: the kernels are compiled
+  without fast-math (no reassociation, no fused multiply-add), and numba's code for
+  this CPU, its generic x86-64 code, one thread and two give the same bits (measured on
+  the report's tables). What does differ between machines is a math library rounding a
+  last bit differently: numpy's AVX2 / AVX-512 loops of ``exp``, ``log``, ``arctan2``,
+  ``power`` against its baseline ones (the report pins the baseline, see the Makefile),
+  or another C library. Such a last bit moved the report's tables by at most 1.5e-14
+  relative (numpy's loops swapped) and the committed optimisation history by 1.5e-12
+  (another machine; root finders stop at 1e-12 relative, :mod:`tdesign.modulation`).
+  Ten digits keep two decades above that and still show every digit a reader can use:
+  the model's inputs have 4 digits, the paper's references 3-5. A value that falls on
+  a rounding boundary can still flip in its 10th digit; ``make check-report`` shows it.
 * **Round-off zeros**: a float whose magnitude is below :data:`ZERO_RELATIVE` (1e-11)
   times the largest magnitude of its column prints as ``0``. A capacity margin that is
   exactly 0 in exact arithmetic comes out as 3.0e-15 N on one machine and 3.0e-15 N
