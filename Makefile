@@ -143,18 +143,19 @@ REPORT_INPUTS := $(TABLES) $(TABS)/reproduction.csv $(FIGURES) $(OPTIMISE) $(ROB
 	$(wildcard $(REPORTS)/bench.csv $(REPORTS)/bench_sweep.csv)
 
 # The report's arithmetic is the same on every x86-64 machine (make check-report):
-# - numpy runs its baseline loops: its AVX2 / AVX-512 variants of exp, log, arctan2, power,
-#   arcsin, ... round a last bit differently from the baseline ones (measured: 1 ulp on 5-10 %
-#   of the values), so a table would depend on the CPU that made it. The list is numpy's own
-#   (its names change between versions), read when a recipe runs.
+# - numpy does not use its AVX-512 loops: its AVX-512 variants of exp, log, arctan2, power,
+#   arcsin, ... round a last bit differently from its AVX2 and baseline ones (measured: 1 ulp
+#   on 5-10 % of the values; AVX2 and baseline agree bit for bit on every function tdesign
+#   calls), so a table would depend on the CPU that made it. The names are numpy's own
+#   (they change between versions), read when a recipe runs; AVX2 stays (speed).
 # - numba's kernels are compiled without fast-math: the code for this CPU and numba's generic
 #   x86-64 give the same bits, and their parallel loops write independent rows, so the thread
 #   count does not change a result (measured: identical tables with NUMBA_CPU_NAME=generic
 #   and NUMBA_NUM_THREADS=1 against host code on 2 threads).
 # - what remains (the C library's libm on another system) is below the digits the tables
 #   print (tdesign/digits.py).
-NUMPY_DISPATCH = $(shell $(PY) -c "from numpy._core._multiarray_umath import __cpu_dispatch__ as d; print(' '.join(d))" 2>/dev/null)
-$(REPORTS)/report.md $(REPORT_INPUTS): export NPY_DISABLE_CPU_FEATURES = $(NUMPY_DISPATCH)
+NUMPY_AVX512 = $(shell $(PY) -c "from numpy._core._multiarray_umath import __cpu_dispatch__ as d; print(' '.join(x for x in d if '512' in x or x == 'X86_V4'))" 2>/dev/null)
+$(REPORTS)/report.md $(REPORT_INPUTS): export NPY_DISABLE_CPU_FEATURES = $(NUMPY_AVX512)
 
 $(REPORTS)/report.md: $(DEPS_report) $(REPORT_INPUTS) | $(VENV_STAMP)
 	$(PY) pipelines/report.py --reports $(REPORTS) --out $@

@@ -17,7 +17,7 @@ more than "the same machine gives the same bytes":
 * ``--cpu NAME``: numba's code-generation target (``NUMBA_CPU_NAME``; ``generic`` is
   plain x86-64, no AVX), as on an older machine.
 
-numpy runs its baseline loops in every report recipe (the Makefile sets
+numpy does without its AVX-512 loops in every report recipe (the Makefile sets
 ``NPY_DISABLE_CPU_FEATURES``), here as in the committed run.
 """
 
@@ -77,7 +77,8 @@ def main() -> int:
         settings = {k: env[k] for k in ("NUMBA_NUM_THREADS", "NUMBA_CPU_NAME") if k in env}
         print(f"check-report: clone of {head} in {clone}; {len(removed)} generated files removed; "
               f"make report with {settings or 'this machine settings'}", flush=True)
-        stamp = ROOT / ".venv" / ".installed"
+        stamp = work / "venv.installed"  # newer than the clone's pyproject.toml: its venv rule is satisfied
+        stamp.touch()
         make = ["make", "--no-print-directory", "-C", str(clone), "report", f"PY={args.python}",
                 f"VENV_STAMP={stamp}"]
         done = subprocess.run(make, env=env)

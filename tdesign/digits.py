@@ -10,9 +10,9 @@ nothing else. The policy, per kind of column:
   without fast-math (no reassociation, no fused multiply-add), and numba's code for
   this CPU, its generic x86-64 code, one thread and two give the same bits (measured on
   the report's tables). What does differ between machines is a math library rounding a
-  last bit differently: numpy's AVX2 / AVX-512 loops of ``exp``, ``log``, ``arctan2``,
-  ``power`` against its baseline ones (the report pins the baseline, see the Makefile),
-  or another C library. Such a last bit moved the report's tables by at most 1.5e-14
+  last bit differently: numpy's AVX-512 loops of ``exp``, ``log``, ``arctan2``,
+  ``power`` against its AVX2 and baseline ones (the report does without them, see the
+  Makefile), or another C library. Such a last bit moved the report's tables by at most 1.5e-14
   relative (numpy's loops swapped) and the committed optimisation history by 1.5e-12
   (another machine; root finders stop at 1e-12 relative, :mod:`tdesign.modulation`).
   Ten digits keep two decades above that and still show every digit a reader can use:
