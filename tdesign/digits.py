@@ -47,6 +47,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "COLUMN_DIGITS",
+    "PRINTED_RTOL",
     "RESIDUAL_FLOOR",
     "SIGNIFICANT",
     "ZERO_RELATIVE",
@@ -57,6 +58,9 @@ __all__ = [
 
 #: Significant digits of a float in a table [1] (see the module's notes for why).
 SIGNIFICANT = 10
+#: Largest relative difference between a float and its printed value: half a unit in the
+#: last printed digit [1]. What a reader of a table (or a test) can rely on.
+PRINTED_RTOL = 0.5 * 10.0 ** (1 - SIGNIFICANT)
 #: A float below this times its column's (or row's) largest magnitude is round-off: printed 0 [1].
 ZERO_RELATIVE = 1e-11
 #: Columns printed with another number of significant digits, and why. Empty: every

@@ -87,7 +87,10 @@ def test_stiffness_reproduces_the_paper_position_and_the_cli_table(tmp_path: Pat
     assert result.exit_code == 0, result.output
     import pandas as pd
 
-    pd.testing.assert_frame_equal(pd.read_csv(out), table, check_exact=False, rtol=1e-11, check_dtype=False)
+    from tdesign.digits import PRINTED_RTOL
+
+    # the CSV prints the stable digits (tdesign.digits): equal to half a unit in its last place
+    pd.testing.assert_frame_equal(pd.read_csv(out), table, check_exact=False, rtol=PRINTED_RTOL, check_dtype=False)
 
 
 def test_pose_takes_a_design_object() -> None:

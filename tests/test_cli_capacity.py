@@ -11,6 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from tdesign.cli import app
+from tdesign.digits import PRINTED_RTOL
 
 runner = CliRunner()
 
@@ -29,7 +30,8 @@ def test_capacity_json_csv_and_plot(tmp_path: Path) -> None:
     assert len(frame) == 120 * 120
     assert (frame.loc[~frame["feasible"], "capacity"] == 0.0).all()
     inside = frame.loc[frame["feasible"], "capacity"]
-    assert np.median(inside) == pytest.approx(data["capacity_median"], rel=1e-12)
+    # the CSV prints the stable digits (tdesign.digits), the JSON every digit
+    assert np.median(inside) == pytest.approx(data["capacity_median"], rel=PRINTED_RTOL)
     assert png.stat().st_size > 10_000
 
 

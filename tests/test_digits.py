@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from tdesign import digits
-from tdesign.digits import SIGNIFICANT, ZERO_RELATIVE, format_number, format_residual, stable_frame
+from tdesign.digits import PRINTED_RTOL, ZERO_RELATIVE, format_number, format_residual, stable_frame
 from tdesign.io import write_csv
 
 
@@ -26,7 +26,8 @@ def test_two_machines_last_digits_give_the_same_text() -> None:
     assert format_number(3.0267e-15, scale=0.105) == format_number(3.0117e-15, scale=0.105) == "0"
     # a value that is small but not round-off at its column's scale keeps its digits
     assert format_number(2.5e-9, scale=0.1) == "2.5e-09"
-    assert float(format_number(np.pi)) == pytest.approx(np.pi, rel=10.0 ** -(SIGNIFICANT - 1))
+    assert float(format_number(np.pi)) == pytest.approx(np.pi, rel=PRINTED_RTOL)
+    assert float(format_number(np.pi)) != pytest.approx(np.pi, rel=PRINTED_RTOL / 100)
 
 
 def test_zero_rule_is_relative_to_the_column() -> None:
