@@ -11,6 +11,7 @@ from typing import Any
 import pytest
 
 from tdesign.design import BUILTIN_DESIGNS, DESIGN_FIELDS, design_from_mapping
+from tdesign.digits import PRINTED_RTOL
 from tdesign.errors import InputError
 from tdesign.metrics import evaluate, metric_names
 from tdesign.optimise import (
@@ -525,10 +526,11 @@ def test_robust_pipeline_starts_from_the_nominal_optimum_and_words_the_gain(tmp_
     p10_start, p10_best = (float(row.loc["robust_value", c]) for c in ("nominal_optimum", "robust_optimum"))
     # the start is in the first generation, so the robust optimum never loses on these samples
     assert p10_best >= p10_start > 0.0
-    assert float(row.loc["l0", "nominal_optimum"]) == nominal.best_design.l0
+    # the table prints the stable digits (tdesign.digits); the design files hold every digit
+    assert float(row.loc["l0", "nominal_optimum"]) == pytest.approx(nominal.best_design.l0, rel=PRINTED_RTOL)
     best = tomllib.loads(out.read_text(encoding="utf-8"))
     assert best["name"] == "robust-optimum"
-    assert float(row.loc["l0", "robust_optimum"]) == best["l0"]
+    assert float(row.loc["l0", "robust_optimum"]) == pytest.approx(best["l0"], rel=PRINTED_RTOL)
     text = "\n".join(report._robust_optimum_account(tmp_path, pd.DataFrame({"design": []})))
     assert f"from {p10_start:.4g} (nominal optimum) to {p10_best:.4g}" in text
     assert f"{100 * (p10_best / p10_start - 1):+.1f} %" in text
