@@ -112,8 +112,12 @@ def _block_problem(
     block[:, 9:12, 3] = -1.0
     block[:, 12, 3] = -1.0
     a = block_diagonal(block)
-    h_block = np.concatenate([-w_p, w_p, t_max * ones3, -t_min * ones3, [0.0]])
-    b = np.tile(h_block, n)
+    if w_p.ndim == 1:
+        h_block = np.concatenate([-w_p, w_p, t_max * ones3, -t_min * ones3, [0.0]])
+        b = np.tile(h_block, n)
+    else:  # a load per pose (a module of a stack)
+        bounds = np.broadcast_to(np.concatenate([t_max * ones3, -t_min * ones3, [0.0]]), (n, 7))
+        b = np.concatenate([-w_p, w_p, bounds], axis=1).ravel()
     q = np.tile(np.array([0.0, 0.0, 0.0, 1.0]), n)
     return a, b, q
 
@@ -129,7 +133,8 @@ def feasibility_from_wrench(
     """Decide feasibility for wrench matrices of shape ``(..., 3, 3)``.
 
     Poses are solved ``batch`` at a time as one block-diagonal Clarabel problem.
-    ``batch=1`` is the plain per-pose loop.
+    ``batch=1`` is the plain per-pose loop. ``w_p`` is the load at P, shape ``(3,)`` for
+    every pose or ``(..., 3)``, one per pose (a module of a stack carries its own).
     """
     w = np.asarray(wrench, dtype=float)
     shape = w.shape[:-2]
@@ -141,9 +146,12 @@ def feasibility_from_wrench(
     settings = solver_settings()
     w_p = np.asarray(w_p, dtype=float)
 
+    if w_p.ndim > 1:
+        w_p = np.broadcast_to(w_p, (*shape, 3)).reshape(-1, 3)
+
     def solve(index: npt.NDArray[np.intp]) -> None:
         m = index.size
-        a, b, q = _block_problem(flat[index], w_p, t_min, t_max)
+        a, b, q = _block_problem(flat[index], w_p if w_p.ndim == 1 else w_p[index], t_min, t_max)
         p = sp.csc_matrix((m * _VARS_PER_POSE, m * _VARS_PER_POSE))
         cones = [clarabel.NonnegativeConeT(m * _ROWS_PER_POSE)]
         solution = clarabel.DefaultSolver(p, q, a, b, cones, settings).solve()
