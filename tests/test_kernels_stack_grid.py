@@ -89,7 +89,8 @@ def test_orientation_span_of_a_mask_is_the_smallest_covering_arc() -> None:
     rng = np.random.default_rng(14)
     bins = 64
     width = 2 * np.pi / bins
-    masks = rng.integers(0, 2**63, size=(30, 1), dtype=np.uint64) & rng.integers(0, 2**63, size=(30, 1), dtype=np.uint64)
+    draw = rng.integers(0, 2**63, size=(2, 30, 1), dtype=np.uint64)
+    masks = draw[0] & draw[1]
     masks[0, 0] = np.uint64(0)
     masks[1, 0] = np.uint64(1) << np.uint64(5)
     masks[2, 0] = (np.uint64(1) << np.uint64(63)) | np.uint64(1)  # across the seam: two adjacent bins

@@ -44,7 +44,8 @@ def test_one_module_stack_tensions_are_the_single_module_tensions() -> None:
         keep = hadamard_ratio(design, th, ph) > 1e-3
         t, well = module_tensions(Stack.of(design), th[keep, None], ph[keep, None])
         assert well.all()
-        np.testing.assert_allclose(t[:, 0], tensions(design, th[keep], ph[keep]), rtol=1e-12, atol=1e-12 * design.weight)
+        single = tensions(design, th[keep], ph[keep])
+        np.testing.assert_allclose(t[:, 0], single, rtol=1e-12, atol=1e-12 * design.weight)
 
 
 def test_one_module_stack_feasibility_is_the_single_module_feasibility() -> None:
@@ -90,7 +91,7 @@ def test_free_body_balance_of_every_body_from_the_cable_end_points() -> None:
         moment = np.zeros(th.shape[0])
         centre = tips[k]
 
-        def pull(at: np.ndarray, towards: np.ndarray, tension: np.ndarray) -> None:
+        def pull(at: np.ndarray, towards: np.ndarray, tension: np.ndarray, centre: np.ndarray = centre) -> None:
             nonlocal force, moment
             u = towards - at
             f = tension[:, None] * u / np.linalg.norm(u, axis=-1, keepdims=True)
@@ -153,7 +154,8 @@ def test_limiting_module_and_cable_of_an_infeasible_pose() -> None:
         assert cable in ("central", "left", "right")
     assert seen_bad
     report = pose_report(stack, th[0], ph[0])
-    assert report["n_modules"] == 3 and len(report["modules"]) == 3
+    assert report["n_modules"] == 3
+    assert len(report["modules"]) == 3
     del seen_ok
 
 

@@ -47,7 +47,8 @@ def test_two_module_map_agrees_cell_by_cell_with_an_obvious_search() -> None:
     stack = BUILTIN_STACKS["s2"]
     n = 24
     tip = tip_workspace(stack, cells=40, grid=n)
-    assert tip.method == "grid" and tip.reached.any()
+    assert tip.method == "grid"
+    assert tip.reached.any()
     rng = np.random.default_rng(20)
     reached = np.argwhere(tip.reached)
     # unreached cells next to reached ones: where a wrong decision would show
@@ -58,16 +59,20 @@ def test_two_module_map_agrees_cell_by_cell_with_an_obvious_search() -> None:
     assert tip.area == pytest.approx(tip.reached.sum() * tip.cell_area)
     assert tip.area_error >= tip.boundary_area > 0
     spans = tip.orientation_range[tip.reached]
-    assert np.isfinite(spans).all() and (spans >= 0).all() and (spans < 2 * np.pi).all()
+    assert np.isfinite(spans).all()
+    assert (spans >= 0).all()
+    assert (spans < 2 * np.pi).all()
     assert np.isnan(tip.orientation_range[~tip.reached]).all()
 
 
 def test_three_module_map_from_sobol_points() -> None:
     tip = tip_workspace(BUILTIN_STACKS["fig5-3"], cells=24, samples=1 << 14)
     assert tip.method == "sobol"
-    assert tip.configurations > 0 and tip.area > 0
+    assert tip.configurations > 0
+    assert tip.area > 0
     d = tip.to_dict()
-    assert d["tip_area_m2"] == tip.area and np.isfinite(d["median_orientation_range_rad"])
+    assert d["tip_area_m2"] == tip.area
+    assert np.isfinite(d["median_orientation_range_rad"])
 
 
 def test_module_flags_mark_sign_changes_of_det_w_and_the_serial_alignments() -> None:

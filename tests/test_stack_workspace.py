@@ -79,8 +79,9 @@ def test_sobol_estimate_is_reproducible_and_three_modules_run() -> None:
     assert a.to_dict()["joint_fraction"] == b.to_dict()["joint_fraction"]
     assert a.ci_low < a.joint_fraction < a.ci_high
     assert len(a.module_limits) == 3
-    th, ph = sobol_angles(3, 8, 1)
-    assert th.shape == (8, 3) and (np.abs(th) <= np.pi).all()
+    th, _ph = sobol_angles(3, 8, 1)
+    assert th.shape == (8, 3)
+    assert (np.abs(th) <= np.pi).all()
 
 
 def test_sizes_are_refused_before_work() -> None:

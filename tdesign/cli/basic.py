@@ -12,7 +12,8 @@ __all__ = ["register"]
 
 
 def designs() -> None:
-    """List the built-in designs as a table (lengths m, mass kg, tensions N, stiffness N/m)."""
+    """List the built-in designs as a table (lengths m, mass kg, tensions N, stiffness N/m), then the
+    built-in stacks."""
     from tdesign.design import BUILTIN_DESIGNS, DESIGN_FIELDS
 
     cells = [
@@ -23,13 +24,18 @@ def designs() -> None:
     typer.echo("  ".join(f.ljust(w) for f, w in zip(DESIGN_FIELDS, widths, strict=True)))
     for row in cells:
         typer.echo("  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)).rstrip())
+    from tdesign.cli.stack import designs_lines
+
+    for line in designs_lines():
+        typer.echo(line)
 
 
 def pose(
     design: DesignArg,
     theta: Annotated[
         str,
-        typer.Option("--theta", help="Platform orientation [rad]: a number or an expression in pi.", metavar="ANGLE"),
+        typer.Option("--theta", help="Platform orientation [rad]: a number or an expression in pi "
+                     "(a stack: one per module, comma separated).", metavar="ANGLE"),
     ],
     phi: Annotated[
         str,
@@ -38,8 +44,20 @@ def pose(
     sets: SetOpt = None,
     json_path: JsonOpt = None,
 ) -> None:
-    """Statics of one pose: P, attachment points, det W, tensions, feasibility, region."""
+    """Statics of one pose: P, attachment points, det W, tensions, feasibility, region.
+
+    A stack: --theta a,b,... --phi c,d,... (module 1 first); every module's load, tensions
+    and feasibility, and the module and cable that limit the pose.
+    """
     with cli_errors():
+        from tdesign.cli.stack import is_stack_arg
+
+        if is_stack_arg(design):
+            from tdesign.cli.stack import pose_stack
+            from tdesign.stack import load_stack
+
+            pose_stack(load_stack(design, sets or ()), design, theta, phi, json_path)
+            return
         from tdesign.workspace import pose_report
 
         out = Outputs([("--json", json_path)], [design])

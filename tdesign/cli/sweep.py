@@ -28,6 +28,7 @@ from tdesign.cli._common import (
     spec_base,
 )
 from tdesign.cli._progress import QuietOpt, Reporter, spinner
+from tdesign.cli.stack import SamplesOpt, ScramblesOpt
 
 __all__ = ["register"]
 
@@ -187,7 +188,8 @@ def sweep(
 
 def evaluate(
     design: DesignArg,
-    grid: Annotated[int, typer.Option("--grid", help="Workspace cells per axis [1].", min=2)] = 300,
+    grid: Annotated[int | None, typer.Option(
+        "--grid", help="Workspace cells per axis [1] (default 300; 64 for a stack).", min=2)] = None,
     metrics: MetricsOpt = None,
     ratio: Annotated[
         float, typer.Option("--ratio", help="Modulation force ratio t_left / t_right [1].")
@@ -200,12 +202,26 @@ def evaluate(
     wrench: WrenchOpt = None,
     force_disc: ForceDiscOpt = None,
     quiet: QuietOpt = False,
+    samples: SamplesOpt = None,
+    scrambles: ScramblesOpt = None,
 ) -> None:
     """Figures of merit of one design: workspace, stiffness modulation and loads (the sweep's row).
 
     --wrench or --force-disc sets the wrench set of wrench_feasible_fraction (capacity group).
+    A stack: the share of its 2N-torus, per module what it limits, and its tip workspace.
     """
     with cli_errors():
+        from tdesign.cli.stack import is_stack_arg, only_for_stacks
+
+        if is_stack_arg(design):
+            from tdesign.cli.stack import evaluate_stack
+            from tdesign.stack import load_stack
+
+            evaluate_stack(load_stack(design, sets or ()), design, 64 if grid is None else grid, json_path, samples,
+                           scrambles, quiet, {"--metrics": metrics, "--wrench": wrench, "--force-disc": force_disc})
+            return
+        only_for_stacks({"--samples": samples, "--scrambles": scrambles})
+        grid = 300 if grid is None else grid
         from tdesign.io import provenance, write_json
         from tdesign.limits import check_grid
         from tdesign.metrics import METRIC_GROUPS, check_metrics

@@ -21,6 +21,7 @@ from tdesign.cli._common import (
     resolve_design,
 )
 from tdesign.cli._progress import QuietOpt, spinner
+from tdesign.cli.stack import SamplesOpt, ScramblesOpt, TipCellsOpt, TipGridOpt
 
 __all__ = ["register"]
 
@@ -28,8 +29,9 @@ __all__ = ["register"]
 def workspace(
     design: DesignArg,
     grid: Annotated[
-        int, typer.Option("--grid", help="Cells per axis of the torus grid [1].", min=2)
-    ] = 400,
+        int | None, typer.Option("--grid", help="Cells per axis of the torus grid [1] (default 400; 64 for a stack).",
+                                 min=2)
+    ] = None,
     method: Annotated[
         str,
         typer.Option(
@@ -53,15 +55,38 @@ def workspace(
         "--tol", help="Certify for every design with this field within +- HW (repeatable).", metavar="NAME=HW"
     )] = None,
     quiet: QuietOpt = False,
+    samples: SamplesOpt = None,
+    scrambles: ScramblesOpt = None,
+    tip_cells: TipCellsOpt = None,
+    tip_grid: TipGridOpt = None,
 ) -> None:
     """Static workspace on an N x N grid of the torus and in (x, y): areas, components, regions.
 
     With --wrench or --force-disc the poses that also balance every wrench of the set are
     found (wrench-feasible workspace): the JSON gains wrench_feasible_fraction, the CSV a
     wrench_feasible column, and the plot shows them over the static workspace.
+
+    A stack (a built-in stack or a file of [[module]] tables): the feasible share of the
+    2N-torus (a grid count for 1-2 modules, a Sobol estimate with its 95% interval for
+    more), the share each module limits, and the tip's workspace in the plane (area, map,
+    orientation span per cell, singular cells).
     """
     with cli_errors():
         start = time.perf_counter()
+        from tdesign.cli.stack import is_stack_arg, only_for_stacks
+
+        if is_stack_arg(design):
+            from tdesign.cli.stack import workspace_stack
+            from tdesign.stack import load_stack
+
+            workspace_stack(load_stack(design, sets or ()), design, 64 if grid is None else grid, method, json_path,
+                            plot_path,
+                            samples, scrambles, tip_cells, tip_grid, quiet, {"--csv": csv_path, "--wrench": wrench,
+                            "--force-disc": force_disc, "--certified": certified, "--tol": tols})
+            return
+        only_for_stacks({"--samples": samples, "--scrambles": scrambles, "--tip-cells": tip_cells,
+                         "--tip-grid": tip_grid})
+        grid = 400 if grid is None else grid
         from tdesign.io import provenance, write_json
         from tdesign.limits import check_grid
         from tdesign.workspace import summarize

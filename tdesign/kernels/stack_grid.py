@@ -163,7 +163,7 @@ def _tip_row(p2, scale2, x, y, cand_c1, cand_s1, cand_theta1, cand_x1, cand_y1, 
             kept += 1
     for b in range(y.size):
         bits = np.uint64(0)
-        fl = np.uint8(0)
+        fl = np.uint8(3)
         for e in range(kept):
             c = keep[e]
             # the tip in body 1's frame, relative to module 2's C0
@@ -197,9 +197,9 @@ def _tip_row(p2, scale2, x, y, cand_c1, cand_s1, cand_theta1, cand_x1, cand_y1, 
                     bits |= np.uint64(1) << np.uint64(bit)
                     k = int(np.floor((theta2 + np.pi) * (nf / two_pi))) % nf
                     m = int(np.floor((phi2 + np.pi) * (nf / two_pi))) % nf
-                    fl |= cand_flag[c] | flag_grid[k, m]
+                    fl &= cand_flag[c] | flag_grid[k, m]
         mask[a, b] = bits
-        flags[a, b] = fl
+        flags[a, b] = fl if bits != 0 else np.uint8(0)
 
 
 @kernel(parallel=True)
@@ -251,7 +251,8 @@ def orientation_spans(mask, bins, width, out):  # type: ignore[no-untyped-def]
 
 @kernel()
 def bin_tips(x, y, orientation, flag, x0, y0, inv_cell, bins, mask, flags):  # type: ignore[no-untyped-def]
-    """Bin flat tips ``(x, y)`` with their orientations and flags into the cells of a map."""
+    """Bin flat tips ``(x, y)`` with their orientations into the cells of a map; a cell's flags
+    are those every tip binned there has (AND)."""
     m = mask.shape[0]
     two_pi = 2.0 * np.pi
     for r in range(x.size):
@@ -261,5 +262,5 @@ def bin_tips(x, y, orientation, flag, x0, y0, inv_cell, bins, mask, flags):  # t
             continue
         o = orientation[r] % two_pi
         bit = min(int(o * (bins / two_pi)), bins - 1)
+        flags[ca, cb] = flag[r] if mask[ca, cb] == 0 else flags[ca, cb] & flag[r]
         mask[ca, cb] |= np.uint64(1) << np.uint64(bit)
-        flags[ca, cb] |= flag[r]

@@ -230,7 +230,7 @@ def stack_statics(stack: Stack, theta: npt.ArrayLike, phi: npt.ArrayLike) -> Sta
     th, ph = _angles(stack, theta, phi)
     if th.ndim != 1:
         raise ValueError(f"one pose: angles of shape ({stack.n_modules},), got {th.shape}")
-    loads = module_loads(stack, th, ph)
+    loads = module_loads(stack, th, ph) + 0.0  # no negative zeros in reports
     n = stack.n_modules
     t = np.empty((n, 3))
     slack = np.zeros(n)

@@ -24,6 +24,12 @@ the boundary) and the change of the area from the half sample (module 1's grid a
 ``n / 2``, or the first half of the Sobol points: how far the sample is from filling every
 cell). For ``N = 1`` only the first term applies (cell centres are decided exactly). It is
 an estimate, not a bound: the sampled area converges from below as ``n`` grows.
+
+Singularity flags per cell: the flags that *every* feasible configuration found there has,
+so a flagged cell is one the tip reaches only close to a singular configuration of the
+arm. Bit 1 (:data:`PARALLEL`): a module's ``det W_k`` changes sign within one joint cell
+of the configuration; bit 2 (:data:`SERIAL`): a module within one joint cell of its serial
+alignment ``phi_k = theta_k +- pi/2``.
 """
 
 from __future__ import annotations
@@ -86,7 +92,8 @@ class TipWorkspace:
         Span of the tip orientations there [rad] (NaN where not reached), to within
         one bin of ``2 pi / bins``.
     flags : ndarray of uint8, shape (m, m)
-        :data:`PARALLEL` and :data:`SERIAL` bits (see the module docstring).
+        :data:`PARALLEL` and :data:`SERIAL` bits: the cell is reached only near such a
+        singular configuration (see the module docstring).
     area, area_error : float
         Area of the tip workspace and its error estimate [m^2].
     boundary_area, fill_change : float
@@ -140,9 +147,9 @@ class TipWorkspace:
             "tip_cells": int(self.x.size),
             "tip_cell_m": float(self.x[1] - self.x[0]),
             "tip_configurations": self.configurations,
-            "median_orientation_range_rad": self.median_orientation_range,
+            "median_orientation_range_rad": self.median_orientation_range if self.reached.any() else None,
             "max_orientation_range_rad": (float(np.nanmax(self.orientation_range)) if self.reached.any()
-                                          else float("nan")),
+                                          else None),
             "tip_parallel_cells": int(((self.flags & PARALLEL) > 0).sum()),
             "tip_serial_cells": int(((self.flags & SERIAL) > 0).sum()),
             "tip_seconds": self.seconds,
