@@ -28,6 +28,11 @@ _API: dict[str, str] = {
     "load_design": "tdesign.design",
     "InputError": "tdesign.errors",
     "as_design": "tdesign.api",
+    # stacks: serial arms of modules
+    "Stack": "tdesign.stack",
+    "BUILTIN_STACKS": "tdesign.stack",
+    "stack_workspace": "tdesign.stack.jobs",  # workspace STACK
+    "stack_pose_statics": "tdesign.stack.jobs",  # pose STACK
     # one function per job (the CLI command in brackets)
     "pose": "tdesign.api",  # pose
     "static_workspace": "tdesign.api",  # workspace
@@ -87,3 +92,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only (redunda
     from tdesign.design import DesignError as DesignError
     from tdesign.design import load_design as load_design
     from tdesign.errors import InputError as InputError
+    from tdesign.stack import BUILTIN_STACKS as BUILTIN_STACKS
+    from tdesign.stack import Stack as Stack
+    from tdesign.stack.jobs import stack_pose_statics as stack_pose_statics
+    from tdesign.stack.jobs import stack_workspace as stack_workspace

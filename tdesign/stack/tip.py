@@ -56,6 +56,7 @@ __all__ = [
     "SERIAL",
     "TipWorkspace",
     "module_singular_flags",
+    "tip_samples",
     "tip_workspace",
 ]
 
@@ -315,6 +316,11 @@ def _tip_one(stack: Stack, cells: int) -> TipWorkspace:
     boundary = 0.5 * _boundary(reached) * cart.cell_area
     return TipWorkspace(stack, cart.x, cart.y, reached, spans, flags, cart.area, boundary, boundary, 0.0,
                         "cartesian", cells, int(ok.sum()), time.perf_counter() - start)
+
+
+def tip_samples(samples: int, scrambles: int) -> int:
+    """Sobol points of the tip map of ``N >= 3``: as many as the joint estimate's, a power of two."""
+    return 1 << max(1, int(samples * scrambles).bit_length() - 1)
 
 
 def tip_workspace(stack: Stack, cells: int | None = None, grid: int = DEFAULT_TIP_GRID,
