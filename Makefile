@@ -139,7 +139,16 @@ $(ROBUSTNESS) &: $(DEPS_robustness) $(filter %optimum.toml,$(OPTIMISE) $(ROBUST_
 		--robust-optimum $(REPORTS)/robust_optimum.toml --table $(TABS)/robustness.csv \
 		--samples-dir $(TABS) --out-dir $(FIGS)
 
+# Stacks (pipelines/stack_workspace.py): reach and dexterity of fig5, fig5-2, fig5-3 and s2, and the
+# tip maps of s2 and fig5-3.
+STACK_WORKSPACE := $(TABS)/stack_workspace.csv $(TABS)/stack_reference.csv \
+	$(foreach f,stack_tip_s2 stack_tip_fig5-3,$(FIGS)/$(f).png $(FIGS)/$(f).pdf)
+$(STACK_WORKSPACE) &: $(DEPS_stack_workspace) | $(VENV_STAMP)
+	$(PY) pipelines/stack_workspace.py --table $(TABS)/stack_workspace.csv \
+		--reference $(TABS)/stack_reference.csv --out-dir $(FIGS)
+
 REPORT_INPUTS := $(TABLES) $(TABS)/reproduction.csv $(FIGURES) $(OPTIMISE) $(ROBUST_OPTIMISE) $(ROBUSTNESS) \
+	$(STACK_WORKSPACE) \
 	$(wildcard $(REPORTS)/bench.csv $(REPORTS)/bench_sweep.csv)
 
 $(REPORTS)/report.md: $(DEPS_report) $(REPORT_INPUTS) | $(VENV_STAMP)

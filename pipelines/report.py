@@ -439,6 +439,69 @@ def _robustness_section(reports: Path) -> list[str]:
     return out
 
 
+def _stack_workspace_section(reports: Path) -> list[str]:
+    """Reach and dexterity of stacks (tables/stack_workspace.csv, stack_reference.csv): the
+    workspace paragraphs of "Beyond the paper: an arm of stacked joints"."""
+    path = reports / "tables" / "stack_workspace.csv"
+    if not path.is_file():
+        return []
+    table, meta = _read(path)
+    rows = {str(r["stack"]): r for _, r in table.iterrows()}
+    out = ["## Beyond the paper: an arm of stacked joints", "",
+           "A stack puts modules in series: module k sits on body k-1 exactly as the single module "
+           "sits on the ground, and carries the weight of every body above it as a force and a moment "
+           "(`tdesign workspace STACK`, `tdesign pose STACK --theta a,b --phi c,d`). A pose is feasible "
+           "when every module's tensions are within its bounds; the joint space is the 2N-torus.", ""]
+    ref_path = reports / "tables" / "stack_reference.csv"
+    if ref_path.is_file():
+        ref, _ = _read(ref_path)
+        out += ["s2 (fig5 on fig5, body masses 0.02 and 0.05 kg) against the model guide's reference "
+                "for the feasible share of its 4-torus. The grid at 40^4 hits poses where module 2 is "
+                "aligned with its load and both lateral tensions are 0 to 1e-15 N: rounding decides "
+                "them, and the band (every bound tightened, then loosened, by 1e-9 t_max) shows how "
+                "much of the count rests on such ties; the reference lies in it:", "",
+                _table(ref, ["grid", "reference", "computed", "relative_difference", "rounding_band_low",
+                             "rounding_band_high", "reference_in_band"]), ""]
+    one = [rows[k] for k in ("fig5", "fig5-2", "fig5-3") if k in rows]
+    if len(one) == 3:
+        f1, f2, f3 = one
+        out += [
+            f"At one height ({f1['height_m']:.3g} m) and one mass ({f1['total_mass_kg']:.3g} kg), fig5 as one "
+            f"module, split over two (fig5-2) and over three (fig5-3): the share of the joint space that "
+            f"holds its own weight falls from {f1['joint_fraction']:.4g} (N = 1) to {f2['joint_fraction']:.4g} "
+            f"(N = 2) and {f3['joint_fraction']:.4g} (N = 3, interval {f3['joint_fraction_ci_low']:.4g} to "
+            f"{f3['joint_fraction_ci_high']:.4g}), since every module must hold at once. The tip's workspace "
+            f"is {f1['tip_area_m2']:.3g} +- {f1['tip_area_error_m2']:.1g} m^2, "
+            f"{f2['tip_area_m2']:.3g} +- {f2['tip_area_error_m2']:.1g} m^2 and "
+            f"{f3['tip_area_m2']:.3g} +- {f3['tip_area_error_m2']:.1g} m^2 "
+            f"({f2['tip_area_m2'] / f1['tip_area_m2']:.3g} and {f3['tip_area_m2'] / f1['tip_area_m2']:.3g} times "
+            f"the single module's), and the dexterity: the median span of tip orientations "
+            f"over the reached cells is {f1['median_orientation_range_rad']:.3g} rad for one module (at most two "
+            f"assembly branches per point), {f2['median_orientation_range_rad']:.3g} rad for two and "
+            f"{f3['median_orientation_range_rad']:.3g} rad for three.",
+            "",
+            "The areas are estimates: a cell counts when a feasible configuration puts the tip there (two "
+            "modules: at the cell centre, over module 1's joint grid; three: a scrambled Sobol sample), and the "
+            "error adds half the boundary cells' area to the change from half the sample. The three-module "
+            "map is the coarsest (its error is the largest share of its area): more Sobol points narrow it "
+            "(`--samples`).",
+            "",
+        ]
+    shown = table[["stack", "n_modules", "height_m", "total_mass_kg", "joint_fraction", "joint_fraction_ci_low",
+                   "joint_fraction_ci_high", "method", "tip_area_m2", "tip_area_error_m2",
+                   "median_orientation_range_rad", "limited_by_module_1", "limited_by_module_2",
+                   "limited_by_module_3"]]
+    out += [_table(shown), "", f"(`tables/stack_workspace.csv`; {meta.get('method', '')})", ""]
+    for name, caption in (("stack_tip_s2", "Tip workspace of s2: reached cells coloured by the span of tip "
+                           "orientations; outlined, the cells reached only near a singular configuration "
+                           "(a module's det W = 0, or its serial alignment)."),
+                          ("stack_tip_fig5-3", "Tip workspace of fig5-3 (three modules, fig5's height), "
+                           "from Sobol points; same colours.")):
+        if (reports / "figures" / f"{name}.png").is_file():
+            out += [_figure(name, caption), ""]
+    return out
+
+
 def build(reports: Path) -> str:
     """The Markdown text of the report from the files under ``reports``."""
     tables = reports / "tables"
@@ -552,6 +615,7 @@ def build(reports: Path) -> str:
     out += _loads_section(reports)
     out += _certified_section(reports)
     out += _robustness_section(reports)
+    out += _stack_workspace_section(reports)
     best = tables / "optimise_best.csv"
     if best.is_file():
         frame, best_meta = _read(best)

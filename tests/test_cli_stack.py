@@ -53,7 +53,7 @@ def test_workspace_of_a_one_module_stack_file_is_the_design(tmp_path: Path) -> N
     path = tmp_path / "one.toml"
     path.write_text('[[module]]\nbase = "fig5"\n', encoding="utf-8")
     out = tmp_path / "w.json"
-    result = runner.invoke(app, ["workspace", str(path), "--grid", "60", "--tip-cells", "60", "--json", str(out)])
+    result = runner.invoke(app, ["workspace", str(path), "--grid", "60", "--json", str(out)])
     assert result.exit_code == 0, result.output
     single = tmp_path / "d.json"
     assert runner.invoke(app, ["workspace", "fig5", "--grid", "60", "--json", str(single)]).exit_code == 0

@@ -39,7 +39,8 @@ SamplesOpt = Annotated[int | None, typer.Option(
 ScramblesOpt = Annotated[int | None, typer.Option(
     "--scrambles", help="A stack of 3+ modules: independent Sobol scrambles (the interval's sample).")]
 TipCellsOpt = Annotated[int | None, typer.Option(
-    "--tip-cells", help="A stack: cells per axis of the tip map (default 200; 64 for 3+ modules).")]
+    "--tip-cells", help="A stack: cells per axis of the tip map (default 200; 64 for 3+ modules; "
+    "--grid for one module).")]
 TipGridOpt = Annotated[int | None, typer.Option(
     "--tip-grid", help="A two-module stack: module 1's joint grid of the tip map (default 256).")]
 
@@ -115,6 +116,8 @@ def _summary(stack: Stack, grid: int, method: str, samples: int, scrambles: int,
     what = f"{grid}^{2 * stack.n_modules} grid" if stack.n_modules <= 2 else f"{scrambles} x {samples} Sobol points"
     with spinner(f"workspace {stack.name}: {stack.n_modules} modules, {what}", quiet):
         joint = joint_workspace(stack, grid, method, samples=samples, scrambles=scrambles)
+    if stack.n_modules == 1 and tip_cells is None:  # the single module's Cartesian grid is its torus grid
+        tip_cells = grid
     with spinner(f"workspace {stack.name}: tip map", quiet):
         tip = tip_workspace(stack, tip_cells, grid=DEFAULT_TIP_GRID if tip_grid is None else tip_grid,
                             samples=tip_samples(samples, scrambles))
