@@ -92,3 +92,17 @@ def test_sizes_are_refused_before_work() -> None:
     with pytest.raises(InputError, match="at least 2"):
         check_stack_grid("--grid", BUILTIN_STACKS["fig5-3"], 64, scrambles=1)
     check_stack_grid("--grid", BUILTIN_STACKS["s2"], 64)
+
+
+def test_four_modules_run_and_each_limits_a_share() -> None:
+    fig5 = BUILTIN_DESIGNS["fig5"]
+    stack = Stack(tuple(fig5.replace(name=f"m{k}", mass=0.01 * k, l0=0.01 + 0.002 * k) for k in range(1, 5)),
+                  name="four")
+    w = joint_workspace(stack, samples=1 << 11, scrambles=3)
+    assert w.method == "sobol"
+    assert len(w.module_limits) == 4
+    assert all(0.0 < share < 1.0 for share in w.module_limits)
+    assert 0.0 <= w.ci_low <= w.joint_fraction <= w.ci_high
+    th, ph = sobol_angles(4, 1 << 11, 5)
+    feas = module_feasibility(stack, th, ph)
+    assert feas.shape == (1 << 11, 4)

@@ -47,11 +47,13 @@ SOBOL_SEED = 20240611
 ROUNDING_TOLERANCE = 1e-9
 #: Confidence level of the Sobol interval.
 CONFIDENCE = 0.95
-#: Peak memory of the 4-torus count per ``(theta_1, theta_2, phi_2)`` cell [bytes]: a
-#: state byte, a moment and its sorted copies (``8 + 8 + 8 + 1``, rounded up).
-STACK_BYTES_PER_CELL = 32
-#: Wall time per ``(theta_1, theta_2, phi_2)`` cell of the 4-torus count [s], generous.
-STACK_SECONDS_PER_CELL = 2e-7
+#: Peak memory of the 4-torus count per ``(theta_1, theta_2, phi_2)`` cell [bytes]: a state
+#: byte, the moment, its sorted copies and the sort order; measured 60 (peak resident memory
+#: of grid 160 less that of grid 16).
+STACK_BYTES_PER_CELL = 64
+#: Wall time per ``(theta_1, theta_2, phi_2)`` cell of the 4-torus count with its rounding
+#: band (three counts) [s]: measured 4e-7 at grid 64 on a loaded 2-core machine, taken generous.
+STACK_SECONDS_PER_CELL = 1e-6
 #: Largest 4-torus grid accepted (``n^3`` cells are held at once).
 MAX_STACK_GRID = 1024
 #: Wall time per module and Sobol point [s], generous.
