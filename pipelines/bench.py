@@ -102,7 +102,7 @@ def main() -> None:
     parser.add_argument("--no-optimise", action="store_true", help="skip the optimisation row")
     args = parser.parse_args()
     kernel_rows = in_process_rows(args.grid)
-    kernel_rows += stack_rows()
+    kernel_rows += stack_rows(args.grid)
     kernel_rows += subprocess_rows([int(g) for g in args.memory_grids.split(",") if g], args.cli_repeat)
     if args.kernels_only:
         write_csv(args.out, pd.DataFrame(kernel_rows), provenance(BUILTIN_DESIGNS["fig1a"], "bench"))

@@ -13,7 +13,8 @@ there and flags of the stack's own singularities.
   under its load and module 1's moment lies in its interval
   (:func:`tdesign.kernels.stack_grid.tip_map_two`). A counted cell has a feasible
   configuration with its tip exactly at the centre; a thin set of ``(theta_1, phi_1)``
-  between grid nodes can be missed, so the count grows with ``n``.
+  between grid nodes can be missed, so the count grows with ``n``. Both modules are decided
+  by the closed form here (the LP's ill-conditioned poses are a set of measure zero).
 - ``N >= 3``: the feasible points of a scrambled Sobol sample of the 2N-torus, binned by
   their tips (a cell counts when a feasible tip falls in it).
 
