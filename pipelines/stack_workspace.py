@@ -54,13 +54,14 @@ def reference_rows() -> list[dict[str, Any]]:
     return rows
 
 
-def stack_row(name: str, stack: Stack, grid_one: int, grid_two: int) -> tuple[dict[str, Any], Any]:
+def stack_row(name: str, stack: Stack, grid_one: int, grid_two: int, tip_grid: int = DEFAULT_TIP_GRID,
+              samples: int = DEFAULT_SAMPLES) -> tuple[dict[str, Any], Any]:
     """The table row of one stack and its tip workspace."""
     n = stack.n_modules
     grid = grid_one if n == 1 else grid_two
-    joint = joint_workspace(stack, grid)
+    joint = joint_workspace(stack, grid, samples=samples)
     cells = grid_one if n == 1 else None
-    tip = tip_workspace(stack, cells, grid=DEFAULT_TIP_GRID, samples=tip_samples(DEFAULT_SAMPLES, DEFAULT_SCRAMBLES))
+    tip = tip_workspace(stack, cells, grid=tip_grid, samples=tip_samples(samples, DEFAULT_SCRAMBLES))
     band = joint.rounding_band
     row: dict[str, Any] = {
         "stack": name,
@@ -93,12 +94,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out-dir", type=Path, default=Path("reports/figures"))
     parser.add_argument("--grid-one", type=int, default=1200, help="grid (and tip cells) of the one-module stack")
     parser.add_argument("--grid-two", type=int, default=128, help="4-torus grid of the two-module stacks")
+    parser.add_argument("--tip-grid", type=int, default=DEFAULT_TIP_GRID, help="module 1 grid, two-module tip map")
+    parser.add_argument("--samples", type=int, default=DEFAULT_SAMPLES, help="Sobol points per scramble (N = 3)")
     args = parser.parse_args(argv)
     figures = [args.out_dir / f"stack_tip_{name}.{ext}" for name in FIGURES for ext in ("png", "pdf")]
     check_outputs([("--table", args.table), ("--reference", args.reference), *[("--out-dir", f) for f in figures]])
     rows = []
     for name, stack in STACKS:
-        row, tip = stack_row(name, stack, args.grid_one, args.grid_two)
+        row, tip = stack_row(name, stack, args.grid_one, args.grid_two, args.tip_grid, args.samples)
         rows.append(row)
         print(f"{name}: joint {row['joint_fraction']:.5f}, tip area {row['tip_area_m2']:.4e} "
               f"+- {row['tip_area_error_m2']:.1e} m^2, median orientation span "
@@ -116,7 +119,8 @@ def main(argv: list[str] | None = None) -> int:
               provenance(BUILTIN_STACKS["s2"], "tdesign.stack.workspace.joint_workspace (grid count, cell "
                          "centres); band: every bound tightened / loosened by 1e-9 t_max (ties decided by rounding)"))
     write_csv(args.table, pd.DataFrame(rows), provenance(stacks, method, grid_one=args.grid_one,
-                                                         grid_two=args.grid_two))
+                                                         grid_two=args.grid_two, tip_grid=args.tip_grid,
+                                                         samples=args.samples))
     return 0
 
 
