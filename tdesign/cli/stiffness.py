@@ -29,7 +29,8 @@ ForcesOpt = Annotated[
     list[str] | None,
     typer.Option(
         "--forces",
-        help="Lateral forces LEFT,RIGHT [N] (repeatable), e.g. --forces 20,10.",
+        help="Lateral forces LEFT,RIGHT [N] (repeatable), e.g. --forces 20,10; for a stack of N "
+        "modules 2N forces per case, base first, e.g. --forces 20,10,20,10.",
         metavar="LEFT,RIGHT",
     ),
 ]
@@ -73,6 +74,12 @@ def stiffness(
 ) -> None:
     """Every equilibrium under given lateral forces, with its stiffness.
 
+    For a stack (DESIGN a built-in stack or a stack file), each --forces is one case of 2N
+    forces F1L,F1R,F2L,F2R,... (module order, base first): one row per case, the
+    equilibrium with every module on its narrow branch, the tip (tip_x, tip_y, tip_theta),
+    the eigenvalues k_tip_max >= k_tip_min of the tip's stiffness (N/m, every other
+    coordinate free), both stability flags and every module's tensions and angles.
+
     One row per force pair and equilibrium: pose x, y (m), theta, phi (rad), central
     tension (N), region (of the rigid-cable static workspace on a 1200 grid), stability
     with held free lengths and with pure force sources, the paper's eigenvalues
@@ -83,6 +90,10 @@ def stiffness(
     rigid equilibrium.
     """
     with cli_errors():
+        from tdesign.cli.stack_elastic import is_stack, stiffness_of_stack
+
+        if is_stack(design):
+            return stiffness_of_stack(design, forces, sets, csv_path, quiet, rigid)
         out = Outputs([("--csv", csv_path)], [design])
         pairs = parse_forces(forces)
         d = resolve_design(design, sets)
@@ -131,10 +142,19 @@ def modulation(
     M = k_perp(F_max) / k_perp(F_lo) with k_perp the stiffness felt at P perpendicular to
     the central cable (N/m); M_eig is the same ratio of the paper's eigenvalue k2. Each
     end names the condition that sets it.
+
+    For a stack: every module on its narrow branch at t_left = F, t_right = F / ratio,
+    every condition checked in every module (--cable-min applies to each module as given),
+    the tip within --delta; reports k_tip_min and k_tip_max at both ends and the tip's
+    range k_tip_min(F_max) / k_tip_min(F_lo).
     """
     with cli_errors():
-        out = Outputs([("--json", json_path), ("--plot", plot_path)], [design])
         check_modulation_options(ratio, delta, cable_min, f_min)
+        from tdesign.cli.stack_elastic import is_stack, modulation_of_stack
+
+        if is_stack(design):
+            return modulation_of_stack(design, ratio, delta, cable_min, f_min, sets, json_path, plot_path, quiet)
+        out = Outputs([("--json", json_path), ("--plot", plot_path)], [design])
         d = resolve_design(design, sets)
         from tdesign.modulation import modulation as analyse
 

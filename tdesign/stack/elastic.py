@@ -46,6 +46,7 @@ from tdesign.regions import Regions
 from tdesign.stack.model import Stack
 
 __all__ = [
+    "NoNarrowEquilibrium",
     "StackEquilibrium",
     "accepted_residual",
     "cable_lengths",
@@ -58,6 +59,7 @@ __all__ = [
     "stack_equilibria",
     "stack_params",
     "stiffness_matrix",
+    "stiffness_table",
     "tip_stiffness",
     "world_poses",
 ]
@@ -504,3 +506,50 @@ def stack_equilibria(
 def _same(a: StackEquilibrium, b: StackEquilibrium, tol: float = 1e-7) -> bool:
     d = np.remainder(a.z[:, :2] - b.z[:, :2] + np.pi, 2.0 * np.pi) - np.pi
     return bool(np.abs(d).max() < tol)
+
+
+class NoNarrowEquilibrium(ValueError):
+    """A force case without a narrow equilibrium; ``module`` names the module (from 1) that
+    has none of its own, 0 when the stack's solve failed."""
+
+    def __init__(self, case: int, module: int) -> None:
+        self.case = case
+        self.module = module
+        where = f"module {module} has no narrow equilibrium of its own" if module else \
+            "the stack's Newton from its modules' narrow equilibria did not converge"
+        super().__init__(f"case {case}: {where}")
+
+
+def stiffness_table(
+    stack: Stack, cases: Sequence[npt.ArrayLike], regions: Sequence[Regions] | None = None
+) -> Any:
+    """The narrow equilibrium of every force case as a :class:`pandas.DataFrame` (``tdesign
+    stiffness STACK``).
+
+    Parameters
+    ----------
+    cases : sequence of array_like
+        Each ``2N`` lateral forces (left, right per module, base first) [N].
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per case: ``case`` (from 1), the columns of :meth:`StackEquilibrium.to_dict`.
+
+    Raises
+    ------
+    NoNarrowEquilibrium
+        For the first case without a narrow equilibrium.
+    """
+    import pandas as pd
+
+    regs = module_regions(stack) if regions is None else tuple(regions)
+    rows = []
+    for i, forces in enumerate(cases, start=1):
+        e = narrow_equilibrium(stack, forces, regs)
+        if e is None:
+            seeds = module_narrow_equilibria(stack, forces, regs)
+            missing = [k for k, s in enumerate(seeds, start=1) if s is None]
+            raise NoNarrowEquilibrium(i, missing[0] if missing else 0)
+        rows.append({"case": i, **e.to_dict()})
+    return pd.DataFrame(rows)
