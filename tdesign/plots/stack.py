@@ -100,10 +100,9 @@ def tip_stiffness_curves(results: Mapping[str, StackModulationResult], ax: Any =
     """``k_tip_min`` (solid) and ``k_tip_max`` (dashed, right axis) against the level ``F`` for
     each stack, the stretch ``[F_lo, F_max]`` marked; returns the figure."""
     if ax is None:
-        fig, axes = new_figure(width=6.0)
+        _, axes = new_figure(width=6.0)
         ax = axes[0]
-    else:
-        fig = cast("Figure", ax.figure)
+    fig = cast("Figure", ax.figure)
     right = ax.twinx()
     for i, (name, r) in enumerate(results.items()):
         if not r.ok:
