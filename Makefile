@@ -107,8 +107,15 @@ CAPACITY_BRANCH := $(FIGS)/capacity_branch.png $(FIGS)/capacity_branch.pdf $(TAB
 $(CAPACITY_BRANCH) &: $(DEPS_capacity_branch) | $(VENV_STAMP)
 	$(PY) pipelines/capacity_branch.py --out-dir $(FIGS) --table $(TABS)/capacity_branch_fig5.csv
 
+# Stacks (tdesign.stack.modulation): the tip stiffness of fig5, fig5-2, fig5-3 and s2 along the
+# modulation, the tip payload at F_lo, the arms drawn.
+STACK_STIFFNESS := $(TABS)/stack_stiffness.csv \
+	$(foreach f,stack_tip_stiffness stack_arms,$(FIGS)/$(f).png $(FIGS)/$(f).pdf)
+$(STACK_STIFFNESS) &: $(DEPS_stack_stiffness) | $(VENV_STAMP)
+	$(PY) pipelines/stack_stiffness.py --out $(TABS)/stack_stiffness.csv --out-dir $(FIGS)
+
 FIGURES := $(CERTIFIED) $(FIG_AB) $(FIG3_AB) $(foreach f,fig4 fig5,$(FIGS)/$(f).png $(FIGS)/$(f).pdf) \
-	$(MODULATION) $(CAPACITY) $(CAPACITY_BRANCH)
+	$(MODULATION) $(CAPACITY) $(CAPACITY_BRANCH) $(STACK_STIFFNESS)
 
 # The optimisation (pipelines/optimise.py, another step): fig5's envelope and payload, M against
 # k_perp_max, then the congruent problem; reruns only when its spec or code changes.

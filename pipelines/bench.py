@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 from bench_kernels import best_time, in_process_rows, subprocess_rows
+from bench_stack_elastic import stack_elastic_rows
 
 from tdesign.design import BUILTIN_DESIGNS, Design
 from tdesign.io import provenance, write_csv
@@ -101,6 +102,7 @@ def main() -> None:
     parser.add_argument("--no-optimise", action="store_true", help="skip the optimisation row")
     args = parser.parse_args()
     kernel_rows = in_process_rows(args.grid)
+    kernel_rows += stack_elastic_rows()
     kernel_rows += subprocess_rows([int(g) for g in args.memory_grids.split(",") if g], args.cli_repeat)
     if args.kernels_only:
         write_csv(args.out, pd.DataFrame(kernel_rows), provenance(BUILTIN_DESIGNS["fig1a"], "bench"))

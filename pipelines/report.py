@@ -341,6 +341,104 @@ def _certified_section(reports: Path) -> list[str]:
     return out
 
 
+def _stack_stiffness_section(reports: Path) -> list[str]:
+    """Stacks (tdesign.stack.modulation): the tip stiffness along the modulation and the
+    trade-off of N = 1, 2, 3 at one height, every number from ``stack_stiffness.csv``."""
+    path = reports / "tables" / "stack_stiffness.csv"
+    if not path.is_file():
+        return []
+    tab, meta = _read(path)
+    rows = {str(r["stack"]): r for _, r in tab.iterrows()}
+    out = ["## Beyond the paper: an arm of stacked joints", "",
+           "Modules stacked in series (`tdesign.stack`): module k stands on body k-1 as the single "
+           "module stands on the ground. Elastically every body has its own pose, 3N unknowns; the "
+           "stiffness at the tip is K_tip = C_tt^-1, C = K^-1 and C_tt its block of the tip's (x, y), "
+           "every other coordinate free, with eigenvalues k_tip_max >= k_tip_min [N/m] (for N = 1 this "
+           "is K_P). The narrow branch starts every module at its own narrow equilibrium and solves "
+           "the stack from there. Along the modulation every module pulls t_left = F, t_right = F / 2 "
+           "and every condition is checked in every module; the tip must stay within 1 mm of its place "
+           "at F_max. cable_min is 5 mm scaled with each module's height against fig5's (the model's "
+           "similarity: 5/N mm for fig5-N). The load is the largest extra tip mass the arm carries at "
+           f"F_lo with every condition holding ({meta.get('method', '')}; `tables/stack_stiffness.csv`, "
+           "`tdesign modulation s2`, `tdesign stiffness s2 --forces 20,10,20,10`).", "",
+           _table(tab, ["stack", "n_modules", "height_m", "total_mass_kg", "cable_min_m", "f_lo", "f_max",
+                        "f_lo_limit", "f_max_limit", "limiting_module", "k_tip_min_lo", "k_tip_min_max",
+                        "tip_range", "k_tip_min_peak", "f_at_k_tip_min_peak", "k_tip_max_at_f_max",
+                        "tip_x_at_f_max", "tip_y_at_f_max", "payload_at_f_lo_kg", "payload_limit"]), ""]
+    if (reports / "figures" / "stack_tip_stiffness.png").is_file():
+        out += [_figure("stack_tip_stiffness", "Tip stiffness along the modulation of s2 and fig5-3: "
+                        "k_tip_min (solid, thick from F_lo to F_max) and k_tip_max (dashed, right axis) "
+                        "against the level F."), ""]
+    if (reports / "figures" / "stack_arms.png").is_file():
+        out += [_figure("stack_arms", "fig5, fig5-2, fig5-3 and s2 drawn at F_max (every module's "
+                        "triangles, lateral cables blue, central cables dashed); red: where a 5 N force in "
+                        "any direction moves the tip (magnified), dashed at F_lo, solid at F_max."), ""]
+    one, s2, three = rows.get("fig5"), rows.get("s2"), rows.get("fig5-3")
+    ok = [r for r in rows.values() if r["status"] == "ok"]
+    if one is not None and s2 is not None and three is not None and len(ok) == len(rows):
+        mod_path = reports / "tables" / "modulation_fig5.csv"
+        single = ""
+        if mod_path.is_file():
+            m = _read(mod_path)[0].iloc[0]
+            single = (f" (the single module's M = {float(m['modulation_range']):.3g} is the same ratio taken "
+                      "perpendicular to the central cable; k_tip_min is the softest direction)")
+        s5_path = reports / "tables" / "section5_stiffness.csv"
+        moment = ""
+        if s5_path.is_file():
+            s5 = _read(s5_path)[0]
+            kt = s5[s5["quantity"] == "k_theta"].sort_values("t_left")
+            if len(kt) >= 2:
+                lo_kt, hi_kt = float(kt["computed"].iloc[0]), float(kt["computed"].iloc[-1])
+                verb = "falls" if hi_kt < lo_kt else "rises"
+                moment = (f" (fig5's moment stiffness with P free, k_theta, {verb} from {lo_kt:.3g} to "
+                          f"{hi_kt:.3g} N m/rad between the paper's force sets, `tables/section5_stiffness.csv`)")
+        stacked = [r for r in (s2, three) if r["tip_range"] < 1.0]
+        follows = "follows" if s2["k_tip_max_at_f_max"] > s2["k_tip_max_lo"] else "does not follow"
+        out += [f"*The tip stiffness along the modulation.* A single module stiffens as F rises: fig5's "
+                f"k_tip_min goes from {one['k_tip_min_lo']:.4g} N/m at F_lo to {one['k_tip_min_max']:.4g} N/m "
+                f"at F_max, a range of {one['tip_range']:.3g}{single}. "
+                + (("A stack does not: " if len(stacked) == 2 else "In a stack: ")
+                   + f"s2's k_tip_min peaks at {s2['k_tip_min_peak']:.4g} N/m near F = "
+                   f"{s2['f_at_k_tip_min_peak']:.3g} N, and over the stretch where its tip stays within "
+                   f"1 mm (F from {s2['f_lo']:.4g} to {s2['f_max']:.4g} N) it goes from "
+                   f"{s2['k_tip_min_lo']:.4g} to {s2['k_tip_min_max']:.4g} N/m, a range of "
+                   f"{s2['tip_range']:.3g}; fig5-3 peaks at {three['k_tip_min_peak']:.4g} N/m near "
+                   f"F = {three['f_at_k_tip_min_peak']:.3g} N and its range is {three['tip_range']:.3g}. ")
+                + ("The tip's softest direction is no longer a module's own perpendicular one but the "
+                   "rotation of the lower bodies seen through their lever arm to the tip, and a module's "
+                   f"moment stiffness does not grow with its lateral forces{moment}. "
+                   if stacked else "")
+                + f"The stiffest direction {follows} F (s2's k_tip_max from {s2['k_tip_max_lo']:.4g} to "
+                f"{s2['k_tip_max_at_f_max']:.4g} N/m)"
+                + (". So in an arm a common scale-up of the lateral forces tunes the tip in its stiff "
+                   "direction only; the soft one is set by the geometry." if stacked else "."), ""]
+    two = rows.get("fig5-2")
+    if one is not None and two is not None and three is not None and len(ok) == len(rows):
+        trio = (one, two, three)
+        softer = all(b["k_tip_min_max"] < a["k_tip_min_max"] for a, b in itertools.pairwise(trio))
+        by_drift = all(str(r["f_lo_limit"]) == "drift" for r in trio)
+        limits = {(str(r["f_max_limit"]), int(r["limiting_module"])) for r in trio}
+        top = (f" ({limits.pop()[0]} of module 1 sets F_max in every case)"
+               if len(limits) == 1 and next(iter(limits))[1] == 1 else "")
+        cable = any("cable_length" in (str(r["f_lo_limit"]), str(r["f_max_limit"])) for r in rows.values())
+        out += ["*N = 1, 2, 3 at one height.* fig5, fig5-2 and fig5-3 have the same height "
+                f"({one['height_m']:.3g} m) and mass ({one['total_mass_kg']:.3g} kg). "
+                + ("Splitting it into more, smaller modules softens the tip: " if softer else "")
+                + "k_tip_min at F_max is " + ", ".join(f"{r['k_tip_min_max']:.4g}" for r in trio)
+                + " N/m and k_tip_max " + ", ".join(f"{r['k_tip_max_at_f_max']:.4g}" for r in trio)
+                + " N/m for N = 1, 2, 3. F_lo" + (", where the tip's drift reaches 1 mm," if by_drift else "")
+                + " is "
+                + ", ".join(f"{r['f_lo']:.4g}" for r in trio) + " N against F_max "
+                + ", ".join(f"{r['f_max']:.4g}" for r in trio) + f" N{top}. The load: the extra tip mass "
+                "carried at F_lo is " + ", ".join(f"{r['payload_at_f_lo_kg']:.3g}" for r in trio)
+                + " kg, limited by " + ", ".join(f"{r['payload_limit']}" for r in trio) + ". More modules "
+                "buy reach and dexterity (the workspace part of this section) at the price of tip "
+                "stiffness and load"
+                + ("." if cable else "; cable_min binds at no end of any stack (the limit columns), so how "
+                   "it is scaled does not move these numbers."), ""]
+    return out
+
+
 #: The rows of the robust optimum's comparison table the report shows (all are in the CSV).
 _ROBUST_ROWS = ("b0", "b1", "h0", "l0", "h1", "robust_value", "modulation_range", "k_perp_lo",
                 "k_perp_max", "f_max", "f_max_limit", "cable_length_min", "narrow_joint_fraction",
@@ -552,6 +650,7 @@ def build(reports: Path) -> str:
     out += _loads_section(reports)
     out += _certified_section(reports)
     out += _robustness_section(reports)
+    out += _stack_stiffness_section(reports)
     best = tables / "optimise_best.csv"
     if best.is_file():
         frame, best_meta = _read(best)

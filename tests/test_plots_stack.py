@@ -38,14 +38,13 @@ def test_draw_arm_draws_every_cable(s2_equilibrium):
     np.testing.assert_allclose([tip[0].get_xdata()[0], tip[0].get_ydata()[0]], s2_equilibrium.tip)
 
 
-def test_tip_ellipse_has_the_eigenvalues_as_semi_axes(s2_equilibrium):
+def test_tip_ellipse_has_the_compliances_as_semi_axes(s2_equilibrium):
     ax = draw_arm(BUILTIN_STACKS["s2"], s2_equilibrium)
-    scale = 1e-6
-    draw_tip_ellipse(s2_equilibrium, ax, scale)
+    draw_tip_ellipse(s2_equilibrium, ax, force=2.0, magnify=3.0)
     line = ax.lines[-1]
     r = np.hypot(line.get_xdata() - s2_equilibrium.tip[0], line.get_ydata() - s2_equilibrium.tip[1])
-    assert r.max() == pytest.approx(scale * s2_equilibrium.k_tip_max, rel=1e-3)
-    assert r.min() == pytest.approx(scale * s2_equilibrium.k_tip_min, rel=5e-2)
+    assert r.max() == pytest.approx(6.0 / s2_equilibrium.k_tip_min, rel=1e-12)
+    assert r.min() == pytest.approx(6.0 / s2_equilibrium.k_tip_max, rel=1e-3)
 
 
 def test_tip_stiffness_curves_draw_each_stack():

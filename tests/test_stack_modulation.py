@@ -127,3 +127,23 @@ def test_no_admissible_level_is_a_status():
     r = stack_modulation(stack)
     assert r.status == "no_admissible_level"
     assert np.isnan(r.f_max)
+
+
+def test_tip_payload_ends_where_its_limit_binds():
+    from tdesign.stack.modulation import tip_payload
+
+    stack = BUILTIN_STACKS["s2"]
+    p = tip_payload(stack, 60.0)
+    assert p is not None
+    assert p.limit == "t_central"
+    assert p.module == 1
+    # at the payload found, module 1's central cable is at its bound (the bisection's tolerance)
+    assert p.equilibrium.tension[0, 0] == pytest.approx(stack.modules[0].t_max, abs=1e-5)
+    assert p.payload * stack.g + stack.total_mass * stack.g < stack.modules[0].t_max
+
+
+def test_tip_payload_of_a_stack_without_an_admissible_level_is_none():
+    from tdesign.stack.modulation import tip_payload
+
+    # at 150 N every central cable is above 200 N already
+    assert tip_payload(BUILTIN_STACKS["s2"], 150.0) is None

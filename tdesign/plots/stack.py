@@ -1,5 +1,5 @@
 """Figures of a stack's elastic kinetostatics: the arm drawn at an equilibrium, the tip's
-stiffness ellipse, and the tip stiffness along the modulation.
+stiffness as its compliance ellipse, and the tip stiffness along the modulation.
 
 Each function takes computed results and draws them; nothing is computed here beyond
 what drawing needs (end points of the cables, the ellipse of a 2 x 2 matrix), nothing is
@@ -83,16 +83,20 @@ def draw_arm(stack: Stack, equilibrium: StackEquilibrium, ax: Any = None, *, lab
     return ax
 
 
-def draw_tip_ellipse(equilibrium: StackEquilibrium, ax: Any, scale: float, **style: Any) -> Any:
-    """The tip's stiffness ellipse: the force ``K_tip d`` over unit displacements ``d``, drawn
-    about the tip with ``scale`` metres per N/m (semi-axes ``k_tip_max``, ``k_tip_min``
-    along the eigenvectors of ``K_tip``)."""
+def draw_tip_ellipse(
+    equilibrium: StackEquilibrium, ax: Any, force: float = 1.0, magnify: float = 1.0, **style: Any
+) -> Any:
+    """The tip's compliance ellipse: where a force of ``force`` [N] in any direction moves the
+    tip, ``K_tip^-1 f`` with ``|f| = force``, magnified ``magnify`` times, about the tip.
+
+    Its semi-axes are ``force / k_tip_min`` (along the softest direction) and
+    ``force / k_tip_max``, along the eigenvectors of ``K_tip``.
+    """
     t = np.linspace(0.0, 2.0 * np.pi, 181)
     values, vectors = np.linalg.eigh(equilibrium.k_tip)
-    ring = vectors @ (values[:, None] * np.stack([np.cos(t), np.sin(t)]))  # K_tip d, |d| = 1
+    ring = vectors @ ((force * magnify / values)[:, None] * np.stack([np.cos(t), np.sin(t)]))
     tip = equilibrium.tip
-    ax.plot(tip[0] + scale * ring[0], tip[1] + scale * ring[1], **{"color": COLORS["parallel"], "lw": 1.0,
-                                                                    **style})
+    ax.plot(tip[0] + ring[0], tip[1] + ring[1], **{"color": COLORS["parallel"], "lw": 1.0, **style})
     return ax
 
 

@@ -52,7 +52,14 @@ from tdesign.stack.elastic import (
 )
 from tdesign.stack.model import Stack
 
-__all__ = ["STACK_STATUSES", "StackModulationResult", "similar_cable_min", "stack_modulation"]
+__all__ = [
+    "STACK_STATUSES",
+    "PayloadLimit",
+    "StackModulationResult",
+    "similar_cable_min",
+    "stack_modulation",
+    "tip_payload",
+]
 
 #: Possible values of :attr:`StackModulationResult.status`.
 STACK_STATUSES: tuple[str, ...] = (
@@ -456,3 +463,92 @@ def stack_modulation(
         curve_f=arr[:, 0], curve_tip_x=arr[:, 1], curve_tip_y=arr[:, 2],
         curve_k_tip_min=arr[:, 3], curve_k_tip_max=arr[:, 4], curve_drift=arr[:, 5],
     )
+
+
+@dataclass(frozen=True)
+class PayloadLimit:
+    """The largest extra tip mass a stack carries at one level on its narrow branch.
+
+    Attributes
+    ----------
+    payload : float
+        Extra mass at the tip (added to ``m_N``) [kg]; every condition of
+        :func:`stack_modulation` but the drift holds in every module up to it.
+    limit : str
+        The condition that sets it (``branch_end`` when the branch folds).
+    module : int
+        Its module (from 1), 0 for a condition of the stack.
+    equilibrium : StackEquilibrium
+        The equilibrium at that payload.
+    """
+
+    payload: float
+    limit: str
+    module: int
+    equilibrium: StackEquilibrium
+
+
+def tip_payload(
+    stack: Stack,
+    level: float,
+    ratio: float | Sequence[float] = 2.0,
+    *,
+    cable_min: float | Sequence[float] = CABLE_MIN,
+    f_min: float = F_MIN,
+    regions: Sequence[Regions] | None = None,
+    max_payload: float = 100.0,
+    rtol: float = 1e-9,
+) -> PayloadLimit | None:
+    """Largest extra tip mass with every condition holding at the level ``F`` (the narrow
+    branch followed by continuation in the payload, the end by bisection to ``rtol``).
+
+    The regions stay those of the stack without the payload (the payload is a load, not part
+    of the design). None when the stack has no admissible narrow equilibrium at ``level``.
+    """
+    ratios, cmins = _check(stack, ratio, cable_min)
+    regs = module_regions(stack) if regions is None else tuple(regions)
+    conditions = _Conditions(stack, regs, cmins, float(f_min))
+    forces = _Branch(stack, ratios).forces(float(level))
+    e0 = narrow_equilibrium(stack, forces, regs)
+    if e0 is None or not _holds(conditions.margins(e0)):
+        return None
+    m_tip = stack.modules[-1].mass
+    from tdesign.stack.elastic import solve_from
+
+    def at(extra: float, start: StackEquilibrium) -> StackEquilibrium | None:
+        loaded = stack.replace_module(stack.n_modules, mass=m_tip + extra)
+        return solve_from(loaded, forces, start.z)
+
+    def good(e: StackEquilibrium | None, start: StackEquilibrium) -> bool:
+        if e is None or float(np.abs(np.remainder(e.z[:, :2] - start.z[:, :2] + np.pi, 2 * np.pi) - np.pi).max()) > 0.5:
+            return False
+        return _holds(conditions.margins(e))
+
+    m_ok, e_ok = 0.0, e0
+    step = 0.01
+    m_bad: float | None = None
+    while m_ok < max_payload:
+        trial = min(m_ok + step, max_payload)
+        e = at(trial, e_ok)
+        if good(e, e_ok):
+            assert e is not None
+            m_ok, e_ok = trial, e
+            step *= 2.0
+        else:
+            m_bad = trial
+            break
+    if m_bad is None:
+        return PayloadLimit(m_ok, "max_payload", 0, e_ok)
+    while m_bad - m_ok > rtol * max(m_bad, 1e-12):
+        mid = 0.5 * (m_ok + m_bad)
+        e = at(mid, e_ok)
+        if good(e, e_ok):
+            assert e is not None
+            m_ok, e_ok = mid, e
+        else:
+            m_bad = mid
+    beyond = at(m_bad, e_ok)
+    if beyond is None or (not good(beyond, e_ok) and _holds(conditions.margins(beyond))):
+        return PayloadLimit(m_ok, "branch_end", 0, e_ok)
+    name, module = _split(_binding(conditions.margins(beyond), list(conditions.margins(beyond))))
+    return PayloadLimit(m_ok, name, module, e_ok)
