@@ -100,3 +100,13 @@ def test_modulation_of_a_stack_checks_options_first(tmp_path: Path) -> None:
     result = runner.invoke(app, ["modulation", "s2", "--delta", "-1"])
     assert result.exit_code == 2
     assert "--delta" in result.output
+
+
+def test_a_bad_stack_file_names_the_module_and_field(tmp_path: Path) -> None:
+    spec = tmp_path / "arm.toml"
+    spec.write_text('[[module]]\nbase = "fig5"\nmass = 0.02\n[[module]]\nbase = "fig5"\nl0 = -0.01\n')
+    for command in (["stiffness", str(spec), "--forces", "20,10,20,10"], ["modulation", str(spec)]):
+        result = runner.invoke(app, command)
+        assert result.exit_code == 2
+        assert "module.2.l0" in result.output
+        assert len(result.output.strip().splitlines()) == 1
