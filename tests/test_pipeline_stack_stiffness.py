@@ -30,7 +30,7 @@ def reports(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_table_has_one_row_per_stack_and_the_columns(reports: Path) -> None:
     table = pd.read_csv(reports / "tables" / "stack_stiffness.csv")
-    assert COLUMNS <= set(table.columns)
+    assert set(table.columns) >= COLUMNS
     assert list(table["stack"]) == ["fig5", "fig5-2", "fig5-3", "s2"]
     assert list(table["n_modules"]) == [1, 2, 3, 2]
     assert (table["status"] == "ok").all()
@@ -46,7 +46,8 @@ def test_table_has_one_row_per_stack_and_the_columns(reports: Path) -> None:
 
 def _report_module():  # type: ignore[no-untyped-def]
     spec = importlib.util.spec_from_file_location("report_pipeline", ROOT / "pipelines" / "report.py")
-    assert spec is not None and spec.loader is not None
+    assert spec is not None
+    assert spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
