@@ -364,3 +364,32 @@ def test_equilibria_of_module_seeds_use_the_module_mass():
     assert seeds[0] is not None
     assert any(abs(seeds[0].x - e.x) < 1e-15 for e in lower)
     assert seeds[0].x != seeds[1].x  # 0.02 kg and 0.05 kg
+
+
+def test_stiffness_table_flags_every_module_in_its_narrow_region():
+    table = se.stiffness_table(BUILTIN_STACKS["fig5-3"], [np.tile([30.0, 15.0], 3), np.tile([90.0, 45.0], 3)])
+    assert list(table["case"]) == [1, 2]
+    assert table[["narrow_1", "narrow_2", "narrow_3"]].to_numpy().all()
+    with pytest.raises(se.NoNarrowEquilibrium, match="case 2: module 2"):
+        se.stiffness_table(BUILTIN_STACKS["s2"], [[20, 10, 20, 10], [20, 10, 200, 0]])
+
+
+@pytest.mark.parametrize("coupling", [0.0, 0.4])
+def test_coupling_hessian_matches_central_differences(coupling):
+    """The Jacobian Newton uses along the coupling continuation (gravity through yhat_k)."""
+    stack = _mixed3()
+    rng = np.random.default_rng(11)
+    z = np.stack([rng.uniform(-1, 1, 3), rng.uniform(-2.5, -0.5, 3), [0.0101, 0.0072, 0.0252]], axis=-1)
+    q, _ = se.world_poses(stack, z)
+    forces = np.tile([30.0, 15.0], 3)
+    hess = se._derivatives(stack, q, forces, False, coupling)[1]
+    fd = np.empty_like(hess)
+    for c in range(9):
+        h = 1e-7
+        xp, xm = q.ravel().copy(), q.ravel().copy()
+        xp[c] += h
+        xm[c] -= h
+        fd[:, c] = (se.equilibrium_residual(stack, xp, forces, coupling=coupling)
+                    - se.equilibrium_residual(stack, xm, forces, coupling=coupling)) / (2 * h)
+    scale = np.sqrt(np.outer(np.abs(np.diag(hess)), np.abs(np.diag(hess))))
+    assert (np.abs(fd - hess) <= 1e-6 * scale).all()

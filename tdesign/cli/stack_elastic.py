@@ -11,22 +11,27 @@ from typing import Any
 
 from tdesign.cli._common import Outputs
 from tdesign.cli._progress import spinner
+from tdesign.design import BUILTIN_DESIGNS
 from tdesign.errors import InputError
-from tdesign.stack import BUILTIN_STACKS, Stack, StackError, is_stack_file, load_stack
+from tdesign.stack import BUILTIN_STACKS, Stack, StackError, is_stack_file, load_system
 
 __all__ = ["is_stack", "modulation_of_stack", "parse_stack_forces", "stiffness_of_stack"]
 
 
 def is_stack(spec: str) -> bool:
-    """True when ``spec`` names a built-in stack or a stack file."""
-    return spec in BUILTIN_STACKS or is_stack_file(spec)
+    """True when :func:`tdesign.stack.load_system` reads ``spec`` as a stack: a built-in
+    stack, or a stack file that is not the name of a built-in design."""
+    return spec in BUILTIN_STACKS or (spec not in BUILTIN_DESIGNS and is_stack_file(spec))
 
 
 def _load(spec: str, sets: list[str] | None) -> Stack:
     try:
-        return load_stack(spec, sets or ())
+        system = load_system(spec, sets or ())
     except StackError as exc:
         raise InputError(exc.field, str(exc).split(": ", 1)[-1]) from None
+    if not isinstance(system, Stack):
+        raise InputError("stack", f"{spec!r} is a design, not a stack")
+    return system
 
 
 def parse_stack_forces(items: list[str] | None, n_modules: int) -> list[tuple[float, ...]]:

@@ -376,8 +376,8 @@ def solve_from(
     start : array_like, shape (N, 3)
         Each module's ``(theta_k, phi_k, rho_k)`` [rad, rad, m].
     decoupled : bool
-        ``start`` solves the modules apart (coupling 0): when the direct Newton fails,
-        continue in the coupling from there.
+        ``start`` solves the modules apart (coupling 0): when the direct Newton fails or
+        moves an angle by more than :data:`MAX_JUMP`, continue in the coupling from there.
     tol : float
         Largest accepted residual [N, N m].
     """
@@ -387,7 +387,8 @@ def solve_from(
     z0 = np.array(_poses(stack, start), dtype=float)
     z = z0.copy()
     norm = _newton(params, z, f, 1.0)
-    if not norm <= tol and decoupled:
+    if decoupled and not (norm <= tol and not _jumped(z, z0, MAX_JUMP)):
+        # the direct Newton failed or left the branch it started on: follow the coupling
         found = _continue_coupling(params, z0, f, tol)
         if found is None:
             return None
@@ -534,7 +535,9 @@ def stiffness_table(
     Returns
     -------
     pandas.DataFrame
-        One row per case: ``case`` (from 1), the columns of :meth:`StackEquilibrium.to_dict`.
+        One row per case: ``case`` (from 1), the columns of :meth:`StackEquilibrium.to_dict`
+        and ``narrow_k``, whether module ``k``'s angles are in, or within ``eps`` of, its
+        narrow region.
 
     Raises
     ------
@@ -551,5 +554,7 @@ def stiffness_table(
             seeds = module_narrow_equilibria(stack, forces, regs)
             missing = [k for k, s in enumerate(seeds, start=1) if s is None]
             raise NoNarrowEquilibrium(i, missing[0] if missing else 0)
-        rows.append({"case": i, **e.to_dict()})
+        narrow = {f"narrow_{k}": _in_narrow(regs[k - 1], float(e.theta[k - 1]), float(e.phi[k - 1]))
+                  for k in range(1, stack.n_modules + 1)}
+        rows.append({"case": i, **e.to_dict(), **narrow})
     return pd.DataFrame(rows)
