@@ -393,3 +393,16 @@ def test_coupling_hessian_matches_central_differences(coupling):
                     - se.equilibrium_residual(stack, xm, forces, coupling=coupling)) / (2 * h)
     scale = np.sqrt(np.outer(np.abs(np.diag(hess)), np.abs(np.diag(hess))))
     assert (np.abs(fd - hess) <= 1e-6 * scale).all()
+
+
+def test_one_module_multistart_finds_every_single_equilibrium():
+    for tl, tr in PAPER_FORCES:
+        single = equilibria(FIG5, tl, tr)
+        found = se.stack_equilibria(Stack.of(FIG5), [tl, tr])
+        assert len(found) == len(single)
+        for e in single:
+            match = [f for f in found if abs(f.q[0, 0] - e.x) <= 1e-12 * abs(e.x) + 1e-15
+                     and abs(f.q[0, 1] - e.y) <= 1e-12 * abs(e.y) + 1e-15]
+            assert len(match) == 1
+            assert match[0].stable == e.stable
+            assert match[0].stable_force_control == e.stable_force_control
