@@ -86,11 +86,13 @@ def boolean(key: str, value: Any) -> bool:
 
 
 def load_toml(text: str, source: str) -> dict[str, Any]:
-    """Parse TOML text; bad TOML is an :class:`InputError` naming ``source``."""
+    """Parse TOML text; bad TOML (nested too deeply included) is an :class:`InputError` naming ``source``."""
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(source, f"bad TOML: {exc}") from None
+    except RecursionError:
+        raise InputError(source, "bad TOML: nested too deeply") from None
 
 
 def check_keys(data: Mapping[str, Any], known: Iterable[str]) -> None:
@@ -144,12 +146,26 @@ def common_keys(data: Mapping[str, Any]) -> dict[str, Any]:
     return kw
 
 
+#: Largest specification file read [bytes]: a spec is a page of TOML, not a data file.
+MAX_SPEC_BYTES = 1 << 20
+
+
 def read_spec(path: Path) -> str:
-    """Text of a TOML specification file; a missing or binary file is an :class:`InputError`."""
+    """Text of a TOML specification file (a FIFO too); a missing, binary, folder or oversized
+    (over :data:`MAX_SPEC_BYTES`, ``/dev/zero``) file is an :class:`InputError`."""
     try:
-        return path.read_text(encoding="utf-8")
+        with Path(path).open("rb") as fh:
+            data = fh.read(MAX_SPEC_BYTES + 1)
     except FileNotFoundError:
         raise InputError(str(path), "no such specification file") from None
+    except IsADirectoryError:
+        raise InputError(str(path), "is a directory, not a specification file") from None
+    except OSError as exc:
+        raise InputError(str(path), f"cannot be read: {exc.strerror or exc}") from None
+    if len(data) > MAX_SPEC_BYTES:
+        raise InputError(str(path), f"larger than {MAX_SPEC_BYTES >> 20} MB: not a specification file")
+    try:
+        return data.decode("utf-8")
     except UnicodeDecodeError:
         raise InputError(str(path), "not a text file") from None
 
@@ -158,9 +174,12 @@ def spec_base(base: str, spec_path: Path | None) -> Design:
     """The base design of a specification: a built-in name, or a design file taken relative
     to the specification's folder when it exists there (else as given)."""
     from tdesign.design import BUILTIN_DESIGNS, load_design
+    from tdesign.io import printable
 
+    ref: str | Path = base
     if base not in BUILTIN_DESIGNS and spec_path is not None and not Path(base).is_absolute():
         beside = spec_path.parent / base
         if beside.is_file():
-            return load_design(beside)
-    return load_design(base)
+            ref = beside
+    design = load_design(ref)
+    return design if design.name.isprintable() else design.replace(name=printable(design.name))
