@@ -406,3 +406,14 @@ def test_one_module_multistart_finds_every_single_equilibrium():
             assert len(match) == 1
             assert match[0].stable == e.stable
             assert match[0].stable_force_control == e.stable_force_control
+
+
+def test_the_stack_package_exports_the_elastic_names_on_first_use():
+    import tdesign.stack
+    from tdesign.stack import modulation as sm
+
+    assert tdesign.stack.narrow_equilibrium is se.narrow_equilibrium
+    assert tdesign.stack.stack_modulation is sm.stack_modulation
+    assert set(tdesign.stack._LAZY) <= set(tdesign.stack.__all__)
+    with pytest.raises(AttributeError, match="no_such_name"):
+        _ = tdesign.stack.no_such_name

@@ -11,11 +11,37 @@ called with its own load.
 
 from __future__ import annotations
 
-from tdesign.stack.elastic import StackEquilibrium, narrow_equilibrium, stack_equilibria, stiffness_table
+from typing import TYPE_CHECKING, Any
+
 from tdesign.stack.files import is_stack_file, load_stack, load_system, stack_from_mapping
 from tdesign.stack.frames import StackPose, module_loads, stack_pose
 from tdesign.stack.model import BUILTIN_STACKS, MAX_MODULES, Stack, StackError, scaled
-from tdesign.stack.modulation import StackModulationResult, stack_modulation, tip_payload
+
+if TYPE_CHECKING:
+    from tdesign.stack.elastic import StackEquilibrium, narrow_equilibrium, stack_equilibria, stiffness_table
+    from tdesign.stack.modulation import StackModulationResult, stack_modulation, tip_payload
+
+#: Names of the elastic and modulation parts, imported on first use (they pull in the
+#: kinetostatics and the regions, which the frames and files of a stack do not need).
+_LAZY = {
+    "StackEquilibrium": "tdesign.stack.elastic",
+    "narrow_equilibrium": "tdesign.stack.elastic",
+    "stack_equilibria": "tdesign.stack.elastic",
+    "stiffness_table": "tdesign.stack.elastic",
+    "StackModulationResult": "tdesign.stack.modulation",
+    "stack_modulation": "tdesign.stack.modulation",
+    "tip_payload": "tdesign.stack.modulation",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'tdesign.stack' has no attribute {name!r}")
+    import importlib
+
+    return getattr(importlib.import_module(module), name)
+
 
 __all__ = [
     "BUILTIN_STACKS",
