@@ -53,3 +53,17 @@ def test_tip_stiffness_curves_draw_each_stack():
     ax = fig.axes[0]
     np.testing.assert_allclose(ax.lines[0].get_ydata(), r.curve_k_tip_min)
     assert ax.get_legend().get_texts()[0].get_text() == "s2: k_tip_min"
+
+
+def test_draw_arm_at_a_rigid_pose_puts_the_tip_at_the_frames_tip():
+    from tdesign.stack import stack_pose
+
+    stack = BUILTIN_STACKS["fig5-3"]
+    theta, phi = np.array([0.2, -0.3, 0.4]), np.array([-1.4, -1.7, -1.9])
+    pose = stack_pose(stack, theta, phi)
+    q = np.concatenate([pose.position, pose.orientation[:, None]], axis=-1)
+    ax = draw_arm(stack, q)
+    tip = next(ln for ln in ax.lines if ln.get_marker() == "*")
+    np.testing.assert_allclose([tip.get_xdata()[0], tip.get_ydata()[0]], pose.tip, atol=1e-15)
+    cables = [ln for ln in ax.lines if len(ln.get_xdata()) == 2]
+    assert len(cables) == 3 * 3 + 1

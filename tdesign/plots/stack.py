@@ -44,17 +44,22 @@ def arm_points(stack: Stack, q: np.ndarray) -> list[dict[str, np.ndarray]]:
     return out
 
 
-def draw_arm(stack: Stack, equilibrium: StackEquilibrium, ax: Any = None, *, label: str | None = None) -> Any:
-    """Every module's triangles and cables at an equilibrium; returns the axes.
+def draw_arm(
+    stack: Stack, pose: StackEquilibrium | np.ndarray, ax: Any = None, *, label: str | None = None
+) -> Any:
+    """Every module's triangles and cables at a pose; returns the axes.
 
-    Body ``k`` (module ``k``'s moving triangle and module ``k+1``'s fixed one, one rigid
-    piece) in one colour, the ground hatched, central cables dashed, lateral cables solid,
-    the output points ``P_k`` as dots and the tip as a star.
+    ``pose``: an equilibrium, or the world poses ``(x_k, y_k, Theta_k)`` of every body,
+    shape ``(N, 3)`` (for a rigid pose, :func:`tdesign.stack.stack_pose`'s positions and
+    orientations side by side). Body ``k`` (module ``k``'s moving triangle and module
+    ``k+1``'s fixed one, one rigid piece) in one colour, the ground grey, central cables
+    dashed, lateral cables solid, the output points ``P_k`` as dots and the tip as a star.
     """
     if ax is None:
         _, axes = new_figure()
         ax = axes[0]
-    pts = arm_points(stack, equilibrium.q)
+    q = np.asarray(pose.q if hasattr(pose, "q") else pose, dtype=float).reshape(stack.n_modules, 3)
+    pts = arm_points(stack, q)
     ground = pts[0]["fixed"]
     ax.fill(ground[:, 0], ground[:, 1], color="0.8", zorder=1)
     span = max(d.b0 for d in stack.modules)
