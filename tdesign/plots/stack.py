@@ -24,7 +24,14 @@ if TYPE_CHECKING:
     from tdesign.stack.model import Stack
     from tdesign.stack.modulation import StackModulationResult
 
-__all__ = ["arm_points", "draw_arm", "draw_tip_ellipse", "draw_tip_workspace", "plot_tip_workspace", "tip_stiffness_curves"]
+__all__ = [
+    "arm_points",
+    "draw_arm",
+    "draw_tip_ellipse",
+    "draw_tip_workspace",
+    "plot_tip_workspace",
+    "tip_stiffness_curves",
+]
 
 _BODY_COLORS = ("#455a64", "#6d4c41", "#5e35b1", "#00838f", "#ad1457", "#2e7d32")
 
