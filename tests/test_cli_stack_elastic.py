@@ -11,6 +11,7 @@ import pytest
 from typer.testing import CliRunner
 
 from tdesign.cli import app
+from tdesign.digits import PRINTED_RTOL
 from tdesign.stack import BUILTIN_STACKS
 from tdesign.stack import elastic as se
 
@@ -30,9 +31,9 @@ def test_stiffness_of_a_stack_writes_one_row_per_case(tmp_path: Path) -> None:
     e = se.narrow_equilibrium(BUILTIN_STACKS["s2"], [100.0, 50.0, 100.0, 50.0])
     assert e is not None
     row = table.iloc[1]
-    assert row["tip_x"] == pytest.approx(e.tip[0], rel=1e-11)
-    assert row["k_tip_min"] == pytest.approx(e.k_tip_min, rel=1e-11)
-    assert row["t_central_1"] == pytest.approx(e.tension[0, 0], rel=1e-11)
+    assert row["tip_x"] == pytest.approx(e.tip[0], rel=PRINTED_RTOL)
+    assert row["k_tip_min"] == pytest.approx(e.k_tip_min, rel=PRINTED_RTOL)
+    assert row["t_central_1"] == pytest.approx(e.tension[0, 0], rel=PRINTED_RTOL)
     assert bool(row["stable"])
     assert not bool(row["stable_force_control"])
     assert (table["k_tip_max"] >= table["k_tip_min"]).all()
