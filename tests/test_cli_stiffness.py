@@ -106,3 +106,12 @@ def test_modulation_bad_options_exit_2(opt: str, value: str) -> None:
     assert result.exit_code == 2
     assert opt in result.output
     assert "Traceback" not in result.output
+
+
+@pytest.mark.parametrize("forces", ["-20,10", "20,-0.5"])
+def test_a_negative_cable_force_is_refused(forces: str) -> None:
+    result = runner.invoke(app, ["stiffness", "fig5", "--forces", forces])
+    assert result.exit_code == 2
+    assert result.stderr.strip().splitlines() == [
+        f"error: --forces: cable forces pull: they must be >= 0 N, got {forces!r}"
+    ]
