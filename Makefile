@@ -4,7 +4,7 @@ VENV_STAMP := .venv/.installed
 
 DOCS_STAMP := .venv/.docs-installed
 
-.PHONY: all test lint bench docs clean mutation
+.PHONY: all test lint bench docs clean mutation mutation-status
 
 all: report
 
@@ -37,18 +37,29 @@ bench: $(VENV_STAMP)
 clean:
 	rm -rf .venv .pytest_cache .mypy_cache .ruff_cache build *.egg-info docs/generated docs/gallery docs/modules mutants
 
-# Mutation testing of the core modules (config: [tool.mutmut] in pyproject.toml), 3476 mutants:
-# about 45-60 min under nice on a shared 2-core machine (measured: statics 2 min, geometry 9, lp 5,
-# kinetostatics 8, modulation 13, workspace 10). Every mutant of the listed modules is checked
-# again (mutmut re-runs the mutants it is named); run a part with `make mutation
-# MUTATE="statics geometry"`, one mutant with `.venv/bin/mutmut run NAME`. Numba's workqueue
-# threading layer, because its OpenMP one aborts in mutmut's forked workers. Scores and
-# survivors (equivalent ones explained in pipelines/mutation_equivalent.toml):
-# reports/mutation.csv, reports/mutation_survivors.csv.
-MUTATE ?= statics geometry lp workspace kinetostatics modulation
+# Mutation testing, one module at a time (pipelines/mutation_run.py; settings [tool.mutmut] and
+# [tool.tdesign.mutation.*] in pyproject.toml): the core modules with the kernels compiled; the
+# kernels (tdesign/kernels/, but equilibrium.py) and regions.py as plain Python
+# (NUMBA_DISABLE_JIT=1) against tests/test_kernels_plain.py. Each run records its commit, test
+# selection and the module's sha256; every mutant of a listed module is run again, the listed
+# equivalents (pipelines/mutation_equivalent.toml) included, so one a test kills leaves the list.
+# Scores and survivors: reports/mutation.csv (column `fresh`: the module's source is still the
+# one scored), reports/mutation_survivors.csv; `make mutation-status` says which rows are stale.
+# A part: `make mutation MUTATE="regions kernels.labels"`; named mutants:
+# `.venv/bin/python pipelines/mutation_run.py MODULE NAME...`.
+# Cost, measured with --max-children 2 on a quiet 2-core machine: statics 2 min, geometry 9, lp 5,
+# kinetostatics 8, modulation 13, workspace 10 (3476 mutants, 45-60 min in all). On a 2-core
+# machine shared by 8 sessions (load 11-21) at nice 10-19 with one child: generating the core
+# mutants 193 s; a worker got 15 s of CPU in 36 min, so no module finished (Dec 2026).
+MUTATE ?= statics geometry lp workspace kinetostatics modulation regions kernels kernels.grid \
+	kernels.cartesian kernels.labels kernels.indeterminate
+MUTATION_CHILDREN ?= 1
 mutation: $(VENV_STAMP)
-	for m in $(MUTATE); do NUMBA_THREADING_LAYER=workqueue nice -n 15 $(PY) -m mutmut run --max-children 2 "tdesign.$$m.*" || exit 1; done
+	for m in $(MUTATE); do nice -n 19 $(PY) pipelines/mutation_run.py $$m --max-children $(MUTATION_CHILDREN) || exit 1; done
 	$(PY) pipelines/mutation.py --out $(REPORTS)/mutation.csv --survivors $(REPORTS)/mutation_survivors.csv
+
+mutation-status: $(VENV_STAMP)
+	$(PY) pipelines/mutation.py --check --out $(REPORTS)/mutation.csv
 
 # ---- report (pipelines/): real file targets, see `make report` ---------------------------------
 # Every output is a file target whose prerequisites are its script and the tdesign modules

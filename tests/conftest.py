@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 from pathlib import Path
 
@@ -32,8 +33,15 @@ def pytest_sessionstart(session: pytest.Session) -> None:
     """Compile (or load from numba's cache) every kernel once, before xdist starts its workers.
 
     On a fresh clone this compiles each kernel in one process instead of once per worker.
+    Skipped under mutation testing (mutmut sets ``MUTANT_UNDER_TEST`` in every run it
+    starts): a mutant that broke a kernel's caller here would stop pytest before any test
+    runs and be counted as killed by no test at all. Skipped too with
+    ``NUMBA_DISABLE_JIT=1``: nothing to compile, and the warm-up's grids in plain Python
+    would take minutes.
     """
     if hasattr(session.config, "workerinput"):  # an xdist worker: the controller warmed up
+        return
+    if os.environ.get("MUTANT_UNDER_TEST") or os.environ.get("NUMBA_DISABLE_JIT", "0") != "0":
         return
     import numpy as np
 

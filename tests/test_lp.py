@@ -52,3 +52,15 @@ def test_batched_and_per_pose_solves_agree(fig5: Design) -> None:
     b = feasibility(fig5, th, ph)
     np.testing.assert_array_equal(a.feasible, b.feasible)
     np.testing.assert_allclose(a.slack, b.slack, rtol=1e-5, atol=1e-7)
+
+
+def test_solver_settings_are_the_documented_ones() -> None:
+    """Quiet, gap and feasibility tolerances 1e-11, presolve off: the settings
+    :func:`tdesign.lp.solver_settings` documents for every program of tdesign (no test pose
+    shows presolve's effect on the answer, so the settings themselves are checked)."""
+    from tdesign.lp import solver_settings
+
+    s = solver_settings()
+    assert s.verbose is False
+    assert s.presolve_enable is False
+    assert (s.tol_gap_abs, s.tol_gap_rel, s.tol_feas) == (1e-11, 1e-11, 1e-11)

@@ -112,3 +112,22 @@ def test_eq2_vanishes_with_det_w(name: str) -> None:
     k = int(np.nonzero(np.sign(d[:-1]) != np.sign(d[1:]))[0][0])
     root = brentq(lambda p: float(det_w(design, theta, p)), phis[k], phis[k + 1], xtol=1e-14)
     assert abs(float(eq2(design, theta, root))) < 1e-12
+
+
+def test_tensions_at_an_exact_singularity_are_infinite_without_a_warning() -> None:
+    """At a pose where det W is exactly 0.0 in floating point (a dyadic design at theta = pi/2,
+    phi = 3 pi/4) with non-zero numerators, the tensions are infinite, as documented, and the
+    division does not warn (pytest turns a warning into an error)."""
+    from tdesign.statics import cramer_numerators
+
+    d = Design(name="dyadic", b0=0.25, b1=0.25, h0=0.25, h1=0.25, l0=0.25, mass=0.1, t_min=0.0, t_max=100.0)
+    num, det = cramer_numerators(d, np.pi / 2, 3 * np.pi / 4)
+    assert det == 0.0
+    assert np.all(num != 0.0)
+    assert np.isinf(tensions(d, np.pi / 2, 3 * np.pi / 4)).all()
+    # and where the numerators vanish too (0 / 0), NaN without a warning
+    d = Design(name="dyadic2", b0=2.0, b1=1.0, h0=1.0, h1=0.5, l0=1.0, mass=0.1, t_min=0.0, t_max=100.0)
+    num, det = cramer_numerators(d, np.pi, np.pi / 2)
+    assert det == 0.0
+    assert np.all(num == 0.0)
+    assert np.isnan(tensions(d, np.pi, np.pi / 2)).all()

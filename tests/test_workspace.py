@@ -118,3 +118,50 @@ def test_bad_method_and_grid_are_refused(fig1a: Design) -> None:
         classify_grid(fig1a, 10, "fast")
     with pytest.raises(InputError, match="grid"):
         classify_grid(fig1a, 1)
+
+
+def test_the_closed_form_is_trusted_exactly_above_the_documented_conditioning_proxy() -> None:
+    """A pose goes to the LP exactly when ``|det W| / (1 + arm^2)^(3/2) < CONDITION_THRESHOLD``
+    (``arm = max(h1, b1 / 2)``), tested on poses packed within 1 % of that threshold on both
+    sides of singular poses of a design whose arm is b1 / 2 (not h1, not b1 / 3)."""
+    from scipy.optimize import brentq
+
+    from tdesign.kernels import design_params
+    from tdesign.kernels import grid as kg
+    from tdesign.statics import det_w
+    from tdesign.workspace import CONDITION_THRESHOLD, _condition_scale
+
+    d = Design(name="wide", b0=0.3, b1=0.5, h0=0.3, h1=0.2, l0=0.25, mass=1.0, t_min=0.0, t_max=100.0)
+    arm = max(d.h1, d.b1 / 2)
+    threshold = CONDITION_THRESHOLD * (1.0 + arm * arm) ** 1.5
+    phi = np.linspace(-np.pi, np.pi, 721)
+    th_all, ph_all = [], []
+    targets = threshold * np.geomspace(0.99, 1.01, 101)
+    for theta in (-2.0, -0.7, 0.4, 1.9):
+        det = det_w(d, theta, phi)
+        for k in np.flatnonzero(np.sign(det[:-1]) != np.sign(det[1:]))[:2]:
+            root = brentq(lambda f, t=theta: float(det_w(d, t, f)), phi[k], phi[k + 1], xtol=1e-15)
+            slope = float(det_w(d, theta, root + 1e-7) - det_w(d, theta, root - 1e-7)) / 2e-7
+            for side in (-1.0, 1.0):
+                ph_all.append(root + side * targets / abs(slope))
+                th_all.append(np.full(targets.size, theta))
+    th, ph = np.concatenate(th_all), np.concatenate(ph_all)
+    proxy = np.abs(det_w(d, th, ph))
+    state = np.empty(th.size, dtype=np.uint8)
+    kg.flat_states(design_params(d), _condition_scale(d), np.cos(th), np.sin(th), np.cos(ph), np.sin(ph),
+                   False, state)
+    clear = np.abs(proxy / threshold - 1.0) > 1e-6
+    assert clear.sum() > 1000
+    assert ((proxy < threshold * 0.9995) & clear).sum() > 100  # both sides, within 0.05 %
+    assert ((proxy > threshold * 1.0005) & clear).sum() > 100
+    assert np.array_equal((state == kg.UNDECIDED)[clear], (proxy < threshold)[clear])
+
+
+@pytest.mark.parametrize("n", [27, 45])
+def test_odd_grids_divisible_by_three_are_classified_whole(fig1a: Design, n: int) -> None:
+    """Odd grids have no mirror half (the mirror maps cell centres onto cell centres only when
+    n is even); n divisible by 3 as fig1a's n = 201 is."""
+    from legacy import classify_grid_numpy
+
+    for method in ("auto", "closed-form"):
+        assert np.array_equal(classify_grid(fig1a, n, method).feasible, classify_grid_numpy(fig1a, n, method))
