@@ -19,7 +19,18 @@ along the branch. The conditions, checked along the whole branch, each a margin 
 ``f_min``
     ``F`` at least the smallest force the actuators control [N];
 ``drift``
-    (for ``F_lo`` only) ``|P(F) - P(F_max)| <= delta`` [m].
+    (for ``F_lo`` only) ``|P(F) - P(F_max)| <= delta`` [m];
+``k_floor``
+    (service condition, off unless ``k_floor > 0``) ``k_perp >= k_floor`` [N/m]: a
+    disturbance force ``d`` at P moves it by at most ``d / k_floor``; bounds ``F_lo``;
+``load``
+    (service condition, off unless ``load > 0``) the capacity margin at least ``load``
+    [N]: the largest force at P, in any direction, that tensions within their bounds
+    still balance at the equilibrium pose besides the weight; bounds ``F_max``.
+
+Every length is that of the elastic equilibrium (the central cable stretched by
+``t_central / k_central``), never the rigid geometry at the same angles; the capacity
+margin too is that of the equilibrium's own geometry (``W = -(dL/dq)^T``).
 
 ``F_max`` is the largest level where every condition holds; ``F_lo`` the smallest level
 with the drift within ``delta`` and every condition holding from there up to ``F_max``;
@@ -28,7 +39,10 @@ end: the lowest level searched is where ``f_min`` or a lateral ``t_min`` binds.
 
 ``M = k_perp(F_max) / k_perp(F_lo)`` with ``k_perp`` the stiffness felt at P perpendicular
 to the central cable (:func:`tdesign.kinetostatics.stiffness_at_p`, unit-independent);
-``M_eig`` is the same ratio of the paper's eigenvalue ``k2``.
+``M_eig`` is the same ratio of the paper's eigenvalue ``k2``. The status is ``"ok"`` only
+when ``M`` is positive and finite and no end set by ``stability`` has lost its stiffness
+(``k_perp`` there below :data:`_VANISHING` of the other end's: where ``K`` turns singular the
+stiffness felt at P goes to zero, so ``M`` is 0 or unbounded, never a range).
 
 A design can hold more than one narrow stable branch; each is analysed and the one with
 the largest ``M`` is returned (``n_branches`` says how many; fig1a and fig5 hold one at
@@ -58,6 +72,7 @@ __all__ = [
     "LIMITS",
     "STATUSES",
     "ModulationResult",
+    "capacity_at",
     "check_options",
     "modulation",
 ]
@@ -68,6 +83,7 @@ STATUSES: tuple[str, ...] = (
     "no_admissible_level",
     "no_narrow_equilibrium",
     "no_admissible_narrow_level",
+    "no_positive_range",
 )
 #: Conditions that can set ``F_lo`` or ``F_max``.
 LIMITS: tuple[str, ...] = (
@@ -80,6 +96,8 @@ LIMITS: tuple[str, ...] = (
     "stability",
     "region",
     "branch_end",
+    "k_floor",
+    "load",
 )
 #: Default shortest lateral cable [m].
 CABLE_MIN = 5e-3
@@ -90,6 +108,7 @@ _N_LEVELS = 48
 _N_CURVE = 60
 _XTOL = 1e-12  # brentq absolute tolerance on F, relative to the level scale
 _FOLD_RTOL = 1e-9  # bisection tolerance on the end (fold) of a branch, relative
+_VANISHING = 1e-6  # k_perp at a stability-limited end below this share of the other's: lost
 
 
 @dataclass(frozen=True)
@@ -126,6 +145,20 @@ class ModulationResult:
         Angles of the equilibrium at ``F_max`` [rad].
     n_branches : int
         Number of distinct narrow stable branches analysed.
+    k_floor, load : float
+        The service conditions: smallest ``k_perp`` [N/m] and capacity margin [N] kept
+        along the branch (``0.0``: off).
+    kp_max_lo, kp_min_lo, kp_max_max, kp_min_max : float
+        Eigenvalues of the Cartesian stiffness ``K_P`` at P at ``F_lo`` and ``F_max`` [N/m].
+    capacity_lo, capacity_max : float
+        Capacity margin at both ends [N].
+    cable_length_lo, cable_length_max : float
+        Shortest lateral cable of the equilibrium at both ends [m].
+    cable_length_min : float
+        Shortest lateral cable along the branch from ``F_lo`` to ``F_max`` [m]; its margin
+        is ``cable_length_min - cable_min`` (:attr:`cable_margin`).
+    curve_capacity, curve_cable_length : ndarray
+        Capacity margin [N] and shortest lateral cable [m] of each curve sample.
     curve_f, curve_x, curve_y, curve_k_perp, curve_k2, curve_drift, curve_t_central : ndarray
         The branch sampled over its admissible stretch down from ``F_max``: level [N],
         P [m], ``k_perp`` [N/m], ``k2`` [N/m], drift [m], central tension [N].
@@ -155,6 +188,17 @@ class ModulationResult:
     theta_max: float = math.nan
     phi_max: float = math.nan
     n_branches: int = 0
+    k_floor: float = 0.0
+    load: float = 0.0
+    kp_max_lo: float = math.nan
+    kp_min_lo: float = math.nan
+    kp_max_max: float = math.nan
+    kp_min_max: float = math.nan
+    capacity_lo: float = math.nan
+    capacity_max: float = math.nan
+    cable_length_lo: float = math.nan
+    cable_length_max: float = math.nan
+    cable_length_min: float = math.nan
     curve_f: FloatArray = field(default_factory=lambda: np.empty(0))
     curve_x: FloatArray = field(default_factory=lambda: np.empty(0))
     curve_y: FloatArray = field(default_factory=lambda: np.empty(0))
@@ -165,6 +209,34 @@ class ModulationResult:
     curve_stable: np.ndarray[Any, np.dtype[np.bool_]] = field(
         default_factory=lambda: np.empty(0, dtype=bool)
     )
+    curve_capacity: FloatArray = field(default_factory=lambda: np.empty(0))
+    curve_cable_length: FloatArray = field(default_factory=lambda: np.empty(0))
+
+    @property
+    def cable_margin(self) -> float:
+        """``cable_length_min - cable_min`` [m]: how far the shortest lateral cable along
+        the branch stays above its bound."""
+        return self.cable_length_min - self.cable_min
+
+    @property
+    def stiffness_ratio_lo(self) -> float:
+        """``kp_max / kp_min`` of ``K_P`` at ``F_lo`` [1]."""
+        return self.kp_max_lo / self.kp_min_lo
+
+    @property
+    def stiffness_ratio_max(self) -> float:
+        """``kp_max / kp_min`` of ``K_P`` at ``F_max`` [1]."""
+        return self.kp_max_max / self.kp_min_max
+
+    @property
+    def displacement_lo(self) -> float:
+        """Largest displacement of P under a unit force at ``F_lo``, ``1 / kp_min`` [m/N]."""
+        return 1.0 / self.kp_min_lo
+
+    @property
+    def displacement_max(self) -> float:
+        """Largest displacement of P under a unit force at ``F_max``, ``1 / kp_min`` [m/N]."""
+        return 1.0 / self.kp_min_max
 
     @property
     def ok(self) -> bool:
@@ -198,6 +270,22 @@ class ModulationResult:
             "theta_max": float(self.theta_max),
             "phi_max": float(self.phi_max),
             "n_branches": int(self.n_branches),
+            "k_floor": float(self.k_floor),
+            "load": float(self.load),
+            "kp_max_lo": float(self.kp_max_lo),
+            "kp_min_lo": float(self.kp_min_lo),
+            "kp_max_max": float(self.kp_max_max),
+            "kp_min_max": float(self.kp_min_max),
+            "stiffness_ratio_lo": float(self.stiffness_ratio_lo),
+            "stiffness_ratio_max": float(self.stiffness_ratio_max),
+            "displacement_lo": float(self.displacement_lo),
+            "displacement_max": float(self.displacement_max),
+            "capacity_lo": float(self.capacity_lo),
+            "capacity_max": float(self.capacity_max),
+            "cable_length_lo": float(self.cable_length_lo),
+            "cable_length_max": float(self.cable_length_max),
+            "cable_length_min": float(self.cable_length_min),
+            "cable_margin": float(self.cable_margin),
         }
         if curve:
             out["curve"] = {
@@ -209,6 +297,8 @@ class ModulationResult:
                 "drift": self.curve_drift.tolist(),
                 "t_central": self.curve_t_central.tolist(),
                 "stable": self.curve_stable.tolist(),
+                "capacity": self.curve_capacity.tolist(),
+                "cable_length": self.curve_cable_length.tolist(),
             }
         return out
 
@@ -221,6 +311,22 @@ def _k2(e: Equilibrium) -> float:
     return e.k_of("perpendicular")
 
 
+def capacity_at(design: Design, poses: FloatArray) -> FloatArray:
+    """Capacity margin [N] of equilibrium poses ``q = (x, y, theta)``, shape ``(n, 3)``.
+
+    The platform held at the pose's own geometry (the central cable as stretched):
+    ``W = -(dL/dq)^T`` (:func:`tdesign.kinetostatics.cable_kinematics`), the closed form
+    of :mod:`tdesign.wrench.closed_form` where ``W`` is well conditioned, the conic
+    program elsewhere.
+    """
+    from tdesign.kinetostatics import cable_kinematics
+    from tdesign.wrench.maps import capacity_from_wrench
+
+    q = np.asarray(poses, dtype=float).reshape(-1, 3)
+    _, grad, _, _ = cable_kinematics(design, q)
+    return np.asarray(capacity_from_wrench(design, -np.swapaxes(grad, -1, -2)))
+
+
 @dataclass(frozen=True)
 class _Conditions:
     """The conditions of the module docstring for one design and set of options."""
@@ -229,6 +335,8 @@ class _Conditions:
     region: Regions
     cable_min: float
     f_min: float
+    k_floor: float = 0.0
+    load: float = 0.0
     # margins per equilibrium (the analysis asks for those of one equilibrium several times)
     _seen: dict[int, tuple[Equilibrium, dict[str, float]]] = field(
         default_factory=dict, init=False, repr=False, compare=False
@@ -252,6 +360,10 @@ class _Conditions:
         out["region"] = self.region.eps - float(self.region.distance_to_narrow(e.theta, e.phi))
         out["cable_length"] = min(e.lateral_lengths) - self.cable_min
         out["f_min"] = e.t_left - self.f_min
+        if self.k_floor > 0.0:
+            out["k_floor"] = e.k_perp - self.k_floor
+        if self.load > 0.0:
+            out["load"] = float(capacity_at(d, e.q)[0]) - self.load
         return out
 
     def with_drift(self, p_ref: FloatArray, delta: float) -> Callable[[Equilibrium], dict[str, float]]:
@@ -402,13 +514,15 @@ def _analyse_branch(
     ratio: float,
     delta: float,
 ) -> ModulationResult:
-    options: dict[str, Any] = {"cable_min": conditions.cable_min, "f_min": conditions.f_min}
+    options: dict[str, Any] = {"cable_min": conditions.cable_min, "f_min": conditions.f_min,
+                               "k_floor": conditions.k_floor, "load": conditions.load}
     ok_top = [i for i, e in enumerate(track) if e is not None and _holds(conditions.margins(e))]
     if not ok_top:
         return ModulationResult(
             "no_admissible_narrow_level",
             "the narrow branch has no level where every condition holds (tensions, stability, "
-            "region, cable length)",
+            "region, cable length" + (", k_floor" if conditions.k_floor > 0.0 else "")
+            + (", load" if conditions.load > 0.0 else "") + ")",
             ratio,
             delta,
             **options,
@@ -449,22 +563,38 @@ def _analyse_branch(
 
     # the curve over the admissible stretch, continued down from F_max
     curve_f = np.geomspace(f_max, f_adm, _N_CURVE)
-    rows = []
+    chain: list[Equilibrium] = []
     e_c: Equilibrium | None = e_max
     for f in curve_f:
         e_c = branch.step(e_c, float(f)) if e_c is not None else None
         if e_c is None:
             break
-        rows.append(
-            (float(f), e_c.x, e_c.y, e_c.k_perp, _k2(e_c),
-             float(np.hypot(e_c.x - p_max[0], e_c.y - p_max[1])), e_c.t_central, e_c.stable)
-        )
-    arr = np.array([r[:7] for r in rows[::-1]], dtype=float).reshape(-1, 7)
-    stable = np.array([r[7] for r in rows[::-1]], dtype=bool)
+        chain.append(e_c)
+    chain.reverse()
+    rows = [(e.t_left, e.x, e.y, e.k_perp, _k2(e), float(np.hypot(e.x - p_max[0], e.y - p_max[1])),
+             e.t_central, min(e.lateral_lengths)) for e in chain]
+    arr = np.array(rows, dtype=float).reshape(-1, 8)
+    stable = np.array([e.stable for e in chain], dtype=bool)
+    design = conditions.design
+    poses = np.array([e.q for e in (e_lo, e_max, *chain)]).reshape(-1, 3)
+    capacity = capacity_at(design, poses)
+    cable_min_along = _shortest_lateral(branch, e_lo, e_max, chain)
     limits_known = f_lo_limit in LIMITS and f_max_limit in LIMITS
+    m_range = e_max.k_perp / e_lo.k_perp
+    status, reason = "ok", ""
+    if not limits_known:
+        status, reason = "no_admissible_narrow_level", (
+            f"an end is not set by a known limit ({f_lo_limit}, {f_max_limit})")
+    elif not (math.isfinite(m_range) and m_range > 0.0) or (
+        f_max_limit == "stability" and e_max.k_perp <= _VANISHING * abs(e_lo.k_perp)
+    ) or (f_lo_limit == "stability" and e_lo.k_perp <= _VANISHING * abs(e_max.k_perp)):
+        status, reason = "no_positive_range", (
+            f"k_perp is {e_lo.k_perp:.6g} N/m at F_lo ({f_lo_limit}) and {e_max.k_perp:.6g} N/m at "
+            f"F_max ({f_max_limit}): no positive, finite range (a stability-limited end has lost "
+            "its stiffness)")
     return ModulationResult(
-        "ok" if limits_known else "no_admissible_narrow_level",
-        "" if limits_known else f"an end is not set by a known limit ({f_lo_limit}, {f_max_limit})",
+        status,
+        reason,
         ratio,
         delta,
         **options,
@@ -477,12 +607,21 @@ def _analyse_branch(
         k_perp_max=e_max.k_perp,
         k2_lo=_k2(e_lo),
         k2_max=_k2(e_max),
-        modulation_range=e_max.k_perp / e_lo.k_perp,
+        modulation_range=m_range,
         modulation_range_eig=_k2(e_max) / _k2(e_lo),
         p_lo=(e_lo.x, e_lo.y),
         p_max=(e_max.x, e_max.y),
         theta_max=e_max.theta,
         phi_max=e_max.phi,
+        kp_max_lo=e_lo.kp_max,
+        kp_min_lo=e_lo.kp_min,
+        kp_max_max=e_max.kp_max,
+        kp_min_max=e_max.kp_min,
+        capacity_lo=float(capacity[0]),
+        capacity_max=float(capacity[1]),
+        cable_length_lo=min(e_lo.lateral_lengths),
+        cable_length_max=min(e_max.lateral_lengths),
+        cable_length_min=cable_min_along,
         curve_f=arr[:, 0],
         curve_x=arr[:, 1],
         curve_y=arr[:, 2],
@@ -491,24 +630,55 @@ def _analyse_branch(
         curve_drift=arr[:, 5],
         curve_t_central=arr[:, 6],
         curve_stable=stable,
+        curve_capacity=capacity[2:],
+        curve_cable_length=arr[:, 7],
     )
 
 
+def _shortest_lateral(
+    branch: _Branch, e_lo: Equilibrium, e_max: Equilibrium, chain: list[Equilibrium]
+) -> float:
+    """Shortest lateral cable of the elastic equilibria from ``F_lo`` to ``F_max`` [m].
+
+    The smallest of both ends and of the curve samples between them; a minimum at an
+    inner sample is refined by a bounded scalar search between its neighbours.
+    """
+    inner = [e for e in chain if e_lo.t_left < e.t_left < e_max.t_left]
+    seq = [e_lo, *inner, e_max]
+    lengths = [min(e.lateral_lengths) for e in seq]
+    i = int(np.argmin(lengths))
+    if i in (0, len(seq) - 1):
+        return float(lengths[i])
+    from scipy.optimize import minimize_scalar
+
+    start = seq[i]
+
+    def shortest(level: float) -> float:
+        e = branch.step(start, level)
+        return math.inf if e is None else min(e.lateral_lengths)
+
+    found = minimize_scalar(shortest, bounds=(seq[i - 1].t_left, seq[i + 1].t_left), method="bounded",
+                            options={"xatol": 1e-9 * max(1.0, start.t_left)})
+    return float(min(lengths[i], float(found.fun)))
+
+
 def check_options(
-    ratio: float, delta: float, cable_min: float = CABLE_MIN, f_min: float = F_MIN
+    ratio: float, delta: float, cable_min: float = CABLE_MIN, f_min: float = F_MIN,
+    k_floor: float = 0.0, load: float = 0.0,
 ) -> None:
     """Validate the modulation options; raises :class:`~tdesign.errors.InputError` naming one.
 
-    ``ratio``, ``delta`` and ``f_min`` must be positive and finite, ``cable_min``
-    non-negative and finite.
+    ``ratio``, ``delta`` and ``f_min`` must be positive and finite, ``cable_min``,
+    ``k_floor`` and ``load`` non-negative and finite (``0`` turns a service condition off).
     """
     from tdesign.errors import InputError
 
     for name, value in (("ratio", ratio), ("delta", delta), ("f_min", f_min)):
         if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
             raise InputError(name, f"must be a positive finite number, got {value!r}")
-    if not (isinstance(cable_min, (int, float)) and math.isfinite(cable_min) and cable_min >= 0.0):
-        raise InputError("cable_min", f"must be a non-negative finite number, got {cable_min!r}")
+    for name, value in (("cable_min", cable_min), ("k_floor", k_floor), ("load", load)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
+            raise InputError(name, f"must be a non-negative finite number, got {value!r}")
 
 
 def modulation(
@@ -518,6 +688,8 @@ def modulation(
     *,
     cable_min: float = CABLE_MIN,
     f_min: float = F_MIN,
+    k_floor: float = 0.0,
+    load: float = 0.0,
     region: Regions | None = None,
 ) -> ModulationResult:
     """Stiffness modulation range of a design along a force ratio.
@@ -533,6 +705,12 @@ def modulation(
         Shortest admissible lateral cable [m], non-negative.
     f_min : float
         Smallest lateral force ``F = t_left`` the actuators control [N], positive.
+    k_floor : float
+        Service condition: smallest acceptable ``k_perp`` along the branch [N/m]; ``0``
+        (default) is off.
+    load : float
+        Service condition: capacity margin the pose keeps along the branch [N]; ``0``
+        (default) is off.
     region : Regions, optional
         Regions of the rigid-cable static workspace that decide the narrow region; default
         those of a :data:`tdesign.workspace.MIN_REGION_GRID` grid (600 cells per axis, the
@@ -542,16 +720,17 @@ def modulation(
     -------
     ModulationResult
         ``status == "ok"`` with ``F_lo``, ``F_max``, drift, ``k_perp`` and ``k2`` at both
-        ends, ``M``, ``M_eig`` and the sampled curve; otherwise a status from
-        :data:`STATUSES` and a reason.
+        ends, ``M``, ``M_eig``, the service figures at both ends and the sampled curve;
+        otherwise a status from :data:`STATUSES` and a reason.
 
     Raises
     ------
     InputError
         If an option is out of range (:func:`check_options`).
     """
-    check_options(ratio, delta, cable_min, f_min)
-    options: dict[str, Any] = {"cable_min": cable_min, "f_min": f_min}
+    check_options(ratio, delta, cable_min, f_min, k_floor, load)
+    options: dict[str, Any] = {"cable_min": cable_min, "f_min": f_min, "k_floor": float(k_floor),
+                               "load": float(load)}
     f_a, f_b = _levels(design, ratio, f_min)
     if f_b <= 0.0 or f_a > f_b:
         return ModulationResult(
@@ -566,7 +745,8 @@ def modulation(
         from tdesign.workspace import resolving_regions
 
         region = resolving_regions(design)
-    conditions = _Conditions(design, region, float(cable_min), float(f_min))
+    conditions = _Conditions(design, region, float(cable_min), float(f_min), float(k_floor),
+                             float(load))
     levels = np.geomspace(f_a, f_b, _N_LEVELS) if f_a < f_b else np.array([f_b])
     branch = _Branch(design, ratio)
     tracks: list[list[Equilibrium | None]] = []

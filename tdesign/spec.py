@@ -118,7 +118,7 @@ def wrench_keys(data: Mapping[str, Any]) -> dict[str, Any]:
 
 def common_keys(data: Mapping[str, Any]) -> dict[str, Any]:
     """The validated keys both specifications share: base, grid, ratio, delta, cable_min,
-    f_min, seed, congruent and the wrench set (:func:`wrench_keys`)."""
+    f_min, k_floor, load, seed, congruent and the wrench set (:func:`wrench_keys`)."""
     kw: dict[str, Any] = {}
     if "base" in data:
         if not isinstance(data["base"], str) or not data["base"]:
@@ -136,6 +136,12 @@ def common_keys(data: Mapping[str, Any]) -> dict[str, Any]:
         if length < 0.0:
             raise InputError("cable_min", f"must be non-negative, got {length!r}")
         kw["cable_min"] = length
+    for key in ("k_floor", "load"):  # service conditions of the modulation, 0 = off
+        if key in data:
+            value = number(key, data[key])
+            if value < 0.0:
+                raise InputError(key, f"must be non-negative, got {value!r}")
+            kw[key] = value
     if "seed" in data:
         kw["seed"] = integer("seed", data["seed"], 0)
     if "congruent" in data:

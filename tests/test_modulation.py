@@ -71,6 +71,9 @@ MODULATION_KEYS = [
     "status", "reason", "ratio", "delta", "cable_min", "f_min", "f_lo", "f_max", "f_lo_limit",
     "f_max_limit", "drift", "k_perp_lo", "k_perp_max", "modulation_range", "k2_lo", "k2_max",
     "modulation_range_eig", "x_lo", "y_lo", "x_max", "y_max", "theta_max", "phi_max", "n_branches",
+    "k_floor", "load", "kp_max_lo", "kp_min_lo", "kp_max_max", "kp_min_max", "stiffness_ratio_lo",
+    "stiffness_ratio_max", "displacement_lo", "displacement_max", "capacity_lo", "capacity_max",
+    "cable_length_lo", "cable_length_max", "cable_length_min", "cable_margin",
 ]
 
 
@@ -86,10 +89,12 @@ def test_to_dict_has_every_field_under_its_name(fig5_result: ModulationResult) -
     assert (d["x_max"], d["y_max"]) == r.p_max
     assert d["n_branches"] == 1
     curve = r.to_dict(curve=True)["curve"]
-    assert list(curve) == ["f", "x", "y", "k_perp", "k2", "drift", "t_central", "stable"]
+    assert list(curve) == ["f", "x", "y", "k_perp", "k2", "drift", "t_central", "stable", "capacity",
+                           "cable_length"]
     for name, arr in (("f", r.curve_f), ("x", r.curve_x), ("y", r.curve_y), ("k_perp", r.curve_k_perp),
                       ("k2", r.curve_k2), ("drift", r.curve_drift), ("t_central", r.curve_t_central),
-                      ("stable", r.curve_stable)):
+                      ("stable", r.curve_stable), ("capacity", r.curve_capacity),
+                      ("cable_length", r.curve_cable_length)):
         assert curve[name] == arr.tolist(), name
     assert {k: v for k, v in r.to_dict(curve=True).items() if k != "curve"} == d
 

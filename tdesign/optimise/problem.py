@@ -13,8 +13,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from tdesign.design import Design, DesignError
 from tdesign.errors import InputError
 from tdesign.metrics import CAPACITY_KEYS, MODULATION_KEYS, metric_names
@@ -38,8 +36,13 @@ __all__ = [
 #: Score of an infeasible design is this plus its violation; feasible scores are <= 0.
 INFEASIBLE_OFFSET = 100.0
 
-#: Columns the optimiser adds to each metrics record (from the same modulation run).
-EXTRA_KEYS: tuple[str, ...] = ("cable_length_min",)
+#: Columns the optimiser adds to each metrics record (from the same modulation run): the
+#: shortest lateral cable along the branch [m], the capacity margin [N] and the eigenvalues
+#: of the Cartesian stiffness at P [N/m] at both ends, all of the elastic equilibria.
+EXTRA_KEYS: tuple[str, ...] = (
+    "cable_length_min", "capacity_lo", "capacity_max", "kp_min_lo", "kp_max_lo", "kp_min_max",
+    "kp_max_max",
+)
 
 #: Narrow joint area at which the "modulation failed" part of the violation halves [rad^2].
 _AREA_REF = 0.1
@@ -231,29 +234,29 @@ def score(
 
 
 def modulation_record(
-    design: Design, ratio: float, delta: float, cable_min: float, f_min: float, region: Regions
+    design: Design, ratio: float, delta: float, cable_min: float, f_min: float, region: Regions,
+    k_floor: float = 0.0, load: float = 0.0,
 ) -> dict[str, float | int | str]:
     """The ``modulation`` group of :func:`tdesign.metrics.evaluate` plus :data:`EXTRA_KEYS`.
 
     One run of :func:`tdesign.modulation.modulation` gives both: the record follows the
     metrics conventions (every number ``0.0`` unless the status is ``"ok"``), and
-    ``cable_length_min`` is the shortest lateral cable at the ``F_max`` equilibrium [m]
-    (``0.0`` unless ``"ok"``). ``cable_min`` is checked along the whole branch by the
-    modulation itself: near zero length a cable's stiffness diverges.
+    ``cable_length_min`` is the shortest lateral cable of the elastic equilibria along the
+    branch from ``F_lo`` to ``F_max`` [m] (``0.0`` unless ``"ok"``), checked against
+    ``cable_min`` by the modulation itself: near zero length a cable's stiffness diverges.
     """
-    from tdesign.geometry import cable_vectors
     from tdesign.metrics import modulation_record as metrics_record
     from tdesign.modulation import modulation
 
     result = modulation(design, ratio=ratio, delta=delta, cable_min=cable_min, f_min=f_min,
-                        region=region)
+                        k_floor=k_floor, load=load, region=region)
     out: dict[str, float | int | str] = dict(metrics_record(result))
-    out["cable_length_min"] = 0.0
+    out.update(dict.fromkeys(EXTRA_KEYS, 0.0))
     if out["modulation_status"] != "ok":
         return out
-    vectors, _ = cable_vectors(design, result.theta_max, result.phi_max)
-    lateral = np.linalg.norm(vectors[1:], axis=-1)
-    out["cable_length_min"] = float(lateral.min())
+    values = {key: float(getattr(result, key)) for key in EXTRA_KEYS}
+    if all(math.isfinite(v) for v in values.values()):
+        out.update(values)
     return out
 
 
@@ -265,8 +268,8 @@ def _blank_record(
     out: dict[str, float | int | str] = {
         k: (0 if k.startswith(("n_", "lp_")) else 0.0) for k in metric_names(groups)
     }
-    out.update({"modulation_status": status[:200], "f_lo_limit": "", "f_max_limit": "",
-                "cable_length_min": 0.0})
+    out.update({"modulation_status": status[:200], "f_lo_limit": "", "f_max_limit": ""})
+    out.update(dict.fromkeys(EXTRA_KEYS, 0.0))
     if robust:
         out.update({"robust_value": 0.0, "robust_failed": 0})
     return out
@@ -292,6 +295,8 @@ class Problem:
     wrench: WrenchSet | None = None
     capacity: bool = False
     robust: RobustObjective | None = None
+    k_floor: float = 0.0
+    load: float = 0.0
 
     @classmethod
     def from_spec(cls, spec: OptimiseSpec, base: Design) -> Problem:
@@ -299,7 +304,8 @@ class Problem:
         base = base.replace(**dict(spec.payload)) if spec.payload else base
         return cls(Space.from_spec(spec, base), spec.objective, spec.constraints, spec.cable_min,
                    spec.f_min, spec.grid, spec.ratio, spec.delta, spec.method,
-                   wrench=spec.wrench, capacity=spec.uses_capacity, robust=spec.robust)
+                   wrench=spec.wrench, capacity=spec.uses_capacity, robust=spec.robust,
+                   k_floor=spec.k_floor, load=spec.load)
 
     @property
     def groups(self) -> tuple[str, ...]:
@@ -359,7 +365,7 @@ class Problem:
             metrics.update({k: skipped[k] for k in (*MODULATION_KEYS, *EXTRA_KEYS)})
         else:
             metrics.update(modulation_record(design, self.ratio, self.delta, self.cable_min,
-                                             self.f_min, region))
+                                             self.f_min, region, self.k_floor, self.load))
         if self.capacity:
             from tdesign.wrench.summary import capacity_record
 

@@ -8,6 +8,7 @@ from typing import Any
 
 from tdesign.design import DESIGN_FIELDS, Design
 from tdesign.optimise.analysis import SENSITIVITY_STEPS
+from tdesign.optimise.convergence import FirstOrder
 from tdesign.optimise.spec import GEOMETRY, OBJECTIVES, OptimiseSpec
 
 __all__ = ["SENSITIVITY_METHOD", "OptimiseResult", "design_toml"]
@@ -63,6 +64,10 @@ class OptimiseResult:
     front : list of dict
         Pareto mode: the non-dominated evaluations (feasible under the spec's own
         constraints) in (objective, second), by the second ascending.
+    first_order : FirstOrder or None
+        The first-order check at the optimum (:mod:`tdesign.optimise.convergence`):
+        ``converged`` and its residual; ``None`` when not run (no sensitivities, nothing
+        feasible, or a robust objective, whose quantile the sensitivities do not measure).
     seconds : float
     workers, seed : int
     """
@@ -88,6 +93,12 @@ class OptimiseResult:
     sensitivity_detail: dict[str, dict[str, Any]] = field(default_factory=dict)
     runs: list[dict[str, Any]] = field(default_factory=list)
     front: list[dict[str, Any]] = field(default_factory=list)
+    first_order: FirstOrder | None = None
+
+    @property
+    def converged(self) -> bool | None:
+        """Whether the first-order conditions hold at the optimum (``None``: not checked)."""
+        return None if self.first_order is None else self.first_order.converged
 
     @property
     def value(self) -> float:
@@ -148,6 +159,8 @@ class OptimiseResult:
             "spec_sha256": self.spec.digest(),
             "runs": self.runs,
             "front": self.front,
+            "converged": self.converged,
+            "first_order": None if self.first_order is None else self.first_order.to_dict(),
         }
         if history:
             out["history"] = self.history

@@ -8,6 +8,7 @@ number of workers.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -27,6 +28,7 @@ from tdesign.optimise.analysis import (
     pinned_to_bounds,
     sensitivity_analysis,
 )
+from tdesign.optimise.convergence import FirstOrder, first_order
 from tdesign.optimise.pareto import anchor_problem, epsilon_problems, front, widest_gap
 from tdesign.optimise.problem import EXTRA_KEYS, INFEASIBLE_OFFSET, Evaluation, Problem
 from tdesign.optimise.result import OptimiseResult
@@ -37,7 +39,7 @@ __all__ = ["Progress", "optimise"]
 Progress = Callable[[dict[str, Any]], None]
 
 #: Stages whose evaluations are candidates (the sensitivity points are not).
-_SEARCH_STAGES = ("de", "polish")
+_SEARCH_STAGES = ("de", "polish", "refine")
 
 
 def _evaluate_point(problem: Problem, x: Sequence[float]) -> Evaluation:
@@ -222,6 +224,69 @@ def _run(
     )
 
 
+def _blocked_at(problem: Problem, x: Sequence[float], name: str, side: str, step: float) -> str:
+    """The limit the move ``p (1 +- step)`` of one parameter crosses: a bound of the search
+    box, a derived bound, the envelope's width, a constraint of the spec or the modulation's
+    status (``""`` when the moved design is feasible)."""
+    i = problem.names.index(name)
+    p = [float(v) for v in x]
+    p[i] *= 1.0 + step if side == "up" else 1.0 - step
+    b = problem.bounds[i]
+    if p[i] > b.high:
+        return b.high_key or f"params.{name}.max"
+    if p[i] < b.low:
+        return b.low_key or f"params.{name}.min"
+    space = problem.space
+    g = space.geometry(p)
+    for d in space.derived:
+        if g[d.name] < d.low:
+            return d.low_key or f"{d.name} >= {d.low:g}"
+        if g[d.name] > d.high:
+            return d.high_key or f"{d.name} <= {d.high:g}"
+    if space.width_max is not None and max(g["b0"], g["b1"]) > space.width_max:
+        return "envelope.width_max"
+    ev = problem.evaluate(p)
+    if ev.feasible:
+        return ""
+    status = str(ev.metrics.get("modulation_status", ""))
+    if status != "ok":
+        return f"modulation_status: {status}"
+    for c in problem.constraints:
+        if c.margin(float(ev.metrics[c.metric])) < 0.0:
+            return f"constraints.{c.key}"
+    return "infeasible"
+
+
+def _refine(
+    problem: Problem, spec: OptimiseSpec, recorder: _Recorder, run: int, x: Sequence[float],
+    free: Sequence[int],
+) -> None:
+    """A bounded Nelder-Mead on the parameters ``free`` (the others held), from ``x``, with
+    ``polish_maxfev`` evaluations and a simplex a fifth of the polish's."""
+    from scipy.optimize import minimize
+
+    recorder.start(problem, run, "refine")
+    u_all = np.clip(_unit(problem, x), 0.0, 1.0)
+
+    def point(u: np.ndarray[Any, np.dtype[np.float64]]) -> tuple[float, ...]:
+        full = u_all.copy()
+        full[list(free)] = u
+        return _scaled(problem, full)
+
+    def unit_objective(u: np.ndarray[Any, np.dtype[np.float64]]) -> float:
+        return recorder.evaluate([point(u)])[0].objective
+
+    u0 = u_all[list(free)]
+    n = len(u0)
+    h = spec.search.polish_step / 5.0
+    simplex = np.repeat(u0[None, :], n + 1, axis=0)
+    for i in range(n):
+        simplex[i + 1, i] += h if u0[i] + h <= 1.0 else -h
+    minimize(unit_objective, u0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * n,
+             options={"maxfev": spec.search.polish_maxfev, "initial_simplex": simplex,
+                      "xatol": 1e-5, "fatol": 1e-7})
+
+
 def _rescore(problem: Problem, row: dict[str, Any]) -> tuple[float, bool, float]:
     """Score of a history row under ``problem`` (a point never evaluated keeps its own)."""
     status = str(row["modulation_status"])
@@ -349,9 +414,25 @@ def optimise(
         best_x = tuple(float(best_row[n]) for n in base_problem.names)
         feasible = best_obj < INFEASIBLE_OFFSET
         detail: dict[str, dict[str, Any]] = {}
+        check: FirstOrder | None = None
         if sensitivity and feasible:
-            detail = sensitivity_analysis(base_problem, best_x, _sensitivity_metrics(spec),
-                                          recorder.map)
+            metric = OBJECTIVES[spec.objective]
+            for rounds in itertools.count():
+                detail = sensitivity_analysis(base_problem, best_x, _sensitivity_metrics(spec),
+                                              recorder.map)
+                if base_problem.robust is not None:
+                    break  # the sensitivities are of the nominal metric, not of its quantile
+                check = first_order(metric, detail, functools.partial(_blocked_at, base_problem, best_x))
+                if check.converged or rounds >= spec.search.refine_rounds:
+                    break
+                free = [base_problem.names.index(n) for n in check.improving]
+                _refine(base_problem, spec, recorder, int(best_row["run"]), best_x, free)
+                candidates = [r for r in history if r["stage"] in _SEARCH_STAGES]
+                obj, index = min((_rescore(base_problem, r)[0], r["evaluation"]) for r in candidates)
+                if obj >= best_obj:
+                    break  # the refinement found nothing better: the check stands
+                best_obj, best_row = obj, history[index]
+                best_x = tuple(float(best_row[n]) for n in base_problem.names)
     except BaseException:
         if pool is not None:
             from tdesign.workers import stop_pool
@@ -390,4 +471,5 @@ def optimise(
         seed=spec.seed,
         runs=runs,
         front=pareto_front,
+        first_order=check,
     )

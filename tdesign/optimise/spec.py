@@ -56,12 +56,12 @@ TIED: dict[str, str] = {"b1": "b0", "h1": "h0"}
 
 _TOP_KEYS = (
     "base", "grid", "ratio", "delta", "method", "objective", "congruent", "cable_min", "f_min",
-    "mass", "t_min", "t_max", "seed", "workers", "params", "envelope", "constraints", "search",
+    "k_floor", "load", "mass", "t_min", "t_max", "seed", "workers", "params", "envelope", "constraints", "search",
     "pareto", "wrench", "force_disc", "min_capacity_narrow_median", "robust", "tolerance",
 )
 _ROBUST_KEYS = ("quantile", "samples", "seed")
 _SEARCH_KEYS = ("popsize", "maxiter", "tol", "mutation", "recombination", "polish", "polish_maxfev",
-                "polish_step")
+                "polish_step", "refine_rounds")
 _PAYLOAD = ("mass", "t_min", "t_max")
 
 
@@ -123,6 +123,9 @@ class Search:
     ``polish_step`` is the edge of the Nelder-Mead polish's initial simplex as a share of
     each searched parameter's range [1]: 0.05 explores around the DE's best, a small value
     (e.g. 0.005) refines a start whose neighbourhood matters at a fraction of a millimetre.
+    ``refine_rounds`` bounds the local refinements after the first-order check (each a
+    Nelder-Mead of ``polish_maxfev`` evaluations on the parameters that still improve,
+    then the check again); ``0`` checks without refining.
     """
 
     popsize: int = 8
@@ -133,6 +136,7 @@ class Search:
     polish: bool = True
     polish_maxfev: int = 40
     polish_step: float = 0.05
+    refine_rounds: int = 3
 
 
 @dataclass(frozen=True)
@@ -175,6 +179,8 @@ class OptimiseSpec:
     congruent: bool = False
     cable_min: float = 0.005
     f_min: float = 1.0
+    k_floor: float = 0.0
+    load: float = 0.0
     payload: tuple[tuple[str, float], ...] = ()
     envelope: Envelope = field(default_factory=Envelope)
     derived: tuple[Bound, ...] = ()
@@ -212,6 +218,7 @@ class OptimiseSpec:
             "congruent": self.congruent,
             "cable_min": self.cable_min,
             "f_min": self.f_min,
+            **{k: v for k, v in (("k_floor", self.k_floor), ("load", self.load)) if v > 0.0},
             **dict(self.payload),
             "seed": self.seed,
             "params": {b.name: {"min": b.low, "max": b.high} for b in self.params},
@@ -228,6 +235,7 @@ class OptimiseSpec:
                 "polish": self.search.polish,
                 "polish_maxfev": self.search.polish_maxfev,
                 "polish_step": self.search.polish_step,
+                **({} if self.search.refine_rounds == 3 else {"refine_rounds": self.search.refine_rounds}),
             },
         }
         if self.pareto is not None:
@@ -319,6 +327,8 @@ def _search(value: Any) -> Search:
         kw["polish_step"] = number("search.polish_step", table["polish_step"])
         if not 0.0 < kw["polish_step"] <= 0.5:
             raise InputError("search.polish_step", f"must be within (0, 0.5], got {kw['polish_step']!r}")
+    if "refine_rounds" in table:
+        kw["refine_rounds"] = integer("search.refine_rounds", table["refine_rounds"], 0)
     return Search(**kw)
 
 
