@@ -42,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     window = cartesian_workspace(
         design, args.grid, window=((cx - half, cx + half), (cy - half, cy + half))
     )
-    fig = modulation_overview(result, window, paper)
+    fig = modulation_overview(result, window, paper, k_central=design.k_central)
     meta = provenance(design, f"tdesign.modulation.modulation(ratio={args.ratio:g}, "
                       f"delta={args.delta:g})")
     for ext in ("png", "pdf"):

@@ -168,6 +168,8 @@ def evaluate(
     cable_min: float = 5e-3,
     f_min: float = 1.0,
     wrench: WrenchSet | None = None,
+    k_floor: float = 0.0,
+    load: float = 0.0,
 ) -> dict[str, float | int | str]:
     """Figures of merit of one design, as a flat record.
 
@@ -193,6 +195,9 @@ def evaluate(
         Smallest lateral force of the modulation branch [N].
     wrench : WrenchBox or ForceDisc, optional
         Wrench set of ``wrench_feasible_fraction`` (``capacity`` group); none: the static workspace.
+    k_floor, load : float
+        Service conditions of the modulation branch: smallest ``k_perp`` [N/m] and capacity
+        margin [N] kept along it (``0``: off).
 
     Returns
     -------
@@ -205,7 +210,7 @@ def evaluate(
     from tdesign.workspace import resolving_regions, summarize
 
     groups = check_metrics(metrics)
-    check_options(float(ratio), float(delta), float(cable_min), float(f_min))
+    check_options(float(ratio), float(delta), float(cable_min), float(f_min), float(k_floor), float(load))
     out: dict[str, float | int | str] = {}
     summary = summarize(design, int(grid), method)
     if "workspace" in groups:
@@ -215,7 +220,8 @@ def evaluate(
 
         result = modulation(
             design, ratio=float(ratio), delta=float(delta), cable_min=float(cable_min),
-            f_min=float(f_min), region=resolving_regions(design, summary),
+            f_min=float(f_min), k_floor=float(k_floor), load=float(load),
+            region=resolving_regions(design, summary),
         )
         out.update(modulation_record(result))
     if "capacity" in groups:

@@ -63,7 +63,7 @@ __all__ = [
 PERCENTILES: tuple[int, ...] = (5, 50, 95)
 
 _TOP_KEYS = ("samples", "seed", "grid", "metrics", "keep", "ratio", "delta", "cable_min", "f_min",
-             "tolerance")
+             "k_floor", "load", "tolerance")
 
 
 @dataclass(frozen=True)
@@ -84,6 +84,8 @@ class RobustnessSpec:
     delta: float = 1e-3
     cable_min: float = 5e-3
     f_min: float = 1.0
+    k_floor: float = 0.0
+    load: float = 0.0
 
 
 def _check_keep(key: str, value: Any) -> float:
@@ -135,7 +137,7 @@ def apply_cli(spec: RobustnessSpec, tols: Sequence[str], **overrides: Any) -> Ro
     if "metrics" in changes:
         changes["metrics"] = check_metrics(changes["metrics"])
     out = replace(spec, tolerances=check_table(apply_cli_tolerances(spec.tolerances, tols)), **changes)
-    check_options(out.ratio, out.delta, out.cable_min, out.f_min)
+    check_options(out.ratio, out.delta, out.cable_min, out.f_min, out.k_floor, out.load)
     return out
 
 
@@ -152,7 +154,7 @@ def robustness_plan(spec: RobustnessSpec, nominal: Design) -> SweepPlan:
     sweep_spec = SweepSpec(
         base=nominal.name, grid=spec.grid, metrics=spec.metrics, samples=spec.samples,
         seed=spec.seed, ratio=spec.ratio, delta=spec.delta, cable_min=spec.cable_min,
-        f_min=spec.f_min,
+        f_min=spec.f_min, k_floor=spec.k_floor, load=spec.load,
     )
     return SweepPlan(spec=sweep_spec, base=nominal, columns=tuple(t.name for t in table),
                      points=points)

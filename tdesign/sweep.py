@@ -66,7 +66,7 @@ SWEEPABLE: tuple[str, ...] = tuple(f for f in DESIGN_FIELDS if f != "name")
 
 _TOP_KEYS = (
     "base", "grid", "metrics", "params", "congruent", "samples", "seed", "ratio", "delta",
-    "cable_min", "f_min", "wrench", "force_disc",
+    "cable_min", "f_min", "k_floor", "load", "wrench", "force_disc",
 )
 _TIED = {"b1": "b0", "h1": "h0"}
 
@@ -122,6 +122,8 @@ class SweepSpec:
     cable_min: float = 5e-3
     f_min: float = 1.0
     wrench: WrenchSet | None = None
+    k_floor: float = 0.0
+    load: float = 0.0
 
     def param_names(self) -> tuple[str, ...]:
         """Names of the swept parameters, in spec order."""
@@ -255,11 +257,12 @@ def apply_cli_params(spec: SweepSpec, items: Iterable[str], **overrides: Any) ->
         changes["grid"] = integer("grid", changes["grid"], 2)
     if "samples" in changes:
         changes["samples"] = integer("samples", changes["samples"], 1)
-    if "cable_min" in changes or "f_min" in changes:
+    if {"cable_min", "f_min", "k_floor", "load"} & set(changes):
         from tdesign.modulation import check_options
 
         check_options(spec.ratio, spec.delta, changes.get("cable_min", spec.cable_min),
-                      changes.get("f_min", spec.f_min))
+                      changes.get("f_min", spec.f_min), changes.get("k_floor", spec.k_floor),
+                      changes.get("load", spec.load))
     return _check(replace(spec, params=params, **changes))
 
 
@@ -299,6 +302,7 @@ class SweepPlan:
             "cable_min": self.spec.cable_min,
             "f_min": self.spec.f_min,
             **({} if self.spec.wrench is None else {"wrench": self.spec.wrench.label()}),
+            **{k: v for k, v in (("k_floor", self.spec.k_floor), ("load", self.spec.load)) if v > 0.0},
         }
 
     def digest(self) -> str:

@@ -120,6 +120,8 @@ def evaluate_chunk(
     cable_min: float = 5e-3,
     f_min: float = 1.0,
     wrench: WrenchSet | None = None,
+    k_floor: float = 0.0,
+    load: float = 0.0,
 ) -> list[Row]:
     """Evaluate designs ``base.replace(**point)``; one row per item, errors caught.
 
@@ -133,7 +135,8 @@ def evaluate_chunk(
         try:
             design = base.replace(name=f"{base.name}-{index}", **point)
             row.update(evaluate(design, grid=grid, metrics=metrics, ratio=ratio, delta=delta,
-                                cable_min=cable_min, f_min=f_min, wrench=wrench))
+                                cable_min=cable_min, f_min=f_min, wrench=wrench, k_floor=k_floor,
+                                load=load))
             row["error"] = ""
         except Exception as exc:
             row = {"index": int(index), **point, "error": _message(exc)}
@@ -350,7 +353,7 @@ def _run_local(
 ) -> None:
     """Run the chunks here (``workers=1``) or on a pool that replaces a lost worker."""
     args = (plan.spec.grid, plan.spec.metrics, plan.spec.ratio, plan.spec.delta,
-            plan.spec.cable_min, plan.spec.f_min, plan.spec.wrench)
+            plan.spec.cable_min, plan.spec.f_min, plan.spec.wrench, plan.spec.k_floor, plan.spec.load)
     if workers == 1:
         for chunk in chunks:
             sink(evaluate_chunk(plan.base, chunk, *args))
@@ -489,7 +492,7 @@ def _run_dask(
 ) -> None:
     try:
         args = (plan.spec.grid, list(plan.spec.metrics), plan.spec.ratio, plan.spec.delta,
-                plan.spec.cable_min, plan.spec.f_min, plan.spec.wrench)
+                plan.spec.cable_min, plan.spec.f_min, plan.spec.wrench, plan.spec.k_floor, plan.spec.load)
         base = client.scatter(plan.base, broadcast=True)
         futures = [
             client.submit(_evaluate_single_threaded, base, chunk, *args, pure=False)

@@ -317,12 +317,15 @@ class RobustObjective:
         delta: float = 1e-3,
         cable_min: float = 5e-3,
         f_min: float = 1.0,
+        k_floor: float = 0.0,
+        load: float = 0.0,
     ) -> RobustValue:
         """Evaluate every perturbed sample of ``design`` in this process (not the nominal
         design itself: the caller has its record).
 
         The options are those of :func:`tdesign.metrics.evaluate` (grid [cells per
-        axis], ratio [-], delta [m], cable_min [m], f_min [N]); only the metric group of
+        axis], ratio [-], delta [m], cable_min [m], f_min [N], the service conditions
+        k_floor [N/m] and load [N]); only the metric group of
         :attr:`metric` is computed.
         """
         from tdesign.metrics import evaluate
@@ -336,7 +339,7 @@ class RobustObjective:
                 values.append(float(self.failed_value))
                 continue
             record = evaluate(sample, grid=grid, metrics=(self.group,), ratio=ratio, delta=delta,
-                              cable_min=cable_min, f_min=f_min)
+                              cable_min=cable_min, f_min=f_min, k_floor=k_floor, load=load)
             values.append(float(record[self.metric]))
         value = float(np.quantile(np.asarray(values), self.quantile))
         return RobustValue(value, tuple(values), failed)

@@ -271,6 +271,29 @@ def test_history_records_every_evaluation_in_order(small: OptimiseResult) -> Non
             assert row["k_perp_max"] >= 7000.0
 
 
+def test_history_objective_is_the_maximised_value_and_score_the_searched_number(
+    small: OptimiseResult,
+) -> None:
+    for row in small.history:
+        assert row["objective"] == row[row["maximise"]]  # M itself, not negated
+        if row["feasible"]:
+            assert row["score"] == -row["objective"]
+        else:
+            assert row["score"] >= INFEASIBLE_OFFSET
+
+
+def test_the_answer_says_whether_it_is_a_maximum(small: OptimiseResult) -> None:
+    fo = small.first_order
+    assert fo is not None
+    d = small.to_dict()
+    assert d["converged"] is fo.converged
+    assert d["first_order"]["residual"] == fo.residual
+    assert fo.converged == (fo.residual <= 0.05)
+    assert set(fo.params) == set(small.spec.param_names())
+    if not fo.converged:
+        assert any(v != 0.0 for v in fo.direction.values())
+
+
 def test_polish_starts_from_a_simplex_of_the_stated_step() -> None:
     # Nelder-Mead evaluates its start, then one vertex per parameter moved by
     # polish_step x (that parameter's range)

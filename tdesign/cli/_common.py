@@ -79,12 +79,14 @@ FMinOpt = Annotated[
 ]
 
 
-def check_modulation_options(ratio: float, delta: float, cable_min: float, f_min: float) -> None:
+def check_modulation_options(
+    ratio: float, delta: float, cable_min: float, f_min: float, k_floor: float = 0.0, load: float = 0.0
+) -> None:
     """:func:`tdesign.modulation.check_options` with the errors naming the CLI flag."""
     from tdesign.modulation import check_options
 
     try:
-        check_options(ratio, delta, cable_min, f_min)
+        check_options(ratio, delta, cable_min, f_min, k_floor, load)
     except InputError as exc:
         message = str(exc).split(": ", 1)[1]
         raise InputError("--" + exc.field.replace("_", "-"), message) from None

@@ -58,8 +58,8 @@ def _progress(bar: Reporter, spec: OptimiseSpec) -> Callable[[dict[str, Any]], N
 
     def update(event: dict[str, Any]) -> None:
         best = event["best"]
-        if best["objective"] < INFEASIBLE_OFFSET:
-            text = f"{event['stage']}: best {OBJECTIVES[event['objective']]} {-best['objective']:.4g}"
+        if best["score"] < INFEASIBLE_OFFSET:
+            text = f"{event['stage']}: best {OBJECTIVES[event['objective']]} {best['objective']:.4g}"
         else:
             text = f"{event['stage']}: best infeasible"
         bar.update(event["evaluations"], max(total, event["evaluations"]), text)
@@ -104,6 +104,23 @@ def _report(result: OptimiseResult) -> None:
                 typer.echo(f"       {sw['side']} {100 * sw['step']:g} %: {sw['limit']} {sw['from']} -> "
                            f"{sw['to'] or '-'}" + ("" if sw["slope"] is None else
                                                    f" (beyond: {_slopes(sw['slope'])})"))
+    fragile = sorted({f"{name} {sw['side']}: {sw['limit']} {sw['from']} -> {sw['to'] or '-'}"
+                      for name, d in result.sensitivity_detail.items() for sw in d["switches"]
+                      if sw["step"] <= 1e-4})
+    if fragile:
+        typer.echo("fragile: a limit of the modulation switches within 1e-4 (relative) of the optimum: "
+                   + "; ".join(fragile))
+    fo = result.first_order
+    if fo is not None:
+        held = ", ".join(fo.holding) or "nothing (interior)"
+        if fo.converged:
+            typer.echo(f"converged: true (first-order residual {fo.residual:.3g} <= 0.05; held by {held})")
+        else:
+            way = ", ".join(f"{n} {v:+.3g}" for n, v in fo.direction.items() if v != 0.0)
+            typer.echo(f"converged: false (first-order residual {fo.residual:.3g} > 0.05: d ln m / d ln p "
+                       f"still rises along {way}); this is the best design found, not a maximum")
+    elif result.spec.robust is not None and result.sensitivity_detail:
+        typer.echo("converged: not checked (the sensitivities measure the nominal metric, not its quantile)")
     if result.pinned_to_bounds:
         pins = ", ".join(f"{p['name']} at {p['key']} = {p['value']:.6g} m" for p in result.pinned_to_bounds)
         typer.echo(f"pinned to bounds: {pins}: the search box, not the physics, stops the optimum there")

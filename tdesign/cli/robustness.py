@@ -120,7 +120,8 @@ def robustness(
         from tdesign.robustness import summarize_study
 
         record = evaluate(nominal, grid=spec.grid, metrics=spec.metrics, ratio=spec.ratio,
-                          delta=spec.delta, cable_min=spec.cable_min, f_min=spec.f_min)
+                          delta=spec.delta, cable_min=spec.cable_min, f_min=spec.f_min,
+                          k_floor=spec.k_floor, load=spec.load)
         frame = pd.read_csv(out, keep_default_na=False)
         summary = summarize_study(spec, record, {c: frame[c].tolist() for c in frame.columns})
         meta = provenance(

@@ -111,6 +111,18 @@ def stiffness(
             out.echo(f"wrote {csv_path}")
 
 
+KFloorOpt = Annotated[
+    float,
+    typer.Option("--k-floor", help="Service condition: smallest k_perp kept along the branch "
+                 "[N/m] (a force d at P moves it at most d / k_floor); 0 = off."),
+]
+LoadOpt = Annotated[
+    float,
+    typer.Option("--load", help="Service condition: capacity margin kept along the branch [N] "
+                 "(any force this large at P, besides the weight, stays balanced); 0 = off."),
+]
+
+
 def modulation(
     design: DesignArg,
     ratio: Annotated[
@@ -121,6 +133,8 @@ def modulation(
     ] = 1e-3,
     cable_min: CableMinOpt = 5e-3,
     f_min: FMinOpt = 1.0,
+    k_floor: KFloorOpt = 0.0,
+    load: LoadOpt = 0.0,
     sets: SetOpt = None,
     json_path: JsonOpt = None,
     plot_path: PlotOpt = None,
@@ -130,19 +144,22 @@ def modulation(
 
     M = k_perp(F_max) / k_perp(F_lo) with k_perp the stiffness felt at P perpendicular to
     the central cable (N/m); M_eig is the same ratio of the paper's eigenvalue k2. Each
-    end names the condition that sets it.
+    end names the condition that sets it. At both ends: the Cartesian stiffness at P
+    (eigenvalues, ratio), the displacement under a unit force, the capacity margin and the
+    shortest lateral cable, all of the elastic equilibrium.
     """
     with cli_errors():
         out = Outputs([("--json", json_path), ("--plot", plot_path)], [design])
-        check_modulation_options(ratio, delta, cable_min, f_min)
+        check_modulation_options(ratio, delta, cable_min, f_min, k_floor, load)
         d = resolve_design(design, sets)
         from tdesign.modulation import modulation as analyse
 
         with spinner(f"modulation {d.name}: following the narrow branch", quiet):
-            result = analyse(d, ratio=ratio, delta=delta, cable_min=cable_min, f_min=f_min)
+            result = analyse(d, ratio=ratio, delta=delta, cable_min=cable_min, f_min=f_min,
+                             k_floor=k_floor, load=load)
         if plot_path is not None and not result.ok:
             raise InputError("--plot", f"nothing to plot: status {result.status}")
-        meta = {"design": d.name, "ratio": ratio, "delta": delta}
+        meta = {"design": d.name, "ratio": ratio, "delta": delta, "k_floor": k_floor, "load": load}
         if json_path is not None:
             from tdesign.io import provenance, write_json
 
@@ -160,9 +177,11 @@ def modulation(
             cx, cy = float(result.curve_x[sel].mean()), float(result.curve_y[sel].mean())
             half = max(2.5e-3, 1.5 * float(result.curve_drift.max()))
             window = cartesian_workspace(d, 300, window=((cx - half, cx + half), (cy - half, cy + half)))
-            fig = modulation_overview(result, window)
+            fig = modulation_overview(result, window, k_central=d.k_central)
             write_figure(plot_path, fig, meta={**meta, **provenance(method="modulation")})
-        out.echo(f"design {d.name}  ratio {ratio:g}  delta {delta:g} m  status: {result.status}")
+        service = "".join((f"  k_floor {k_floor:g} N/m" if k_floor > 0 else "",
+                           f"  load {load:g} N" if load > 0 else ""))
+        out.echo(f"design {d.name}  ratio {ratio:g}  delta {delta:g} m{service}  status: {result.status}")
         if result.ok:
             out.echo(
                 f"F_lo  = {result.f_lo:.6g} N  (limit: {result.f_lo_limit})  "
@@ -177,6 +196,18 @@ def modulation(
             out.echo(
                 f"drift = {result.drift:.6g} m   M = {result.modulation_range:.6g}   "
                 f"M_eig = {result.modulation_range_eig:.6g}"
+            )
+            for end, name in (("lo", "F_lo "), ("max", "F_max")):
+                kp_min, kp_max = getattr(result, f"kp_min_{end}"), getattr(result, f"kp_max_{end}")
+                out.echo(
+                    f"at {name}: K_P eigenvalues {kp_max:.6g}, {kp_min:.6g} N/m (ratio "
+                    f"{kp_max / kp_min:.4g}); a 1 N force moves P up to {1e3 / kp_min:.4g} mm; "
+                    f"capacity margin {getattr(result, f'capacity_{end}'):.4g} N; shortest lateral "
+                    f"cable {1e3 * getattr(result, f'cable_length_{end}'):.4f} mm"
+                )
+            out.echo(
+                f"shortest lateral cable along the branch {1e3 * result.cable_length_min:.4f} mm "
+                f"(margin {1e3 * result.cable_margin:.4f} mm to cable_min {1e3 * result.cable_min:g} mm)"
             )
         else:
             out.echo(result.reason)

@@ -343,7 +343,8 @@ class Problem:
         metrics["robust_value"], metrics["robust_failed"] = 0.0, 0
         if score(metrics, self.objective, self.constraints, self.epsilon)[1]:
             rv = self.robust.evaluate(design, grid=self.grid, ratio=self.ratio, delta=self.delta,
-                                      cable_min=self.cable_min, f_min=self.f_min)
+                                      cable_min=self.cable_min, f_min=self.f_min,
+                                      k_floor=self.k_floor, load=self.load)
             metrics["robust_value"], metrics["robust_failed"] = rv.value, rv.failed
 
     def measure(self, design: Design) -> dict[str, float | int | str]:

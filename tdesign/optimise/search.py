@@ -89,7 +89,7 @@ class _Recorder:
         for r in results:
             row = _history_row(problem, r, self.run, self.stage, self.batch, len(self.history))
             self.history.append(row)
-            if self.best is None or r.objective < self.best["objective"]:
+            if self.best is None or r.objective < self.best["score"]:
                 self.best = row
         if self.progress is not None and self.best is not None:
             self.progress({
@@ -111,6 +111,7 @@ def _history_row(
     problem: Problem, r: Evaluation, run: int, stage: str, batch: int, index: int
 ) -> dict[str, Any]:
     level = problem.epsilon[1] if problem.epsilon is not None else 0.0
+    key = "robust_value" if problem.robust is not None else OBJECTIVES[problem.objective]
     return {
         "evaluation": index,
         "run": run,
@@ -119,7 +120,8 @@ def _history_row(
         "stage": stage,
         "generation": batch,
         **problem.space.geometry(r.x),
-        "objective": r.objective,
+        "objective": float(r.metrics.get(key, 0.0)),
+        "score": r.objective,
         "feasible": r.feasible,
         "violation": r.violation,
         **r.metrics,
@@ -199,9 +201,9 @@ def _run(
         return
     recorder.start(problem, run, "polish")
     rows = [r for r in recorder.history if r["run"] == run]
-    best = min(rows, key=lambda r: r["objective"])
+    best = min(rows, key=lambda r: r["score"])
     start = tuple(float(best[n]) for n in problem.names)
-    if best["objective"] >= INFEASIBLE_OFFSET:
+    if best["score"] >= INFEASIBLE_OFFSET:
         return  # nothing feasible to polish
 
     def unit_objective(u: np.ndarray[Any, np.dtype[np.float64]]) -> float:
@@ -224,10 +226,46 @@ def _run(
     )
 
 
+def _space_limits(problem: Problem, x: Sequence[float], step: float) -> list[tuple[str, Any]]:
+    """The limits of the search space a move of ``step`` (relative) in the parameters can
+    cross from ``x``, each with its outward normal in ``ln p`` (``normal . v > 0`` crosses):
+    a parameter's bounds, the derived fields' bounds, the envelope's width."""
+    space = problem.space
+    # (key, field, bound, sign): margin = sign * (field value - bound), the field searched,
+    # derived or the width max(b0, b1)
+    items: list[tuple[str, str, float, float]] = []
+    for b in (*problem.bounds, *space.derived):
+        items.append((b.low_key or f"params.{b.name}.min", b.name, b.low, 1.0))
+        items.append((b.high_key or f"params.{b.name}.max", b.name, b.high, -1.0))
+    if space.width_max is not None:
+        items.append(("envelope.width_max", "width", space.width_max, -1.0))
+
+    def field_value(p: Sequence[float], name: str) -> float:
+        g = space.geometry(p)
+        return max(g["b0"], g["b1"]) if name == "width" else g[name]
+
+    def margin(p: Sequence[float], item: tuple[str, str, float, float]) -> float:
+        return item[3] * (field_value(p, item[1]) - item[2])
+
+    margins = {item[0]: functools.partial(margin, item=item) for item in items}
+    eps = 1e-7
+    out = []
+    for name, g in margins.items():
+        at = g(x)
+        grad = np.empty(len(x))
+        for i in range(len(x)):
+            p = list(x)
+            p[i] *= 1.0 + eps
+            grad[i] = (g(p) - at) / eps
+        if at <= step * float(np.abs(grad).sum()):
+            out.append((name, -grad / max(float(np.abs(grad).max()), 1e-300)))
+    return out
+
+
 def _blocked_at(problem: Problem, x: Sequence[float], name: str, side: str, step: float) -> str:
     """The limit the move ``p (1 +- step)`` of one parameter crosses: a bound of the search
-    box, a derived bound, the envelope's width, a constraint of the spec or the modulation's
-    status (``""`` when the moved design is feasible)."""
+    box, a derived bound, the envelope's width (by their keys), a constraint of the spec or
+    the modulation's status (named with the move); ``""`` when the moved design is feasible."""
     i = problem.names.index(name)
     p = [float(v) for v in x]
     p[i] *= 1.0 + step if side == "up" else 1.0 - step
@@ -240,21 +278,24 @@ def _blocked_at(problem: Problem, x: Sequence[float], name: str, side: str, step
     g = space.geometry(p)
     for d in space.derived:
         if g[d.name] < d.low:
-            return d.low_key or f"{d.name} >= {d.low:g}"
+            return d.low_key or f"{d.name}.min"
         if g[d.name] > d.high:
-            return d.high_key or f"{d.name} <= {d.high:g}"
+            return d.high_key or f"{d.name}.max"
     if space.width_max is not None and max(g["b0"], g["b1"]) > space.width_max:
         return "envelope.width_max"
     ev = problem.evaluate(p)
     if ev.feasible:
         return ""
     status = str(ev.metrics.get("modulation_status", ""))
+    move = f" ({name} {side})"
     if status != "ok":
-        return f"modulation_status: {status}"
+        return f"modulation_status: {status}{move}"
     for c in problem.constraints:
         if c.margin(float(ev.metrics[c.metric])) < 0.0:
-            return f"constraints.{c.key}"
-    return "infeasible"
+            return f"constraints.{c.key}{move}"
+    if problem.epsilon is not None:
+        return f"pareto.{problem.epsilon[0]}{move}"
+    return f"infeasible{move}"
 
 
 def _refine(
@@ -291,7 +332,7 @@ def _rescore(problem: Problem, row: dict[str, Any]) -> tuple[float, bool, float]
     """Score of a history row under ``problem`` (a point never evaluated keeps its own)."""
     status = str(row["modulation_status"])
     if status == "outside_envelope" or status.startswith("error"):
-        return float(row["objective"]), False, float(row["violation"])
+        return float(row["score"]), False, float(row["violation"])
     return problem.score(row)
 
 
@@ -397,7 +438,7 @@ def optimise(
             run = len(runs)
             # run 0 starts from the base design; later runs from the best earlier points
             _run(problem, spec, recorder, run, x0, _seeds(problem, history) if run else ())
-            best_row = min((r for r in history if r["run"] == run), key=lambda r: r["objective"])
+            best_row = min((r for r in history if r["run"] == run), key=lambda r: r["score"])
             runs.append({"epsilon": problem.epsilon[1] if problem.epsilon else 0.0,
                          "maximise": OBJECTIVES[problem.objective],
                          **{k: best_row[k] for k in ("evaluation", *GEOMETRY, "objective",
@@ -422,11 +463,14 @@ def optimise(
                                               recorder.map)
                 if base_problem.robust is not None:
                     break  # the sensitivities are of the nominal metric, not of its quantile
-                check = first_order(metric, detail, functools.partial(_blocked_at, base_problem, best_x))
+                check = first_order(metric, base_problem.names, detail,
+                                    _space_limits(base_problem, best_x, SENSITIVITY_STEP),
+                                    functools.partial(_blocked_at, base_problem, best_x))
                 if check.converged or rounds >= spec.search.refine_rounds:
                     break
-                free = [base_problem.names.index(n) for n in check.improving]
-                _refine(base_problem, spec, recorder, int(best_row["run"]), best_x, free)
+                free = [i for i, n in enumerate(base_problem.names) if check.direction.get(n, 0.0) != 0.0]
+                _refine(base_problem, spec, recorder, int(best_row["run"]), best_x,
+                        free or list(range(len(best_x))))
                 candidates = [r for r in history if r["stage"] in _SEARCH_STAGES]
                 obj, index = min((_rescore(base_problem, r)[0], r["evaluation"]) for r in candidates)
                 if obj >= best_obj:

@@ -73,13 +73,18 @@ def plot_optimise(result: OptimiseResult) -> Figure:
                label=f"{base_label}: {result.base_value:.3g}")
     for k, (lo, hi) in enumerate(_blocks(rows, "polish")):
         ax.axvspan(lo - 0.5, hi + 0.5, color="0.93", zorder=0, label="polish" if k == 0 else None)
-    for r in rows:
-        if r["run"] > 0 and r["evaluation"] > 0 and rows[int(r["evaluation"]) - 1]["run"] != r["run"]:
-            ax.axvline(float(r["evaluation"]) - 0.5, color="red", lw=0.8, ls=":", zorder=0)
-            text = (f"eps {r['epsilon']:g}" if r.get("maximise", metric) == metric
-                    else f"max {r['maximise']}")
-            ax.annotate(text, (float(r["evaluation"]), 0.98), xycoords=("data", "axes fraction"),
-                        fontsize=5, color="red", va="top", ha="right", rotation=90)
+    starts = [r for r in rows if r["run"] > 0 and r["evaluation"] > 0
+              and rows[int(r["evaluation"]) - 1]["run"] != r["run"]]
+    for k, r in enumerate(starts):
+        ax.axvline(float(r["evaluation"]) - 0.5, color="darkred", lw=0.8, ls=":", zorder=0)
+        # the run's number, upright and alternating in height so neighbours do not overlap;
+        # what each run maximised and at which level is in the front panel and the report
+        ax.annotate(f"{int(r['run'])}", (float(r["evaluation"]), 0.98 - 0.05 * (k % 2)),
+                    xycoords=("data", "axes fraction"), fontsize=7, color="darkred", va="top",
+                    ha="left", xytext=(2, 0), textcoords="offset points")
+    if starts:
+        ax.annotate("dotted: start of run k (Pareto levels)", (0.01, 0.02), xycoords="axes fraction",
+                    fontsize=7, color="darkred", va="bottom")
     gens = [int(r["evaluation"]) for i, r in enumerate(rows)
             if r["stage"] == "de" and (i == 0 or rows[i - 1]["generation"] != r["generation"])]
     for g in gens[1:]:
@@ -166,7 +171,7 @@ def _zoom(ax: Any, front: list[dict[str, Any]], second: str, metric: str,
     span = float(fx.max() - fx.min())
     if span <= 0.0 or span > 0.25 * (hi - lo):
         return
-    inset = ax.inset_axes((0.08, 0.45, 0.5, 0.45))
+    inset = ax.inset_axes((0.07, 0.3, 0.62, 0.62))
     pad_x, pad_y = 0.1 * span, 0.1 * max(float(fy.max() - fy.min()), 1e-12)
     near = (sv >= fx.min() - pad_x) & (sv <= fx.max() + pad_x)
     inset.scatter(sv[near], value[near], s=4, color="0.7")
@@ -174,9 +179,9 @@ def _zoom(ax: Any, front: list[dict[str, Any]], second: str, metric: str,
     inset.plot(fx, fy, "o", color=COLORS["narrow"], ms=3)
     inset.set_xlim(fx.min() - pad_x, fx.max() + pad_x)
     inset.set_ylim(fy.min() - pad_y, fy.max() + pad_y)
-    inset.tick_params(labelsize=5)
+    inset.tick_params(labelsize=7)
     inset.locator_params(axis="x", nbins=4)
-    inset.set_title("the front", fontsize=6)
+    inset.set_title("the front, enlarged", fontsize=8)
 
 
 def _blocks(rows: list[dict[str, Any]], stage: str) -> list[tuple[int, int]]:
@@ -200,7 +205,7 @@ def result_score(result: OptimiseResult, row: dict[str, Any]) -> float:
     spec = result.spec
     status = str(row["modulation_status"])
     if status == "outside_envelope" or status.startswith("error"):
-        return float(row["objective"])
+        return float(row["score"])
     return score(row, spec.objective, spec.constraints)[0]
 
 

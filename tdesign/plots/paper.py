@@ -304,7 +304,8 @@ def fig5(design: Design, cart: CartesianWorkspace, curves: CurveSet,
 
 
 def modulation_overview(result: ModulationResult, cart: CartesianWorkspace | None,
-                        paper: Sequence[tuple[float, float, float, float]] = ()) -> Figure:
+                        paper: Sequence[tuple[float, float, float, float]] = (),
+                        k_central: float | None = None) -> Figure:
     """Stiffness ``k_perp(F)`` at P, drift and the path ``P(F)`` along a force ratio (beyond the paper).
 
     The left panel shows the stiffness felt at P perpendicular to the central cable
@@ -320,6 +321,11 @@ def modulation_overview(result: ModulationResult, cart: CartesianWorkspace | Non
     paper : sequence of (F, k2, x, y)
         The paper's §5 points at their force level ``F = t_left`` [N, N/m, m, m] (``k2``
         drawn on the dashed eigenvalue curve).
+    k_central : float, optional
+        The central cable's stiffness [N/m]: the path panel then states the stretch
+        ``t_central / k_central`` that moves the elastic P(F) off the rigid-cable regions.
+
+    Every length is drawn in mm.
 
     Raises
     ------
@@ -383,10 +389,21 @@ def modulation_overview(result: ModulationResult, cart: CartesianWorkspace | Non
         ax_p.set_xlim(float(cart.x[0]), float(cart.x[-1]))
         ax_p.set_ylim(float(cart.y[0]), float(cart.y[-1]))
     ax_p.set_aspect("equal")
-    ax_p.set_xlabel("x [m]")
-    ax_p.set_ylabel("y [m]")
-    ax_p.ticklabel_format(useOffset=False)
+    from matplotlib.ticker import FuncFormatter
+
+    in_mm = FuncFormatter(lambda v, _pos: f"{1e3 * v:.4g}")  # data in m, ticks in mm
+    ax_p.xaxis.set_major_formatter(in_mm)
+    ax_p.yaxis.set_major_formatter(in_mm)
+    ax_p.set_xlabel("x [mm]")
+    ax_p.set_ylabel("y [mm]")
     ax_p.set_title("end point P(F) in the narrow region", fontsize=9)
+    note = "P(F): elastic equilibria; regions:\nthe rigid-cable model. The stretched\ncentral cable"
+    if k_central is not None and len(result.curve_t_central):
+        stretch = float(np.max(result.curve_t_central)) / k_central
+        note += f" (up to {1e3 * stretch:.3g} mm)"
+    note += "\nmoves P off the band"
+    ax_p.annotate(note, (0.02, 0.02), xycoords="axes fraction", fontsize=6.5, color="0.25",
+                  va="bottom")
     fig.legend(handles=handles, fontsize=8, loc="lower center", ncol=5, frameon=False,
                bbox_to_anchor=(0.5, -0.08))
     fig.tight_layout()
