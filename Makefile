@@ -139,7 +139,19 @@ $(ROBUSTNESS) &: $(DEPS_robustness) $(filter %optimum.toml,$(OPTIMISE) $(ROBUST_
 		--robust-optimum $(REPORTS)/robust_optimum.toml --table $(TABS)/robustness.csv \
 		--samples-dir $(TABS) --out-dir $(FIGS)
 
+# The designer's question with service conditions (pipelines/optimise_service.py): fig5's
+# envelope with k_perp >= 500 N/m and a 0.05 N capacity margin along the range, M against k_perp_max.
+OPTIMISE_SERVICE := $(TABS)/optimise_service.csv $(TABS)/optimise_service_front.csv \
+	$(TABS)/optimise_service_branch.csv $(REPORTS)/optimum_service.toml \
+	$(FIGS)/optimise_service.png $(FIGS)/optimise_service.pdf
+$(OPTIMISE_SERVICE) &: examples/optimise_service.toml $(DEPS_optimise_service) | $(VENV_STAMP)
+	$(PY) pipelines/optimise_service.py --spec examples/optimise_service.toml \
+		--table $(TABS)/optimise_service.csv --front $(TABS)/optimise_service_front.csv \
+		--branch $(TABS)/optimise_service_branch.csv --design $(REPORTS)/optimum_service.toml \
+		--out-dir $(FIGS)
+
 REPORT_INPUTS := $(TABLES) $(TABS)/reproduction.csv $(FIGURES) $(OPTIMISE) $(ROBUST_OPTIMISE) $(ROBUSTNESS) \
+	$(OPTIMISE_SERVICE) \
 	$(wildcard $(REPORTS)/bench.csv $(REPORTS)/bench_sweep.csv)
 
 $(REPORTS)/report.md: $(DEPS_report) $(REPORT_INPUTS) | $(VENV_STAMP)

@@ -194,6 +194,17 @@ def main() -> None:
                      "note": f"examples/optimise.toml with its Pareto sweep, 2 workers; "
                              f"poses = design evaluations; front {len(result.front)}; target < 180 s"})
         print(f"optimise default spec: {result.seconds:.1f} s for {n_eval} evaluations")
+        spec_path = spec_path.with_name("optimise_service.toml")
+        spec = parse_spec(spec_path.read_text(encoding="utf-8"), source=str(spec_path))
+        result = optimise(spec, BUILTIN_DESIGNS[spec.base], workers=2)
+        n_eval = len(result.history)
+        rows.append({"case": "optimise_service_spec", "poses": n_eval, "seconds": result.seconds,
+                     "poses_per_second": n_eval / result.seconds, "agreement_with_lp": "",
+                     "note": f"examples/optimise_service.toml (k_floor, load) with its front, 2 workers; "
+                             f"poses = search evaluations (sensitivities and refinement included in "
+                             f"seconds); front {len(result.front)}; converged {result.converged}; "
+                             f"target < 180 s"})
+        print(f"optimise service spec: {result.seconds:.1f} s for {n_eval} evaluations")
     frame = pd.DataFrame(rows + kernel_rows)
     write_csv(args.out, frame, provenance(design, "bench", machine_cores=2))
     print(f"closed form / floor = {sec_cf / sec_floor:.2f}; "

@@ -185,6 +185,99 @@ def _optimisation_account(
     return out
 
 
+#: What each condition that ends a branch is, in words (the service account).
+_LIMIT_WORDS = {
+    "drift": "the drift allowance delta", "f_min": "the smallest controlled force f_min",
+    "t_central": "the central cable's tension bound t_max", "t_left": "t_max on the left cable",
+    "t_right": "the bounds on the right cable", "cable_length": "the shortest lateral cable cable_min",
+    "stability": "the loss of stability", "region": "the edge of the narrow region",
+    "branch_end": "the fold of the branch", "k_floor": "the stiffness floor k_floor",
+    "load": "the capacity margin load",
+}
+
+
+def _service_section(reports: Path) -> list[str]:
+    """The designer's question with service conditions, every number read from
+    ``optimise_service.csv`` and ``optimise_service_front.csv`` (pipelines/optimise_service.py)."""
+    import json
+
+    tables = reports / "tables"
+    path = tables / "optimise_service.csv"
+    if not path.is_file():
+        return []
+    frame, meta = _read(path)
+    val = {str(r["metric"]): (str(r["fig5"]), str(r["optimum"])) for _, r in frame.iterrows()}
+
+    def num(metric: str, which: int) -> float:
+        return float(val[metric][which])
+
+    spec = meta.get("spec", {})
+    if isinstance(spec, str):
+        spec = json.loads(spec)
+    k_floor, load = float(spec.get("k_floor", 0.0)), float(spec.get("load", 0.0))
+    env = spec.get("envelope", {})
+    geometry = ", ".join(f"{k} = {1e3 * num(k, 1):.4g}" for k in ("b0", "b1", "h0", "l0", "h1"))
+
+    def words(which: int) -> str:
+        return (f"k_perp from {num('k_perp_lo', which):.4g} N/m at F_lo = {num('f_lo', which):.4g} N "
+                f"(set by {_LIMIT_WORDS.get(val['f_lo_limit'][which], val['f_lo_limit'][which])}) to "
+                f"{num('k_perp_max', which):.4g} N/m at F_max = {num('f_max', which):.4g} N (set by "
+                f"{_LIMIT_WORDS.get(val['f_max_limit'][which], val['f_max_limit'][which])}), M = "
+                f"{num('modulation_range', which):.4g}")
+
+    converged = val["converged"][1] == "True"
+    residual = num("first_order_residual", 1) if val["first_order_residual"][1] else float("nan")
+    held = val["held_by"][1] or "nothing"
+    out = [
+        "### The designer's question, with service conditions", "",
+        f"The same envelope (height {env.get('height', 0):g} m, bases at most "
+        f"{env.get('width_max', 0):g} m, {spec.get('mass', 0):g} kg, tensions within "
+        f"[{spec.get('t_min', 0):g}, {spec.get('t_max', 0):g}] N, delta = {spec.get('delta', 0):g} m, "
+        f"cable_min = {spec.get('cable_min', 0):g} m), now with the conditions a user states: "
+        f"k_perp at least k_floor = {k_floor:g} N/m along the whole range (a 0.5 N disturbance "
+        f"then moves P at most {0.5 / k_floor * 1e3:.3g} mm) and a capacity margin at least "
+        f"load = {load:g} N at every stiffness of the range (`examples/optimise_service.toml`, "
+        f"`pipelines/optimise_service.py`). Without them M is the force range in disguise: the "
+        f"default optimum above reaches the cap (t_max - m g) r / (r + 1) / f_min with a soft end "
+        f"nobody could use.",
+        "",
+        f"*The range.* fig5 under these conditions: {words(0)}. The optimum ({geometry} mm; "
+        f"`reports/optimum_service.toml`): {words(1)}.",
+        "",
+        f"*What holds it.* F_lo is set by {_LIMIT_WORDS.get(val['f_lo_limit'][1], val['f_lo_limit'][1])} "
+        f"and F_max by {_LIMIT_WORDS.get(val['f_max_limit'][1], val['f_max_limit'][1])}; the capacity "
+        f"margin is {num('capacity_lo', 1):.3g} N at F_lo and {num('capacity_max', 1):.3g} N at F_max "
+        f"(load {load:g} N), the shortest lateral cable along the branch (elastic equilibria) "
+        f"{1e3 * num('cable_length_min', 1):.4g} mm, {1e3 * num('cable_margin', 1):.3g} mm above "
+        f"cable_min. At the soft end the stiffness at P has eigenvalues {num('kp_max_lo', 1):.4g} and "
+        f"{num('kp_min_lo', 1):.4g} N/m (ratio {num('stiffness_ratio_lo', 1):.3g}): a 1 N force moves P "
+        f"by up to {1e3 * num('displacement_lo', 1):.3g} mm (fig5: {1e3 * num('displacement_lo', 0):.3g} mm). "
+        + (f"The first-order check holds (residual {residual:.3g} <= 0.05), held by {held}."
+           if converged else
+           f"The first-order check does not hold within the spec's budget (`converged: false`, residual "
+           f"{residual:.3g} > 0.05; limits in the minimiser: {held}): this is the best design "
+           f"found in {val['evaluations'][1]} evaluations, not a proven maximum."),
+    ]
+    front_path = tables / "optimise_service_front.csv"
+    if front_path.is_file():
+        front, _ = _read(front_path)
+        if len(front) >= 2:
+            front = front.sort_values("k_perp_max")
+            lo, hi = front.iloc[0], front.iloc[-1]
+            out += ["", f"*The trade-off under the same conditions.* The front of M against k_perp at "
+                    f"F_max has {len(front)} non-dominated designs (`tables/optimise_service_front.csv`), "
+                    f"from M = {float(lo['modulation_range']):.4g} at {float(lo['k_perp_max']):.4g} N/m "
+                    f"to M = {float(hi['modulation_range']):.4g} at {float(hi['k_perp_max']):.4g} N/m."]
+    show = frame.map(_short)
+    out += ["", _table(show), ""]
+    if (reports / "figures" / "optimise_service.png").is_file():
+        out += [_figure("optimise_service", "Along the range, F_lo to F_max: the capacity margin "
+                        "(left) and the drift of P (middle) against k_perp [N/m] for fig5 and the "
+                        "optimum under the same conditions (dotted: k_floor, dashed: load and delta); "
+                        "right: M against k_perp at F_max on the front."), ""]
+    return out
+
+
 #: Spec keys behind the conditions that end a modulation branch (f_max_limit / f_lo_limit).
 _LIMIT_KEYS = {"cable_length": "cable_min", "t_central": "t_max", "t_left": "t_max",
                "t_right": "t_min", "f_min": "f_min", "drift": "delta"}
@@ -572,6 +665,7 @@ def build(reports: Path) -> str:
             out += [_figure("optimum_workspace", "Static workspaces in (x, y), same scale: fig5 "
                             "(left), the optimum (middle) and the congruent optimum (right); "
                             "narrow region dark green."), ""]
+        out += _service_section(reports)
     else:
         out += ["## Optimisation", "", "Not run yet (`pipelines/optimise.py` has not "
                 "produced `tables/optimise_best.csv`).", ""]

@@ -139,3 +139,43 @@ def test_bad_options_exit_2(tmp_path: Path, option: str, value: str) -> None:
     result = runner.invoke(app, ["optimise", str(spec), option, value])
     assert result.exit_code == 2
     assert option in result.output
+
+
+def test_an_interrupted_run_resumes_from_its_journal_to_the_same_answer(tmp_path: Path) -> None:
+    spec = _spec(tmp_path, SMALL.replace("polish_maxfev = 4", "polish_maxfev = 4\nrefine_rounds = 0"))
+    full, again = tmp_path / "full.toml", tmp_path / "again.toml"
+    args = ["optimise", str(spec), "--workers", "1", "--quiet"]
+    first = runner.invoke(app, [*args, "--out", str(full)])
+    assert first.exit_code == 0, first.output
+    assert not (tmp_path / "full.toml.journal").exists()  # removed once the outputs are written
+    # a journal cut after its fifth evaluation, with a torn last line, as a killed run leaves it
+    from tdesign.design import BUILTIN_DESIGNS
+    from tdesign.optimise import optimise, parse_spec
+    from tdesign.optimise.journal import EvaluationJournal, run_digest
+
+    parsed = parse_spec(spec.read_text(encoding="utf-8"))
+    base = BUILTIN_DESIGNS["fig5"]
+    journal_file = tmp_path / "again.toml.journal"
+    journal = EvaluationJournal(journal_file, run_digest(parsed.digest(), parsed.seed, base.to_dict()))
+    whole = optimise(parsed, base, journal=journal, sensitivity=False)
+    journal.close()
+    lines = journal_file.read_text(encoding="utf-8").splitlines(keepends=True)
+    journal_file.write_text("".join(lines[:6]) + lines[6][:20], encoding="utf-8")
+    refused = runner.invoke(app, [*args, "--out", str(again)])
+    assert refused.exit_code == 2
+    assert "--resume" in refused.output
+    resumed = runner.invoke(app, [*args, "--out", str(again), "--resume"])
+    assert resumed.exit_code == 0, resumed.output
+    assert "resumed: 5 evaluations taken from the journal" in resumed.output
+    assert again.read_text(encoding="utf-8").split("\n", 2)[2] == full.read_text(encoding="utf-8").split("\n", 2)[2]
+    assert len(whole.history) > 5
+
+
+def test_a_journal_of_another_run_is_refused(tmp_path: Path) -> None:
+    spec = _spec(tmp_path, SMALL)
+    out = tmp_path / "best.toml"
+    (tmp_path / "best.toml.journal").write_text(
+        '{"format": "tdesign-sweep-journal/2", "sha256": "abc"}\n', encoding="utf-8")
+    result = runner.invoke(app, ["optimise", str(spec), "--out", str(out), "--resume", "--quiet"])
+    assert result.exit_code == 2
+    assert "the run changed since this journal was written" in result.output

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from tdesign.cli._common import JsonOpt, Outputs, PlotOpt, cli_errors, read_spec, spec_base
+from tdesign.cli._common import JsonOpt, Outputs, PlotOpt, ResumeOpt, cli_errors, read_spec, spec_base
 from tdesign.cli._progress import QuietOpt, Reporter
 
 if TYPE_CHECKING:
@@ -152,12 +152,15 @@ def optimise(
         int | None,
         typer.Option("--workers", help="Processes per generation (default: the spec's, else 2)."),
     ] = None,
+    resume: ResumeOpt = False,
     quiet: QuietOpt = False,
 ) -> None:
     """Search the shape for the largest stiffness modulation range (or another objective).
 
     Writes the best design, and on request every evaluation, the Pareto front, a figure
-    and a JSON summary with the active set, the sensitivities and ``pinned_to_bounds``.
+    and a JSON summary with the active set, the sensitivities, ``pinned_to_bounds`` and
+    ``converged`` (the first-order check). Every evaluation is journalled in OUT.journal
+    until the outputs are written: after Ctrl-C, the same command with --resume continues.
     Exit code 3: no design meets the spec; the least-violating one is written.
     """
     with cli_errors():
@@ -182,12 +185,22 @@ def optimise(
         base = spec_base(spec.base, spec_file)
 
         from tdesign.optimise import optimise as run_optimise
+        from tdesign.optimise.journal import EvaluationJournal, run_digest
+        from tdesign.sweep_run import journal_path
 
         with output_lock(out):
-            with Reporter("optimise", "evaluations", quiet=quiet) as bar:
-                result = run_optimise(
-                    spec, base, workers=n_workers, seed=seed, progress=_progress(bar, spec)
-                )
+            journal = EvaluationJournal(
+                journal_path(out), run_digest(spec.digest(), spec.seed if seed is None else seed,
+                                              base.to_dict()), resume)
+            try:
+                with Reporter("optimise", "evaluations", quiet=quiet) as bar:
+                    result = run_optimise(spec, base, workers=n_workers, seed=seed,
+                                          progress=_progress(bar, spec), journal=journal)
+            except BaseException:
+                journal.close()
+                typer.echo(f"{journal.path} keeps {len(journal.rows)} evaluations: run the same "
+                           "command with --resume to continue", err=True)
+                raise
             meta = provenance(
                 result.best_design, spec.method, spec=spec.to_dict(), spec_sha256=spec.digest(),
                 seed=result.seed,
@@ -209,7 +222,10 @@ def optimise(
                 from tdesign.plots.optimise import plot_optimise
 
                 write_figure(plot_path, plot_optimise(result), meta)
+            journal.remove()
         _report(result)
+        if journal.reused:
+            typer.echo(f"resumed: {journal.reused} evaluations taken from the journal")
         for path in (out, history, front, json_path, plot_path):
             if path is not None:
                 typer.echo(f"wrote {path}")

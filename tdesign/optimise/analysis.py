@@ -76,8 +76,15 @@ def _constraint_row(c: Constraint, value: float, grid: int, key: str | None = No
     }
 
 
-def active_set(problem: Problem, row: Mapping[str, Any]) -> dict[str, Any]:
+def active_set(
+    problem: Problem, row: Mapping[str, Any], modulation_rtol: float = BINDING_RTOL
+) -> dict[str, Any]:
     """Which bounds and constraints bind at ``row``, with their margins.
+
+    The modulation's own limits (``cable_min`` on the shortest lateral cable of the
+    elastic equilibria along the branch, the service conditions ``k_floor`` and ``load``)
+    bind when they set an end of the branch or their margin is within ``modulation_rtol``
+    of the level (the optimiser passes its polish step).
 
     Returns
     -------
@@ -111,14 +118,21 @@ def active_set(problem: Problem, row: Mapping[str, Any]) -> dict[str, Any]:
         key, level = problem.epsilon
         c = Constraint(OBJECTIVES[key], "min", level)
         details.append(_constraint_row(c, float(row[c.metric]), problem.grid, f"pareto.{key}"))
-    if problem.cable_min > 0.0 and ok:
-        limits = (row.get("f_max_limit"), row.get("f_lo_limit"))
-        margin = float(row["cable_length_min"]) - problem.cable_min
-        details.append({"kind": "modulation", "name": "cable_length", "key": "cable_min",
-                        "side": "min", "value": float(row["cable_length_min"]),
-                        "limit": problem.cable_min, "margin": margin,
-                        "relative_margin": margin / problem.cable_min,
-                        "binding": "cable_length" in limits})
+    limits = (row.get("f_max_limit"), row.get("f_lo_limit"))
+
+    def modulation_row(name: str, key: str, value: float, level: float) -> None:
+        margin = value - level
+        details.append({"kind": "modulation", "name": name, "key": key, "side": "min", "value": value,
+                        "limit": level, "margin": margin, "relative_margin": margin / level,
+                        "binding": name in limits or margin <= modulation_rtol * level})
+
+    if ok and problem.cable_min > 0.0:  # the shortest lateral cable of the elastic equilibria
+        modulation_row("cable_length", "cable_min", float(row["cable_length_min"]), problem.cable_min)
+    if ok and problem.k_floor > 0.0:  # k_perp is smallest at F_lo
+        modulation_row("k_floor", "k_floor", float(row["k_perp_lo"]), problem.k_floor)
+    if ok and problem.load > 0.0:
+        capacity = min(float(row["capacity_lo"]), float(row["capacity_max"]))
+        modulation_row("load", "load", capacity, problem.load)
     searched = {"bound", "derived"}
     return {
         "details": details,

@@ -23,12 +23,14 @@ from tdesign.design import Design
 from tdesign.errors import InputError, RunAborted
 from tdesign.metrics import metric_names
 from tdesign.optimise.analysis import (
+    BINDING_RTOL,
     SENSITIVITY_STEP,
     active_set,
     pinned_to_bounds,
     sensitivity_analysis,
 )
 from tdesign.optimise.convergence import FirstOrder, first_order
+from tdesign.optimise.journal import EvaluationJournal
 from tdesign.optimise.pareto import anchor_problem, epsilon_problems, front, widest_gap
 from tdesign.optimise.problem import EXTRA_KEYS, INFEASIBLE_OFFSET, Evaluation, Problem
 from tdesign.optimise.result import OptimiseResult
@@ -54,8 +56,10 @@ class _Recorder:
     """
 
     def __init__(
-        self, pool: Executor | None, history: list[dict[str, Any]], progress: Progress | None
+        self, pool: Executor | None, history: list[dict[str, Any]], progress: Progress | None,
+        journal: EvaluationJournal | None = None,
     ) -> None:
+        self.journal = journal
         self.pool = pool
         self.history = history
         self.progress = progress
@@ -85,7 +89,17 @@ class _Recorder:
         problem = self.problem
         assert problem is not None
         pts = [tuple(float(v) for v in p) for p in points]
-        results: list[Evaluation] = self.map(_evaluate_point, [problem] * len(pts), pts)
+        first = len(self.history)
+        known: list[Evaluation | None] = [None] * len(pts)
+        if self.journal is not None:
+            known = [self.journal.lookup(first + i, p) for i, p in enumerate(pts)]
+        todo = [p for p, k in zip(pts, known, strict=True) if k is None]
+        fresh = iter(self.map(_evaluate_point, [problem] * len(todo), todo) if todo else [])
+        results: list[Evaluation] = [k if k is not None else next(fresh) for k in known]
+        if self.journal is not None:
+            for i, (r, k) in enumerate(zip(results, known, strict=True)):
+                if k is None:
+                    self.journal.record(first + i, r)
         for r in results:
             row = _history_row(problem, r, self.run, self.stage, self.batch, len(self.history))
             self.history.append(row)
@@ -378,6 +392,7 @@ def optimise(
     seed: int | None = None,
     progress: Progress | None = None,
     sensitivity: bool = True,
+    journal: EvaluationJournal | None = None,
 ) -> OptimiseResult:
     """Search the geometry of ``spec`` for the best feasible design.
 
@@ -397,7 +412,10 @@ def optimise(
         ``stage``, ``generation``, ``evaluations``, ``best`` (history row), ``objective``.
     sensitivity : bool
         Also compute the sensitivities at the optimum (``1 + 6 n`` more evaluations:
-        :func:`~tdesign.optimise.analysis.sensitivity_analysis`).
+        :func:`~tdesign.optimise.analysis.sensitivity_analysis`), then the first-order
+        check and, while it fails, local refinements (``search.refine_rounds``).
+    journal : EvaluationJournal, optional
+        Record every search evaluation, and take those it already holds (resume).
 
     Returns
     -------
@@ -424,7 +442,7 @@ def optimise(
         from tdesign.workers import process_pool
 
         pool = process_pool(n_workers)  # workers die with this process, one kernel thread each
-    recorder = _Recorder(pool, history, progress)
+    recorder = _Recorder(pool, history, progress, journal)
     runs: list[dict[str, Any]] = []
     record_keys = (*metric_names(base_problem.groups), *EXTRA_KEYS,
                    *(("robust_value", "robust_failed") if base_problem.robust is not None else ()))
@@ -488,7 +506,7 @@ def optimise(
         if pool is not None:
             pool.shutdown(wait=True, cancel_futures=True)
     best_design = base_problem.space.design(best_x, name=f"{base.name}-optimum")
-    active = active_set(base_problem, best_row)
+    active = active_set(base_problem, best_row, max(spec.search.polish_step, BINDING_RTOL))
     pareto_front: list[dict[str, Any]] = []
     if spec.pareto is not None:
         rescored = [{**r, "feasible": _rescore(base_problem, r)[1]} for r in candidates]
