@@ -188,6 +188,9 @@ def optimise(
         from tdesign.optimise.journal import EvaluationJournal, run_digest
         from tdesign.sweep_run import journal_path
 
+        from tdesign.optimise import Problem
+
+        Problem.from_spec(spec, base)  # an envelope no design fits: refused before any file
         with output_lock(out):
             journal = EvaluationJournal(
                 journal_path(out), run_digest(spec.digest(), spec.seed if seed is None else seed,
@@ -197,6 +200,9 @@ def optimise(
                     result = run_optimise(spec, base, workers=n_workers, seed=seed,
                                           progress=_progress(bar, spec), journal=journal)
             except BaseException:
+                if not journal.rows:
+                    journal.remove()  # nothing evaluated: nothing to resume
+                    raise
                 journal.close()
                 typer.echo(f"{journal.path} keeps {len(journal.rows)} evaluations: run the same "
                            "command with --resume to continue", err=True)
