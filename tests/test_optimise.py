@@ -576,3 +576,30 @@ def test_robustness_pipeline_reuses_a_finished_study_of_the_same_plan_only(
     pipe.study(fig5, RobustnessSpec(tolerances=spec.tolerances, samples=3, grid=60, metrics=("workspace",)),
                out, 1)
     assert len(runs) == 1  # another plan is run again
+
+
+def test_the_service_account_words_the_range_and_what_holds_it(small: OptimiseResult, tmp_path: Path) -> None:
+    from dataclasses import replace
+
+    from tdesign.io import write_csv
+    from tdesign.modulation import modulation
+
+    pipe, report = _pipeline("optimise_service"), _pipeline("report")
+    result = replace(small, spec=replace(small.spec, k_floor=500.0, load=0.05))
+    base = modulation(result.base_design, k_floor=500.0, load=0.05)
+    best = modulation(result.best_design, k_floor=500.0, load=0.05)
+    assert base.ok and best.ok
+    meta = {"spec": result.spec.to_dict()}
+    (tmp_path / "tables").mkdir()
+    write_csv(tmp_path / "tables" / "optimise_service.csv", pipe.service_table(result, base, best), meta)
+    branch = pipe.branch_table({"fig5": base, "optimum": best})
+    assert set(branch["design"]) == {"fig5", "optimum"}
+    assert (branch["k_perp"] >= 500.0 * (1 - 1e-9)).all()
+    assert (branch["capacity"] >= 0.05 * (1 - 1e-9)).all()
+    text = "\n".join(report._service_section(tmp_path))
+    assert "k_floor = 500 N/m" in text
+    assert f"k_perp from {best.k_perp_lo:.4g} N/m at F_lo = {best.f_lo:.4g} N" in text
+    assert f"to {best.k_perp_max:.4g} N/m at F_max = {best.f_max:.4g} N" in text
+    assert f"M = {base.modulation_range:.4g}" in text
+    assert f"{1e3 * best.cable_length_min:.4g} mm" in text
+    assert ("The first-order check holds" in text) == bool(small.converged)
