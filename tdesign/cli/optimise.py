@@ -184,11 +184,10 @@ def optimise(
         n_workers = workers or spec.workers or max(1, min(2, os.cpu_count() or 1))
         base = spec_base(spec.base, spec_file)
 
+        from tdesign.optimise import Problem
         from tdesign.optimise import optimise as run_optimise
         from tdesign.optimise.journal import EvaluationJournal, run_digest
         from tdesign.sweep_run import journal_path
-
-        from tdesign.optimise import Problem
 
         Problem.from_spec(spec, base)  # an envelope no design fits: refused before any file
         with output_lock(out):
