@@ -482,10 +482,12 @@ def _robust_optimum_account(reports: Path, rob: pd.DataFrame) -> list[str]:
     if cable_min is not None:
         c_nom, c_rob = (1e3 * float(value.loc["cable_length_min", c])
                         for c in ("nominal_optimum", "robust_optimum"))
-        out.append(f"- Why: the nominal optimum's shortest lateral cable along its branch is {c_nom:.2f} mm, "
-                   f"{c_nom - 1e3 * float(cable_min):.2f} mm above the {1e3 * float(cable_min):g} mm limit, "
-                   "so builds a fraction of a millimetre off lose part of the branch; the robust optimum's "
-                   f"is {c_rob:.2f} mm." + _cable_limited(reports, rob))
+        out.append(f"- Why: the nominal optimum's shortest lateral cable along its branch (elastic "
+                   f"equilibria, the central cable stretched) is {c_nom:.4f} mm, "
+                   f"{1e3 * (c_nom - 1e3 * float(cable_min)):.1f} um above the {1e3 * float(cable_min):g} mm "
+                   "limit, so builds a fraction of a millimetre off lose part of the branch; the robust "
+                   f"optimum's is {c_rob:.4f} mm ({1e3 * (c_rob - 1e3 * float(cable_min)):.1f} um above)."
+                   + _cable_limited(reports, rob))
     by_design = rob.set_index("design")
     names = [meta.get("start", {}).get("name"), meta.get("design", {}).get("name")]
     if all(n in by_design.index for n in names):
