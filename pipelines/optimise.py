@@ -80,7 +80,9 @@ def analysis_table(results: dict[str, OptimiseResult]) -> pd.DataFrame:
     within the steps: ``name`` = parameter, ``key`` = the limit, e.g. f_max_limit,
     ``side`` = up or down, ``limit`` = the smallest relative step that switches it,
     ``detail`` = "from -> to", ``value`` = d ln M / d ln p beyond the switch and
-    ``binding`` = whether that slope was resolved, else ``value`` is 0).
+    ``binding`` = whether that slope was resolved, else ``value`` is 0) and ``first_order``
+    (the first-order check: ``value`` = its residual, ``limit`` = the tolerance, ``binding`` =
+    converged, ``detail`` = the limits that hold the optimum).
     """
     rows: list[dict[str, Any]] = []
 
@@ -98,6 +100,10 @@ def analysis_table(results: dict[str, OptimiseResult]) -> pd.DataFrame:
                 d["margin"], d["binding"], (d["name"], d["key"]) in pinned)
         for end in ("f_max_limit", "f_lo_limit"):
             add(design, "limit", r.active[end], end, "", 0.0, 0.0, binding=True)
+        fo = r.first_order
+        if fo is not None:  # the first-order check: residual, converged, what holds the optimum
+            add(design, "first_order", "converged", "first_order", "", fo.residual, 0.05,
+                binding=fo.converged, detail="; ".join(fo.holding))
         objective = OBJECTIVES[r.spec.objective]
         for name, s in r.sensitivity_detail.items():
             for metric, v in s["value"].items():

@@ -145,6 +145,16 @@ def _optimisation_account(
         out += ["", f"*What binds.* At the optimum: {words or 'nothing'}. Met within "
                 f"{100 * NEAR_LIMIT:g} % of the limit: {listed(slack[close])}. Met with room to spare: "
                 f"{listed(slack[~close])}."]
+        fo = a[a["kind"] == "first_order"]
+        if len(fo):
+            r0 = fo.iloc[0]
+            out += ["", (f"*Is it a maximum?* Yes to first order: the residual of the first-order "
+                         f"conditions is {float(r0['value']):.3g} (at most {float(r0['limit']):g}), the "
+                         f"optimum held by {r0['detail'] or 'nothing (interior)'}.")
+                    if str(r0["binding"]) == "True" else
+                    (f"*Is it a maximum?* Not shown: the residual of the first-order conditions is "
+                     f"{float(r0['value']):.3g} (more than {float(r0['limit']):g}; `converged: false`), "
+                     "so this is the best design the budget found, not a proven maximum.")]
         sens = a[a["kind"] == "sensitivity"]
         m = sens[sens["key"] == "modulation_range"].copy()
         if len(m):

@@ -506,6 +506,9 @@ def test_report_words_come_from_the_numbers(small: OptimiseResult, tmp_path: Pat
     text = "\n".join(report._optimisation_account(frame, best_meta, analysis, fr))
     assert f"M = {small.value:.4g} against {small.base_value:.4g}" in text
     assert f"front of {len(small.front)}" in text
+    assert small.first_order is not None
+    assert f"residual of the first-order conditions is {small.first_order.residual:.3g}" in text
+    assert ("Yes to first order" in text) == small.first_order.converged
     for name, values in small.sensitivity.items():
         v = values["modulation_range"]
         d = small.sensitivity_detail[name]
