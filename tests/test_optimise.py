@@ -272,6 +272,29 @@ def test_history_records_every_evaluation_in_order(small: OptimiseResult) -> Non
             assert row["k_perp_max"] >= 7000.0
 
 
+def test_history_objective_is_the_maximised_value_and_score_the_searched_number(
+    small: OptimiseResult,
+) -> None:
+    for row in small.history:
+        assert row["objective"] == row[row["maximise"]]  # M itself, not negated
+        if row["feasible"]:
+            assert row["score"] == -row["objective"]
+        else:
+            assert row["score"] >= INFEASIBLE_OFFSET
+
+
+def test_the_answer_says_whether_it_is_a_maximum(small: OptimiseResult) -> None:
+    fo = small.first_order
+    assert fo is not None
+    d = small.to_dict()
+    assert d["converged"] is fo.converged
+    assert d["first_order"]["residual"] == fo.residual
+    assert fo.converged == (fo.residual <= 0.05)
+    assert set(fo.params) == set(small.spec.param_names())
+    if not fo.converged:
+        assert any(v != 0.0 for v in fo.direction.values())
+
+
 def test_polish_starts_from_a_simplex_of_the_stated_step() -> None:
     # Nelder-Mead evaluates its start, then one vertex per parameter moved by
     # polish_step x (that parameter's range)
@@ -484,6 +507,9 @@ def test_report_words_come_from_the_numbers(small: OptimiseResult, tmp_path: Pat
     text = "\n".join(report._optimisation_account(frame, best_meta, analysis, fr))
     assert f"M = {small.value:.4g} against {small.base_value:.4g}" in text
     assert f"front of {len(small.front)}" in text
+    assert small.first_order is not None
+    assert f"residual of the first-order conditions is {small.first_order.residual:.3g}" in text
+    assert ("Yes to first order" in text) == small.first_order.converged
     for name, values in small.sensitivity.items():
         v = values["modulation_range"]
         d = small.sensitivity_detail[name]
@@ -555,3 +581,31 @@ def test_robustness_pipeline_reuses_a_finished_study_of_the_same_plan_only(
     pipe.study(fig5, RobustnessSpec(tolerances=spec.tolerances, samples=3, grid=60, metrics=("workspace",)),
                out, 1)
     assert len(runs) == 1  # another plan is run again
+
+
+def test_the_service_account_words_the_range_and_what_holds_it(small: OptimiseResult, tmp_path: Path) -> None:
+    from dataclasses import replace
+
+    from tdesign.io import write_csv
+    from tdesign.modulation import modulation
+
+    pipe, report = _pipeline("optimise_service"), _pipeline("report")
+    result = replace(small, spec=replace(small.spec, k_floor=500.0, load=0.05))
+    base = modulation(result.base_design, k_floor=500.0, load=0.05)
+    best = modulation(result.best_design, k_floor=500.0, load=0.05)
+    assert base.ok
+    assert best.ok
+    meta = {"spec": result.spec.to_dict()}
+    (tmp_path / "tables").mkdir()
+    write_csv(tmp_path / "tables" / "optimise_service.csv", pipe.service_table(result, base, best), meta)
+    branch = pipe.branch_table({"fig5": base, "optimum": best})
+    assert set(branch["design"]) == {"fig5", "optimum"}
+    assert (branch["k_perp"] >= 500.0 * (1 - 1e-9)).all()
+    assert (branch["capacity"] >= 0.05 * (1 - 1e-9)).all()
+    text = "\n".join(report._service_section(tmp_path))
+    assert "k_floor = 500 N/m" in text
+    assert f"k_perp from {best.k_perp_lo:.4g} N/m at F_lo = {best.f_lo:.4g} N" in text
+    assert f"to {best.k_perp_max:.4g} N/m at F_max = {best.f_max:.4g} N" in text
+    assert f"M = {base.modulation_range:.4g}" in text
+    assert f"{1e3 * best.cable_length_min:.4g} mm" in text
+    assert ("The first-order check holds" in text) == bool(small.converged)

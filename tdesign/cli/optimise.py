@@ -9,7 +9,17 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
-from tdesign.cli._common import JsonOpt, Kind, Outputs, PlotOpt, cli_errors, command, read_spec, spec_base
+from tdesign.cli._common import (
+    JsonOpt,
+    Kind,
+    Outputs,
+    PlotOpt,
+    ResumeOpt,
+    cli_errors,
+    command,
+    read_spec,
+    spec_base,
+)
 from tdesign.cli._progress import QuietOpt, Reporter
 
 if TYPE_CHECKING:
@@ -58,8 +68,8 @@ def _progress(bar: Reporter, spec: OptimiseSpec) -> Callable[[dict[str, Any]], N
 
     def update(event: dict[str, Any]) -> None:
         best = event["best"]
-        if best["objective"] < INFEASIBLE_OFFSET:
-            text = f"{event['stage']}: best {OBJECTIVES[event['objective']]} {-best['objective']:.4g}"
+        if best["score"] < INFEASIBLE_OFFSET:
+            text = f"{event['stage']}: best {OBJECTIVES[event['objective']]} {best['objective']:.4g}"
         else:
             text = f"{event['stage']}: best infeasible"
         bar.update(event["evaluations"], max(total, event["evaluations"]), text)
@@ -104,6 +114,23 @@ def _report(result: OptimiseResult) -> None:
                 typer.echo(f"       {sw['side']} {100 * sw['step']:g} %: {sw['limit']} {sw['from']} -> "
                            f"{sw['to'] or '-'}" + ("" if sw["slope"] is None else
                                                    f" (beyond: {_slopes(sw['slope'])})"))
+    fragile = sorted({f"{name} {sw['side']}: {sw['limit']} {sw['from']} -> {sw['to'] or '-'}"
+                      for name, d in result.sensitivity_detail.items() for sw in d["switches"]
+                      if sw["step"] <= 1e-4})
+    if fragile:
+        typer.echo("fragile: a limit of the modulation switches within 1e-4 (relative) of the optimum: "
+                   + "; ".join(fragile))
+    fo = result.first_order
+    if fo is not None:
+        held = ", ".join(fo.holding) or "nothing (interior)"
+        if fo.converged:
+            typer.echo(f"converged: true (first-order residual {fo.residual:.3g} <= 0.05; held by {held})")
+        else:
+            way = ", ".join(f"{n} {v:+.3g}" for n, v in fo.direction.items() if v != 0.0)
+            typer.echo(f"converged: false (first-order residual {fo.residual:.3g} > 0.05: d ln m / d ln p "
+                       f"still rises along {way}); this is the best design found, not a maximum")
+    elif result.spec.robust is not None and result.sensitivity_detail:
+        typer.echo("converged: not checked (the sensitivities measure the nominal metric, not its quantile)")
     if result.pinned_to_bounds:
         pins = ", ".join(f"{p['name']} at {p['key']} = {p['value']:.6g} m" for p in result.pinned_to_bounds)
         typer.echo(f"pinned to bounds: {pins}: the search box, not the physics, stops the optimum there")
@@ -135,12 +162,15 @@ def optimise(
         int | None,
         typer.Option("--workers", help="Processes per generation (default: the spec's, else 2)."),
     ] = None,
+    resume: ResumeOpt = False,
     quiet: QuietOpt = False,
 ) -> None:
     """Search the shape for the largest stiffness modulation range (or another objective).
 
     Writes the best design, and on request every evaluation, the Pareto front, a figure
-    and a JSON summary with the active set, the sensitivities and ``pinned_to_bounds``.
+    and a JSON summary with the active set, the sensitivities, ``pinned_to_bounds`` and
+    ``converged`` (the first-order check). Every evaluation is journalled in OUT.journal
+    until the outputs are written: after Ctrl-C, the same command with --resume continues.
     Exit code 3: no design meets the spec; the least-violating one is written.
     """
     with cli_errors():
@@ -170,13 +200,28 @@ def optimise(
         check_grid("grid", spec.grid, copies=n_workers, per_cell=bytes_per_cell(capacity=spec.wrench is not None))
         base = spec_base(spec.base, spec_file)
 
+        from tdesign.optimise import Problem
         from tdesign.optimise import optimise as run_optimise
+        from tdesign.optimise.journal import EvaluationJournal, run_digest
+        from tdesign.sweep_run import journal_path
 
+        Problem.from_spec(spec, base)  # an envelope no design fits: refused before any file
         with output_lock(out):
-            with Reporter("optimise", "evaluations", quiet=quiet) as bar:
-                result = run_optimise(
-                    spec, base, workers=n_workers, seed=seed, progress=_progress(bar, spec)
-                )
+            journal = EvaluationJournal(
+                journal_path(out), run_digest(spec.digest(), spec.seed if seed is None else seed,
+                                              base.to_dict()), resume)
+            try:
+                with Reporter("optimise", "evaluations", quiet=quiet) as bar:
+                    result = run_optimise(spec, base, workers=n_workers, seed=seed,
+                                          progress=_progress(bar, spec), journal=journal)
+            except BaseException:
+                if not journal.rows:
+                    journal.remove()  # nothing evaluated: nothing to resume
+                    raise
+                journal.close()
+                typer.echo(f"{journal.path} keeps {len(journal.rows)} evaluations: run the same "
+                           "command with --resume to continue", err=True)
+                raise
             meta = provenance(
                 result.best_design, spec.method, spec=spec.to_dict(), spec_sha256=spec.digest(),
                 seed=result.seed,
@@ -198,7 +243,10 @@ def optimise(
                 from tdesign.plots.optimise import plot_optimise
 
                 write_figure(plot_path, plot_optimise(result), meta)
+            journal.remove()
         _report(result)
+        if journal.reused:
+            typer.echo(f"resumed: {journal.reused} evaluations taken from the journal")
         for path in (out, history, front, json_path, plot_path):
             if path is not None:
                 typer.echo(f"wrote {path}")

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 from tdesign.design import DESIGN_FIELDS, Design
 from tdesign.display import Plotted
 from tdesign.optimise.analysis import SENSITIVITY_STEPS
+from tdesign.optimise.convergence import FirstOrder
 from tdesign.optimise.spec import GEOMETRY, OBJECTIVES, OptimiseSpec
 
 if TYPE_CHECKING:
@@ -67,6 +68,10 @@ class OptimiseResult(Plotted):
     front : list of dict
         Pareto mode: the non-dominated evaluations (feasible under the spec's own
         constraints) in (objective, second), by the second ascending.
+    first_order : FirstOrder or None
+        The first-order check at the optimum (:mod:`tdesign.optimise.convergence`):
+        ``converged`` and its residual; ``None`` when not run (no sensitivities, nothing
+        feasible, or a robust objective, whose quantile the sensitivities do not measure).
     seconds : float
     workers, seed : int
     """
@@ -92,6 +97,12 @@ class OptimiseResult(Plotted):
     sensitivity_detail: dict[str, dict[str, Any]] = field(default_factory=dict)
     runs: list[dict[str, Any]] = field(default_factory=list)
     front: list[dict[str, Any]] = field(default_factory=list)
+    first_order: FirstOrder | None = None
+
+    @property
+    def converged(self) -> bool | None:
+        """Whether the first-order conditions hold at the optimum (``None``: not checked)."""
+        return None if self.first_order is None else self.first_order.converged
 
     @property
     def value(self) -> float:
@@ -168,6 +179,8 @@ class OptimiseResult(Plotted):
             "spec_sha256": self.spec.digest(),
             "runs": self.runs,
             "front": self.front,
+            "converged": self.converged,
+            "first_order": None if self.first_order is None else self.first_order.to_dict(),
         }
         if history:
             out["history"] = self.history

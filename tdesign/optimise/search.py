@@ -8,6 +8,7 @@ number of workers.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import time
 from collections.abc import Callable, Iterable, Sequence
@@ -22,11 +23,14 @@ from tdesign.design import Design
 from tdesign.errors import InputError, RunAborted
 from tdesign.metrics import metric_names
 from tdesign.optimise.analysis import (
+    BINDING_RTOL,
     SENSITIVITY_STEP,
     active_set,
     pinned_to_bounds,
     sensitivity_analysis,
 )
+from tdesign.optimise.convergence import FirstOrder, first_order
+from tdesign.optimise.journal import EvaluationJournal
 from tdesign.optimise.pareto import anchor_problem, epsilon_problems, front, widest_gap
 from tdesign.optimise.problem import EXTRA_KEYS, INFEASIBLE_OFFSET, Evaluation, Problem
 from tdesign.optimise.result import OptimiseResult
@@ -37,7 +41,7 @@ __all__ = ["Progress", "optimise"]
 Progress = Callable[[dict[str, Any]], None]
 
 #: Stages whose evaluations are candidates (the sensitivity points are not).
-_SEARCH_STAGES = ("de", "polish")
+_SEARCH_STAGES = ("de", "polish", "refine")
 
 
 def _evaluate_point(problem: Problem, x: Sequence[float]) -> Evaluation:
@@ -52,8 +56,10 @@ class _Recorder:
     """
 
     def __init__(
-        self, pool: Executor | None, history: list[dict[str, Any]], progress: Progress | None
+        self, pool: Executor | None, history: list[dict[str, Any]], progress: Progress | None,
+        journal: EvaluationJournal | None = None,
     ) -> None:
+        self.journal = journal
         self.pool = pool
         self.history = history
         self.progress = progress
@@ -83,11 +89,21 @@ class _Recorder:
         problem = self.problem
         assert problem is not None
         pts = [tuple(float(v) for v in p) for p in points]
-        results: list[Evaluation] = self.map(_evaluate_point, [problem] * len(pts), pts)
+        first = len(self.history)
+        known: list[Evaluation | None] = [None] * len(pts)
+        if self.journal is not None:
+            known = [self.journal.lookup(first + i, p) for i, p in enumerate(pts)]
+        todo = [p for p, k in zip(pts, known, strict=True) if k is None]
+        fresh = iter(self.map(_evaluate_point, [problem] * len(todo), todo) if todo else [])
+        results: list[Evaluation] = [k if k is not None else next(fresh) for k in known]
+        if self.journal is not None:
+            for i, (r, k) in enumerate(zip(results, known, strict=True)):
+                if k is None:
+                    self.journal.record(first + i, r)
         for r in results:
             row = _history_row(problem, r, self.run, self.stage, self.batch, len(self.history))
             self.history.append(row)
-            if self.best is None or r.objective < self.best["objective"]:
+            if self.best is None or r.objective < self.best["score"]:
                 self.best = row
         if self.progress is not None and self.best is not None:
             self.progress({
@@ -109,6 +125,7 @@ def _history_row(
     problem: Problem, r: Evaluation, run: int, stage: str, batch: int, index: int
 ) -> dict[str, Any]:
     level = problem.epsilon[1] if problem.epsilon is not None else 0.0
+    key = "robust_value" if problem.robust is not None else OBJECTIVES[problem.objective]
     return {
         "evaluation": index,
         "run": run,
@@ -117,7 +134,8 @@ def _history_row(
         "stage": stage,
         "generation": batch,
         **problem.space.geometry(r.x),
-        "objective": r.objective,
+        "objective": float(r.metrics.get(key, 0.0)),
+        "score": r.objective,
         "feasible": r.feasible,
         "violation": r.violation,
         **r.metrics,
@@ -197,9 +215,9 @@ def _run(
         return
     recorder.start(problem, run, "polish")
     rows = [r for r in recorder.history if r["run"] == run]
-    best = min(rows, key=lambda r: r["objective"])
+    best = min(rows, key=lambda r: r["score"])
     start = tuple(float(best[n]) for n in problem.names)
-    if best["objective"] >= INFEASIBLE_OFFSET:
+    if best["score"] >= INFEASIBLE_OFFSET:
         return  # nothing feasible to polish
 
     def unit_objective(u: np.ndarray[Any, np.dtype[np.float64]]) -> float:
@@ -222,11 +240,113 @@ def _run(
     )
 
 
+def _space_limits(problem: Problem, x: Sequence[float], step: float) -> list[tuple[str, Any]]:
+    """The limits of the search space a move of ``step`` (relative) in the parameters can
+    cross from ``x``, each with its outward normal in ``ln p`` (``normal . v > 0`` crosses):
+    a parameter's bounds, the derived fields' bounds, the envelope's width."""
+    space = problem.space
+    # (key, field, bound, sign): margin = sign * (field value - bound), the field searched,
+    # derived or the width max(b0, b1)
+    items: list[tuple[str, str, float, float]] = []
+    for b in (*problem.bounds, *space.derived):
+        items.append((b.low_key or f"params.{b.name}.min", b.name, b.low, 1.0))
+        items.append((b.high_key or f"params.{b.name}.max", b.name, b.high, -1.0))
+    if space.width_max is not None:
+        items.append(("envelope.width_max", "width", space.width_max, -1.0))
+
+    def field_value(p: Sequence[float], name: str) -> float:
+        g = space.geometry(p)
+        return max(g["b0"], g["b1"]) if name == "width" else g[name]
+
+    def margin(p: Sequence[float], item: tuple[str, str, float, float]) -> float:
+        return item[3] * (field_value(p, item[1]) - item[2])
+
+    margins = {item[0]: functools.partial(margin, item=item) for item in items}
+    eps = 1e-7
+    out = []
+    for name, g in margins.items():
+        at = g(x)
+        grad = np.empty(len(x))
+        for i in range(len(x)):
+            p = list(x)
+            p[i] *= 1.0 + eps
+            grad[i] = (g(p) - at) / eps
+        if at <= step * float(np.abs(grad).sum()):
+            out.append((name, -grad / max(float(np.abs(grad).max()), 1e-300)))
+    return out
+
+
+def _blocked_at(problem: Problem, x: Sequence[float], name: str, side: str, step: float) -> str:
+    """The limit the move ``p (1 +- step)`` of one parameter crosses: a bound of the search
+    box, a derived bound, the envelope's width (by their keys), a constraint of the spec or
+    the modulation's status (named with the move); ``""`` when the moved design is feasible."""
+    i = problem.names.index(name)
+    p = [float(v) for v in x]
+    p[i] *= 1.0 + step if side == "up" else 1.0 - step
+    b = problem.bounds[i]
+    if p[i] > b.high:
+        return b.high_key or f"params.{name}.max"
+    if p[i] < b.low:
+        return b.low_key or f"params.{name}.min"
+    space = problem.space
+    g = space.geometry(p)
+    for d in space.derived:
+        if g[d.name] < d.low:
+            return d.low_key or f"{d.name}.min"
+        if g[d.name] > d.high:
+            return d.high_key or f"{d.name}.max"
+    if space.width_max is not None and max(g["b0"], g["b1"]) > space.width_max:
+        return "envelope.width_max"
+    ev = problem.evaluate(p)
+    if ev.feasible:
+        return ""
+    status = str(ev.metrics.get("modulation_status", ""))
+    move = f" ({name} {side})"
+    if status != "ok":
+        return f"modulation_status: {status}{move}"
+    for c in problem.constraints:
+        if c.margin(float(ev.metrics[c.metric])) < 0.0:
+            return f"constraints.{c.key}{move}"
+    if problem.epsilon is not None:
+        return f"pareto.{problem.epsilon[0]}{move}"
+    return f"infeasible{move}"
+
+
+def _refine(
+    problem: Problem, spec: OptimiseSpec, recorder: _Recorder, run: int, x: Sequence[float],
+    free: Sequence[int],
+) -> None:
+    """A bounded Nelder-Mead on the parameters ``free`` (the others held), from ``x``, with
+    ``polish_maxfev`` evaluations and a simplex a fifth of the polish's."""
+    from scipy.optimize import minimize
+
+    recorder.start(problem, run, "refine")
+    u_all = np.clip(_unit(problem, x), 0.0, 1.0)
+
+    def point(u: np.ndarray[Any, np.dtype[np.float64]]) -> tuple[float, ...]:
+        full = u_all.copy()
+        full[list(free)] = u
+        return _scaled(problem, full)
+
+    def unit_objective(u: np.ndarray[Any, np.dtype[np.float64]]) -> float:
+        return recorder.evaluate([point(u)])[0].objective
+
+    u0 = u_all[list(free)]
+    n = len(u0)
+    h = spec.search.polish_step / 5.0
+    simplex = np.repeat(u0[None, :], n + 1, axis=0)
+    for i in range(n):
+        simplex[i + 1, i] += h if u0[i] + h <= 1.0 else -h
+    minimize(unit_objective, u0, method="Nelder-Mead", bounds=[(0.0, 1.0)] * n,
+             options={"maxfev": spec.search.polish_maxfev, "initial_simplex": simplex,
+                      "xatol": 1e-5, "fatol": 1e-7})
+
+
 def _rescore(problem: Problem, row: dict[str, Any]) -> tuple[float, bool, float]:
     """Score of a history row under ``problem`` (a point never evaluated keeps its own)."""
     status = str(row["modulation_status"])
     if status == "outside_envelope" or status.startswith("error"):
-        return float(row["objective"]), False, float(row["violation"])
+        return float(row["score"]), False, float(row["violation"])
     return problem.score(row)
 
 
@@ -272,6 +392,7 @@ def optimise(
     seed: int | None = None,
     progress: Progress | None = None,
     sensitivity: bool = True,
+    journal: EvaluationJournal | None = None,
 ) -> OptimiseResult:
     """Search the geometry of ``spec`` for the best feasible design.
 
@@ -291,7 +412,10 @@ def optimise(
         ``stage``, ``generation``, ``evaluations``, ``best`` (history row), ``objective``.
     sensitivity : bool
         Also compute the sensitivities at the optimum (``1 + 6 n`` more evaluations:
-        :func:`~tdesign.optimise.analysis.sensitivity_analysis`).
+        :func:`~tdesign.optimise.analysis.sensitivity_analysis`), then the first-order
+        check and, while it fails, local refinements (``search.refine_rounds``).
+    journal : EvaluationJournal, optional
+        Record every search evaluation, and take those it already holds (resume).
 
     Returns
     -------
@@ -318,7 +442,7 @@ def optimise(
         from tdesign.workers import process_pool
 
         pool = process_pool(n_workers)  # workers die with this process, one kernel thread each
-    recorder = _Recorder(pool, history, progress)
+    recorder = _Recorder(pool, history, progress, journal)
     runs: list[dict[str, Any]] = []
     record_keys = (*metric_names(base_problem.groups), *EXTRA_KEYS,
                    *(("robust_value", "robust_failed") if base_problem.robust is not None else ()))
@@ -332,7 +456,7 @@ def optimise(
             run = len(runs)
             # run 0 starts from the base design; later runs from the best earlier points
             _run(problem, spec, recorder, run, x0, _seeds(problem, history) if run else ())
-            best_row = min((r for r in history if r["run"] == run), key=lambda r: r["objective"])
+            best_row = min((r for r in history if r["run"] == run), key=lambda r: r["score"])
             runs.append({"epsilon": problem.epsilon[1] if problem.epsilon else 0.0,
                          "maximise": OBJECTIVES[problem.objective],
                          **{k: best_row[k] for k in ("evaluation", *GEOMETRY, "objective",
@@ -349,9 +473,28 @@ def optimise(
         best_x = tuple(float(best_row[n]) for n in base_problem.names)
         feasible = best_obj < INFEASIBLE_OFFSET
         detail: dict[str, dict[str, Any]] = {}
+        check: FirstOrder | None = None
         if sensitivity and feasible:
-            detail = sensitivity_analysis(base_problem, best_x, _sensitivity_metrics(spec),
-                                          recorder.map)
+            metric = OBJECTIVES[spec.objective]
+            for rounds in itertools.count():
+                detail = sensitivity_analysis(base_problem, best_x, _sensitivity_metrics(spec),
+                                              recorder.map)
+                if base_problem.robust is not None:
+                    break  # the sensitivities are of the nominal metric, not of its quantile
+                check = first_order(metric, base_problem.names, detail,
+                                    _space_limits(base_problem, best_x, SENSITIVITY_STEP),
+                                    functools.partial(_blocked_at, base_problem, best_x))
+                if check.converged or rounds >= spec.search.refine_rounds:
+                    break
+                free = [i for i, n in enumerate(base_problem.names) if check.direction.get(n, 0.0) != 0.0]
+                _refine(base_problem, spec, recorder, int(best_row["run"]), best_x,
+                        free or list(range(len(best_x))))
+                candidates = [r for r in history if r["stage"] in _SEARCH_STAGES]
+                obj, index = min((_rescore(base_problem, r)[0], r["evaluation"]) for r in candidates)
+                if obj >= best_obj:
+                    break  # the refinement found nothing better: the check stands
+                best_obj, best_row = obj, history[index]
+                best_x = tuple(float(best_row[n]) for n in base_problem.names)
     except BaseException:
         if pool is not None:
             from tdesign.workers import stop_pool
@@ -363,7 +506,7 @@ def optimise(
         if pool is not None:
             pool.shutdown(wait=True, cancel_futures=True)
     best_design = base_problem.space.design(best_x, name=f"{base.name}-optimum")
-    active = active_set(base_problem, best_row)
+    active = active_set(base_problem, best_row, max(spec.search.polish_step, BINDING_RTOL))
     pareto_front: list[dict[str, Any]] = []
     if spec.pareto is not None:
         rescored = [{**r, "feasible": _rescore(base_problem, r)[1]} for r in candidates]
@@ -390,4 +533,5 @@ def optimise(
         seed=spec.seed,
         runs=runs,
         front=pareto_front,
+        first_order=check,
     )
