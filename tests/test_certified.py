@@ -26,9 +26,10 @@ DESIGNS = [BUILTIN_DESIGNS["fig1a"], BUILTIN_DESIGNS["fig5"],
 
 
 def _exact_rows(design: Design, theta: float, phi: float) -> list[mpmath.mpf]:
-    """The seven functions at one pose in 50-digit arithmetic, from the normalised W."""
+    """The seven functions at the pose ``pi (theta, phi)`` in 50-digit arithmetic, from the
+    normalised W (angles in units of pi, as the enclosures take them)."""
     mp = mpmath.mp
-    th, ph = mp.mpf(theta), mp.mpf(phi)
+    th, ph = mp.mpf(theta) * mp.pi, mp.mpf(phi) * mp.pi
     f = {k: mp.mpf(getattr(design, k)) for k in ("b0", "b1", "h0", "h1", "l0", "mass", "t_min", "t_max", "g")}
     ct, st, cp, sp = mp.cos(th), mp.sin(th), mp.cos(ph), mp.sin(ph)
     c1 = (f["l0"] * cp, f["h0"] + f["l0"] * sp)
@@ -67,9 +68,9 @@ def test_enclosures_hold_the_50_digit_values_at_random_points_of_random_boxes(de
     mpmath.mp.dps = 50
     rng = np.random.default_rng(7)
     n = 40
-    size = 10.0 ** rng.uniform(-6, -0.5, n)
-    th0 = rng.uniform(-np.pi, np.pi - size)
-    ph0 = rng.uniform(-np.pi, np.pi - size)
+    size = 10.0 ** rng.uniform(-6, -1, n)  # in units of pi, as every box edge
+    th0 = rng.uniform(-1, 1 - size)
+    ph0 = rng.uniform(-1, 1 - size)
     enc = enclose(th0, th0 + size, ph0, ph0 + size, ParamBox.from_design(design))
     for k in range(n):
         a, b = rng.uniform(size=2)
@@ -94,8 +95,8 @@ def test_enclosures_hold_exact_rational_values_of_det_and_numerators() -> None:
         u_p = Fraction(int(rng.integers(-400, 400)), int(rng.integers(1, 300)))
         ct, st = _rational_trig(u_t)
         cp, sp = _rational_trig(u_p)
-        theta, phi = 2 * math.atan(float(u_t)), 2 * math.atan(float(u_p))
-        h = 10.0 ** rng.uniform(-5, -1)
+        theta, phi = 2 * math.atan(float(u_t)) / math.pi, 2 * math.atan(float(u_p)) / math.pi
+        h = 10.0 ** rng.uniform(-5, -1)  # units of pi: far above the rounding of theta
         enc = enclose(np.array([theta - h]), np.array([theta + h]), np.array([phi - h]), np.array([phi + h]),
                       ParamBox.from_design(design))
         c1 = (f["l0"] * cp, f["h0"] + f["l0"] * sp)
@@ -125,7 +126,7 @@ def test_point_functions_are_det_w_and_numerators_times_the_cable_lengths(design
 
     rng = np.random.default_rng(1)
     th, ph = rng.uniform(-np.pi, np.pi, 50), rng.uniform(-np.pi, np.pi, 50)
-    rows = point_functions(design, th, ph)
+    rows = point_functions(design, th / np.pi, ph / np.pi)
     numer, det = cramer_numerators(design, th, ph)
     v, _ = cable_vectors(design, th, ph)
     lengths = np.linalg.norm(v, axis=-1)
@@ -138,9 +139,9 @@ def test_point_functions_are_det_w_and_numerators_times_the_cable_lengths(design
 def test_affine_error_shrinks_quadratically_with_the_box() -> None:
     design = BUILTIN_DESIGNS["fig1a"]
     rng = np.random.default_rng(5)
-    c = rng.uniform(-3, 3, (2, 200))
+    c = rng.uniform(-0.95, 0.95, (2, 200))
     errors = []
-    for h in (1e-2, 5e-3):
+    for h in (3e-3, 1.5e-3):
         enc = enclose(c[0] - h, c[0] + h, c[1] - h, c[1] + h, ParamBox.from_design(design))
         errors.append(enc.error)
     ratio = np.median(errors[1] / errors[0], axis=1)

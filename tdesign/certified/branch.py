@@ -22,11 +22,12 @@ each undecided box with a strict sign of ``D`` certifies part of it: the convex 
 where every lower affine bound is non-negative is proven feasible, the polygon where every
 upper bound is non-negative contains the feasible part (:mod:`~tdesign.certified.polygon`).
 Since the affine bound's error is quadratic in the box size, the gap between the inner and
-the outer area shrinks like ``h^2`` rather than ``h``. Both polygons are computed in the
-box's centred coordinates and the lines moved by :data:`_CLIP_MARGIN` of their scale
-(inwards for the inner polygon, outwards for the outer), and :data:`_AREA_MARGIN` of a box's
-area is taken off (added to) each polygon's area, which covers the rounding of the clipping
-and of the shoelace formula.
+the outer area shrinks like ``h^2`` rather than ``h``. Both areas are proven
+(:mod:`~tdesign.certified.polygon`): the inner one clips the largest float square inside the
+true box (whose half-side is ``pi`` times an exact float) and accepts the candidate polygon
+only when a check in outward-rounded arithmetic shows it convex and inside the region; the
+outer one is the smallest float square around the true box minus proven lower bounds of
+the convex pieces of the complement. Box areas and their sums are rounded outwards too.
 """
 
 from __future__ import annotations
@@ -39,7 +40,8 @@ import numpy as np
 import numpy.typing as npt
 
 from tdesign.certified.enclosure import Enclosure, ParamBox, enclose
-from tdesign.certified.polygon import box_polygons, clip, polygon_area
+from tdesign.certified.polygon import Line, _round_down, _round_up, complement_area_lower, region_area_lower
+from tdesign.certified.trig import PI_HI, PI_LO
 from tdesign.errors import InputError
 
 __all__ = ["INSIDE", "OUTSIDE", "UNDECIDED", "BoxSet", "CertifiedWorkspace", "certify", "decide"]
@@ -50,8 +52,6 @@ BoolArray = npt.NDArray[np.bool_]
 
 OUTSIDE, INSIDE, UNDECIDED = 0, 1, 2
 _CHUNK = 1 << 14
-_CLIP_MARGIN = 1e-12
-_AREA_MARGIN = 1e-12
 #: For one design, the affine refinement starts once the undecided area is below this many
 #: times the target gap (before, every undecided box is split anyway).
 _TRIGGER = 30.0
@@ -92,8 +92,16 @@ class BoxSet:
         """Side of a finest cell [rad]."""
         return 2.0 * math.pi / self.units
 
+    def edges_pi(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """``theta_lo, theta_hi, phi_lo, phi_hi`` of every box in units of pi (exact) [-]."""
+        step = 2.0 / self.units
+        th = np.asarray(-1.0 + self.x0 * step, dtype=float)
+        ph = np.asarray(-1.0 + self.y0 * step, dtype=float)
+        return th, np.asarray(th + self.size * step), ph, np.asarray(ph + self.size * step)
+
     def edges(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """``theta_lo, theta_hi, phi_lo, phi_hi`` of every box [rad]."""
+        """``theta_lo, theta_hi, phi_lo, phi_hi`` of every box [rad] (rounded: for drawing
+        and sampling; the proofs use :meth:`edges_pi`)."""
         u = self.unit
         th = np.asarray(-math.pi + self.x0 * u, dtype=float)
         ph = np.asarray(-math.pi + self.y0 * u, dtype=float)
@@ -167,14 +175,15 @@ def decide(enc: Enclosure) -> tuple[BoolArray, BoolArray]:
     return inside & ~outside, outside
 
 
-def _affine_parts(enc: Enclosure, half: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Inner and outer polygon areas of boxes of half-width ``half`` [rad^2], and the part
-    of their difference that halving the boxes could remove (all of it for one design; for
-    a design range, nothing where the design range, not the box size, keeps a box undecided)."""
+def _affine_parts(enc: Enclosure, half_lo: float, half_hi: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Proven inner and outer polygon areas of boxes whose true half-width lies in
+    ``[half_lo, half_hi]`` [rad^2], and the part of their difference that halving the boxes
+    could remove (all of it for one design; for a design range, nothing where the design
+    range, not the box size, keeps a box undecided)."""
     n = enc.lo.shape[1]
-    box_area = 4.0 * half * half
+    box_hi = float(_round_up(np.asarray((2.0 * half_hi) ** 2)))
     inner = np.zeros(n)
-    outer = np.full(n, box_area)
+    outer = np.full(n, box_hi)
     sign = np.where(enc.lo[0] > 0.0, 1.0, np.where(enc.hi[0] < 0.0, -1.0, 0.0))
     improvable = outer - inner
     ok = (sign != 0.0) & np.isfinite(enc.error[1:]).all(0)
@@ -182,7 +191,8 @@ def _affine_parts(enc: Enclosure, half: float) -> tuple[FloatArray, FloatArray, 
     if idx.size == 0:
         return inner, outer, improvable
     s = sign[idx]
-    lines_in, lines_out = [], []
+    lines_in: list[Line] = []
+    lines_out: list[Line] = []
     for row in range(1, 7):
         sigma = s if row < 4 else -s  # sigma f >= 0 is the condition
         f_lo, f_hi = enc.centre_lo[row, idx], enc.centre_hi[row, idx]
@@ -191,14 +201,10 @@ def _affine_parts(enc: Enclosure, half: float) -> tuple[FloatArray, FloatArray, 
         a = sigma * enc.slope[row, 0, idx]
         b = sigma * enc.slope[row, 1, idx]
         e = enc.error[row, idx]
-        scale = np.abs(a) * half + np.abs(b) * half + np.abs(low0) + e
-        margin = _CLIP_MARGIN * scale
-        lines_in.append((a, b, low0 - e - margin))
-        lines_out.append((a, b, high0 + e + margin))
-    areas = [_clipped_area(lines, half) for lines in (lines_in, lines_out)]
-    margin_area = _AREA_MARGIN * box_area
-    inner[idx] = np.maximum(areas[0] - margin_area, 0.0)
-    outer[idx] = np.minimum(areas[1] + margin_area, box_area)
+        lines_in.append((a, b, _round_down(low0 - e)))
+        lines_out.append((a, b, _round_up(high0 + e)))
+    inner[idx] = region_area_lower(lines_in, half_lo)
+    outer[idx] = np.minimum(_round_up(box_hi - complement_area_lower(lines_out, half_hi)), box_hi)
     improvable[idx] = outer[idx] - inner[idx]
     if (enc.design_error[1:, idx] > 0.0).any():
         # Halving a box cannot decide it where, on every row straddling 0, the pose part of
@@ -209,37 +215,6 @@ def _affine_parts(enc: Enclosure, half: float) -> tuple[FloatArray, FloatArray, 
         limited = (~straddle | (err - derr <= _DESIGN_LIMITED * derr)).all(0)
         improvable[idx] = np.where(limited, 0.0, improvable[idx])
     return inner, outer, improvable
-
-
-def _clipped_area(lines: list[tuple[FloatArray, FloatArray, FloatArray]], half: float) -> FloatArray:
-    """Area of the square ``[-half, half]^2`` where every ``a u + b v + k >= 0`` holds.
-
-    A line that keeps the whole square is skipped and one that keeps none empties it, so
-    only the boxes a line really cuts are clipped.
-    """
-    n = lines[0][0].size
-    reach = [np.abs(a) * half + np.abs(b) * half for a, b, _ in lines]
-    empty = np.zeros(n, dtype=bool)
-    cuts = []
-    for (_, _, k), r in zip(lines, reach, strict=True):
-        empty |= k + r < 0.0
-        cuts.append(k - r < 0.0)
-    cut_any = np.stack(cuts).any(0) & ~empty
-    area = np.where(empty, 0.0, 4.0 * half * half)
-    sel = np.flatnonzero(cut_any)
-    if sel.size == 0:
-        return area
-    columns = 4 + len(lines)
-    hv = np.full(sel.size, half)
-    u, v, count = box_polygons(hv, hv, columns)
-    for (a, b, k), c in zip(lines, cuts, strict=True):
-        rows = np.flatnonzero(c[sel] & (count > 0))
-        if rows.size == 0:
-            continue
-        u_r, v_r, n_r = clip(u[rows], v[rows], count[rows], a[sel][rows], b[sel][rows], k[sel][rows])
-        u[rows], v[rows], count[rows] = u_r, v_r, n_r
-    area[sel] = polygon_area(u, v, count)
-    return area
 
 
 def _enclose_chunked(th0: FloatArray, th1: FloatArray, ph0: FloatArray, ph1: FloatArray,
@@ -297,6 +272,8 @@ def certify(
     """
     if not (precision > 0.0 and math.isfinite(precision)):
         raise InputError("precision", f"must be a positive number, got {precision!r}")
+    if root < 1 or root & (root - 1):
+        raise InputError("root", f"must be a power of two (exact box edges), got {root!r}")
     start = time.perf_counter()
     units = root << max_level
     ix, iy = (a.ravel().astype(np.int64) for a in np.meshgrid(np.arange(root), np.arange(root), indexing="ij"))
@@ -308,9 +285,10 @@ def certify(
     fields = _FIELDS
     while True:
         width = 2.0 * math.pi / (root << level)
-        th0 = np.asarray(-math.pi + ix * width, dtype=float)
-        ph0 = np.asarray(-math.pi + iy * width, dtype=float)
-        enc = _enclose_chunked(th0, np.asarray(th0 + width), ph0, np.asarray(ph0 + width), params)
+        step = 2.0 / (root << level)  # box side in units of pi (a power of two: exact)
+        th0 = np.asarray(-1.0 + ix * step, dtype=float)
+        ph0 = np.asarray(-1.0 + iy * step, dtype=float)
+        enc = _enclose_chunked(th0, np.asarray(th0 + step), ph0, np.asarray(ph0 + step), params)
         inside, outside = decide(enc)
         undecided = np.flatnonzero(~inside & ~outside)
         scale = 1 << (max_level - level)
@@ -323,7 +301,9 @@ def certify(
         if undecided.size and (level == max_level or robust
                                or final_gap + und_area <= _TRIGGER * precision * inner_area):
             sub = Enclosure(*(getattr(enc, f)[..., undecided] for f in fields))
-            part_in, part_out, gap = _affine_parts(sub, width / 2.0)
+            half_lo = float(_round_down(np.asarray(0.5 * step * PI_LO)))
+            half_hi = float(_round_up(np.asarray(0.5 * step * PI_HI)))
+            part_in, part_out, gap = _affine_parts(sub, half_lo, half_hi)
             budget = precision * (inner_area + float(part_in.sum()))
             if level == max_level or final_gap + float(gap.sum()) <= budget:
                 keep[:] = True
@@ -344,23 +324,38 @@ def certify(
         iy = np.concatenate([2 * uy, 2 * uy, 2 * uy + 1, 2 * uy + 1])
         level += 1
     boxes = _assemble(leaves, units)
-    inner = float(math.fsum(boxes.inner_part))
-    outer = float(math.fsum(boxes.outer_part))
+    inner, outer = proven_sums(boxes)
     return CertifiedWorkspace(inner, outer, boxes, level, time.perf_counter() - start)
+
+
+def box_area_bounds(size: int, units: int) -> tuple[float, float]:
+    """Proven ``(lower, upper)`` of the area of a box of ``size`` finest cells [rad^2]:
+    ``(2 pi size / units)^2`` with ``2 size / units`` an exact float."""
+    side = 2.0 * size / units
+    lo = float(_round_down(_round_down(np.asarray(side * PI_LO)) ** 2))
+    hi = float(_round_up(_round_up(np.asarray(side * PI_HI)) ** 2))
+    return lo, hi
+
+
+def proven_sums(boxes: BoxSet) -> tuple[float, float]:
+    """The inner and outer parts summed, rounded down and up [rad^2] (``math.fsum`` is
+    correctly rounded: one float step outwards holds the exact sum)."""
+    inner = math.nextafter(math.fsum(boxes.inner_part.tolist()), -math.inf)
+    outer = math.nextafter(math.fsum(boxes.outer_part.tolist()), math.inf)
+    return max(inner, 0.0), outer
 
 
 def _assemble(
     leaves: list[tuple[IntArray, IntArray, int, int, FloatArray | None, FloatArray | None]], units: int
 ) -> BoxSet:
-    unit = 2.0 * math.pi / units
     xs, ys, sizes, status, inner, outer = [], [], [], [], [], []
     for x, y, scale, st, p_in, p_out in leaves:
-        area = (scale * unit) ** 2
+        area_lo, area_hi = box_area_bounds(scale, units)
         xs.append(x * scale)
         ys.append(y * scale)
         sizes.append(np.full(x.size, scale, dtype=np.int64))
         status.append(np.full(x.size, st, dtype=np.int8))
-        inner.append(p_in if p_in is not None else np.full(x.size, area if st == INSIDE else 0.0))
-        outer.append(p_out if p_out is not None else np.full(x.size, 0.0 if st == OUTSIDE else area))
+        inner.append(p_in if p_in is not None else np.full(x.size, area_lo if st == INSIDE else 0.0))
+        outer.append(p_out if p_out is not None else np.full(x.size, 0.0 if st == OUTSIDE else area_hi))
     return BoxSet(np.concatenate(xs), np.concatenate(ys), np.concatenate(sizes), np.concatenate(status),
                   np.concatenate(inner), np.concatenate(outer), units)

@@ -19,13 +19,15 @@ fields) by the mean-value form ``f(c) + grad f(X) . (X - c)`` intersected with t
 interval extension ``f(X)``: ``f(c)`` in interval arithmetic at the float centre ``c``,
 ``grad f(X)`` by forward-mode interval differentiation (:class:`~tdesign.certified.interval.Dual`)
 of the same formulas, so the derivatives are analytic and the width shrinks like the
-square of the box size. Every box is widened by :data:`PAD` rad before it is enclosed, so
-that the rounding of its float edges (and of ``pi`` at the seam) leaves no pose out.
+square of the box size. Box edges are given in units of pi (exact floats, see
+:mod:`~tdesign.certified.trig`), so a box is exactly the real set of angles it names: no
+pose is lost to the rounding of its edges, and boxes that share an edge share it exactly.
 
 The same data give an affine bound on the box: with ``m = mid(grad f(X))`` (floats),
 ``f(x) in f(c) + m . (x - c) + [-E, E]`` for every ``x`` in the box, where
 ``E = sum_k max|grad_k f(X) - m_k| r_k`` (plus ``max|grad_p f| r_p`` over the design
-fields), ``r`` the half-widths; ``E`` is rounded up.
+fields), ``r`` upper bounds of the half-widths [rad] and ``c`` the exact centre
+``pi (f_lo + f_hi) / 2``; ``E`` is rounded up.
 """
 
 from __future__ import annotations
@@ -37,12 +39,12 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from tdesign.certified.interval import Dual, Interval, cos_sin_box, cos_sin_point, norm
+from tdesign.certified.interval import Dual, Interval, norm
+from tdesign.certified.trig import cos_sin_pi, cos_sin_pi_box, times_pi
 from tdesign.design import Design
 
 __all__ = [
     "FUNCTION_NAMES",
-    "PAD",
     "STATIC_FIELDS",
     "Enclosure",
     "ParamBox",
@@ -56,8 +58,6 @@ FloatArray = npt.NDArray[np.float64]
 STATIC_FIELDS: tuple[str, ...] = ("b0", "b1", "h0", "h1", "l0", "mass", "t_min", "t_max")
 #: Rows of an :class:`Enclosure`.
 FUNCTION_NAMES: tuple[str, ...] = ("D", "A0", "A1", "A2", "B0", "B1", "B2")
-#: Widening of every box before it is enclosed [rad].
-PAD = 1e-15
 
 
 @dataclass(frozen=True)
@@ -109,7 +109,7 @@ class Enclosure:
     design_error : ndarray, shape (7, n)
         The part of ``E`` due to the design range (0 for one design).
     centre : ndarray, shape (2, n)
-        The float box centres ``(theta, phi)`` [rad].
+        The box centres ``(theta, phi)`` in units of pi (exact) [-].
     """
 
     lo: FloatArray
@@ -155,11 +155,12 @@ def _functions(ct: Num, st: Num, cp: Num, sp: Num, p: Mapping[str, Num], g: floa
 
 
 def point_functions(design: Design, theta: npt.ArrayLike, phi: npt.ArrayLike) -> FloatArray:
-    """Float values of :data:`FUNCTION_NAMES` at poses, shape ``(7, ...)`` (for checks)."""
+    """Float values of :data:`FUNCTION_NAMES` at poses ``pi (theta, phi)``, shape ``(7, ...)``
+    (angles in units of pi; midpoints of the enclosures, for checks)."""
     th, ph = np.broadcast_arrays(np.asarray(theta, dtype=float), np.asarray(phi, dtype=float))
     box = ParamBox.from_design(design)
-    ct, st = cos_sin_point(th)
-    cp, sp = cos_sin_point(ph)
+    ct, st = cos_sin_pi(th)
+    cp, sp = cos_sin_pi(ph)
     params = {f: Interval.exact(box.lo[f]) for f in STATIC_FIELDS}
     rows = _functions(ct, st, cp, sp, params, box.g, design.t_min == 0.0)
     return np.stack([np.broadcast_to(r.mid, th.shape) for r in rows])
@@ -176,12 +177,12 @@ def enclose(
     phi_hi: FloatArray,
     params: ParamBox,
 ) -> Enclosure:
-    """Enclose :data:`FUNCTION_NAMES` on the boxes ``[theta_lo, theta_hi] x [phi_lo, phi_hi]``.
+    """Enclose :data:`FUNCTION_NAMES` on the boxes ``pi [theta_lo, theta_hi] x pi [phi_lo, phi_hi]``.
 
     Parameters
     ----------
     theta_lo, theta_hi, phi_lo, phi_hi : ndarray, shape (n,)
-        Box edges [rad].
+        Box edges in units of pi [-] (the box is exactly these real angles).
     params : ParamBox
         The design, or a range of designs (every pose of a box for every design of it).
 
@@ -189,22 +190,22 @@ def enclose(
     -------
     Enclosure
     """
-    a_th, b_th = np.asarray(theta_lo) - PAD, np.asarray(theta_hi) + PAD
-    a_ph, b_ph = np.asarray(phi_lo) - PAD, np.asarray(phi_hi) + PAD
+    a_th, b_th = np.asarray(theta_lo, dtype=float), np.asarray(theta_hi, dtype=float)
+    a_ph, b_ph = np.asarray(phi_lo, dtype=float), np.asarray(phi_hi, dtype=float)
     c_th, c_ph = 0.5 * a_th + 0.5 * b_th, 0.5 * a_ph + 0.5 * b_ph
     varying = params.varying
     t_min_zero = params.lo["t_min"] == 0.0 and params.hi["t_min"] == 0.0
     k = 2 + len(varying)
 
     # Value at the centre (design at its centre).
-    ct, st = cos_sin_point(c_th)
-    cp, sp = cos_sin_point(c_ph)
+    ct, st = cos_sin_pi(c_th)
+    cp, sp = cos_sin_pi(c_ph)
     p_centre = {f: Interval.exact(params.mid(f) if f in varying else params.lo[f]) for f in STATIC_FIELDS}
     centre = _functions(ct, st, cp, sp, p_centre, params.g, t_min_zero)
 
     # Value and gradient over the box (and the design range).
-    cb_th, sb_th = cos_sin_box(a_th, b_th)
-    cb_ph, sb_ph = cos_sin_box(a_ph, b_ph)
+    cb_th, sb_th = cos_sin_pi_box(a_th, b_th)
+    cb_ph, sb_ph = cos_sin_pi_box(a_ph, b_ph)
     none: list[Interval | None] = [None] * k
 
     def seeded(val: Interval, j: int, der: Interval) -> Dual:
@@ -222,7 +223,9 @@ def enclose(
             p_box[f] = Interval.exact(params.lo[f])
     boxed = _functions(dct, dst, dcp, dsp, p_box, params.g, t_min_zero)
 
-    offsets = [Interval(a_th, b_th) - Interval(c_th), Interval(a_ph, b_ph) - Interval(c_ph)]
+    # x - c [rad] over the box: pi times the offsets in units of pi (the centre is exact).
+    offsets = [times_pi(Interval(a_th) - Interval(c_th), Interval(b_th) - Interval(c_th)),
+               times_pi(Interval(a_ph) - Interval(c_ph), Interval(b_ph) - Interval(c_ph))]
     for f in varying:
         offsets.append(Interval(params.lo[f], params.hi[f]) - Interval.exact(params.mid(f)))
     radius = [np.maximum(-o.lo, o.hi) for o in offsets]

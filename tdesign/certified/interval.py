@@ -16,10 +16,7 @@ least the next float (as ``np.nextafter`` would give, at a quarter of its cost).
 ``+``, ``-``, ``*`` and ``sqrt`` correctly, so the exact result of an operation on the
 float endpoints lies within half an ulp of the computed one: one ulp outward contains it,
 and by induction every computed interval contains the exact real value of its expression
-for every real input in the input intervals. ``cos`` and ``sin`` of numpy (the C library)
-are not correctly rounded but are accurate to about one ulp; values in ``[-1, 1]`` have an
-ulp of at most ``2**-52``, so widening them by :data:`TRIG_SLACK` ``= 2**-50`` (four such
-ulps) and one ulp more is safe. No endpoint is ever infinite: where a derivative is
+for every real input in the input intervals. No endpoint is ever infinite: where a derivative is
 unbounded (:func:`norm` at zero length) a finite Lipschitz bound replaces it.
 """
 
@@ -31,14 +28,10 @@ from typing import Union
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["TRIG_SLACK", "Dual", "Interval", "cos_sin_box", "cos_sin_point", "norm", "sqrt", "square"]
+__all__ = ["Dual", "Interval", "norm", "sqrt", "square"]
 
 FloatArray = npt.NDArray[np.float64]
 Number = Union["Interval", float]
-
-#: Absolute widening of every computed cosine and sine (four ulps of 1).
-TRIG_SLACK = 2.0**-50
-
 
 _EPS = 2.0**-52
 _TINY = 5e-324
@@ -167,39 +160,6 @@ def _reciprocal_positive(x: Interval) -> tuple[Interval, npt.NDArray[np.bool_]]:
     lo = _down(1.0 / np.where(positive, x.hi, 1.0))
     hi = _up(1.0 / np.where(positive, x.lo, 1.0))
     return Interval(lo, hi), positive
-
-
-def cos_sin_point(angle: FloatArray) -> tuple[Interval, Interval]:
-    """Enclosures of ``cos`` and ``sin`` at float angles [rad] (see the module's rounding note)."""
-    c, s = np.cos(angle), np.sin(angle)
-    return (
-        Interval(np.maximum(_down(c - TRIG_SLACK), -1.0), np.minimum(_up(c + TRIG_SLACK), 1.0)),
-        Interval(np.maximum(_down(s - TRIG_SLACK), -1.0), np.minimum(_up(s + TRIG_SLACK), 1.0)),
-    )
-
-
-def _contains_angle(lo: FloatArray, hi: FloatArray, at: float) -> npt.NDArray[np.bool_]:
-    """Whether ``[lo, hi]`` contains ``at + 2 pi k`` for some integer ``k`` (generous by 1e-9)."""
-    two_pi = 2.0 * np.pi
-    k = np.ceil((lo - at - 1e-9) / two_pi)
-    return np.asarray(at + k * two_pi <= hi + 1e-9)
-
-
-def cos_sin_box(lo: FloatArray, hi: FloatArray) -> tuple[Interval, Interval]:
-    """Enclosures of ``cos`` and ``sin`` over the angle intervals ``[lo, hi]`` [rad].
-
-    The range is spanned by the values at the ends and the extrema ``+-1`` the interval
-    contains (decided with a margin of 1e-9 rad, which can only widen the result).
-    """
-    (c_lo, s_lo), (c_hi, s_hi) = cos_sin_point(lo), cos_sin_point(hi)
-    out = []
-    for a, b, top, bottom in ((c_lo, c_hi, 0.0, np.pi), (s_lo, s_hi, np.pi / 2, -np.pi / 2)):
-        low = np.minimum(a.lo, b.lo)
-        high = np.maximum(a.hi, b.hi)
-        low = np.where(_contains_angle(lo, hi, bottom), -1.0, low)
-        high = np.where(_contains_angle(lo, hi, top), 1.0, high)
-        out.append(Interval(low, high))
-    return out[0], out[1]
 
 
 class Dual:

@@ -1,6 +1,7 @@
 """Design fields as intervals: the workspace a build within tolerance is guaranteed to have.
 
-``NAME=HW`` gives field ``NAME`` the range ``[value - HW, value + HW]``. With such a
+``NAME=HW`` gives field ``NAME`` the range ``[value - HW, value + HW]`` (its ends rounded
+outwards, so it holds every real value within the tolerance of the float ``value``). With such a
 :class:`~tdesign.certified.enclosure.ParamBox` the branch and prune encloses every
 function over the poses *and* the designs of a box, so its inner boxes are feasible for
 every design in the tolerance box (the robust workspace) and its outer area bounds the
@@ -56,8 +57,10 @@ def param_box(design: Design, tolerances: Mapping[str, float]) -> ParamBox:
     lo = dict(base.lo)
     hi = dict(base.hi)
     for field, half in tolerances.items():
-        lo[field] = float(getattr(design, field)) - half
-        hi[field] = float(getattr(design, field)) + half
+        # one float step outwards: the range holds every real value within the tolerance
+        value = float(getattr(design, field))
+        lo[field] = math.nextafter(value - half, -math.inf) if half > 0 else value
+        hi[field] = math.nextafter(value + half, math.inf) if half > 0 else value
     changes_lo = {f: lo[f] for f in tolerances}
     changes_hi = {f: hi[f] for f in tolerances}
     try:
