@@ -206,7 +206,11 @@ def test_narrow_bounds_hold_the_reference_narrow_share() -> None:
     summary = certified_workspace(BUILTIN_DESIGNS["fig1a"], precision=1e-3)
     torus = 4 * np.pi**2
     assert summary.narrow.inner_rad2 <= 0.00302 * torus <= summary.narrow.outer_rad2
-    assert summary.narrow.outer_rad2 - summary.narrow.inner_rad2 < 0.15 * summary.narrow.inner_rad2
+    assert summary.narrow.outer_rad2 - summary.narrow.inner_rad2 < 0.04 * summary.narrow.inner_rad2
+    # the cut is at the certified indeterminate poses: eight, proven, in boxes of 1e-10 rad
+    assert summary.indeterminate.count == 8
+    assert summary.indeterminate.proven
+    assert summary.to_dict()["indeterminate"]["max_box_width_rad"] <= 1e-10
 
 
 def test_zero_tolerances_give_the_plain_certification() -> None:

@@ -172,7 +172,7 @@ def _line_cases(n: int, half: float) -> list[list[tuple[float, float, float]]]:
     # adversarial: through corners, parallel to the sides, twice the same line, nearly parallel pairs
     cases += [[(1.0, 1.0, 0.0)], [(1.0, 0.0, half)], [(1.0, 0.0, -half)], [(0.0, 1.0, 0.3 * half)],
               [(1.0, -1.0, 0.0), (1.0, -1.0, 0.0)], [(1.0, 1e-9, 0.1 * half), (-1.0, 1e-9, 0.1 * half)],
-              [(1.0, 2.0, 3 * half)], [(1.0, 0.0, -2 * half)]]
+              [(1.0, 2.0, 3 * half)], [(1.0, 0.0, -2 * half)], [(1.0, 0.5, 5 * half)]]
     return cases
 
 
@@ -185,7 +185,7 @@ def test_proven_region_and_complement_areas_bracket_the_exact_area(half: float) 
         lines.append((np.array([c[j][0] if j < len(c) else 0.0 for c in cases]),
                       np.array([c[j][1] if j < len(c) else 0.0 for c in cases]),
                       np.array([c[j][2] if j < len(c) else 1.0 for c in cases])))
-    lower = region_area_lower(lines, half)
+    lower, sides = region_area_lower(lines, half, half * (1 + 2.0**-40))
     complement = complement_area_lower(lines, half)
     box = Fraction(2 * half) ** 2
     rejected = 0
@@ -198,6 +198,22 @@ def test_proven_region_and_complement_areas_bracket_the_exact_area(half: float) 
         assert float(exact) - lower[i] <= 1e-9 * float(box) or lower[i] == 0.0
         assert float(box - Fraction(complement[i]) - exact) <= 1e-9 * float(box) or complement[i] == 0.0
     assert rejected <= 2  # a rejected candidate only costs area, but it must stay rare
+    # a side is claimed only where a point of it (on the slightly larger box) meets every line
+    big = half * (1 + 2.0**-40)
+    t = np.linspace(-half, half, 2001)
+    for i, case in enumerate(cases):
+        for bit, (su, sv) in zip((1, 2, 4, 8), ((-1, None), (1, None), (None, -1), (None, 1)), strict=True):
+            if not sides[i] & bit:
+                continue
+            pu = np.full_like(t, su * big) if su is not None else t
+            pv = np.full_like(t, sv * big) if sv is not None else t
+            ok = np.ones_like(t, dtype=bool)
+            for a, b, k in case:
+                ok &= a * pu + b * pv + k >= -1e-12 * half
+            assert ok.any(), (i, bit)
+    full = [i for i, case in enumerate(cases) if _exact_area(case, 1.5 * half) == Fraction(3 * half) ** 2]
+    assert full
+    assert all(sides[i] == 15 for i in full)  # a region that is the whole box reaches every side
 
 
 def test_a_candidate_outside_the_region_or_not_convex_is_rejected() -> None:

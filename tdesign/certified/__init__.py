@@ -14,12 +14,24 @@ from dataclasses import dataclass
 from typing import Any
 
 from tdesign.certified.branch import INSIDE, UNDECIDED, CertifiedWorkspace, certify
+from tdesign.certified.indeterminate import CertifiedIndeterminate, certify_indeterminate
 from tdesign.certified.robust import param_box
 from tdesign.certified.topology import NarrowBounds, narrow_bounds
 from tdesign.design import Design
 from tdesign.errors import InputError
 
-__all__ = ["CertifiedSummary", "certified_workspace", "check_precision", "grid_discretisation_error"]
+__all__ = ["CertificationError", "CertifiedSummary", "certified_workspace", "check_precision",
+           "grid_discretisation_error"]
+
+#: ``Q* = (0, -pi/2)`` as a degenerate box in units of pi (exact).
+Q_STAR_PI = (0.0, 0.0, -0.5, -0.5)
+
+
+class CertificationError(InputError):
+    """A proof the result needs did not go through (the result would not be proven)."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__("certified", message)
 
 #: Most halvings below the 64 x 64 root boxes, for one design and for a range of designs
 #: (where the gap the design range leaves cannot close, deeper levels only cost time).
@@ -33,6 +45,7 @@ class CertifiedSummary:
 
     workspace: CertifiedWorkspace
     narrow: NarrowBounds
+    indeterminate: CertifiedIndeterminate
     tolerances: Mapping[str, float]
     precision: float
     seconds: float
@@ -46,6 +59,11 @@ class CertifiedSummary:
             "certified_relative_gap": w.relative_gap,
             "narrow_certified_inner_rad2": self.narrow.inner_rad2,
             "narrow_certified_outer_rad2": self.narrow.outer_rad2,
+            "indeterminate": {
+                "count": self.indeterminate.count,
+                "count_proven": self.indeterminate.proven,
+                "max_box_width_rad": float(self.indeterminate.widths_rad.max(initial=0.0)),
+            },
             "boxes": {
                 "total": int(b.x0.size),
                 "inside": int((b.status == INSIDE).sum()),
@@ -81,18 +99,29 @@ def certified_workspace(
     Returns
     -------
     CertifiedSummary
-        The narrow region's bounds use the indeterminate poses of the nominal design and the
-        fine-grid cut radius :data:`tdesign.regions.MIN_CUT_RADIUS`.
+        The narrow region's bounds cut at the certified indeterminate poses (boxes that hold
+        every point of ``Z``, of every design of the range in robust mode; see
+        :mod:`~tdesign.certified.indeterminate`) with the fine-grid cut radius
+        :data:`tdesign.regions.MIN_CUT_RADIUS`.
+
+    Raises
+    ------
+    CertificationError
+        When ``Z`` cannot be proven complete (the narrow bounds would not be proven).
     """
-    from tdesign.regions import MIN_CUT_RADIUS, NARROW_RADIUS, Q_STAR, indeterminate_poses
+    from tdesign.regions import MIN_CUT_RADIUS, NARROW_RADIUS, indeterminate_poses
 
     start = time.perf_counter()
     tol = dict(tolerances or {})
     box = param_box(design, tol)
     work = certify(box, check_precision(precision), max_level=MAX_LEVEL_ROBUST if box.varying else MAX_LEVEL)
-    poses = [(z.theta, z.phi) for z in indeterminate_poses(design)]
-    narrow = narrow_bounds(work.boxes, poses, Q_STAR, MIN_CUT_RADIUS, NARROW_RADIUS)
-    return CertifiedSummary(work, narrow, tol, float(precision), time.perf_counter() - start)
+    zeros = certify_indeterminate(box, [(z.theta, z.phi) for z in indeterminate_poses(design)])
+    if not zeros.proven:
+        raise CertificationError(
+            f"{design.name}: the indeterminate poses could not be proven complete "
+            f"({zeros.unresolved} boxes of the torus undecided); the narrow region has no proven bounds")
+    narrow = narrow_bounds(work.boxes, [tuple(b) for b in zeros.tight], Q_STAR_PI, MIN_CUT_RADIUS, NARROW_RADIUS)
+    return CertifiedSummary(work, narrow, zeros, tol, float(precision), time.perf_counter() - start)
 
 
 def grid_discretisation_error(feasible: Any, cell_area: float) -> float:

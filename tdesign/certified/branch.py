@@ -77,6 +77,10 @@ class BoxSet:
         box or 0 for decided boxes, the affine polygons for refined undecided ones.
     units : int
         Finest cells per axis.
+    inner_sides : ndarray of int64, shape (m,)
+        Sides of the box the proven-feasible part reaches (bits of
+        :data:`~tdesign.certified.polygon.SIDE_BITS`: theta low, theta high, phi low, phi
+        high): all four for inside boxes, none for outside ones.
     """
 
     x0: IntArray
@@ -86,6 +90,7 @@ class BoxSet:
     inner_part: FloatArray
     outer_part: FloatArray
     units: int
+    inner_sides: IntArray
 
     @property
     def unit(self) -> float:
@@ -110,7 +115,7 @@ class BoxSet:
     def select(self, mask: BoolArray) -> BoxSet:
         """The boxes where ``mask`` holds."""
         return BoxSet(self.x0[mask], self.y0[mask], self.size[mask], self.status[mask],
-                      self.inner_part[mask], self.outer_part[mask], self.units)
+                      self.inner_part[mask], self.outer_part[mask], self.units, self.inner_sides[mask])
 
     def contains(self, theta: npt.ArrayLike, phi: npt.ArrayLike) -> npt.NDArray[np.intp]:
         """Index of the box holding each pose (wrapped onto the torus), ``-1`` if none."""
@@ -175,12 +180,15 @@ def decide(enc: Enclosure) -> tuple[BoolArray, BoolArray]:
     return inside & ~outside, outside
 
 
-def _affine_parts(enc: Enclosure, half_lo: float, half_hi: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+def _affine_parts(enc: Enclosure, half_lo: float, half_hi: float
+                  ) -> tuple[FloatArray, FloatArray, FloatArray, IntArray]:
     """Proven inner and outer polygon areas of boxes whose true half-width lies in
     ``[half_lo, half_hi]`` [rad^2], and the part of their difference that halving the boxes
     could remove (all of it for one design; for a design range, nothing where the design
-    range, not the box size, keeps a box undecided)."""
+    range, not the box size, keeps a box undecided); and the sides of each box its inner
+    polygon's region is proven to reach (bits of :data:`~tdesign.certified.polygon.SIDE_BITS`)."""
     n = enc.lo.shape[1]
+    sides = np.zeros(n, dtype=np.int64)
     box_hi = float(_round_up(np.asarray((2.0 * half_hi) ** 2)))
     inner = np.zeros(n)
     outer = np.full(n, box_hi)
@@ -189,7 +197,7 @@ def _affine_parts(enc: Enclosure, half_lo: float, half_hi: float) -> tuple[Float
     ok = (sign != 0.0) & np.isfinite(enc.error[1:]).all(0)
     idx = np.flatnonzero(ok)
     if idx.size == 0:
-        return inner, outer, improvable
+        return inner, outer, improvable, sides
     s = sign[idx]
     lines_in: list[Line] = []
     lines_out: list[Line] = []
@@ -203,7 +211,7 @@ def _affine_parts(enc: Enclosure, half_lo: float, half_hi: float) -> tuple[Float
         e = enc.error[row, idx]
         lines_in.append((a, b, _round_down(low0 - e)))
         lines_out.append((a, b, _round_up(high0 + e)))
-    inner[idx] = region_area_lower(lines_in, half_lo)
+    inner[idx], sides[idx] = region_area_lower(lines_in, half_lo, half_hi)
     outer[idx] = np.minimum(_round_up(box_hi - complement_area_lower(lines_out, half_hi)), box_hi)
     improvable[idx] = outer[idx] - inner[idx]
     if (enc.design_error[1:, idx] > 0.0).any():
@@ -214,7 +222,7 @@ def _affine_parts(enc: Enclosure, half_lo: float, half_hi: float) -> tuple[Float
         straddle = (lo < 0.0) & (hi > 0.0)
         limited = (~straddle | (err - derr <= _DESIGN_LIMITED * derr)).all(0)
         improvable[idx] = np.where(limited, 0.0, improvable[idx])
-    return inner, outer, improvable
+    return inner, outer, improvable, sides
 
 
 def _enclose_chunked(th0: FloatArray, th1: FloatArray, ph0: FloatArray, ph1: FloatArray,
@@ -277,7 +285,7 @@ def certify(
     start = time.perf_counter()
     units = root << max_level
     ix, iy = (a.ravel().astype(np.int64) for a in np.meshgrid(np.arange(root), np.arange(root), indexing="ij"))
-    leaves: list[tuple[IntArray, IntArray, int, int, FloatArray | None, FloatArray | None]] = []
+    leaves: list[_Leaves] = []
     inner_area = 0.0
     robust = bool(params.varying)
     final_gap = 0.0  # gap of the undecided boxes kept (refined) on earlier levels
@@ -292,18 +300,19 @@ def certify(
         inside, outside = decide(enc)
         undecided = np.flatnonzero(~inside & ~outside)
         scale = 1 << (max_level - level)
-        leaves.append((ix[inside], iy[inside], scale, INSIDE, None, None))
-        leaves.append((ix[outside], iy[outside], scale, OUTSIDE, None, None))
+        leaves.append((ix[inside], iy[inside], scale, INSIDE, None, None, None))
+        leaves.append((ix[outside], iy[outside], scale, OUTSIDE, None, None, None))
         inner_area += float(inside.sum()) * width * width
         keep = np.zeros(undecided.size, dtype=bool)
         part_in = part_out = np.zeros(0)
+        part_sides = np.zeros(0, dtype=np.int64)
         und_area = float(undecided.size) * width * width
         if undecided.size and (level == max_level or robust
                                or final_gap + und_area <= _TRIGGER * precision * inner_area):
             sub = Enclosure(*(getattr(enc, f)[..., undecided] for f in fields))
             half_lo = float(_round_down(np.asarray(0.5 * step * PI_LO)))
             half_hi = float(_round_up(np.asarray(0.5 * step * PI_HI)))
-            part_in, part_out, gap = _affine_parts(sub, half_lo, half_hi)
+            part_in, part_out, gap, part_sides = _affine_parts(sub, half_lo, half_hi)
             budget = precision * (inner_area + float(part_in.sum()))
             if level == max_level or final_gap + float(gap.sum()) <= budget:
                 keep[:] = True
@@ -315,7 +324,7 @@ def certify(
                 keep[order[np.cumsum(gap[order]) <= room]] = True
             final_gap += float(gap[keep].sum())
             leaves.append((ix[undecided[keep]], iy[undecided[keep]], scale, UNDECIDED,
-                           part_in[keep], part_out[keep]))
+                           part_in[keep], part_out[keep], part_sides[keep]))
         split = undecided[~keep]
         if split.size == 0:
             break
@@ -345,11 +354,12 @@ def proven_sums(boxes: BoxSet) -> tuple[float, float]:
     return max(inner, 0.0), outer
 
 
-def _assemble(
-    leaves: list[tuple[IntArray, IntArray, int, int, FloatArray | None, FloatArray | None]], units: int
-) -> BoxSet:
-    xs, ys, sizes, status, inner, outer = [], [], [], [], [], []
-    for x, y, scale, st, p_in, p_out in leaves:
+_Leaves = tuple[IntArray, IntArray, int, int, FloatArray | None, FloatArray | None, IntArray | None]
+
+
+def _assemble(leaves: list[_Leaves], units: int) -> BoxSet:
+    xs, ys, sizes, status, inner, outer, sides = [], [], [], [], [], [], []
+    for x, y, scale, st, p_in, p_out, p_sides in leaves:
         area_lo, area_hi = box_area_bounds(scale, units)
         xs.append(x * scale)
         ys.append(y * scale)
@@ -357,5 +367,6 @@ def _assemble(
         status.append(np.full(x.size, st, dtype=np.int8))
         inner.append(p_in if p_in is not None else np.full(x.size, area_lo if st == INSIDE else 0.0))
         outer.append(p_out if p_out is not None else np.full(x.size, 0.0 if st == OUTSIDE else area_hi))
+        sides.append(p_sides if p_sides is not None else np.full(x.size, 15 if st == INSIDE else 0, dtype=np.int64))
     return BoxSet(np.concatenate(xs), np.concatenate(ys), np.concatenate(sizes), np.concatenate(status),
-                  np.concatenate(inner), np.concatenate(outer), units)
+                  np.concatenate(inner), np.concatenate(outer), units, np.concatenate(sides))

@@ -125,9 +125,9 @@ class Enclosure:
 Num = Any  # Interval or Dual: the formulas below run on both
 
 
-def _functions(ct: Num, st: Num, cp: Num, sp: Num, p: Mapping[str, Num], g: float,
-               t_min_zero: bool) -> list[Num]:
-    """``D``, ``A_i``, ``B_i`` from cosines and sines (the module's formulas)."""
+def cable_matrix(ct: Num, st: Num, cp: Num, sp: Num, p: Mapping[str, Num]) -> tuple[list[Num], list[Num], list[Num]]:
+    """Columns ``(v_ix, v_iy, m_i)`` of ``V`` (unnormalised cable vectors and their moments
+    about P) from cosines and sines, cables in MODEL.md's order."""
     b0h, b1h = p["b0"] * 0.5, p["b1"] * 0.5
     h1, l0 = p["h1"], p["l0"]
     l0cp, l0sp = l0 * cp, l0 * sp
@@ -142,6 +142,14 @@ def _functions(ct: Num, st: Num, cp: Num, sp: Num, p: Mapping[str, Num], g: floa
     m0 = -(h1 * l0) * (ct * cp + st * sp)
     m1 = bs * v1x - bc * v1y
     m2 = bc * v2y - bs * v2x
+    return [v0x, v1x, v2x], [v0y, v1y, v2y], [m0, m1, m2]
+
+
+def _functions(ct: Num, st: Num, cp: Num, sp: Num, p: Mapping[str, Num], g: float,
+               t_min_zero: bool) -> list[Num]:
+    """``D``, ``A_i``, ``B_i`` from cosines and sines (the module's formulas)."""
+    (v0x, v1x, v2x), (v0y, v1y, v2y), (m0, m1, m2) = cable_matrix(ct, st, cp, sp, p)
+    l0 = p["l0"]
     minor0 = v1x * m2 - v2x * m1
     minor1 = v0x * m2 - v2x * m0
     minor2 = v0x * m1 - v1x * m0

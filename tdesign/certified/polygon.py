@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["Line", "box_polygons", "clip", "complement_area_lower", "polygon_area", "proven_area_lower",
+__all__ = ["SIDE_BITS", "Line", "box_polygons", "clip", "complement_area_lower", "polygon_area", "proven_area_lower",
            "region_area_lower"]
 
 FloatArray = npt.NDArray[np.float64]
@@ -172,28 +172,65 @@ def _shrunk(a: FloatArray, b: FloatArray, k: FloatArray, half: float) -> FloatAr
     return np.asarray(k - _SHRINK * (np.abs(a) * half + np.abs(b) * half + np.abs(k)))
 
 
-def region_area_lower(lines: list[Line], half: float) -> FloatArray:
-    """Proven lower bound of the area of ``[-half, half]^2 ∩ {a u + b v + k >= 0}`` per box."""
+#: Bits of the sides of a box (u = -half, u = +half, v = -half, v = +half).
+SIDE_BITS = (1, 2, 4, 8)
+
+
+def _sides_reached(u: FloatArray, v: FloatArray, count: IntArray, lines: list[Line],
+                   half_lo: float, half_hi: float) -> IntArray:
+    """Bit mask of the sides of the true box (half-side in ``[half_lo, half_hi]``) on which
+    a point of the region is proven: a vertex of the candidate on a side of the inner
+    square, moved onto the true side (its coordinate any value in ``+-[half_lo, half_hi]``),
+    still meets every line."""
+    n, columns = u.shape
+    valid = np.arange(columns)[None, :] < count[:, None]
+    out = np.zeros(n, dtype=np.int64)
+    for bit, (coord, sign) in zip(SIDE_BITS, ((u, -1.0), (u, 1.0), (v, -1.0), (v, 1.0)), strict=True):
+        on_side = valid & (coord == sign * half_lo)
+        ok = on_side.copy()
+        ends = (sign * half_lo, sign * half_hi)
+        for a, b, k in lines:
+            along, free = (a, b) if coord is u else (b, a)
+            other = v if coord is u else u
+            moved = np.minimum(along[:, None] * ends[0], along[:, None] * ends[1])
+            s_lo = _round_down(_round_down(_round_down(moved) + _product_lo(free[:, None], other)) + k[:, None])
+            ok &= s_lo >= 0.0
+        out |= np.where(ok.any(axis=1), bit, 0)
+    return out
+
+
+def region_area_lower(lines: list[Line], half: float, half_hi: float | None = None
+                      ) -> tuple[FloatArray, IntArray]:
+    """Proven lower bound of the area of ``[-half, half]^2 ∩ {a u + b v + k >= 0}`` per box,
+    and (when ``half_hi`` is given) the sides of the box ``[-h, h]^2``, ``h`` any value in
+    ``[half, half_hi]``, that the region is proven to reach (bits of :data:`SIDE_BITS`)."""
     cuts, empty = _classify(lines, half)
     full = float(_round_down(np.asarray((2.0 * half) ** 2)))
     cut_any = np.stack(cuts).any(0) & ~empty
     area = np.where(empty, 0.0, full)
+    n = area.size
+    hv = np.full(n, half)
+    columns = 4 + len(lines)
+    u, v, count = box_polygons(hv, hv, columns)
+    count = np.where(empty, 0, count)
     sel = np.flatnonzero(cut_any)
-    if sel.size == 0:
-        return area
-    hv = np.full(sel.size, half)
-    u, v, count = box_polygons(hv, hv, 4 + len(lines))
-    checks: list[Line] = []
-    zero = np.zeros(sel.size)
-    for (a, b, k), c in zip(lines, cuts, strict=True):
-        rows = np.flatnonzero(c[sel] & (count > 0))
-        a_s, b_s, k_s = a[sel], b[sel], k[sel]
-        if rows.size:
-            u[rows], v[rows], count[rows] = clip(u[rows], v[rows], count[rows], a_s[rows], b_s[rows],
-                                                 _shrunk(a_s[rows], b_s[rows], k_s[rows], half))
-        checks.append((np.where(c[sel], a_s, zero), np.where(c[sel], b_s, zero), np.where(c[sel], k_s, 1.0)))
-    area[sel] = proven_area_lower(u, v, count, checks, hv)
-    return area
+    if sel.size:
+        us, vs, cs = u[sel], v[sel], count[sel]
+        checks: list[Line] = []
+        zero = np.zeros(sel.size)
+        for (a, b, k), c in zip(lines, cuts, strict=True):
+            rows = np.flatnonzero(c[sel] & (cs > 0))
+            a_s, b_s, k_s = a[sel], b[sel], k[sel]
+            if rows.size:
+                us[rows], vs[rows], cs[rows] = clip(us[rows], vs[rows], cs[rows], a_s[rows], b_s[rows],
+                                                    _shrunk(a_s[rows], b_s[rows], k_s[rows], half))
+            checks.append((np.where(c[sel], a_s, zero), np.where(c[sel], b_s, zero), np.where(c[sel], k_s, 1.0)))
+        area[sel] = proven_area_lower(us, vs, cs, checks, hv[sel])
+        u[sel], v[sel] = np.clip(us, -half, half), np.clip(vs, -half, half)
+        count[sel] = np.where(area[sel] > 0.0, cs, 0)
+    if half_hi is None:
+        return area, np.zeros(n, dtype=np.int64)
+    return area, _sides_reached(u, v, count, lines, half, half_hi)
 
 
 def complement_area_lower(lines: list[Line], half: float) -> FloatArray:
