@@ -1,13 +1,17 @@
 """Table and figure: certified bounds of the static workspace beside grid estimates.
 
-    python pipelines/certified.py [--out reports/tables/certified.csv] [--out-dir reports/figures]
+    python pipelines/certified.py [--out reports/tables/certified.csv]
+        [--z-out reports/tables/certified_indeterminate.csv] [--out-dir reports/figures]
         [--precision 1e-4] [--tol 1e-4]
 
 For fig1a and fig5: the certified inner and outer joint and narrow areas (interval analysis,
-``tdesign.certified``), the grid estimates at 1200 and 2000 with their discretisation error
+``tdesign.certified``; the narrow region cut at the certified indeterminate poses, whose
+count is proven), the grid estimates at 1200 and 2000 with their discretisation error
 (boundary cells times the cell area) and whether each lies within the certified bounds
-widened by it; then the robust workspace and robust narrow region with every length at
-+- ``--tol`` [m]. The figure shows the boxes of both designs with the grid-2000 outline.
+widened by it; then, with every length at +- ``--tol`` [m], the robust workspace and robust
+narrow region: their own inner and outer bounds (poses feasible for every build) and the
+outer bound of the union (poses feasible for some build). The figure shows the boxes of
+both designs with the grid-2000 outline.
 """
 
 from __future__ import annotations
@@ -35,6 +39,7 @@ GRIDS = (1200, 2000)
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("reports/tables/certified.csv"))
+    parser.add_argument("--z-out", type=Path, default=Path("reports/tables/certified_indeterminate.csv"))
     parser.add_argument("--out-dir", type=Path, default=Path("reports/figures"))
     parser.add_argument("--precision", type=float, default=1e-4, help="target relative gap")
     parser.add_argument("--robust-precision", type=float, default=1e-3)
@@ -42,6 +47,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
 
     rows: list[dict[str, Any]] = []
+    z_rows: list[dict[str, Any]] = []
     fig, axes = new_figure(2, width=6.0, height=5.4)
     for ax, name in zip(axes, DESIGNS, strict=True):
         design = BUILTIN_DESIGNS[name]
@@ -67,23 +73,37 @@ def main(argv: list[str] | None = None) -> int:
                              "estimate_rad2": est, "error_rad2": err,
                              "within_widened_bounds": bool(lo - err <= est <= hi + err)})
         draw_certified(ax, f"{name}: certified static workspace", work.boxes, grid)
+        z = cert.indeterminate
+        z_rows.append({"design": name, "count": z.count, "count_proven": z.proven,
+                       "floating_point_count": len(poses), "max_box_width_rad": float(z.widths_rad.max(initial=0.0)),
+                       "unresolved_boxes": z.unresolved})
         robust = certified_workspace(design, args.robust_precision, dict.fromkeys(LENGTH_FIELDS, args.tol))
-        for region, lo, hi in (("joint", robust.workspace.inner_rad2, robust.workspace.outer_rad2),
-                               ("narrow", robust.narrow.inner_rad2, robust.narrow.outer_rad2)):
+        rw, rn = robust.workspace, robust.narrow_robust
+        assert rn is not None
+        for region, lo, hi, union in (("joint", rw.inner_rad2, rw.robust_outer_rad2, rw.outer_rad2),
+                                      ("narrow", rn.inner_rad2, rn.outer_rad2, robust.narrow.outer_rad2)):
             rows.append({"design": name, "case": "robust", "grid": 0, "tolerance_m": args.tol, "region": region,
                          "inner_rad2": lo, "outer_rad2": hi, "relative_gap": (hi - lo) / lo,
                          "estimate_rad2": 0.5 * (lo + hi), "error_rad2": 0.5 * (hi - lo),
                          "within_widened_bounds": True})
+            rows[-1]["union_outer_rad2"] = union
     fig.tight_layout()
     frame = pd.DataFrame(rows)
+    # for one design the union over its builds is the design itself
+    frame["union_outer_rad2"] = frame["union_outer_rad2"].fillna(frame["outer_rad2"])
     frame["torus_share_gap"] = (frame["outer_rad2"] - frame["inner_rad2"]) / (4.0 * np.pi**2)
     method = (f"tdesign.certified.certified_workspace(design, {args.precision}) (robust: every length "
               f"+- {args.tol} m, precision {args.robust_precision}); grid rows: classify_grid(design, n, 'auto') "
               "and tdesign.regions; error_rad2 of a grid row = boundary cells x cell area; of a certified "
-              "row = half the gap, estimate = mid-point")
+              "row = half the gap, estimate = mid-point; robust rows: inner = feasible for every build, "
+              "outer = not proven infeasible for some build, union_outer = not proven infeasible for "
+              "every build (the union over the builds)")
     designs = {name: BUILTIN_DESIGNS[name].to_dict() for name in DESIGNS}
     meta = provenance(designs, method, precision=args.precision, tolerance_m=args.tol)
     write_csv(args.out, frame, meta)
+    z_meta = provenance(designs, "tdesign.certified.indeterminate.certify_indeterminate (Krawczyk boxes, "
+                        "the rest of the torus proven free of Z) from tdesign.regions.indeterminate_poses")
+    write_csv(args.z_out, pd.DataFrame(z_rows), z_meta)
     args.out_dir.mkdir(parents=True, exist_ok=True)
     for ext in ("png", "pdf"):
         write_figure(args.out_dir / f"certified.{ext}", fig, meta)

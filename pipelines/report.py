@@ -326,15 +326,36 @@ def _certified_section(reports: Path) -> list[str]:
         return []
     cert, meta = _read(path)
     out = ["## Beyond the paper: a certified static workspace", "",
-           "Interval analysis (mean-value enclosures of det W and of the smooth tension conditions, "
-           "outward rounding, branch and prune on the torus) proves boxes of poses feasible or "
-           "infeasible as a whole: the inner bound is the area proven inside, the outer bound adds "
-           "the boxes left undecided. A grid estimate comes with its own discretisation error "
-           "(boundary cells times the cell area); the robust rows hold for every design with each "
-           f"length within the tolerance (`tdesign workspace DESIGN --certified`; {meta.get('method', '')}).",
+           "Interval analysis proves boxes of poses feasible or infeasible as a whole: mean-value "
+           "enclosures of det W and of the smooth tension conditions, with cosine and sine enclosed by "
+           "Taylor forms of our own (pi itself enclosed between two floats), every operation rounded "
+           "outwards, branch and prune on the torus, and on the last level proven inner and outer "
+           "polygons of each undecided box. The inner bound is the area proven feasible, the outer "
+           "bound the area not proven infeasible. A grid estimate comes with its own discretisation "
+           "error (boundary cells times the cell area) and is checked against the bounds widened by it.",
+           "",
+           "The narrow region is cut at the indeterminate poses, each enclosed in a certified box "
+           "(a Krawczyk test proves exactly one point of Z in it, the rest of the torus is proven free "
+           "of Z, so the count below is a theorem of the run). Its inner bound joins boxes proven "
+           "feasible that are connected to Q* after the cut; its outer bound everything that could be.",
+           "",
+           "The robust rows hold for every build with each length within the tolerance. Two different "
+           "sets are bounded there: the robust workspace (poses feasible for every build) between "
+           "inner_rad2 (proven feasible for every build) and outer_rad2 (not proven infeasible for "
+           "some build), and the union over the builds (poses feasible for some build), whose outer "
+           "bound is union_outer_rad2. The gap between inner_rad2 and outer_rad2 is what remains "
+           "undecided about the robust workspace itself; the union is the larger set a build may reach "
+           f"(`tdesign workspace DESIGN --certified --tol NAME=HW`; {meta.get('method', '')}).",
            "",
            _table(cert, ["design", "case", "grid", "tolerance_m", "region", "inner_rad2", "outer_rad2",
-                         "relative_gap", "estimate_rad2", "error_rad2", "within_widened_bounds"]), ""]
+                         "relative_gap", "union_outer_rad2", "estimate_rad2", "error_rad2",
+                         "within_widened_bounds"]), ""]
+    z_path = reports / "tables" / "certified_indeterminate.csv"
+    if z_path.is_file():
+        z, _ = _read(z_path)
+        out += ["Indeterminate poses: the proven count of Z beside the floating-point count of "
+                "`tdesign.regions`, and the widest certified box.", "",
+                _table(z, ["design", "count", "count_proven", "floating_point_count", "max_box_width_rad"]), ""]
     if (reports / "figures" / "certified.png").is_file():
         out += [_figure("certified", "Certified workspace: boxes proven inside, undecided boxes, and "
                         "the grid workspace's outline."), ""]

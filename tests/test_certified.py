@@ -238,6 +238,34 @@ def test_robust_bounds_bracket_the_plain_ones_and_every_corner_design() -> None:
             assert feasibility(corner, th, ph).feasible.all()
 
 
+def test_the_robust_sets_own_outer_bound_excludes_only_poses_some_build_cannot_hold() -> None:
+    import itertools
+
+    design = BUILTIN_DESIGNS["fig1a"]
+    tol = {"l0": 2e-4, "h1": 2e-4}
+    plain = certify(ParamBox.from_design(design), precision=1e-2, max_level=6)
+    robust = certify(param_box(design, tol), precision=1e-2, max_level=6)
+    # robust inner <= robust outer <= union outer, and the nominal design's bounds in between
+    assert robust.inner_rad2 <= robust.robust_outer_rad2 <= robust.outer_rad2
+    assert robust.robust_outer_rad2 < plain.outer_rad2 < robust.outer_rad2
+    assert robust.robust_outer_rad2 - robust.inner_rad2 < 0.5 * (robust.outer_rad2 - robust.inner_rad2)
+    # boxes the robust outer bound drops: every pose in them is infeasible for some corner build
+    boxes = robust.boxes
+    dropped = np.flatnonzero((boxes.robust_outer_part == 0.0) & (boxes.outer_part > 0.0))
+    assert dropped.size > 50
+    rng = np.random.default_rng(8)
+    idx = rng.choice(dropped, 150)
+    t0, t1, p0, p1 = boxes.edges()
+    th = t0[idx] + (t1[idx] - t0[idx]) * rng.uniform(size=idx.size)
+    ph = p0[idx] + (p1[idx] - p0[idx]) * rng.uniform(size=idx.size)
+    feasible_all = np.ones(idx.size, dtype=bool)
+    for signs in itertools.product((-1, 1), repeat=2):
+        corner = design.replace(**{f: getattr(design, f) + s * h for (f, h), s in zip(tol.items(), signs, strict=True)})
+        feasible_all &= feasibility(corner, th, ph).feasible
+    feasible_all &= feasibility(design, th, ph).feasible
+    assert not feasible_all.any()
+
+
 @pytest.mark.parametrize(("items", "field"), [
     (["l0"], "l0"), (["nope=1"], "nope"), (["k_lateral=1"], "k_lateral"), (["l0=-1"], "l0"),
     (["l0=nan"], "l0"), (["l0=1e-4", "l0=2e-4"], "l0"),
@@ -263,6 +291,16 @@ def test_cli_writes_the_certified_keys_and_refuses_bad_options(tmp_path: object)
                 "narrow_certified_outer_rad2", "boxes", "seconds"):
         assert key in data
     assert data["certified_inner_rad2"] <= data["certified_outer_rad2"]
+    assert data["indeterminate"]["count"] == 8
+    assert data["indeterminate"]["count_proven"]
+    # robust: the robust set's own bounds beside the union's outer bound
+    res = runner.invoke(app, ["workspace", "fig5", "--grid", "100", "--certified", "--precision", "2e-2",
+                              "--tol", "l0=1e-4", "--json", str(out)])
+    assert res.exit_code == 0, res.output
+    data = json.loads(out.read_text())
+    assert data["robust_inner_rad2"] <= data["robust_outer_rad2"] <= data["union_outer_rad2"]
+    assert data["narrow_robust_inner_rad2"] <= data["narrow_robust_outer_rad2"] <= data["narrow_union_outer_rad2"]
+    assert "every build" in res.output
     for bad in (["--precision", "0"], ["--precision", "nan"], ["--tol", "l0=x"], ["--tol", "h0=1"]):
         res = runner.invoke(app, ["workspace", "fig5", "--certified", *bad, "--json", str(tmp_path) + "/bad.json"])
         assert res.exit_code == 2

@@ -8,13 +8,14 @@ on boxes of poses, :mod:`~tdesign.certified.branch` proves boxes inside or outsi
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 from tdesign.certified.branch import INSIDE, UNDECIDED, CertifiedWorkspace, certify
-from tdesign.certified.indeterminate import CertifiedIndeterminate, certify_indeterminate
+from tdesign.certified.indeterminate import CertifiedIndeterminate, certify_indeterminate, enclosing_boxes
 from tdesign.certified.robust import param_box
 from tdesign.certified.topology import NarrowBounds, narrow_bounds
 from tdesign.design import Design
@@ -46,6 +47,7 @@ class CertifiedSummary:
     workspace: CertifiedWorkspace
     narrow: NarrowBounds
     indeterminate: CertifiedIndeterminate
+    narrow_robust: NarrowBounds | None
     tolerances: Mapping[str, float]
     precision: float
     seconds: float
@@ -53,6 +55,18 @@ class CertifiedSummary:
     def to_dict(self) -> dict[str, Any]:
         """The JSON keys of ``tdesign workspace --certified`` (areas [rad^2], time [s])."""
         w, b = self.workspace, self.workspace.boxes
+        robust: dict[str, Any] = {}
+        if self.tolerances and self.narrow_robust is not None:
+            robust = {
+                "robust_inner_rad2": w.inner_rad2,
+                "robust_outer_rad2": w.robust_outer_rad2,
+                "robust_relative_gap": (w.robust_outer_rad2 - w.inner_rad2) / w.inner_rad2
+                if w.inner_rad2 > 0 else math.inf,
+                "union_outer_rad2": w.outer_rad2,
+                "narrow_robust_inner_rad2": self.narrow_robust.inner_rad2,
+                "narrow_robust_outer_rad2": self.narrow_robust.outer_rad2,
+                "narrow_union_outer_rad2": self.narrow.outer_rad2,
+            }
         return {
             "certified_inner_rad2": w.inner_rad2,
             "certified_outer_rad2": w.outer_rad2,
@@ -70,6 +84,7 @@ class CertifiedSummary:
                 "undecided": int((b.status == UNDECIDED).sum()),
                 "levels": w.levels,
             },
+            **robust,
             "precision": self.precision,
             "tolerances": dict(self.tolerances),
             "seconds": self.seconds,
@@ -115,13 +130,27 @@ def certified_workspace(
     tol = dict(tolerances or {})
     box = param_box(design, tol)
     work = certify(box, check_precision(precision), max_level=MAX_LEVEL_ROBUST if box.varying else MAX_LEVEL)
-    zeros = certify_indeterminate(box, [(z.theta, z.phi) for z in indeterminate_poses(design)])
+    candidates = [(z.theta, z.phi) for z in indeterminate_poses(design)]
+    zeros = certify_indeterminate(box.nominal_box() if box.varying else box, candidates)
     if not zeros.proven:
         raise CertificationError(
             f"{design.name}: the indeterminate poses could not be proven complete "
             f"({zeros.unresolved} boxes of the torus undecided); the narrow region has no proven bounds")
-    narrow = narrow_bounds(work.boxes, [tuple(b) for b in zeros.tight], Q_STAR_PI, MIN_CUT_RADIUS, NARROW_RADIUS)
-    return CertifiedSummary(work, narrow, zeros, tol, float(precision), time.perf_counter() - start)
+    cuts = [tuple(b) for b in zeros.tight]
+    if box.varying:
+        # Z of every build: boxes that hold all of it (proven free elsewhere); the outer
+        # bound leaves out only boxes inside the disc about a proven point (the nominal's)
+        try:
+            cover = enclosing_boxes(certify_indeterminate(box, candidates), candidates)
+        except ValueError as exc:
+            raise CertificationError(f"{design.name}: {exc}") from None
+        narrow = narrow_bounds(work.boxes, cover, Q_STAR_PI, MIN_CUT_RADIUS, NARROW_RADIUS, held=cuts)
+        narrow_robust: NarrowBounds | None = narrow_bounds(
+            work.boxes, cover, Q_STAR_PI, MIN_CUT_RADIUS, NARROW_RADIUS, work.boxes.robust_outer_part, held=cuts)
+    else:
+        narrow = narrow_bounds(work.boxes, cuts, Q_STAR_PI, MIN_CUT_RADIUS, NARROW_RADIUS)
+        narrow_robust = None
+    return CertifiedSummary(work, narrow, zeros, narrow_robust, tol, float(precision), time.perf_counter() - start)
 
 
 def grid_discretisation_error(feasible: Any, cell_area: float) -> float:

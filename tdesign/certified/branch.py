@@ -57,7 +57,8 @@ _CHUNK = 1 << 14
 _TRIGGER = 30.0
 #: A box whose pose part of the affine error is below this share of its design part is not split.
 _DESIGN_LIMITED = 0.1
-_FIELDS = ("lo", "hi", "centre_lo", "centre_hi", "slope", "error", "design_error", "centre")
+_FIELDS = ("lo", "hi", "centre_lo", "centre_hi", "slope", "error", "design_error", "centre", "robust_error",
+           "design_shift")
 
 
 @dataclass(frozen=True)
@@ -81,6 +82,10 @@ class BoxSet:
         Sides of the box the proven-feasible part reaches (bits of
         :data:`~tdesign.certified.polygon.SIDE_BITS`: theta low, theta high, phi low, phi
         high): all four for inside boxes, none for outside ones.
+    robust_outer_part : ndarray, shape (m,)
+        For a design range, the area of a box not proven infeasible for some build (an
+        outer bound of the robust set, feasible for every build) [rad^2]; ``outer_part``
+        for one design.
     """
 
     x0: IntArray
@@ -91,6 +96,7 @@ class BoxSet:
     outer_part: FloatArray
     units: int
     inner_sides: IntArray
+    robust_outer_part: FloatArray
 
     @property
     def unit(self) -> float:
@@ -115,7 +121,8 @@ class BoxSet:
     def select(self, mask: BoolArray) -> BoxSet:
         """The boxes where ``mask`` holds."""
         return BoxSet(self.x0[mask], self.y0[mask], self.size[mask], self.status[mask],
-                      self.inner_part[mask], self.outer_part[mask], self.units, self.inner_sides[mask])
+                      self.inner_part[mask], self.outer_part[mask], self.units, self.inner_sides[mask],
+                      self.robust_outer_part[mask])
 
     def contains(self, theta: npt.ArrayLike, phi: npt.ArrayLike) -> npt.NDArray[np.intp]:
         """Index of the box holding each pose (wrapped onto the torus), ``-1`` if none."""
@@ -143,15 +150,20 @@ class CertifiedWorkspace:
     Attributes
     ----------
     inner_rad2 : float
-        Area proven feasible [rad^2].
+        Area proven feasible [rad^2] (for every build of a design range).
     outer_rad2 : float
-        Inner plus the undecided area: every feasible pose lies in these boxes [rad^2].
+        Area not proven infeasible: every feasible pose (for some build of a design range:
+        the union over the builds) lies in it [rad^2].
     boxes : BoxSet
         Every leaf (inside, outside, undecided).
     levels : int
         Subdivision levels used below the root.
     seconds : float
         Wall time [s].
+    robust_outer_rad2 : float
+        For a design range, the area not proven infeasible for some build: an outer bound
+        of the robust set itself, whose inner bound is ``inner_rad2`` [rad^2]; for one
+        design ``outer_rad2``.
     """
 
     inner_rad2: float
@@ -159,6 +171,7 @@ class CertifiedWorkspace:
     boxes: BoxSet
     levels: int
     seconds: float
+    robust_outer_rad2: float = math.nan
 
     @property
     def relative_gap(self) -> float:
@@ -180,13 +193,16 @@ def decide(enc: Enclosure) -> tuple[BoolArray, BoolArray]:
     return inside & ~outside, outside
 
 
-def _affine_parts(enc: Enclosure, half_lo: float, half_hi: float
-                  ) -> tuple[FloatArray, FloatArray, FloatArray, IntArray]:
+def _affine_parts(enc: Enclosure, half_lo: float, half_hi: float, robust: bool = False
+                  ) -> tuple[FloatArray, FloatArray, FloatArray, IntArray, FloatArray]:
     """Proven inner and outer polygon areas of boxes whose true half-width lies in
     ``[half_lo, half_hi]`` [rad^2], and the part of their difference that halving the boxes
     could remove (all of it for one design; for a design range, nothing where the design
     range, not the box size, keeps a box undecided); and the sides of each box its inner
-    polygon's region is proven to reach (bits of :data:`~tdesign.certified.polygon.SIDE_BITS`)."""
+    polygon's region is proven to reach (bits of :data:`~tdesign.certified.polygon.SIDE_BITS`);
+    and for a design range (``robust``) the outer bound of the robust set (poses feasible for
+    every build) from each row's worst build (:class:`~tdesign.certified.enclosure.Enclosure`),
+    with the robust gap as the improvable part."""
     n = enc.lo.shape[1]
     sides = np.zeros(n, dtype=np.int64)
     box_hi = float(_round_up(np.asarray((2.0 * half_hi) ** 2)))
@@ -194,13 +210,15 @@ def _affine_parts(enc: Enclosure, half_lo: float, half_hi: float
     outer = np.full(n, box_hi)
     sign = np.where(enc.lo[0] > 0.0, 1.0, np.where(enc.hi[0] < 0.0, -1.0, 0.0))
     improvable = outer - inner
+    robust_outer = outer.copy()
     ok = (sign != 0.0) & np.isfinite(enc.error[1:]).all(0)
     idx = np.flatnonzero(ok)
     if idx.size == 0:
-        return inner, outer, improvable, sides
+        return inner, outer, improvable, sides, robust_outer
     s = sign[idx]
     lines_in: list[Line] = []
     lines_out: list[Line] = []
+    lines_rob: list[Line] = []
     for row in range(1, 7):
         sigma = s if row < 4 else -s  # sigma f >= 0 is the condition
         f_lo, f_hi = enc.centre_lo[row, idx], enc.centre_hi[row, idx]
@@ -211,9 +229,17 @@ def _affine_parts(enc: Enclosure, half_lo: float, half_hi: float
         e = enc.error[row, idx]
         lines_in.append((a, b, _round_down(low0 - e)))
         lines_out.append((a, b, _round_up(high0 + e)))
+        if robust:
+            k_rob = _round_up(_round_up(high0 + enc.robust_error[row, idx]) - enc.design_shift[row, idx])
+            lines_rob.append((a, b, k_rob))
     inner[idx], sides[idx] = region_area_lower(lines_in, half_lo, half_hi)
     outer[idx] = np.minimum(_round_up(box_hi - complement_area_lower(lines_out, half_hi)), box_hi)
     improvable[idx] = outer[idx] - inner[idx]
+    if robust:
+        rob = np.minimum(_round_up(box_hi - complement_area_lower(lines_rob, half_hi)), box_hi)
+        robust_outer[idx] = np.minimum(rob, outer[idx])
+        improvable = robust_outer - inner
+        return inner, outer, improvable, sides, robust_outer
     if (enc.design_error[1:, idx] > 0.0).any():
         # Halving a box cannot decide it where, on every row straddling 0, the pose part of
         # the affine error is below _DESIGN_LIMITED times the design part.
@@ -222,7 +248,7 @@ def _affine_parts(enc: Enclosure, half_lo: float, half_hi: float
         straddle = (lo < 0.0) & (hi > 0.0)
         limited = (~straddle | (err - derr <= _DESIGN_LIMITED * derr)).all(0)
         improvable[idx] = np.where(limited, 0.0, improvable[idx])
-    return inner, outer, improvable, sides
+    return inner, outer, improvable, sides, robust_outer
 
 
 def _enclose_chunked(th0: FloatArray, th1: FloatArray, ph0: FloatArray, ph1: FloatArray,
@@ -300,19 +326,31 @@ def certify(
         inside, outside = decide(enc)
         undecided = np.flatnonzero(~inside & ~outside)
         scale = 1 << (max_level - level)
-        leaves.append((ix[inside], iy[inside], scale, INSIDE, None, None, None))
-        leaves.append((ix[outside], iy[outside], scale, OUTSIDE, None, None, None))
+        leaves.append((ix[inside], iy[inside], scale, INSIDE, None, None, None, None))
+        leaves.append((ix[outside], iy[outside], scale, OUTSIDE, None, None, None, None))
         inner_area += float(inside.sum()) * width * width
         keep = np.zeros(undecided.size, dtype=bool)
         part_in = part_out = np.zeros(0)
         part_sides = np.zeros(0, dtype=np.int64)
+        part_rob = np.zeros(0)
         und_area = float(undecided.size) * width * width
         if undecided.size and (level == max_level or robust
                                or final_gap + und_area <= _TRIGGER * precision * inner_area):
             sub = Enclosure(*(getattr(enc, f)[..., undecided] for f in fields))
             half_lo = float(_round_down(np.asarray(0.5 * step * PI_LO)))
             half_hi = float(_round_up(np.asarray(0.5 * step * PI_HI)))
-            part_in, part_out, gap, part_sides = _affine_parts(sub, half_lo, half_hi)
+            part_in, part_out, gap, part_sides, part_rob = _affine_parts(sub, half_lo, half_hi, robust)
+            if robust:
+                # The robust set lies in the nominal build's feasible set too: its sharper
+                # signs of D decide boxes the design range leaves straddling a singular curve.
+                u = undecided
+                nominal = _enclose_chunked(th0[u], np.asarray(th0[u] + step), ph0[u], np.asarray(ph0[u] + step),
+                                           params.nominal_box())
+                _, out_nominal = decide(nominal)
+                _, outer_nominal, _, _, _ = _affine_parts(nominal, half_lo, half_hi)
+                part_rob = np.where(out_nominal, 0.0, np.minimum(part_rob, outer_nominal))
+                part_rob = np.maximum(part_rob, part_in)
+                gap = part_rob - part_in
             budget = precision * (inner_area + float(part_in.sum()))
             if level == max_level or final_gap + float(gap.sum()) <= budget:
                 keep[:] = True
@@ -324,7 +362,7 @@ def certify(
                 keep[order[np.cumsum(gap[order]) <= room]] = True
             final_gap += float(gap[keep].sum())
             leaves.append((ix[undecided[keep]], iy[undecided[keep]], scale, UNDECIDED,
-                           part_in[keep], part_out[keep], part_sides[keep]))
+                           part_in[keep], part_out[keep], part_sides[keep], part_rob[keep]))
         split = undecided[~keep]
         if split.size == 0:
             break
@@ -334,7 +372,8 @@ def certify(
         level += 1
     boxes = _assemble(leaves, units)
     inner, outer = proven_sums(boxes)
-    return CertifiedWorkspace(inner, outer, boxes, level, time.perf_counter() - start)
+    robust_outer = math.nextafter(math.fsum(boxes.robust_outer_part.tolist()), math.inf)
+    return CertifiedWorkspace(inner, outer, boxes, level, time.perf_counter() - start, robust_outer)
 
 
 def box_area_bounds(size: int, units: int) -> tuple[float, float]:
@@ -354,12 +393,13 @@ def proven_sums(boxes: BoxSet) -> tuple[float, float]:
     return max(inner, 0.0), outer
 
 
-_Leaves = tuple[IntArray, IntArray, int, int, FloatArray | None, FloatArray | None, IntArray | None]
+_Leaves = tuple[IntArray, IntArray, int, int, FloatArray | None, FloatArray | None, IntArray | None,
+                FloatArray | None]
 
 
 def _assemble(leaves: list[_Leaves], units: int) -> BoxSet:
-    xs, ys, sizes, status, inner, outer, sides = [], [], [], [], [], [], []
-    for x, y, scale, st, p_in, p_out, p_sides in leaves:
+    xs, ys, sizes, status, inner, outer, sides, rob = [], [], [], [], [], [], [], []
+    for x, y, scale, st, p_in, p_out, p_sides, p_rob in leaves:
         area_lo, area_hi = box_area_bounds(scale, units)
         xs.append(x * scale)
         ys.append(y * scale)
@@ -368,5 +408,7 @@ def _assemble(leaves: list[_Leaves], units: int) -> BoxSet:
         inner.append(p_in if p_in is not None else np.full(x.size, area_lo if st == INSIDE else 0.0))
         outer.append(p_out if p_out is not None else np.full(x.size, 0.0 if st == OUTSIDE else area_hi))
         sides.append(p_sides if p_sides is not None else np.full(x.size, 15 if st == INSIDE else 0, dtype=np.int64))
+        rob.append(p_rob if p_rob is not None else outer[-1])
     return BoxSet(np.concatenate(xs), np.concatenate(ys), np.concatenate(sizes), np.concatenate(status),
-                  np.concatenate(inner), np.concatenate(outer), units, np.concatenate(sides))
+                  np.concatenate(inner), np.concatenate(outer), units, np.concatenate(sides),
+                  np.concatenate(rob))

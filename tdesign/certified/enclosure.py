@@ -32,6 +32,7 @@ fields), ``r`` upper bounds of the half-widths [rad] and ``c`` the exact centre
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -67,14 +68,29 @@ class ParamBox:
     Attributes
     ----------
     lo, hi : dict of str to float
-        Ends of each field of :data:`STATIC_FIELDS` [m, kg, N].
+        Ends of each field of :data:`STATIC_FIELDS` [m, kg, N] (rounded outwards: every
+        build of the tolerance lies within).
     g : float
         Gravitational acceleration [m/s^2].
+    build_lo, build_hi : dict of str to float, optional
+        Floats that are builds within the tolerance (rounded inwards), used as the worst
+        builds of the robust outer bound; default ``lo`` and ``hi``.
+    nominal : dict of str to float, optional
+        A build within the tolerance (the nominal design).
     """
 
     lo: Mapping[str, float]
     hi: Mapping[str, float]
     g: float
+    build_lo: Mapping[str, float] | None = None
+    build_hi: Mapping[str, float] | None = None
+    nominal: Mapping[str, float] | None = None
+
+    def nominal_box(self) -> ParamBox:
+        """The degenerate box of the nominal build (default: the range's float midpoints,
+        which a range of more than one float always holds)."""
+        values = dict(self.nominal) if self.nominal is not None else {f: self.mid(f) for f in STATIC_FIELDS}
+        return ParamBox(values, dict(values), self.g)
 
     @staticmethod
     def from_design(design: Design) -> ParamBox:
@@ -108,6 +124,12 @@ class Enclosure:
         ``E`` of the affine bound.
     design_error : ndarray, shape (7, n)
         The part of ``E`` due to the design range (0 for one design).
+    robust_error, design_shift : ndarray, shape (7, n)
+        For the robust outer bound: with ``m_p`` the midpoint design gradient and ``p_r``
+        the build at the corner against it (``build_lo`` or ``build_hi`` of each field),
+        ``f(x, p_r) <= f(c) + m . (x - c) + robust_error - design_shift`` on the box;
+        ``robust_error`` is the pose part of ``E`` plus ``sum max|grad_p f - m_p| r_p``,
+        ``design_shift`` a lower bound of ``sum |m_p| |p_r - p_c|`` (both 0 for one design).
     centre : ndarray, shape (2, n)
         The box centres ``(theta, phi)`` in units of pi (exact) [-].
     """
@@ -120,6 +142,8 @@ class Enclosure:
     error: FloatArray
     design_error: FloatArray
     centre: FloatArray
+    robust_error: FloatArray
+    design_shift: FloatArray
 
 
 Num = Any  # Interval or Dual: the formulas below run on both
@@ -176,6 +200,14 @@ def point_functions(design: Design, theta: npt.ArrayLike, phi: npt.ArrayLike) ->
 
 def _up(x: FloatArray) -> FloatArray:
     return np.asarray(np.nextafter(x, np.inf))
+
+
+def _down_arr(x: FloatArray) -> FloatArray:
+    return np.asarray(np.nextafter(x, -np.inf))
+
+
+def _down_scalar(x: float) -> float:
+    return max(math.nextafter(x, -math.inf), 0.0)
 
 
 def enclose(
@@ -237,14 +269,20 @@ def enclose(
     for f in varying:
         offsets.append(Interval(params.lo[f], params.hi[f]) - Interval.exact(params.mid(f)))
     radius = [np.maximum(-o.lo, o.hi) for o in offsets]
+    # |p_r - p_c| is at least the smaller distance from the centre to a build end
+    b_lo = params.build_lo or params.lo
+    b_hi = params.build_hi or params.hi
+    reach = [float(min(_down_scalar(params.mid(f) - b_lo[f]), _down_scalar(b_hi[f] - params.mid(f))))
+             for f in varying]
     n = np.broadcast(a_th, a_ph).shape
     lo, hi = np.empty((7, *n)), np.empty((7, *n))
     c_lo, c_hi = np.empty((7, *n)), np.empty((7, *n))
     slope, error, design_error = np.zeros((7, 2, *n)), np.zeros((7, *n)), np.zeros((7, *n))
+    robust_error, design_shift = np.zeros((7, *n)), np.zeros((7, *n))
     for row, (fc, fb) in enumerate(zip(centre, boxed, strict=True)):
         value = fb if isinstance(fb, Interval) else fb.val
         mean_value = fc
-        err, err_p = np.zeros(n), np.zeros(n)
+        err, err_p, cross, shift = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
         if isinstance(fb, Dual):
             for j, grad in enumerate(fb.grad):
                 if grad is None:
@@ -258,9 +296,17 @@ def enclose(
                 else:
                     dev = np.maximum(np.abs(grad.lo), np.abs(grad.hi))
                     err_p = _up(err_p + _up(dev * radius[j]))
+                    m = grad.mid
+                    m = np.where(np.isfinite(m), m, 0.0)
+                    spread = _up(np.maximum(np.abs(grad.lo - m), np.abs(grad.hi - m)))
+                    cross = _up(cross + _up(spread * radius[j]))
+                    shift = _down_arr(shift + _down_arr(np.abs(m) * reach[j - 2]))
         enc = value.intersect(mean_value)
         lo[row], hi[row] = np.broadcast_to(enc.lo, n), np.broadcast_to(enc.hi, n)
         c_lo[row], c_hi[row] = np.broadcast_to(fc.lo, n), np.broadcast_to(fc.hi, n)
         error[row] = _up(err + err_p)
         design_error[row] = err_p
-    return Enclosure(lo, hi, c_lo, c_hi, slope, error, design_error, np.stack([c_th, c_ph]))
+        robust_error[row] = _up(err + cross)
+        design_shift[row] = np.maximum(shift, 0.0)
+    return Enclosure(lo, hi, c_lo, c_hi, slope, error, design_error, np.stack([c_th, c_ph]),
+                     robust_error, design_shift)

@@ -44,13 +44,15 @@ from tdesign.certified.enclosure import STATIC_FIELDS, ParamBox, cable_matrix
 from tdesign.certified.interval import Dual, Interval, square
 from tdesign.certified.trig import PI, PI_HI, cos_sin_pi, cos_sin_pi_box, times_pi
 
-__all__ = ["CertifiedIndeterminate", "certify_indeterminate", "krawczyk"]
+__all__ = ["CertifiedIndeterminate", "certify_indeterminate", "enclosing_boxes", "krawczyk"]
 
 FloatArray = npt.NDArray[np.float64]
 Num = Any
 
 #: Half-widths tried for the uniqueness box, largest first [units of pi].
-_RADII = tuple(2.0**-k for k in (7, 9, 11, 13, 15, 18, 21))
+_RADII = tuple(2.0**-k for k in (5, 6, 7, 9, 11, 13, 15, 18, 21))
+#: The exclusion gives up (the count unproven) when more boxes than this stay open.
+_MAX_OPEN = 20_000
 #: Default width of the tight boxes [rad].
 TIGHT_WIDTH = 1e-10
 
@@ -74,9 +76,36 @@ def _params(box: ParamBox) -> dict[str, Interval]:
 
 
 def _at_points(f_th: FloatArray, f_ph: FloatArray, box: ParamBox) -> list[Interval]:
+    """:func:`_z_rows` at poses, over the whole design range: for a range, the mean-value
+    form in the design fields (value at the midpoint design plus the design gradient over
+    the range times the offsets) intersected with the natural extension."""
     ct, st = cos_sin_pi(f_th)
     cp, sp = cos_sin_pi(f_ph)
-    return [r if isinstance(r, Interval) else r.val for r in _z_rows(ct, st, cp, sp, _params(box))]
+    natural = [r if isinstance(r, Interval) else r.val for r in _z_rows(ct, st, cp, sp, _params(box))]
+    varying = box.varying
+    if not varying:
+        return natural
+    mid = {f: Interval.exact(box.mid(f)) if f in varying else Interval.exact(box.lo[f]) for f in STATIC_FIELDS}
+    at_mid = _z_rows(ct, st, cp, sp, mid)
+    seeded: dict[str, Any] = {}
+    for f in STATIC_FIELDS:
+        if f in varying:
+            grad: list[Interval | None] = [None] * len(varying)
+            grad[varying.index(f)] = Interval.exact(1.0)
+            seeded[f] = Dual(Interval(box.lo[f], box.hi[f]), grad)
+        else:
+            seeded[f] = Interval.exact(box.lo[f])
+    duals = _z_rows(Dual(ct, [None] * len(varying)), Dual(st, [None] * len(varying)),
+                    Dual(cp, [None] * len(varying)), Dual(sp, [None] * len(varying)), seeded)
+    offsets = [Interval(box.lo[f], box.hi[f]) - Interval.exact(box.mid(f)) for f in varying]
+    out = []
+    for value, centre, dual in zip(natural, at_mid, duals, strict=True):
+        mean_value = centre
+        for g, o in zip(dual.grad, offsets, strict=True):
+            if g is not None:
+                mean_value = mean_value + g * o
+        out.append(value.intersect(mean_value))
+    return out
 
 
 def _on_boxes(th_lo: FloatArray, th_hi: FloatArray, ph_lo: FloatArray, ph_hi: FloatArray,
@@ -175,6 +204,10 @@ class CertifiedIndeterminate:
     candidates_failed : int
         Floating-point candidates no Krawczyk box was found for.
     seconds : float
+    open_boxes : ndarray, shape (k, 4)
+        The boxes of the torus the exclusion left open (neither free of ``Z`` nor inside a
+        Krawczyk box) [units of pi]: with the tight boxes they hold every point of ``Z``
+        (of every design of a range), proven or not.
     """
 
     tight: FloatArray
@@ -182,7 +215,7 @@ class CertifiedIndeterminate:
     unresolved: int
     candidates_failed: int
     seconds: float
-
+    open_boxes: FloatArray
     @property
     def count(self) -> int:
         """Number of proven points of ``Z``."""
@@ -291,18 +324,53 @@ def certify_indeterminate(
     ix, iy = (a.ravel() for a in np.meshgrid(np.arange(root), np.arange(root), indexing="ij"))
     th0, ph0 = -1.0 + ix * step, -1.0 + iy * step
     unresolved = 0
+    open_boxes = np.zeros((0, 4))
     for level in range(max_level + 1):
         th1, ph1 = th0 + step, ph0 + step
         covered = _inside_any(th0, th1, ph0, ph1, unique)
         rest = np.flatnonzero(~covered)
         free = _free_of_z(th0[rest], th1[rest], ph0[rest], ph1[rest], box)
         open_ = rest[~free]
-        if open_.size == 0 or level == max_level:
+        if open_.size == 0 or level == max_level or open_.size > _MAX_OPEN:
             unresolved = int(open_.size)
+            open_boxes = np.stack([th0[open_], th1[open_], ph0[open_], ph1[open_]], axis=1)
             break
         step *= 0.5
         t, p = th0[open_], ph0[open_]
         th0 = np.concatenate([t, t + step, t, t + step])
         ph0 = np.concatenate([p, p, p + step, p + step])
     return CertifiedIndeterminate(np.array(tights).reshape(-1, 4), unique, unresolved, failed,
-                                  time.perf_counter() - start)
+                                  time.perf_counter() - start, open_boxes)
+
+
+def enclosing_boxes(result: CertifiedIndeterminate, near: Sequence[tuple[float, float]],
+                    radius: float = 0.1, most: int = 200) -> list[tuple[float, ...]]:
+    """Few boxes that together hold every point of ``Z`` a result encloses [units of pi]:
+    its tight boxes, the bounding box of the open boxes within ``radius`` [rad] of each pose
+    of ``near`` [rad], and the other open boxes one by one (at most ``most`` of them).
+
+    Raises
+    ------
+    ValueError
+        When more than ``most`` open boxes lie away from every pose of ``near``.
+    """
+    out = [tuple(float(v) for v in b) for b in result.tight]
+    boxes = result.open_boxes
+    left = np.ones(boxes.shape[0], dtype=bool)
+    r = radius / math.pi
+    for theta, phi in near:
+        c = (theta / math.pi, phi / math.pi)
+        # shift each open box by a multiple of 2 towards the pose (the torus)
+        mid_th = 0.5 * (boxes[:, 0] + boxes[:, 1])
+        mid_ph = 0.5 * (boxes[:, 2] + boxes[:, 3])
+        s_th = 2.0 * np.round((c[0] - mid_th) / 2.0)
+        s_ph = 2.0 * np.round((c[1] - mid_ph) / 2.0)
+        close = left & (np.abs(mid_th + s_th - c[0]) <= r) & (np.abs(mid_ph + s_ph - c[1]) <= r)
+        if close.any():
+            out.append((float((boxes[close, 0] + s_th[close]).min()), float((boxes[close, 1] + s_th[close]).max()),
+                        float((boxes[close, 2] + s_ph[close]).min()), float((boxes[close, 3] + s_ph[close]).max())))
+            left &= ~close
+    if left.sum() > most:
+        raise ValueError(f"{int(left.sum())} boxes that may hold indeterminate poses lie away from every candidate")
+    out += [tuple(float(v) for v in b) for b in boxes[left]]
+    return out

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
+from fractions import Fraction
 
 from tdesign.certified.enclosure import STATIC_FIELDS, ParamBox
 from tdesign.design import Design, DesignError, parse_overrides
@@ -56,11 +57,15 @@ def param_box(design: Design, tolerances: Mapping[str, float]) -> ParamBox:
     base = ParamBox.from_design(design)
     lo = dict(base.lo)
     hi = dict(base.hi)
+    build_lo, build_hi = dict(base.lo), dict(base.hi)
     for field, half in tolerances.items():
-        # one float step outwards: the range holds every real value within the tolerance
+        # one float step outwards: the range holds every real value within the tolerance;
+        # the build ends are the floats just inside it (real builds, for the robust outer bound)
         value = float(getattr(design, field))
         lo[field] = math.nextafter(value - half, -math.inf) if half > 0 else value
         hi[field] = math.nextafter(value + half, math.inf) if half > 0 else value
+        build_lo[field] = _inwards(Fraction(value) - Fraction(half), up=True)
+        build_hi[field] = _inwards(Fraction(value) + Fraction(half), up=False)
     changes_lo = {f: lo[f] for f in tolerances}
     changes_hi = {f: hi[f] for f in tolerances}
     try:
@@ -70,4 +75,14 @@ def param_box(design: Design, tolerances: Mapping[str, float]) -> ParamBox:
         raise DesignError(exc.field, f"the tolerance range leaves the valid designs ({exc})") from None
     if hi["t_min"] > lo["t_max"]:
         raise DesignError("t_min", "the tolerance ranges of t_min and t_max overlap")
-    return ParamBox(lo, hi, design.g)
+    return ParamBox(lo, hi, design.g, build_lo, build_hi, dict(base.lo))
+
+
+def _inwards(x: Fraction, up: bool) -> float:
+    """The float nearest ``x`` on the side towards the inside (above it when ``up``)."""
+    f = float(x)
+    if up and Fraction(f) < x:
+        f = math.nextafter(f, math.inf)
+    if not up and Fraction(f) > x:
+        f = math.nextafter(f, -math.inf)
+    return f

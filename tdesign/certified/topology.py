@@ -149,6 +149,8 @@ def narrow_bounds(
     q_star: Sequence[float],
     eps: float,
     radius: float,
+    outer_part: FloatArray | None = None,
+    held: Sequence[Sequence[float]] | None = None,
 ) -> NarrowBounds:
     """Inner and outer bounds of the narrow region's area from the boxes of a certification.
 
@@ -164,14 +166,23 @@ def narrow_bounds(
         Radius of the disc cut about every point of ``Z`` [rad].
     radius : float
         A component is narrow when it enters this disc about ``q_star`` [rad].
+    held : sequence of (theta_lo, theta_hi, phi_lo, phi_hi), optional
+        Boxes each proven to hold a point of the cut set (default ``poses``, whose boxes
+        then must each hold one): only a box inside the disc about such a box is left out of
+        the outer bound's components. ``poses`` then need only cover the cut set.
+    outer_part : ndarray, optional
+        The outer part of each box (default ``boxes.outer_part``; the robust set's own outer
+        parts, ``boxes.robust_outer_part``, give the robust narrow region's outer bound).
     """
     touch_any = np.zeros(boxes.x0.size, dtype=bool)
     inside_any = np.zeros(boxes.x0.size, dtype=bool)
     eps_lo, eps_hi = float(_round_down(np.asarray(eps * eps))), float(_round_up(np.asarray(eps * eps)))
     r_lo, r_hi = float(_round_down(np.asarray(radius * radius))), float(_round_up(np.asarray(radius * radius)))
     for z in poses:
-        near, far = _distance_sq_bounds(boxes, z)
-        touch_any |= near <= eps_hi  # may meet the disc about the point of Z in z
+        near, _ = _distance_sq_bounds(boxes, z)
+        touch_any |= near <= eps_hi  # may meet the disc about a point of Z in z
+    for z in poses if held is None else held:
+        _, far = _distance_sq_bounds(boxes, z)
         inside_any |= far < eps_lo  # inside that disc whichever point of z it is
     near_q, far_q = _distance_sq_bounds(boxes, q_star)
     in_q = far_q < eps_lo
@@ -192,12 +203,13 @@ def narrow_bounds(
               | (inside[b] & part[a] & reaches_a & (boxes.size[a] <= boxes.size[b])))
     inner_comp = _components_meeting((inside | part) & ~touch_any, a[joined], b[joined], inside & reach)
     inner_set = inner_comp | ((inside | part) & in_q)
-    possible = (boxes.status != OUTSIDE) & (boxes.outer_part > 0.0)
+    outer = boxes.outer_part if outer_part is None else outer_part
+    possible = (boxes.status != OUTSIDE) & (outer > 0.0)
     outer_comp = _components_meeting(possible & ~inside_any, a, b, reach_outer & possible)
     outer_set = outer_comp | (possible & touch_q)
     return NarrowBounds(
         inner_rad2=max(math.nextafter(math.fsum(boxes.inner_part[inner_set].tolist()), -math.inf), 0.0),
-        outer_rad2=math.nextafter(math.fsum(boxes.outer_part[outer_set].tolist()), math.inf),
+        outer_rad2=math.nextafter(math.fsum(outer[outer_set].tolist()), math.inf),
         inner_boxes=inner_set,
         outer_boxes=outer_set,
     )

@@ -164,12 +164,25 @@ def workspace(
                 f"theta [{comp['theta_range'][0]:+.3f}, {comp['theta_range'][1]:+.3f}]  "
                 f"phi [{comp['phi_range'][0]:+.3f}, {comp['phi_range'][1]:+.3f}]"
             )
-        if cert is not None:
+        if cert is not None and "robust_inner_rad2" in data:
             out.echo(
-                f"  certified{' (robust)' if tolerances else ''}: joint area in "
+                f"  certified robust (feasible for every build): joint area in "
+                f"[{data['robust_inner_rad2']:.6f}, {data['robust_outer_rad2']:.6f}] rad^2 "
+                f"(gap {data['robust_relative_gap']:.2e}); some build reaches at most "
+                f"{data['union_outer_rad2']:.6f} rad^2; narrow in "
+                f"[{data['narrow_robust_inner_rad2']:.6f}, {data['narrow_robust_outer_rad2']:.6f}] rad^2; "
+                f"{data['indeterminate']['count']} indeterminate poses"
+                f"{' (count proven)' if data['indeterminate']['count_proven'] else ''}; "
+                f"{data['boxes']['total']} boxes in {data['certified_seconds']:.2f} s"
+            )
+        elif cert is not None:
+            out.echo(
+                f"  certified: joint area in "
                 f"[{data['certified_inner_rad2']:.6f}, {data['certified_outer_rad2']:.6f}] rad^2 "
                 f"(gap {data['certified_relative_gap']:.2e}), narrow in "
                 f"[{data['narrow_certified_inner_rad2']:.6f}, {data['narrow_certified_outer_rad2']:.6f}] rad^2, "
+                f"{data['indeterminate']['count']} indeterminate poses"
+                f"{' (count proven)' if data['indeterminate']['count_proven'] else ''}, "
                 f"{data['boxes']['total']} boxes in {data['certified_seconds']:.2f} s"
             )
 
