@@ -165,8 +165,26 @@ def main() -> None:
         sec, work = best_time(lambda p=precision: certify(ParamBox.from_design(design), p), 1)
         rows.append({"case": f"certified_{precision:.0e}", "poses": int(work.boxes.x0.size), "seconds": sec,
                      "poses_per_second": work.boxes.x0.size / sec, "agreement_with_lp": "",
-                     "note": f"boxes; (outer - inner) / inner = {work.relative_gap:.3e}, target <= 1e-4 in < 10 s"})
+                     "note": f"boxes; (outer - inner) / inner = {work.relative_gap:.3e}, proven trigonometry "
+                             "and polygons; target <= 1e-4 in < 5 s"})
         print(f"certified {precision:.0e}: {sec:.2f} s, gap {work.relative_gap:.3e}, {work.boxes.x0.size} boxes")
+
+    from tdesign.certified.indeterminate import certify_indeterminate
+    from tdesign.certified.robust import LENGTH_FIELDS, param_box
+    from tdesign.regions import indeterminate_poses
+
+    poses = [(z.theta, z.phi) for z in indeterminate_poses(design)]
+    sec, zeros = best_time(lambda: certify_indeterminate(ParamBox.from_design(design), poses), 1)
+    rows.append({"case": "certified_indeterminate", "poses": zeros.count, "seconds": sec,
+                 "poses_per_second": zeros.count / sec, "agreement_with_lp": "",
+                 "note": f"Krawczyk boxes and the torus proven free elsewhere; count proven {zeros.proven}, "
+                         f"widest box {zeros.widths_rad.max():.1e} rad"})
+    robust_box = param_box(design, dict.fromkeys(LENGTH_FIELDS, 1e-4))
+    sec, rob = best_time(lambda: certify(robust_box, 1e-3, max_level=8), 1)
+    rows.append({"case": "certified_robust_0.1mm", "poses": int(rob.boxes.x0.size), "seconds": sec,
+                 "poses_per_second": rob.boxes.x0.size / sec, "agreement_with_lp": "",
+                 "note": f"boxes; robust set in [{rob.inner_rad2:.5f}, {rob.robust_outer_rad2:.5f}] rad^2, "
+                         f"gap {(rob.robust_outer_rad2 - rob.inner_rad2) / rob.inner_rad2:.2e}, target <= 5e-3"})
 
     rows.append({"case": "ratio_closed_form_over_floor", "poses": n_fast, "seconds": sec_cf / sec_floor,
                  "poses_per_second": 0.0, "agreement_with_lp": "", "note": "target <= 2.5"})

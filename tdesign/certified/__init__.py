@@ -1,9 +1,15 @@
 """A certified static workspace: interval enclosures, branch and prune, proven area bounds.
 
 :func:`certified_workspace` runs the whole chain for a design (or a box of designs given by
-tolerances): :mod:`~tdesign.certified.enclosure` encloses ``det W`` and the sign conditions
-on boxes of poses, :mod:`~tdesign.certified.branch` proves boxes inside or outside, and
+tolerances): :mod:`~tdesign.certified.trig` encloses cosine and sine (angles in units of pi),
+:mod:`~tdesign.certified.enclosure` encloses ``det W`` and the sign conditions on boxes of
+poses, :mod:`~tdesign.certified.branch` proves boxes inside or outside (with
+:mod:`~tdesign.certified.polygon`'s proven areas on the last level),
+:mod:`~tdesign.certified.indeterminate` proves the indeterminate poses and their count, and
 :mod:`~tdesign.certified.topology` bounds the narrow region from the boxes' connectivity.
+For a box of designs the inner bound holds for every build (the robust workspace), its own
+outer bound excludes what some build cannot hold, and the union's outer bound what no build
+can.
 """
 
 from __future__ import annotations

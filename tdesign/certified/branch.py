@@ -201,8 +201,7 @@ def _affine_parts(enc: Enclosure, half_lo: float, half_hi: float, robust: bool =
     range, not the box size, keeps a box undecided); and the sides of each box its inner
     polygon's region is proven to reach (bits of :data:`~tdesign.certified.polygon.SIDE_BITS`);
     and for a design range (``robust``) the outer bound of the robust set (poses feasible for
-    every build) from each row's worst build (:class:`~tdesign.certified.enclosure.Enclosure`),
-    with the robust gap as the improvable part."""
+    every build) from each row's worst build (:class:`~tdesign.certified.enclosure.Enclosure`)."""
     n = enc.lo.shape[1]
     sides = np.zeros(n, dtype=np.int64)
     box_hi = float(_round_up(np.asarray((2.0 * half_hi) ** 2)))
@@ -238,8 +237,6 @@ def _affine_parts(enc: Enclosure, half_lo: float, half_hi: float, robust: bool =
     if robust:
         rob = np.minimum(_round_up(box_hi - complement_area_lower(lines_rob, half_hi)), box_hi)
         robust_outer[idx] = np.minimum(rob, outer[idx])
-        improvable = robust_outer - inner
-        return inner, outer, improvable, sides, robust_outer
     if (enc.design_error[1:, idx] > 0.0).any():
         # Halving a box cannot decide it where, on every row straddling 0, the pose part of
         # the affine error is below _DESIGN_LIMITED times the design part.
@@ -350,7 +347,7 @@ def certify(
                 _, outer_nominal, _, _, _ = _affine_parts(nominal, half_lo, half_hi)
                 part_rob = np.where(out_nominal, 0.0, np.minimum(part_rob, outer_nominal))
                 part_rob = np.maximum(part_rob, part_in)
-                gap = part_rob - part_in
+                gap = gap + (part_rob - part_in)  # the union's improvable part and the robust gap
             budget = precision * (inner_area + float(part_in.sum()))
             if level == max_level or final_gap + float(gap.sum()) <= budget:
                 keep[:] = True
