@@ -151,7 +151,7 @@ Num = Any  # Interval or Dual: the formulas below run on both
 
 def cable_matrix(ct: Num, st: Num, cp: Num, sp: Num, p: Mapping[str, Num]) -> tuple[list[Num], list[Num], list[Num]]:
     """Columns ``(v_ix, v_iy, m_i)`` of ``V`` (unnormalised cable vectors and their moments
-    about P) from cosines and sines, cables in MODEL.md's order."""
+    about P) from cosines and sines, cables in the package's order (central, left, right)."""
     b0h, b1h = p["b0"] * 0.5, p["b1"] * 0.5
     h1, l0 = p["h1"], p["l0"]
     l0cp, l0sp = l0 * cp, l0 * sp

@@ -1,7 +1,7 @@
 """Certified indeterminate poses: each point of ``Z`` in a tiny proven box, none elsewhere.
 
 ``Z`` is the set of poses where ``det W`` and the three Cramer numerators ``N_i`` vanish
-(MODEL.md, Regions). With ``V = W diag(L)`` (unnormalised cable vectors, lengths
+(:mod:`tdesign.regions`). With ``V = W diag(L)`` (unnormalised cable vectors, lengths
 ``L_i > 0``) the zeros are those of ``det V`` and of ``adj(V) (0, m g, 0)``, i.e. of ``det V``
 and the three minors ``M_i`` of ``V`` without its y row (``N_i`` is ``+-m g M_i`` up to the
 positive factor ``L_0 L_1 L_2 / L_i``).
