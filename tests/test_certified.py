@@ -26,9 +26,10 @@ DESIGNS = [BUILTIN_DESIGNS["fig1a"], BUILTIN_DESIGNS["fig5"],
 
 
 def _exact_rows(design: Design, theta: float, phi: float) -> list[mpmath.mpf]:
-    """The seven functions at one pose in 50-digit arithmetic, from the normalised W."""
+    """The seven functions at the pose ``pi (theta, phi)`` in 50-digit arithmetic, from the
+    normalised W (angles in units of pi, as the enclosures take them)."""
     mp = mpmath.mp
-    th, ph = mp.mpf(theta), mp.mpf(phi)
+    th, ph = mp.mpf(theta) * mp.pi, mp.mpf(phi) * mp.pi
     f = {k: mp.mpf(getattr(design, k)) for k in ("b0", "b1", "h0", "h1", "l0", "mass", "t_min", "t_max", "g")}
     ct, st, cp, sp = mp.cos(th), mp.sin(th), mp.cos(ph), mp.sin(ph)
     c1 = (f["l0"] * cp, f["h0"] + f["l0"] * sp)
@@ -67,9 +68,9 @@ def test_enclosures_hold_the_50_digit_values_at_random_points_of_random_boxes(de
     mpmath.mp.dps = 50
     rng = np.random.default_rng(7)
     n = 40
-    size = 10.0 ** rng.uniform(-6, -0.5, n)
-    th0 = rng.uniform(-np.pi, np.pi - size)
-    ph0 = rng.uniform(-np.pi, np.pi - size)
+    size = 10.0 ** rng.uniform(-6, -1, n)  # in units of pi, as every box edge
+    th0 = rng.uniform(-1, 1 - size)
+    ph0 = rng.uniform(-1, 1 - size)
     enc = enclose(th0, th0 + size, ph0, ph0 + size, ParamBox.from_design(design))
     for k in range(n):
         a, b = rng.uniform(size=2)
@@ -94,8 +95,8 @@ def test_enclosures_hold_exact_rational_values_of_det_and_numerators() -> None:
         u_p = Fraction(int(rng.integers(-400, 400)), int(rng.integers(1, 300)))
         ct, st = _rational_trig(u_t)
         cp, sp = _rational_trig(u_p)
-        theta, phi = 2 * math.atan(float(u_t)), 2 * math.atan(float(u_p))
-        h = 10.0 ** rng.uniform(-5, -1)
+        theta, phi = 2 * math.atan(float(u_t)) / math.pi, 2 * math.atan(float(u_p)) / math.pi
+        h = 10.0 ** rng.uniform(-5, -1)  # units of pi: far above the rounding of theta
         enc = enclose(np.array([theta - h]), np.array([theta + h]), np.array([phi - h]), np.array([phi + h]),
                       ParamBox.from_design(design))
         c1 = (f["l0"] * cp, f["h0"] + f["l0"] * sp)
@@ -125,7 +126,7 @@ def test_point_functions_are_det_w_and_numerators_times_the_cable_lengths(design
 
     rng = np.random.default_rng(1)
     th, ph = rng.uniform(-np.pi, np.pi, 50), rng.uniform(-np.pi, np.pi, 50)
-    rows = point_functions(design, th, ph)
+    rows = point_functions(design, th / np.pi, ph / np.pi)
     numer, det = cramer_numerators(design, th, ph)
     v, _ = cable_vectors(design, th, ph)
     lengths = np.linalg.norm(v, axis=-1)
@@ -138,9 +139,9 @@ def test_point_functions_are_det_w_and_numerators_times_the_cable_lengths(design
 def test_affine_error_shrinks_quadratically_with_the_box() -> None:
     design = BUILTIN_DESIGNS["fig1a"]
     rng = np.random.default_rng(5)
-    c = rng.uniform(-3, 3, (2, 200))
+    c = rng.uniform(-0.95, 0.95, (2, 200))
     errors = []
-    for h in (1e-2, 5e-3):
+    for h in (3e-3, 1.5e-3):
         enc = enclose(c[0] - h, c[0] + h, c[1] - h, c[1] + h, ParamBox.from_design(design))
         errors.append(enc.error)
     ratio = np.median(errors[1] / errors[0], axis=1)
@@ -205,7 +206,11 @@ def test_narrow_bounds_hold_the_reference_narrow_share() -> None:
     summary = certified_workspace(BUILTIN_DESIGNS["fig1a"], precision=1e-3)
     torus = 4 * np.pi**2
     assert summary.narrow.inner_rad2 <= 0.00302 * torus <= summary.narrow.outer_rad2
-    assert summary.narrow.outer_rad2 - summary.narrow.inner_rad2 < 0.15 * summary.narrow.inner_rad2
+    assert summary.narrow.outer_rad2 - summary.narrow.inner_rad2 < 0.04 * summary.narrow.inner_rad2
+    # the cut is at the certified indeterminate poses: eight, proven, in boxes of 1e-10 rad
+    assert summary.indeterminate.count == 8
+    assert summary.indeterminate.proven
+    assert summary.to_dict()["indeterminate"]["max_box_width_rad"] <= 1e-10
 
 
 def test_zero_tolerances_give_the_plain_certification() -> None:
@@ -233,6 +238,34 @@ def test_robust_bounds_bracket_the_plain_ones_and_every_corner_design() -> None:
             assert feasibility(corner, th, ph).feasible.all()
 
 
+def test_the_robust_sets_own_outer_bound_excludes_only_poses_some_build_cannot_hold() -> None:
+    import itertools
+
+    design = BUILTIN_DESIGNS["fig1a"]
+    tol = {"l0": 2e-4, "h1": 2e-4}
+    plain = certify(ParamBox.from_design(design), precision=1e-2, max_level=6)
+    robust = certify(param_box(design, tol), precision=1e-2, max_level=6)
+    # robust inner <= robust outer <= union outer, and the nominal design's bounds in between
+    assert robust.inner_rad2 <= robust.robust_outer_rad2 <= robust.outer_rad2
+    assert robust.robust_outer_rad2 < plain.outer_rad2 < robust.outer_rad2
+    assert robust.robust_outer_rad2 - robust.inner_rad2 < 0.5 * (robust.outer_rad2 - robust.inner_rad2)
+    # boxes the robust outer bound drops: every pose in them is infeasible for some corner build
+    boxes = robust.boxes
+    dropped = np.flatnonzero((boxes.robust_outer_part == 0.0) & (boxes.outer_part > 0.0))
+    assert dropped.size > 50
+    rng = np.random.default_rng(8)
+    idx = rng.choice(dropped, 150)
+    t0, t1, p0, p1 = boxes.edges()
+    th = t0[idx] + (t1[idx] - t0[idx]) * rng.uniform(size=idx.size)
+    ph = p0[idx] + (p1[idx] - p0[idx]) * rng.uniform(size=idx.size)
+    feasible_all = np.ones(idx.size, dtype=bool)
+    for signs in itertools.product((-1, 1), repeat=2):
+        corner = design.replace(**{f: getattr(design, f) + s * h for (f, h), s in zip(tol.items(), signs, strict=True)})
+        feasible_all &= feasibility(corner, th, ph).feasible
+    feasible_all &= feasibility(design, th, ph).feasible
+    assert not feasible_all.any()
+
+
 @pytest.mark.parametrize(("items", "field"), [
     (["l0"], "l0"), (["nope=1"], "nope"), (["k_lateral=1"], "k_lateral"), (["l0=-1"], "l0"),
     (["l0=nan"], "l0"), (["l0=1e-4", "l0=2e-4"], "l0"),
@@ -258,6 +291,16 @@ def test_cli_writes_the_certified_keys_and_refuses_bad_options(tmp_path: object)
                 "narrow_certified_outer_rad2", "boxes", "seconds"):
         assert key in data
     assert data["certified_inner_rad2"] <= data["certified_outer_rad2"]
+    assert data["indeterminate"]["count"] == 8
+    assert data["indeterminate"]["count_proven"]
+    # robust: the robust set's own bounds beside the union's outer bound
+    res = runner.invoke(app, ["workspace", "fig5", "--grid", "100", "--certified", "--precision", "2e-2",
+                              "--tol", "l0=1e-4", "--json", str(out)])
+    assert res.exit_code == 0, res.output
+    data = json.loads(out.read_text())
+    assert data["robust_inner_rad2"] <= data["robust_outer_rad2"] <= data["union_outer_rad2"]
+    assert data["narrow_robust_inner_rad2"] <= data["narrow_robust_outer_rad2"] <= data["narrow_union_outer_rad2"]
+    assert "every build" in res.output
     for bad in (["--precision", "0"], ["--precision", "nan"], ["--tol", "l0=x"], ["--tol", "h0=1"]):
         res = runner.invoke(app, ["workspace", "fig5", "--certified", *bad, "--json", str(tmp_path) + "/bad.json"])
         assert res.exit_code == 2

@@ -19,17 +19,20 @@ fields) by the mean-value form ``f(c) + grad f(X) . (X - c)`` intersected with t
 interval extension ``f(X)``: ``f(c)`` in interval arithmetic at the float centre ``c``,
 ``grad f(X)`` by forward-mode interval differentiation (:class:`~tdesign.certified.interval.Dual`)
 of the same formulas, so the derivatives are analytic and the width shrinks like the
-square of the box size. Every box is widened by :data:`PAD` rad before it is enclosed, so
-that the rounding of its float edges (and of ``pi`` at the seam) leaves no pose out.
+square of the box size. Box edges are given in units of pi (exact floats, see
+:mod:`~tdesign.certified.trig`), so a box is exactly the real set of angles it names: no
+pose is lost to the rounding of its edges, and boxes that share an edge share it exactly.
 
 The same data give an affine bound on the box: with ``m = mid(grad f(X))`` (floats),
 ``f(x) in f(c) + m . (x - c) + [-E, E]`` for every ``x`` in the box, where
 ``E = sum_k max|grad_k f(X) - m_k| r_k`` (plus ``max|grad_p f| r_p`` over the design
-fields), ``r`` the half-widths; ``E`` is rounded up.
+fields), ``r`` upper bounds of the half-widths [rad] and ``c`` the exact centre
+``pi (f_lo + f_hi) / 2``; ``E`` is rounded up.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -37,12 +40,12 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from tdesign.certified.interval import Dual, Interval, cos_sin_box, cos_sin_point, norm
+from tdesign.certified.interval import Dual, Interval, norm
+from tdesign.certified.trig import cos_sin_pi, cos_sin_pi_box, times_pi
 from tdesign.design import Design
 
 __all__ = [
     "FUNCTION_NAMES",
-    "PAD",
     "STATIC_FIELDS",
     "Enclosure",
     "ParamBox",
@@ -56,8 +59,6 @@ FloatArray = npt.NDArray[np.float64]
 STATIC_FIELDS: tuple[str, ...] = ("b0", "b1", "h0", "h1", "l0", "mass", "t_min", "t_max")
 #: Rows of an :class:`Enclosure`.
 FUNCTION_NAMES: tuple[str, ...] = ("D", "A0", "A1", "A2", "B0", "B1", "B2")
-#: Widening of every box before it is enclosed [rad].
-PAD = 1e-15
 
 
 @dataclass(frozen=True)
@@ -67,14 +68,29 @@ class ParamBox:
     Attributes
     ----------
     lo, hi : dict of str to float
-        Ends of each field of :data:`STATIC_FIELDS` [m, kg, N].
+        Ends of each field of :data:`STATIC_FIELDS` [m, kg, N] (rounded outwards: every
+        build of the tolerance lies within).
     g : float
         Gravitational acceleration [m/s^2].
+    build_lo, build_hi : dict of str to float, optional
+        Floats that are builds within the tolerance (rounded inwards), used as the worst
+        builds of the robust outer bound; default ``lo`` and ``hi``.
+    nominal : dict of str to float, optional
+        A build within the tolerance (the nominal design).
     """
 
     lo: Mapping[str, float]
     hi: Mapping[str, float]
     g: float
+    build_lo: Mapping[str, float] | None = None
+    build_hi: Mapping[str, float] | None = None
+    nominal: Mapping[str, float] | None = None
+
+    def nominal_box(self) -> ParamBox:
+        """The degenerate box of the nominal build (default: the range's float midpoints,
+        which a range of more than one float always holds)."""
+        values = dict(self.nominal) if self.nominal is not None else {f: self.mid(f) for f in STATIC_FIELDS}
+        return ParamBox(values, dict(values), self.g)
 
     @staticmethod
     def from_design(design: Design) -> ParamBox:
@@ -108,8 +124,14 @@ class Enclosure:
         ``E`` of the affine bound.
     design_error : ndarray, shape (7, n)
         The part of ``E`` due to the design range (0 for one design).
+    robust_error, design_shift : ndarray, shape (7, n)
+        For the robust outer bound: with ``m_p`` the midpoint design gradient and ``p_r``
+        the build at the corner against it (``build_lo`` or ``build_hi`` of each field),
+        ``f(x, p_r) <= f(c) + m . (x - c) + robust_error - design_shift`` on the box;
+        ``robust_error`` is the pose part of ``E`` plus ``sum max|grad_p f - m_p| r_p``,
+        ``design_shift`` a lower bound of ``sum |m_p| |p_r - p_c|`` (both 0 for one design).
     centre : ndarray, shape (2, n)
-        The float box centres ``(theta, phi)`` [rad].
+        The box centres ``(theta, phi)`` in units of pi (exact) [-].
     """
 
     lo: FloatArray
@@ -120,14 +142,16 @@ class Enclosure:
     error: FloatArray
     design_error: FloatArray
     centre: FloatArray
+    robust_error: FloatArray
+    design_shift: FloatArray
 
 
 Num = Any  # Interval or Dual: the formulas below run on both
 
 
-def _functions(ct: Num, st: Num, cp: Num, sp: Num, p: Mapping[str, Num], g: float,
-               t_min_zero: bool) -> list[Num]:
-    """``D``, ``A_i``, ``B_i`` from cosines and sines (the module's formulas)."""
+def cable_matrix(ct: Num, st: Num, cp: Num, sp: Num, p: Mapping[str, Num]) -> tuple[list[Num], list[Num], list[Num]]:
+    """Columns ``(v_ix, v_iy, m_i)`` of ``V`` (unnormalised cable vectors and their moments
+    about P) from cosines and sines, cables in the package's order (central, left, right)."""
     b0h, b1h = p["b0"] * 0.5, p["b1"] * 0.5
     h1, l0 = p["h1"], p["l0"]
     l0cp, l0sp = l0 * cp, l0 * sp
@@ -142,6 +166,14 @@ def _functions(ct: Num, st: Num, cp: Num, sp: Num, p: Mapping[str, Num], g: floa
     m0 = -(h1 * l0) * (ct * cp + st * sp)
     m1 = bs * v1x - bc * v1y
     m2 = bc * v2y - bs * v2x
+    return [v0x, v1x, v2x], [v0y, v1y, v2y], [m0, m1, m2]
+
+
+def _functions(ct: Num, st: Num, cp: Num, sp: Num, p: Mapping[str, Num], g: float,
+               t_min_zero: bool) -> list[Num]:
+    """``D``, ``A_i``, ``B_i`` from cosines and sines (the module's formulas)."""
+    (v0x, v1x, v2x), (v0y, v1y, v2y), (m0, m1, m2) = cable_matrix(ct, st, cp, sp, p)
+    l0 = p["l0"]
     minor0 = v1x * m2 - v2x * m1
     minor1 = v0x * m2 - v2x * m0
     minor2 = v0x * m1 - v1x * m0
@@ -155,11 +187,12 @@ def _functions(ct: Num, st: Num, cp: Num, sp: Num, p: Mapping[str, Num], g: floa
 
 
 def point_functions(design: Design, theta: npt.ArrayLike, phi: npt.ArrayLike) -> FloatArray:
-    """Float values of :data:`FUNCTION_NAMES` at poses, shape ``(7, ...)`` (for checks)."""
+    """Float values of :data:`FUNCTION_NAMES` at poses ``pi (theta, phi)``, shape ``(7, ...)``
+    (angles in units of pi; midpoints of the enclosures, for checks)."""
     th, ph = np.broadcast_arrays(np.asarray(theta, dtype=float), np.asarray(phi, dtype=float))
     box = ParamBox.from_design(design)
-    ct, st = cos_sin_point(th)
-    cp, sp = cos_sin_point(ph)
+    ct, st = cos_sin_pi(th)
+    cp, sp = cos_sin_pi(ph)
     params = {f: Interval.exact(box.lo[f]) for f in STATIC_FIELDS}
     rows = _functions(ct, st, cp, sp, params, box.g, design.t_min == 0.0)
     return np.stack([np.broadcast_to(r.mid, th.shape) for r in rows])
@@ -169,6 +202,14 @@ def _up(x: FloatArray) -> FloatArray:
     return np.asarray(np.nextafter(x, np.inf))
 
 
+def _down_arr(x: FloatArray) -> FloatArray:
+    return np.asarray(np.nextafter(x, -np.inf))
+
+
+def _down_scalar(x: float) -> float:
+    return max(math.nextafter(x, -math.inf), 0.0)
+
+
 def enclose(
     theta_lo: FloatArray,
     theta_hi: FloatArray,
@@ -176,12 +217,12 @@ def enclose(
     phi_hi: FloatArray,
     params: ParamBox,
 ) -> Enclosure:
-    """Enclose :data:`FUNCTION_NAMES` on the boxes ``[theta_lo, theta_hi] x [phi_lo, phi_hi]``.
+    """Enclose :data:`FUNCTION_NAMES` on the boxes ``pi [theta_lo, theta_hi] x pi [phi_lo, phi_hi]``.
 
     Parameters
     ----------
     theta_lo, theta_hi, phi_lo, phi_hi : ndarray, shape (n,)
-        Box edges [rad].
+        Box edges in units of pi [-] (the box is exactly these real angles).
     params : ParamBox
         The design, or a range of designs (every pose of a box for every design of it).
 
@@ -189,22 +230,22 @@ def enclose(
     -------
     Enclosure
     """
-    a_th, b_th = np.asarray(theta_lo) - PAD, np.asarray(theta_hi) + PAD
-    a_ph, b_ph = np.asarray(phi_lo) - PAD, np.asarray(phi_hi) + PAD
+    a_th, b_th = np.asarray(theta_lo, dtype=float), np.asarray(theta_hi, dtype=float)
+    a_ph, b_ph = np.asarray(phi_lo, dtype=float), np.asarray(phi_hi, dtype=float)
     c_th, c_ph = 0.5 * a_th + 0.5 * b_th, 0.5 * a_ph + 0.5 * b_ph
     varying = params.varying
     t_min_zero = params.lo["t_min"] == 0.0 and params.hi["t_min"] == 0.0
     k = 2 + len(varying)
 
     # Value at the centre (design at its centre).
-    ct, st = cos_sin_point(c_th)
-    cp, sp = cos_sin_point(c_ph)
+    ct, st = cos_sin_pi(c_th)
+    cp, sp = cos_sin_pi(c_ph)
     p_centre = {f: Interval.exact(params.mid(f) if f in varying else params.lo[f]) for f in STATIC_FIELDS}
     centre = _functions(ct, st, cp, sp, p_centre, params.g, t_min_zero)
 
     # Value and gradient over the box (and the design range).
-    cb_th, sb_th = cos_sin_box(a_th, b_th)
-    cb_ph, sb_ph = cos_sin_box(a_ph, b_ph)
+    cb_th, sb_th = cos_sin_pi_box(a_th, b_th)
+    cb_ph, sb_ph = cos_sin_pi_box(a_ph, b_ph)
     none: list[Interval | None] = [None] * k
 
     def seeded(val: Interval, j: int, der: Interval) -> Dual:
@@ -222,18 +263,26 @@ def enclose(
             p_box[f] = Interval.exact(params.lo[f])
     boxed = _functions(dct, dst, dcp, dsp, p_box, params.g, t_min_zero)
 
-    offsets = [Interval(a_th, b_th) - Interval(c_th), Interval(a_ph, b_ph) - Interval(c_ph)]
+    # x - c [rad] over the box: pi times the offsets in units of pi (the centre is exact).
+    offsets = [times_pi(Interval(a_th) - Interval(c_th), Interval(b_th) - Interval(c_th)),
+               times_pi(Interval(a_ph) - Interval(c_ph), Interval(b_ph) - Interval(c_ph))]
     for f in varying:
         offsets.append(Interval(params.lo[f], params.hi[f]) - Interval.exact(params.mid(f)))
     radius = [np.maximum(-o.lo, o.hi) for o in offsets]
+    # |p_r - p_c| is at least the smaller distance from the centre to a build end
+    b_lo = params.build_lo or params.lo
+    b_hi = params.build_hi or params.hi
+    reach = [float(min(_down_scalar(params.mid(f) - b_lo[f]), _down_scalar(b_hi[f] - params.mid(f))))
+             for f in varying]
     n = np.broadcast(a_th, a_ph).shape
     lo, hi = np.empty((7, *n)), np.empty((7, *n))
     c_lo, c_hi = np.empty((7, *n)), np.empty((7, *n))
     slope, error, design_error = np.zeros((7, 2, *n)), np.zeros((7, *n)), np.zeros((7, *n))
+    robust_error, design_shift = np.zeros((7, *n)), np.zeros((7, *n))
     for row, (fc, fb) in enumerate(zip(centre, boxed, strict=True)):
         value = fb if isinstance(fb, Interval) else fb.val
         mean_value = fc
-        err, err_p = np.zeros(n), np.zeros(n)
+        err, err_p, cross, shift = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
         if isinstance(fb, Dual):
             for j, grad in enumerate(fb.grad):
                 if grad is None:
@@ -247,9 +296,17 @@ def enclose(
                 else:
                     dev = np.maximum(np.abs(grad.lo), np.abs(grad.hi))
                     err_p = _up(err_p + _up(dev * radius[j]))
+                    m = grad.mid
+                    m = np.where(np.isfinite(m), m, 0.0)
+                    spread = _up(np.maximum(np.abs(grad.lo - m), np.abs(grad.hi - m)))
+                    cross = _up(cross + _up(spread * radius[j]))
+                    shift = _down_arr(shift + _down_arr(np.abs(m) * reach[j - 2]))
         enc = value.intersect(mean_value)
         lo[row], hi[row] = np.broadcast_to(enc.lo, n), np.broadcast_to(enc.hi, n)
         c_lo[row], c_hi[row] = np.broadcast_to(fc.lo, n), np.broadcast_to(fc.hi, n)
         error[row] = _up(err + err_p)
         design_error[row] = err_p
-    return Enclosure(lo, hi, c_lo, c_hi, slope, error, design_error, np.stack([c_th, c_ph]))
+        robust_error[row] = _up(err + cross)
+        design_shift[row] = np.maximum(shift, 0.0)
+    return Enclosure(lo, hi, c_lo, c_hi, slope, error, design_error, np.stack([c_th, c_ph]),
+                     robust_error, design_shift)
