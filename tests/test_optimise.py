@@ -591,7 +591,8 @@ def test_the_service_account_words_the_range_and_what_holds_it(small: OptimiseRe
     result = replace(small, spec=replace(small.spec, k_floor=500.0, load=0.05))
     base = modulation(result.base_design, k_floor=500.0, load=0.05)
     best = modulation(result.best_design, k_floor=500.0, load=0.05)
-    assert base.ok and best.ok
+    assert base.ok
+    assert best.ok
     meta = {"spec": result.spec.to_dict()}
     (tmp_path / "tables").mkdir()
     write_csv(tmp_path / "tables" / "optimise_service.csv", pipe.service_table(result, base, best), meta)
