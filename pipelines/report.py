@@ -473,7 +473,7 @@ def _stack_stiffness_section(reports: Path) -> list[str]:
         return []
     tab, meta = _read(path)
     rows = {str(r["stack"]): r for _, r in tab.iterrows()}
-    out = ["## Beyond the paper: an arm of stacked joints", "",
+    out = ["### The stiffness at the tip", "",
            "Modules stacked in series (`tdesign.stack`): module k stands on body k-1 as the single "
            "module stands on the ground. Elastically every body has its own pose, 3N unknowns; the "
            "stiffness at the tip is K_tip = C_tt^-1, C = K^-1 and C_tt its block of the tip's (x, y), "
@@ -675,7 +675,8 @@ def _stack_workspace_section(reports: Path) -> list[str]:
            "A stack puts modules in series: module k sits on body k-1 exactly as the single module "
            "sits on the ground, and carries the weight of every body above it as a force and a moment "
            "(`tdesign workspace STACK`, `tdesign pose STACK --theta a,b --phi c,d`). A pose is feasible "
-           "when every module's tensions are within its bounds; the joint space is the 2N-torus.", ""]
+           "when every module's tensions are within its bounds; the joint space is the 2N-torus.", "",
+           "### Reach and dexterity", ""]
     ref_path = reports / "tables" / "stack_reference.csv"
     if ref_path.is_file():
         ref, _ = _read(ref_path)
