@@ -43,11 +43,16 @@ LENGTHS = ("b0", "b1", "h0", "h1", "l0")
 def study(design: Design, spec: RobustnessSpec, out: Path, workers: int) -> tuple[pd.DataFrame, dict[str, Any]]:
     """Run (or resume) one design's study; its per-sample table and summary."""
     plan = robustness_plan(spec, design)
-    if not out.is_file() or read_meta(out).get("spec_sha256") != plan.digest():
-        # a finished table of this very plan (its sidecar says which) is kept as it is
-        run_sweep(plan, out, workers=workers, resume=journal_path(out).exists())
     record = evaluate(design, grid=spec.grid, metrics=spec.metrics, ratio=spec.ratio,
                       delta=spec.delta, cable_min=spec.cable_min, f_min=spec.f_min)
+    # a finished table of this very plan (its sidecar says which) is kept as it is, unless
+    # the record has gained a column since it was written (the package changed under it)
+    same_plan = out.is_file() and read_meta(out).get("spec_sha256") == plan.digest()
+    if same_plan and not set(record) <= set(pd.read_csv(out, nrows=0).columns):
+        out.unlink()
+        same_plan = False
+    if not same_plan:
+        run_sweep(plan, out, workers=workers, resume=journal_path(out).exists())
     frame = pd.read_csv(out, keep_default_na=False)
     return frame, summarize_study(spec, record, {c: frame[c].tolist() for c in frame.columns})
 

@@ -583,6 +583,27 @@ def test_robustness_pipeline_reuses_a_finished_study_of_the_same_plan_only(
     assert len(runs) == 1  # another plan is run again
 
 
+def test_robustness_pipeline_recomputes_a_finished_study_whose_table_lacks_a_record_column(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from tdesign.robustness import RobustnessSpec
+    from tdesign.tolerance import Tolerance
+
+    pipe = _pipeline("robustness")
+    fig5 = BUILTIN_DESIGNS["fig5"]
+    spec = RobustnessSpec(tolerances=(Tolerance("l0", 1e-4),), samples=2, grid=60, metrics=("workspace",))
+    out = tmp_path / "samples.csv"
+    first, _ = pipe.study(fig5, spec, out, 1)
+    meta = out.with_name(out.name + ".meta.json").read_text(encoding="utf-8")
+    out.write_text(first.drop(columns=["region_grid"]).to_csv(index=False), encoding="utf-8")
+    out.with_name(out.name + ".meta.json").write_text(meta, encoding="utf-8")  # same plan, older columns
+    runs: list[Any] = []
+    real = pipe.run_sweep
+    monkeypatch.setattr(pipe, "run_sweep", lambda *a, **k: runs.append(a) or real(*a, **k))
+    again, _ = pipe.study(fig5, spec, out, 1)
+    assert len(runs) == 1
+    assert "region_grid" in again.columns
+
+
 def test_the_service_account_words_the_range_and_what_holds_it(small: OptimiseResult, tmp_path: Path) -> None:
     from dataclasses import replace
 
