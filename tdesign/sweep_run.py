@@ -211,13 +211,18 @@ def _row_ok(record: Mapping[str, Any], columns: Sequence[str], plan: SweepPlan |
     return True
 
 
-def read_journal(path: str | Path, plan: SweepPlan | None = None) -> SweepRows:
+def read_journal(
+    path: str | Path,
+    plan: SweepPlan | None = None,
+    row_ok: Callable[[Mapping[str, Any]], bool] | None = None,
+) -> SweepRows:
     """Read a journal: header digest and the rows that can be trusted (first wins).
 
     A row is kept when it is valid JSON, its checksum (keyed to the header's plan
     digest) holds and its content is whole (:func:`_row_ok`: no NaN or overflow, no
-    missing or unknown key, with ``plan`` the plan's own point at its index); any other
-    row is listed in ``rejected`` and computed again on resume.
+    missing or unknown key, with ``plan`` the plan's own point at its index; or
+    ``row_ok``, for a journal whose rows are not a sweep's); any other row is listed in
+    ``rejected`` and computed again on resume.
     """
     data = Path(path).read_bytes()
     lines = data.splitlines(keepends=True)
@@ -246,7 +251,8 @@ def read_journal(path: str | Path, plan: SweepPlan | None = None) -> SweepRows:
             rejected.append(n)
             continue
         sha = record.pop("sha", None)
-        if not _row_ok(record, columns, plan) or sha != row_digest(record, key):
+        whole = row_ok(record) if row_ok is not None else _row_ok(record, columns, plan)
+        if not whole or sha != row_digest(record, key):
             rejected.append(n)
             continue
         rows.setdefault(record["index"], record)

@@ -10,6 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from tdesign.cli import app
+from tdesign.sweep_run import JOURNAL_FORMAT
 
 runner = CliRunner()
 
@@ -175,7 +176,27 @@ def test_a_journal_of_another_run_is_refused(tmp_path: Path) -> None:
     spec = _spec(tmp_path, SMALL)
     out = tmp_path / "best.toml"
     (tmp_path / "best.toml.journal").write_text(
-        '{"format": "tdesign-sweep-journal/2", "sha256": "abc"}\n', encoding="utf-8")
+        json.dumps({"format": JOURNAL_FORMAT, "sha256": "abc"}) + "\n", encoding="utf-8")
     result = runner.invoke(app, ["optimise", str(spec), "--out", str(out), "--resume", "--quiet"])
     assert result.exit_code == 2
     assert "the run changed since this journal was written" in result.output
+
+
+def test_an_evaluation_journal_reuses_only_whole_rows_signed_for_its_run(tmp_path: Path) -> None:
+    from tdesign.optimise.journal import EvaluationJournal, _line
+    from tdesign.optimise.problem import Evaluation
+
+    path = tmp_path / "o.toml.journal"
+    journal = EvaluationJournal(path, "run-a")
+    journal.record(0, Evaluation((0.1, 0.2), 3.5, True, 0.0, {"modulation_range": 3.5, "status": "ok"}))
+    journal.close()
+    good = {"index": 1, "x": [0.3], "objective": 1.0, "feasible": True, "violation": 0.0, "metrics": {}}
+    with path.open("a", encoding="utf-8") as fh:
+        fh.write(_line(good, "run-b"))  # signed for another run
+        fh.write(_line({**good, "index": 2, "metrics": {"m": None}}, "run-a"))  # not a plain value
+        fh.write(_line({**good, "index": 3, "extra": 1}, "run-a"))  # an unknown key
+    again = EvaluationJournal(path, "run-a", resume=True)
+    again.close()
+    assert sorted(again.rows) == [0]
+    assert again.lookup(0, (0.1, 0.2)) is not None
+    assert again.lookup(0, (0.1, 0.25)) is None  # another point at that index is computed

@@ -56,7 +56,7 @@ def _report_module():  # type: ignore[no-untyped-def]
 def test_report_paragraphs_quote_the_table(reports: Path) -> None:
     text = "\n".join(_report_module()._stack_stiffness_section(reports))
     table = pd.read_csv(reports / "tables" / "stack_stiffness.csv").set_index("stack")
-    assert "## Beyond the paper: an arm of stacked joints" in text
+    assert "### The stiffness at the tip" in text
     s2 = table.loc["s2"]
     for value in (s2["k_tip_min_lo"], s2["k_tip_min_max"], s2["k_tip_min_peak"], s2["f_lo"]):
         assert f"{value:.4g}" in text

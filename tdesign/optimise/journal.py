@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -50,13 +51,14 @@ class EvaluationJournal:
         from tdesign.sweep_run import JOURNAL_FORMAT, read_journal
 
         self.path = path
+        self.digest = digest
         self.rows: dict[int, dict[str, Any]] = {}
         self.reused = 0
         if path.exists():
             if not resume:
                 raise InputError(str(path), "a journal of an unfinished optimisation exists: pass "
                                  "--resume to continue it or remove the file to start again")
-            found = read_journal(path)
+            found = read_journal(path, row_ok=_row_ok)
             if found.digest != digest:
                 raise InputError(str(path), f"the run changed since this journal was written (hash "
                                  f"{found.digest[:12]}, now {digest[:12]}): remove it to start again")
@@ -67,7 +69,7 @@ class EvaluationJournal:
         with atomic_open(path) as fh:  # header and kept rows at once: never a headless journal
             fh.write(json.dumps(header, sort_keys=True) + "\n")
             for row in self.rows.values():
-                fh.write(_line(row))
+                fh.write(_line(row, digest))
         self._fh: IO[str] = path.open("a", encoding="utf-8", newline="\n")
 
     def lookup(self, index: int, x: tuple[float, ...]) -> Evaluation | None:
@@ -84,7 +86,7 @@ class EvaluationJournal:
         row = {"index": index, "x": list(ev.x), "objective": ev.objective, "feasible": ev.feasible,
                "violation": ev.violation, "metrics": ev.metrics}
         self.rows[index] = row
-        self._fh.write(_line(row))
+        self._fh.write(_line(row, self.digest))
         self._fh.flush()
 
     def close(self) -> None:
@@ -100,7 +102,27 @@ class EvaluationJournal:
         self.path.unlink(missing_ok=True)
 
 
-def _line(row: Mapping[str, Any]) -> str:
+def _line(row: Mapping[str, Any], digest: str) -> str:
+    """A journal line, its checksum keyed to the run (a row of another run does not check)."""
     from tdesign.sweep_run import row_digest
 
-    return json.dumps({**row, "sha": row_digest(row)}, allow_nan=False, separators=(",", ":")) + "\n"
+    return json.dumps({**row, "sha": row_digest(row, digest)}, allow_nan=False, separators=(",", ":")) + "\n"
+
+
+def _finite(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _row_ok(row: Mapping[str, Any]) -> bool:
+    """Whether a journal row is whole: its keys, an index, finite numbers, plain metrics."""
+    if set(row) != {"index", "x", "objective", "feasible", "violation", "metrics"}:
+        return False
+    index, x, metrics = row["index"], row["x"], row["metrics"]
+    if not isinstance(index, int) or isinstance(index, bool) or index < 0:
+        return False
+    if not isinstance(x, list) or not x or not all(_finite(v) for v in x):
+        return False
+    if not (_finite(row["objective"]) and _finite(row["violation"]) and isinstance(row["feasible"], bool)):
+        return False
+    return isinstance(metrics, dict) and all(
+        isinstance(v, str | bool) or _finite(v) for v in metrics.values())
