@@ -27,6 +27,7 @@ __all__ = [
     "design_from_mapping",
     "load_design",
     "parse_overrides",
+    "read_toml",
 ]
 
 
@@ -193,6 +194,16 @@ def parse_overrides(items: Iterable[str]) -> dict[str, float | str]:
     return out
 
 
+def read_toml(path: Path) -> dict[str, Any]:
+    """The table of a TOML file (a design or a stack file); bad TOML is a one-line :class:`DesignError`."""
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise DesignError(str(path), f"bad TOML: {exc}") from None
+    except RecursionError:
+        raise DesignError(str(path), "bad TOML: nested too deeply") from None
+
+
 def load_design(spec: str | Path, overrides: Iterable[str] = ()) -> Design:
     """Resolve a built-in name or a TOML design file, then apply ``KEY=VALUE`` overrides.
 
@@ -217,12 +228,7 @@ def load_design(spec: str | Path, overrides: Iterable[str] = ()) -> Design:
         if not path.is_file():
             known = ", ".join(BUILTIN_DESIGNS)
             raise DesignError("design", f"{text!r} is neither a built-in ({known}) nor a file")
-        try:
-            values = tomllib.loads(path.read_text(encoding="utf-8"))
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise DesignError(str(path), f"bad TOML: {exc}") from None
-        except RecursionError:
-            raise DesignError(str(path), "bad TOML: nested too deeply") from None
+        values = read_toml(path)
         nested = [k for k, v in values.items() if isinstance(v, dict)]
         if nested:
             raise DesignError(nested[0], "design files are flat: tables are not allowed")

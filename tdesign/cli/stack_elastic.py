@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
 
 from tdesign.cli._common import Outputs
 from tdesign.cli._progress import spinner
@@ -57,14 +56,6 @@ def parse_stack_forces(items: list[str] | None, n_modules: int) -> list[tuple[fl
     return out
 
 
-def _fmt(value: Any) -> str:
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    return str(value)
-
-
 def stiffness_of_stack(
     spec: str, forces: list[str] | None, sets: list[str] | None, csv_path: Path | None, quiet: bool,
     rigid: bool,
@@ -91,6 +82,8 @@ def stiffness_of_stack(
              f"{len(cases)} case(s)")
     cols = ["case", "tip_x", "tip_y", "tip_theta", "k_tip_max", "k_tip_min", "stable", "stable_force_control",
             *(f"t_central_{k}" for k in range(1, stack.n_modules + 1))]
+    from tdesign.cli.stiffness import _fmt
+
     cells = [[_fmt(r[c]) for c in cols] for r in frame.to_dict("records")]
     widths = [max([len(c)] + [len(row[j]) for row in cells]) for j, c in enumerate(cols)]
     out.echo("  ".join(c.rjust(w) for c, w in zip(cols, widths, strict=True)))

@@ -21,24 +21,22 @@ a design's (:func:`tdesign.design.parse_overrides`).
 
 from __future__ import annotations
 
-import tomllib
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from tdesign.design import BUILTIN_DESIGNS, Design, DesignError, design_from_mapping, load_design, parse_overrides
+from tdesign.design import (
+    BUILTIN_DESIGNS,
+    Design,
+    DesignError,
+    design_from_mapping,
+    load_design,
+    parse_overrides,
+    read_toml,
+)
 from tdesign.stack.model import BUILTIN_STACKS, Stack, StackError
 
 __all__ = ["is_stack_file", "load_stack", "load_system", "stack_from_mapping"]
-
-
-def _read_toml(path: Path) -> dict[str, Any]:
-    try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise DesignError(str(path), f"bad TOML: {exc}") from None
-    except RecursionError:
-        raise DesignError(str(path), "bad TOML: nested too deeply") from None
 
 
 def is_stack_file(path: str | Path) -> bool:
@@ -47,7 +45,7 @@ def is_stack_file(path: str | Path) -> bool:
     if not p.is_file():
         return False
     try:
-        values = _read_toml(p)
+        values = read_toml(p)
     except DesignError:
         return False
     return "module" in values
@@ -170,7 +168,7 @@ def load_stack(spec: str | Path, overrides: Iterable[str] = ()) -> Stack:
         if not path.is_file():
             known = ", ".join(BUILTIN_STACKS)
             raise StackError("stack", f"{text!r} is neither a built-in stack ({known}) nor a file")
-        values = _read_toml(path)
+        values = read_toml(path)
         if "module" not in values:
             raise StackError(str(path), "not a stack file: it has no [[module]] tables")
         stack = stack_from_mapping(values, folder=path.parent, default_name=path.stem)
