@@ -161,9 +161,9 @@ def test_figure_histograms_hold_every_sample_that_did_not_fail() -> None:
     assert first["l0"] > 0.9
 
 
-def _cmd(out: Path, *extra: str) -> list[str]:
+def _cmd(out: Path, *extra: str, samples: int = 32) -> list[str]:
     return [sys.executable, "-m", "tdesign.cli", "robustness", "fig5", "--tol", "l0=1e-3",
-            "--tol", "h1=1e-3", "--samples", "32", "--grid", "40", "--metrics", "workspace",
+            "--tol", "h1=1e-3", "--samples", str(samples), "--grid", "40", "--metrics", "workspace",
             "--out", str(out), "--quiet", *extra]
 
 
@@ -197,12 +197,13 @@ def test_kill_9_then_resume_gives_the_uninterrupted_file(tmp_path: Path) -> None
 
 
 def test_sigterm_exits_143_and_the_study_resumes(tmp_path: Path) -> None:
+    # 96 samples: on a quiet machine 32 could all be done between the 4th journal row and the signal
     reference = tmp_path / "ref.csv"
-    res = runner.invoke(app, _cmd(reference, "--workers", "1")[3:])
+    res = runner.invoke(app, _cmd(reference, "--workers", "1", samples=96)[3:])
     assert res.exit_code == 0, res.output
     out = tmp_path / "r.csv"
     journal = journal_path(out)
-    proc = subprocess.Popen(_cmd(out, "--workers", "1"), cwd=ROOT, stdout=subprocess.PIPE,
+    proc = subprocess.Popen(_cmd(out, "--workers", "1", samples=96), cwd=ROOT, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120.0
     while not (journal.exists() and len(read_journal(journal).rows) >= 4):
@@ -216,7 +217,7 @@ def test_sigterm_exits_143_and_the_study_resumes(tmp_path: Path) -> None:
     assert len(lines) == 1
     assert lines[0].startswith("terminated: "), err
     assert "--resume" in lines[0]
-    res = runner.invoke(app, _cmd(out, "--workers", "1", "--resume")[3:])
+    res = runner.invoke(app, _cmd(out, "--workers", "1", "--resume", samples=96)[3:])
     assert res.exit_code == 0, res.output
     assert out.read_bytes() == reference.read_bytes()
 
