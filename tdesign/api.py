@@ -410,13 +410,14 @@ def sweep_designs(
     resume: bool = False,
     progress: Callable[[int, int], None] | None = None,
 ) -> pd.DataFrame:
-    """Evaluate a family of designs, and write the table if asked (``tdesign sweep``).
+    """Evaluate a family of designs or stacks, and write the table if asked (``tdesign sweep``).
 
     Parameters
     ----------
     spec : SweepSpec, mapping, str or Path
         A sweep specification: the object, the mapping of a TOML table, or a TOML file
-        (a design file named as ``base`` is looked for beside it).
+        (a design or stack file named as ``base`` is looked for beside it; a stack base
+        sweeps stacks, :mod:`tdesign.stack.metrics`).
     out : str or Path, optional
         The CSV to write; its folder is created if missing (``tdesign sweep --out``, in a
         shell, refuses a missing folder instead, to catch a typo); the journal ``OUT.journal``
@@ -445,12 +446,12 @@ def sweep_designs(
 
     import pandas as pd
 
-    from tdesign.spec import spec_base
+    from tdesign.spec import spec_system
     from tdesign.sweep import plan
     from tdesign.sweep_run import run_sweep
 
     the_spec, path = _sweep_spec(spec)
-    the_plan = plan(the_spec, spec_base(the_spec.base, path))
+    the_plan = plan(the_spec, spec_system(the_spec.base, path))
     if out is None:
         import tempfile
 

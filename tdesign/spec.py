@@ -16,6 +16,7 @@ from tdesign.errors import InputError
 
 if TYPE_CHECKING:
     from tdesign.design import Design
+    from tdesign.stack import Stack
 
 __all__ = [
     "boolean",
@@ -189,3 +190,21 @@ def spec_base(base: str, spec_path: Path | None) -> Design:
             ref = beside
     design = load_design(ref)
     return design if design.name.isprintable() else design.replace(name=printable(design.name))
+
+
+def spec_system(base: str, spec_path: Path | None) -> Design | Stack:
+    """The base of a sweep: a design as :func:`spec_base` gives it, or a stack (a built-in
+    stack name, or a file with ``[[module]]`` tables, relative to the specification's folder
+    when it exists there)."""
+    from tdesign.io import printable
+    from tdesign.stack import BUILTIN_STACKS, Stack, is_stack_file, load_stack
+
+    if base in BUILTIN_STACKS:
+        return BUILTIN_STACKS[base]
+    ref: Path = Path(base)
+    if spec_path is not None and not ref.is_absolute() and (spec_path.parent / base).is_file():
+        ref = spec_path.parent / base
+    if not is_stack_file(ref):
+        return spec_base(base, spec_path)
+    stack = load_stack(ref)
+    return stack if stack.name.isprintable() else Stack(stack.modules, name=printable(stack.name))

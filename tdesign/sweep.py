@@ -1,9 +1,9 @@
-"""Sweep specifications: parse, validate and expand into a list of designs (pure).
+"""Sweep specifications: parse, validate and expand into a list of designs or stacks (pure).
 
 A sweep is a TOML table::
 
-    base = "fig5"                 # a built-in design name or a design file
-    grid = 300                    # workspace cells per axis
+    base = "fig5"                 # a built-in design or stack name, a design or stack file
+    grid = 300                    # workspace cells per axis (default 300; 64 for a stack)
     metrics = ["workspace", "modulation"]
     congruent = true              # optional: b1 = b0 and h1 = h0 in every design
     samples = 50                  # optional: seeded Latin hypercube instead of a full grid
@@ -23,13 +23,23 @@ first parameter varying slowest. With ``samples = N`` they are ``N`` points of
 parameter takes the continuous value ``min + u (max - min)`` (``num`` is ignored), a
 list parameter the element ``floor(u * len)``.
 
+A stack as ``base`` (a built-in stack such as ``s2`` or a file with ``[[module]]`` tables)
+sweeps stacks: a parameter is spelled as in ``--set`` for a stack, ``module.2.l0`` for one
+module (from 1 at the base) and a plain ``l0`` for every module; the metric groups are the
+stack's (:mod:`tdesign.stack.metrics`: ``workspace`` and ``modulation``). Only for a stack:
+``tip_cells`` and ``tip_grid`` (the tip map, as ``tdesign evaluate STACK --tip-cells
+--tip-grid``), ``sobol_samples`` and ``scrambles`` (the estimate of ``N >= 3``, as
+``--samples --scrambles``). With ``congruent`` a swept ``b0`` (``h0``) drags ``b1``
+(``h1``) of the same module, or of every module for a plain name.
+
 On the command line ``--param l0=0.005:0.03:6`` (min:max:num; ``min:max`` with
 ``samples``) and ``--param
 h1=0.04,0.06`` (a list; one value is a list of one) add to or replace the spec's
 parameters. Every mistake raises :class:`~tdesign.errors.InputError` naming the key.
 
 Nothing here reads files: :func:`parse_spec` takes the TOML text, and resolving
-``base`` to a :class:`~tdesign.design.Design` is the caller's job.
+``base`` to a :class:`~tdesign.design.Design` or :class:`~tdesign.stack.Stack` is the
+caller's job (:func:`tdesign.spec.spec_system`).
 """
 
 from __future__ import annotations
@@ -48,6 +58,7 @@ from tdesign.errors import InputError
 from tdesign.limits import check_designs, check_grid
 from tdesign.metrics import check_metrics
 from tdesign.spec import check_keys, common_keys, integer, load_toml, number, replace_named
+from tdesign.stack.model import Stack, StackError, split_field
 from tdesign.wrench.sets import WrenchSet
 
 __all__ = [
@@ -67,7 +78,12 @@ SWEEPABLE: tuple[str, ...] = tuple(f for f in DESIGN_FIELDS if f != "name")
 _TOP_KEYS = (
     "base", "grid", "metrics", "params", "congruent", "samples", "seed", "ratio", "delta",
     "cable_min", "f_min", "k_floor", "load", "wrench", "force_disc",
+    "tip_cells", "tip_grid", "sobol_samples", "scrambles",
 )
+#: Spec keys of a stack base only, with the stack command's option of the same meaning.
+_STACK_KEYS = ("tip_cells", "tip_grid", "sobol_samples", "scrambles")
+#: Default 2N-torus grid of a stack base (``tdesign evaluate STACK``'s).
+STACK_GRID = 64
 _TIED = {"b1": "b0", "h1": "h0"}
 
 
@@ -124,20 +140,36 @@ class SweepSpec:
     wrench: WrenchSet | None = None
     k_floor: float = 0.0
     load: float = 0.0
+    grid_set: bool = False
+    tip_cells: int | None = None
+    tip_grid: int | None = None
+    sobol_samples: int | None = None
+    scrambles: int | None = None
 
     def param_names(self) -> tuple[str, ...]:
         """Names of the swept parameters, in spec order."""
         return tuple(p.name for p in self.params)
 
 
+def _field(name: str, key: str) -> str:
+    """The design field a parameter name sweeps (``module.K.FIELD`` sweeps ``FIELD``)."""
+    try:
+        field_name = split_field(name)[1]
+    except StackError as exc:
+        raise InputError(key, str(exc).split(": ", 1)[-1]) from None
+    if field_name not in SWEEPABLE:
+        raise InputError(key, f"unknown parameter (sweepable: {', '.join(SWEEPABLE)}; "
+                         "for a stack also module.K.FIELD)")
+    return field_name
+
+
 def _param(name: str, value: Any) -> Param:
     key = f"params.{name}"
-    if name not in SWEEPABLE:
-        raise InputError(key, f"unknown parameter (sweepable: {', '.join(SWEEPABLE)})")
+    field_name = _field(name, key)
     if isinstance(value, str | list | dict):  # values with a unit ("10 mm") in SI
         from tdesign.units import si_entry
 
-        value = si_entry(name, value, key)
+        value = si_entry(field_name, value, key)
     if isinstance(value, list):
         if not value:
             raise InputError(key, "empty list of values")
@@ -168,10 +200,10 @@ def _check(spec: SweepSpec) -> SweepSpec:
         raise InputError("params", "no parameter to sweep")
     names = spec.param_names()
     if spec.congruent:
-        tied = [n for n in names if n in _TIED]
+        tied = [n for n in names if split_field(n)[1] in _TIED]
         if tied:
             raise InputError(
-                f"params.{tied[0]}", f"congruent = true ties it to {_TIED[tied[0]]}; sweep that"
+                f"params.{tied[0]}", f"congruent = true ties it to {_TIED[split_field(tied[0])[1]]}; sweep that"
             )
     check_grid("grid", spec.grid)
     if spec.samples is None:
@@ -209,6 +241,10 @@ def spec_from_mapping(data: Mapping[str, Any]) -> SweepSpec:
         kw["metrics"] = check_metrics(m)
     if "samples" in data:
         kw["samples"] = integer("samples", data["samples"], 1)
+    kw["grid_set"] = "grid" in data
+    for key in _STACK_KEYS:
+        if key in data:
+            kw[key] = integer(key, data[key], 1)
     params = data.get("params", {})
     if not isinstance(params, Mapping):
         raise InputError("params", "must be a table of parameters")
@@ -222,11 +258,12 @@ def _number(name: str, text: str, key: str) -> float:
     try:
         return float(text)
     except ValueError:
-        if name not in SWEEPABLE:
+        field_name = name.rpartition(".")[2]
+        if field_name not in SWEEPABLE:
             raise
         from tdesign.units import to_si
 
-        return float(to_si(name, text, key=key))
+        return float(to_si(field_name, text, key=key))
 
 
 def parse_param(item: str) -> Param:
@@ -271,6 +308,7 @@ def apply_cli_params(spec: SweepSpec, items: Iterable[str], **overrides: Any) ->
         changes["metrics"] = check_metrics(changes["metrics"])
     if "grid" in changes:
         changes["grid"] = integer("grid", changes["grid"], 2)
+        changes["grid_set"] = True
     if "samples" in changes:
         changes["samples"] = integer("samples", changes["samples"], 1)
     if {"cable_min", "f_min", "k_floor", "load"} & set(changes):
@@ -284,14 +322,16 @@ def apply_cli_params(spec: SweepSpec, items: Iterable[str], **overrides: Any) ->
 
 @dataclass(frozen=True)
 class SweepPlan:
-    """A spec expanded against its resolved base design: what a runner executes.
+    """A spec expanded against its resolved base design or stack: what a runner executes.
 
-    ``points[i]`` holds the design fields of design ``i`` that differ from ``base``
-    (the swept parameters and, for congruent sweeps, the tied ``b1`` and ``h1``).
+    ``points[i]`` holds the fields of design ``i`` that differ from ``base`` (the swept
+    parameters and, for congruent sweeps, the tied ``b1`` and ``h1``); for a stack base
+    they are spelled ``module.K.FIELD`` or ``FIELD`` (every module). ``spec`` has its
+    stack settings resolved (grid, tip map, Sobol sizes) when ``base`` is a stack.
     """
 
     spec: SweepSpec
-    base: Design
+    base: Design | Stack
     columns: tuple[str, ...]
     points: tuple[dict[str, float], ...] = field(repr=False)
 
@@ -300,12 +340,39 @@ class SweepPlan:
         """Number of designs."""
         return len(self.points)
 
+    @property
+    def is_stack(self) -> bool:
+        """True when the base, and so every point, is a stack."""
+        return isinstance(self.base, Stack)
+
+    def system(self, index: int) -> Design | Stack:
+        """Design or stack ``index`` (raises :class:`~tdesign.design.DesignError` when invalid)."""
+        name = f"{self.base.name}-{index}"
+        if isinstance(self.base, Stack):
+            changed = self.base.replace_fields(self.points[index])
+            return Stack(changed.modules, name=name)
+        return self.base.replace(name=name, **self.points[index])
+
     def design(self, index: int) -> Design:
-        """Design ``index`` (raises :class:`~tdesign.design.DesignError` when invalid)."""
+        """Design ``index`` of a design base (raises :class:`~tdesign.design.DesignError` when invalid)."""
+        if isinstance(self.base, Stack):
+            raise TypeError("a stack sweep has stacks: use system()")
         return self.base.replace(name=f"{self.base.name}-{index}", **self.points[index])
+
+    def stack_settings(self) -> tuple[int | None, int, int, int]:
+        """``(tip_cells, tip_grid, sobol_samples, scrambles)`` of a stack base (resolved)."""
+        s = self.spec
+        if s.tip_grid is None or s.sobol_samples is None or s.scrambles is None:
+            raise ValueError("not the plan of a stack base (its settings are resolved by plan())")
+        return s.tip_cells, s.tip_grid, s.sobol_samples, s.scrambles
 
     def canonical(self) -> dict[str, Any]:
         """What determines every output row: designs, metrics, grid, options and version."""
+        stack = {}
+        if self.is_stack:
+            tip_cells, tip_grid, samples, scrambles = self.stack_settings()
+            stack = {"stack": {"tip_cells": tip_cells, "tip_grid": tip_grid, "sobol_samples": samples,
+                               "scrambles": scrambles}}
         return {
             "tdesign_version": __version__,
             "base": self.base.to_dict(),
@@ -319,6 +386,7 @@ class SweepPlan:
             "f_min": self.spec.f_min,
             **({} if self.spec.wrench is None else {"wrench": self.spec.wrench.label()}),
             **{k: v for k, v in (("k_floor", self.spec.k_floor), ("load", self.spec.load)) if v > 0.0},
+            **stack,
         }
 
     def digest(self) -> str:
@@ -334,18 +402,81 @@ def _unit_samples(n_dims: int, samples: int, seed: int) -> Sequence[Sequence[flo
     return [[float(v) for v in row] for row in sampler.random(samples)]
 
 
-def plan(spec: SweepSpec, base: Design) -> SweepPlan:
-    """Expand ``spec`` into the designs of the sweep, in index order.
+def _stack_spec(spec: SweepSpec, stack: Stack) -> SweepSpec:
+    """``spec`` checked against a stack base, with its stack settings resolved (before any work)."""
+    from tdesign.stack.metrics import check_stack_metrics
+    from tdesign.stack.tip import DEFAULT_TIP_GRID, MAX_TIP_CELLS
+    from tdesign.stack.workspace import DEFAULT_SAMPLES, DEFAULT_SCRAMBLES, check_stack_grid
+
+    check_stack_metrics(spec.metrics)
+    for key, value in (("wrench", spec.wrench), ("k_floor", spec.k_floor or None), ("load", spec.load or None)):
+        if value is not None:
+            raise InputError(key, "not available for a stack base (a single module's option)")
+    n = stack.n_modules
+    for p in spec.params:
+        try:
+            split_field(p.name, n)
+        except StackError as exc:
+            raise InputError(f"params.{p.name}", str(exc).split(": ", 1)[-1]) from None
+    grid = spec.grid if spec.grid_set else STACK_GRID
+    samples = DEFAULT_SAMPLES if spec.sobol_samples is None else spec.sobol_samples
+    scrambles = DEFAULT_SCRAMBLES if spec.scrambles is None else spec.scrambles
+    if n >= 3:
+        if samples < 2 or samples & (samples - 1):
+            raise InputError("sobol_samples", f"must be a power of two of at least 2, got {samples}")
+        if scrambles < 2:
+            raise InputError("scrambles", f"must be at least 2 (the confidence interval needs two), got {scrambles}")
+    check_stack_grid("grid", stack, grid, samples, scrambles)
+    if spec.tip_cells is not None and not 4 <= spec.tip_cells <= MAX_TIP_CELLS:
+        raise InputError("tip_cells", f"must be in 4..{MAX_TIP_CELLS}, got {spec.tip_cells}")
+    tip_grid = DEFAULT_TIP_GRID if spec.tip_grid is None else spec.tip_grid
+    if not 2 <= tip_grid <= 4096:
+        raise InputError("tip_grid", f"must be in 2..4096, got {tip_grid}")
+    return replace(spec, grid=grid, tip_grid=tip_grid, sobol_samples=samples, scrambles=scrambles)
+
+
+def _tied_columns(names: tuple[str, ...], base: Design | Stack) -> dict[str, str | float]:
+    """Congruent sweeps: each tied column and the swept name it copies (or, for a design base,
+    the base's value when the source is not swept)."""
+    if isinstance(base, Design):
+        return {tied: source if source in names else float(getattr(base, source))
+                for tied, source in _TIED.items()}
+    out: dict[str, str | float] = {}
+    for name in names:
+        for tied, source in _TIED.items():
+            if split_field(name)[1] == source:
+                out[name[: len(name) - len(source)] + tied] = name
+    return out
+
+
+def plan(spec: SweepSpec, base: Design | Stack) -> SweepPlan:
+    """Expand ``spec`` into the designs (or stacks) of the sweep, in index order.
 
     Parameters
     ----------
     spec : SweepSpec
-    base : Design
-        The resolved ``spec.base``; every design is ``base`` with the point's fields.
+    base : Design or Stack
+        The resolved ``spec.base``; every point is ``base`` with the point's fields.
+
+    Raises
+    ------
+    InputError
+        No parameter; ``module.K.FIELD`` with a design base, or ``K`` outside the stack's
+        ``1..N``; a metric group, option or size a stack base does not take.
     """
     if not spec.params:
         raise InputError("params", "no parameter to sweep")
     names = spec.param_names()
+    if isinstance(base, Stack):
+        spec = _stack_spec(spec, base)
+    else:
+        for p in spec.params:
+            if p.name.startswith("module."):
+                raise InputError(f"params.{p.name}", f"module.K.FIELD needs a stack base; {base.name!r} is a "
+                                 "single design")
+        given = [k for k in _STACK_KEYS if getattr(spec, k) is not None]
+        if given:
+            raise InputError(given[0], "only for a stack base")
     rows: list[dict[str, float]]
     if spec.samples is None:
         grids = [p.grid_values() for p in spec.params]
@@ -358,8 +489,9 @@ def plan(spec: SweepSpec, base: Design) -> SweepPlan:
         ]
     columns = names
     if spec.congruent:
-        columns = names + tuple(t for t in _TIED if t not in names)
+        tied = _tied_columns(names, base)
+        columns = names + tuple(t for t in tied if t not in names)
         for row in rows:
-            for tied, source in _TIED.items():
-                row[tied] = row.get(source, float(getattr(base, source)))
+            for column, source in tied.items():
+                row[column] = row[source] if isinstance(source, str) else source
     return SweepPlan(spec=spec, base=base, columns=columns, points=tuple(rows))

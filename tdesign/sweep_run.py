@@ -1,8 +1,8 @@
 """Running a sweep: batched tasks on local processes or a Dask cluster, a journal, resume.
 
 Execution
-    The designs of a :class:`~tdesign.sweep.SweepPlan` are cut into chunks (a few to
-    twenty designs) and each chunk is one task, :func:`evaluate_chunk`. Tasks run in
+    The designs (or stacks: the plan's base says which) of a :class:`~tdesign.sweep.SweepPlan`
+    are cut into chunks (a few to twenty designs) and each chunk is one task, :func:`evaluate_chunk`. Tasks run in
     this process (``workers=1``), on a :class:`~concurrent.futures.ProcessPoolExecutor`
     (``workers > 1``, default all cores) or on a Dask ``distributed`` cluster
     (``scheduler=ADDRESS``). A design that fails, for invalid parameters or inside the
@@ -66,6 +66,7 @@ from tdesign.design import Design
 from tdesign.errors import InputError, RunAborted
 from tdesign.io import journal_path
 from tdesign.metrics import evaluate, metric_names
+from tdesign.stack.model import Stack
 from tdesign.sweep import SweepPlan
 from tdesign.wrench.sets import WrenchSet
 
@@ -95,11 +96,17 @@ _FSYNC_ROWS = 50
 
 Row = dict[str, Any]
 Item = tuple[int, dict[str, float]]
+#: A stack base's settings: ``(tip_cells, tip_grid, sobol_samples, scrambles)``.
+StackSettings = tuple[int | None, int, int, int]
 ProgressCallback = Callable[[int, int], None]
 
 
 def result_columns(plan: SweepPlan) -> list[str]:
     """Columns of the output table: index, parameters, metrics, error."""
+    if isinstance(plan.base, Stack):
+        from tdesign.stack.metrics import stack_metric_names
+
+        return ["index", *plan.columns, *stack_metric_names(plan.spec.metrics, plan.base.n_modules), "error"]
     return ["index", *plan.columns, *metric_names(plan.spec.metrics), "error"]
 
 
@@ -109,7 +116,7 @@ def _message(exc: BaseException) -> str:
 
 
 def evaluate_chunk(
-    base: Design,
+    base: Design | Stack,
     items: Sequence[Item],
     grid: int,
     metrics: Sequence[str],
@@ -120,21 +127,37 @@ def evaluate_chunk(
     wrench: WrenchSet | None = None,
     k_floor: float = 0.0,
     load: float = 0.0,
+    stack: StackSettings | None = None,
 ) -> list[Row]:
-    """Evaluate designs ``base.replace(**point)``; one row per item, errors caught.
+    """Evaluate designs ``base.replace(**point)`` (or stacks ``base.replace_fields(point)``);
+    one row per item, errors caught.
 
     This is the unit of work sent to a process or a Dask worker. A row holds
     ``index``, the point's fields, the metrics (absent when the design failed) and
-    ``error`` (empty on success, the one-line message otherwise).
+    ``error`` (empty on success, the one-line message otherwise). A stack base is
+    evaluated by :func:`tdesign.stack.metrics.stack_evaluation` with ``stack``'s settings.
     """
     rows: list[Row] = []
     for index, point in items:
         row: Row = {"index": int(index), **point}
         try:
-            design = base.replace(name=f"{base.name}-{index}", **point)
-            row.update(evaluate(design, grid=grid, metrics=metrics, ratio=ratio, delta=delta,
-                                cable_min=cable_min, f_min=f_min, wrench=wrench, k_floor=k_floor,
-                                load=load))
+            name = f"{base.name}-{index}"
+            if isinstance(base, Stack):
+                from tdesign.stack.metrics import stack_evaluation
+                from tdesign.stack.tip import DEFAULT_TIP_GRID
+                from tdesign.stack.workspace import DEFAULT_SAMPLES, DEFAULT_SCRAMBLES
+
+                tip_cells, tip_grid, samples, scrambles = stack or (None, DEFAULT_TIP_GRID, DEFAULT_SAMPLES,
+                                                                    DEFAULT_SCRAMBLES)
+                system = Stack(base.replace_fields(point).modules, name=name)
+                row.update(stack_evaluation(system, grid=grid, metrics=metrics, ratio=ratio, delta=delta,
+                                            cable_min=cable_min, f_min=f_min, samples=samples,
+                                            scrambles=scrambles, tip_cells=tip_cells, tip_grid=tip_grid).record)
+            else:
+                design = base.replace(name=name, **point)
+                row.update(evaluate(design, grid=grid, metrics=metrics, ratio=ratio, delta=delta,
+                                    cable_min=cable_min, f_min=f_min, wrench=wrench, k_floor=k_floor,
+                                    load=load))
             row["error"] = ""
         except Exception as exc:
             row = {"index": int(index), **point, "error": _message(exc)}
@@ -385,6 +408,13 @@ def _evaluate_single_threaded(*args: Any) -> list[Row]:
     return evaluate_chunk(*args)
 
 
+def _task_args(plan: SweepPlan) -> tuple[Any, ...]:
+    """The arguments of :func:`evaluate_chunk` after ``base`` and ``items``, the plan's options."""
+    s = plan.spec
+    return (s.grid, list(s.metrics), s.ratio, s.delta, s.cable_min, s.f_min, s.wrench, s.k_floor, s.load,
+            plan.stack_settings() if plan.is_stack else None)
+
+
 def _run_local(
     plan: SweepPlan,
     chunks: list[list[Item]],
@@ -393,8 +423,7 @@ def _run_local(
     warn: Callable[[str], None],
 ) -> None:
     """Run the chunks here (``workers=1``) or on a pool that replaces a lost worker."""
-    args = (plan.spec.grid, plan.spec.metrics, plan.spec.ratio, plan.spec.delta,
-            plan.spec.cable_min, plan.spec.f_min, plan.spec.wrench, plan.spec.k_floor, plan.spec.load)
+    args = _task_args(plan)
     if workers == 1:
         for chunk in chunks:
             sink(evaluate_chunk(plan.base, chunk, *args))
@@ -532,8 +561,7 @@ def _run_dask(
     sink: Callable[[list[Row]], None],
 ) -> None:
     try:
-        args = (plan.spec.grid, list(plan.spec.metrics), plan.spec.ratio, plan.spec.delta,
-                plan.spec.cable_min, plan.spec.f_min, plan.spec.wrench, plan.spec.k_floor, plan.spec.load)
+        args = _task_args(plan)
         base = client.scatter(plan.base, broadcast=True)
         futures = [
             client.submit(_evaluate_single_threaded, base, chunk, *args, pure=False)

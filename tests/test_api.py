@@ -113,6 +113,21 @@ def test_sweep_and_optimise_from_mappings(tmp_path: Path) -> None:
     assert result.value >= result.base_value - 1e-12 or not result.base_feasible
 
 
+def test_sweep_of_a_stack_file_beside_its_spec(tmp_path: Path) -> None:
+    (tmp_path / "arm.toml").write_text('[[module]]\nbase = "fig5"\nmass = 0.02\n[[module]]\nbase = "fig5"\n',
+                                       encoding="utf-8")
+    spec = tmp_path / "s.toml"
+    spec.write_text('base = "arm.toml"\ngrid = 8\ntip_cells = 16\ntip_grid = 8\nmetrics = ["workspace"]\n'
+                    '[params]\n"module.2.l0" = [0.01]\n', encoding="utf-8")
+    frame = tdesign.sweep_designs(spec)
+    from tdesign.stack import BUILTIN_STACKS, joint_workspace
+
+    # arm.toml is s2 (fig5 on fig5, masses 0.02 and fig5's 0.05 kg), its module 2 l0 fig5's own
+    expected = joint_workspace(BUILTIN_STACKS["s2"], 8).joint_fraction
+    assert frame["joint_fraction"].tolist() == [pytest.approx(expected, rel=1e-11)]  # 12 digits in the CSV
+    assert frame["module.2.l0"].tolist() == [0.01]
+
+
 def test_every_public_name_is_on_the_api_page() -> None:
     page = (ROOT / "docs" / "api.rst").read_text(encoding="utf-8")
     missing = [name for name in tdesign.__all__ if name != "__version__" and name not in page]

@@ -251,3 +251,131 @@ def test_summary_plot_layout_follows_the_number_of_parameters() -> None:
     assert len(two.axes) == 2
     three = plot_sweep(frame, ["l0", "h1", "mass"])
     assert len(three.axes) == 3  # one metric row x three parameter columns
+
+
+STACK_SMALL = """
+base = "s2"
+grid = 10
+tip_cells = 24
+tip_grid = 12
+metrics = ["workspace", "modulation"]
+
+[params]
+"module.2.l0" = [0.008, 0.012]
+mass = [0.03]
+"""
+
+
+def test_stack_sweep_rows_equal_evaluate_of_each_stack(tmp_path: Path) -> None:
+    spec = _write(tmp_path / "s.toml", STACK_SMALL)
+    out = tmp_path / "s.csv"
+    res = runner.invoke(app, ["sweep", str(spec), "--out", str(out), "--workers", "1", "--quiet"])
+    assert res.exit_code == 0, res.output
+    frame = pd.read_csv(out, keep_default_na=False)
+    assert list(frame.columns[:3]) == ["index", "module.2.l0", "mass"]
+    assert {"joint_fraction", "module_2_limited_fraction", "tip_area_m2", "k_tip_min_lo"} <= set(frame.columns)
+    assert "cartesian_area_m2" not in frame.columns  # a single module's column
+    for _, row in frame.iterrows():
+        path = tmp_path / f"e{row['index']}.json"
+        res = runner.invoke(app, ["evaluate", "s2", "--grid", "10", "--tip-cells", "24", "--tip-grid", "12",
+                                  "--set", f"module.2.l0={row['module.2.l0']}", "--set", f"mass={row['mass']}",
+                                  "--json", str(path), "--quiet"])
+        assert res.exit_code == 0, res.output
+        expected = json.loads(path.read_text(encoding="utf-8"))
+        assert row["error"] == ""
+        assert row["tip_modulation_status"] == expected["tip_modulation_status"] == "ok"
+        assert row["joint_method"] == expected["joint_method"] == "grid"
+        compared = 0
+        for key in frame.columns:
+            value = expected.get(key)
+            if isinstance(value, int | float) and key != "index":
+                # the CSV holds 12 significant digits
+                assert float(row[key]) == pytest.approx(value, rel=1e-11, abs=1e-300), key
+                compared += 1
+        assert compared == len(frame.columns) - 8  # all but index, the 2 parameters and 5 strings
+
+
+def test_one_module_stack_sweep_equals_the_design_sweep_on_shared_columns(tmp_path: Path) -> None:
+    stack = _write(tmp_path / "one.toml", '[[module]]\nbase = "fig5"\n')
+    tables = {}
+    for kind, base in (("design", "fig5"), ("stack", str(stack))):
+        out = tmp_path / f"{kind}.csv"
+        res = runner.invoke(app, ["sweep", "--base", base, "--param", "l0=0.008,0.012", "--param", "h1=0.05",
+                                  "--grid", "48", "--metrics", "workspace", "--out", str(out),
+                                  "--workers", "1", "--quiet"])
+        assert res.exit_code == 0, res.output
+        tables[kind] = pd.read_csv(out, dtype=str, keep_default_na=False)
+    shared = [c for c in tables["design"].columns if c in tables["stack"].columns]
+    assert shared == ["index", "l0", "h1", "joint_fraction", "lp_poses", "error"]
+    assert tables["design"][shared].equals(tables["stack"][shared])  # the same text, digit for digit
+
+
+STACK_LONG = """
+base = "s2"
+grid = 8
+tip_cells = 16
+tip_grid = 8
+metrics = ["workspace"]
+
+[params]
+"module.2.l0" = {min = 0.008, max = 0.012, num = 6}
+"module.1.mass" = [0.01, 0.02, 0.03, 0.04]
+"""
+
+
+def test_stack_sweep_killed_then_resumed_gives_the_uninterrupted_file(tmp_path: Path) -> None:
+    spec = _write(tmp_path / "long.toml", STACK_LONG)
+    reference = tmp_path / "ref.csv"
+    res = runner.invoke(app, ["sweep", str(spec), "--out", str(reference), "--workers", "1", "--quiet"])
+    assert res.exit_code == 0, res.output
+    out = tmp_path / "s.csv"
+    journal = journal_path(out)
+    proc = subprocess.Popen(_cmd(spec, out, "--workers", "1"), cwd=ROOT,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _wait_for_rows(journal, proc, 4)
+    proc.kill()
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    done = len(read_journal(journal).rows)
+    assert 4 <= done < 24
+    assert not out.exists()
+    changed = _write(tmp_path / "changed.toml", STACK_LONG.replace("tip_cells = 16", "tip_cells = 18"))
+    res = runner.invoke(app, ["sweep", str(changed), "--out", str(out), "--resume"])
+    assert res.exit_code == 2  # the tip map is part of the plan
+    assert "changed" in res.output
+    res = runner.invoke(app, ["sweep", str(spec), "--out", str(out), "--workers", "1", "--resume", "--quiet"])
+    assert res.exit_code == 0, res.output
+    assert f"{done} from the journal" in res.output
+    assert out.read_bytes() == reference.read_bytes()
+    assert not journal.exists()
+
+
+@pytest.mark.parametrize(("args", "name"), [
+    (["--base", "s2", "--param", "module.3.l0=0.01,0.02"], "params.module.3.l0: module index must be in 1..2"),
+    (["--base", "s2", "--param", "module.0.l0=0.01"], "--param module.0.l0: module index must be at least 1"),
+    (["--base", "s2", "--param", "module.2.colour=1,2"], "--param module.2.colour: unknown parameter"),
+    (["--base", "s2", "--param", "module.x.l0=0.01"], "--param module.x.l0: module index must be an integer"),
+    (["--base", "fig5", "--param", "module.1.l0=0.01"], "params.module.1.l0: module.K.FIELD needs a stack base"),
+    (["--base", "s2", "--param", "l0=0.01", "--metrics", "capacity"], "metrics: 'capacity' is not a metric group"),
+    (["--base", "s2", "--param", "l0=0.01", "--grid", "5000"], "grid: grid 5000 of the 4-torus exceeds"),
+])
+def test_bad_stack_sweeps_exit_2_in_one_line_before_any_work(tmp_path: Path, args: list[str], name: str) -> None:
+    out = tmp_path / "o.csv"
+    res = runner.invoke(app, ["sweep", *args, "--out", str(out), "--workers", "1"])
+    assert res.exit_code == 2, res.output
+    lines = res.output.strip().splitlines()
+    assert len(lines) == 1
+    assert lines[0].startswith(f"error: {name}"), lines[0]
+    assert not out.exists()
+    assert not journal_path(out).exists()
+
+
+def test_bad_stack_spec_keys_exit_2(tmp_path: Path) -> None:
+    spec = _write(tmp_path / "bad.toml", STACK_SMALL.replace('base = "s2"', 'base = "fig5"'))
+    res = runner.invoke(app, ["sweep", str(spec), "--out", str(tmp_path / "o.csv")])
+    assert res.exit_code == 2
+    assert res.output.strip().splitlines()[-1].startswith("error: params.module.2.l0: module.K.FIELD needs a stack")
+    spec = _write(tmp_path / "bad2.toml", STACK_SMALL.replace('"module.2.l0"', "l0"))
+    res = runner.invoke(app, ["sweep", str(spec), "--base", "fig5", "--out", str(tmp_path / "o.csv")])
+    assert res.exit_code == 2
+    assert res.output.strip() == "error: tip_cells: only for a stack base"

@@ -196,3 +196,57 @@ def test_journal_rows_round_trip_floats_exactly(fig5: Design, tmp_path: Path) ->
     design = fig5.replace(**p.points[row["index"]])
     expected = evaluate(design, grid=40, metrics=["workspace"])
     assert {k: row[k] for k in expected} == expected
+
+
+def test_a_stack_base_sweeps_one_module_or_every_module() -> None:
+    from tdesign.stack import BUILTIN_STACKS
+
+    s2 = BUILTIN_STACKS["s2"]
+    spec = parse_spec('base = "s2"\nmetrics = ["workspace"]\n[params]\n"module.2.l0" = [0.008, 0.012]\n'
+                      'mass = ["30 g"]\n')
+    p = plan(spec, s2)
+    assert p.is_stack
+    assert p.spec.grid == 64  # a stack's default grid, not a single module's 300
+    assert p.columns == ("module.2.l0", "mass")
+    stack = p.system(1)
+    assert stack.name == "s2-1"
+    assert [m.l0 for m in stack.modules] == [s2.modules[0].l0, 0.012]
+    assert [m.mass for m in stack.modules] == [0.03, 0.03]  # in SI, in every module
+    assert p.stack_settings() == (None, 256, 1 << 18, 8)
+    with pytest.raises(TypeError):
+        p.design(0)
+    other = plan(parse_spec('base = "s2"\ntip_cells = 40\nmetrics = ["workspace"]\n[params]\n'
+                            '"module.2.l0" = [0.008, 0.012]\nmass = ["30 g"]\n'), s2)
+    assert other.digest() != p.digest()  # the tip map is part of what a row means
+
+
+def test_congruent_stack_sweep_ties_each_swept_triangle_in_its_own_module() -> None:
+    from tdesign.stack import BUILTIN_STACKS
+
+    spec = parse_spec('base = "s2"\ncongruent = true\n[params]\n"module.1.b0" = [0.07]\nh0 = [0.05]\n')
+    p = plan(spec, BUILTIN_STACKS["s2"])
+    assert p.columns == ("module.1.b0", "h0", "module.1.b1", "h1")
+    stack = p.system(0)
+    assert (stack.modules[0].b0, stack.modules[0].b1) == (0.07, 0.07)
+    assert stack.modules[1].b1 == BUILTIN_STACKS["s2"].modules[1].b1
+    assert all(m.h1 == m.h0 == 0.05 for m in stack.modules)
+    with pytest.raises(InputError, match=r"params.module.2.h1: congruent"):
+        parse_spec('base = "s2"\ncongruent = true\n[params]\n"module.2.h1" = [0.05]\n')
+
+
+@pytest.mark.parametrize(("text", "field"), [
+    ('[params]\n"module.3.l0" = [0.01]\n', "params.module.3.l0"),
+    ('[params]\n"module.1.l0" = [0.01]\nmodule = 1\n', "params.module"),
+    ('wrench = "fx=-0.1:0.1"\n[params]\nl0 = [0.01]\n', "wrench"),
+    ('load = 0.1\n[params]\nl0 = [0.01]\n', "load"),
+    ('metrics = ["capacity"]\n[params]\nl0 = [0.01]\n', "metrics"),
+    ('scrambles = 1\n[params]\nl0 = [0.01]\n', "scrambles"),
+    ('tip_cells = 2\n[params]\nl0 = [0.01]\n', "tip_cells"),
+])
+def test_a_stack_base_refuses_what_it_does_not_take_by_name(text: str, field: str) -> None:
+    from tdesign.stack import BUILTIN_STACKS
+
+    stack = BUILTIN_STACKS["fig5-3"] if "scrambles" in text else BUILTIN_STACKS["s2"]
+    with pytest.raises(InputError) as info:
+        plan(parse_spec('base = "s2"\n' + text), stack)
+    assert info.value.field == field

@@ -195,23 +195,33 @@ def pose_stack(stack: Stack, design_arg: str, theta: str, phi: str, json_path: P
 
 
 def evaluate_stack(stack: Stack, design_arg: str, grid: int, json_path: Path | None, samples: int | None,
-                   scrambles: int | None, quiet: bool, unsupported: dict[str, Any]) -> None:
-    """``tdesign evaluate STACK``: the stack's figures of merit (workspace share and tip map)."""
+                   scrambles: int | None, quiet: bool, unsupported: dict[str, Any],
+                   metrics: tuple[str, ...] | None = None, tip_cells: int | None = None,
+                   tip_grid: int | None = None, modulation: dict[str, float] | None = None) -> None:
+    """``tdesign evaluate STACK``: the stack's figures of merit, the row of a stack sweep
+    (:func:`tdesign.stack.metrics.stack_evaluation`); the JSON adds the results behind them."""
     from tdesign.io import provenance, write_json
+    from tdesign.stack.metrics import STACK_METRIC_GROUPS, check_stack_metrics, stack_evaluation
+    from tdesign.stack.tip import DEFAULT_TIP_GRID
 
     out = Outputs([("--json", json_path)], [design_arg])
-    _unsupported(unsupported, "evaluate of a stack: --grid, --samples, --scrambles, --json")
-    n_samples, n_scrambles = _check_sizes(stack, grid, samples, scrambles, None, None)
-    _, _, data = _summary(stack, grid, "auto", n_samples, n_scrambles, None, None, quiet)
-    record = {
-        "stack": stack.name, "n_modules": stack.n_modules, "height_m": stack.height,
-        "total_mass_kg": stack.total_mass, **{k: v for k, v in data.items() if k not in ("stack", "n_modules")},
-    }
+    _unsupported(unsupported, "evaluate of a stack: --metrics workspace,modulation, --grid, --samples, "
+                 "--scrambles, --tip-cells, --tip-grid, --ratio, --delta, --cable-min, --f-min, --json")
+    groups = check_stack_metrics(metrics or STACK_METRIC_GROUPS, "--metrics")
+    n_samples, n_scrambles = _check_sizes(stack, grid, samples, scrambles, tip_cells, tip_grid)
+    options = modulation or {}
+    what = f"{grid}^{2 * stack.n_modules} grid" if stack.n_modules <= 2 else f"{n_scrambles} x {n_samples} Sobol points"
+    with spinner(f"evaluate {stack.name}: {stack.n_modules} modules, {what}, {', '.join(groups)}", quiet):
+        ev = stack_evaluation(stack, grid, groups, samples=n_samples, scrambles=n_scrambles, tip_cells=tip_cells,
+                              tip_grid=DEFAULT_TIP_GRID if tip_grid is None else tip_grid, **options)
+    details: dict[str, Any] = {}
+    if ev.joint is not None and ev.tip is not None:
+        details.update({**ev.joint.to_dict(), **ev.tip.to_dict()})
+    if ev.modulation is not None:
+        details["modulation"] = ev.modulation.to_dict()
+    head = {"stack": stack.name, "n_modules": stack.n_modules}
     if json_path is not None:
-        write_json(json_path, {**provenance(stack, "auto", grid=grid), **record})
-    for key, value in record.items():
-        if isinstance(value, list):
-            continue
+        write_json(json_path, {**provenance(stack, "auto", grid=grid, metrics=list(groups), **options),
+                               **details, **head, **ev.record})
+    for key, value in {**head, **ev.record}.items():
         out.echo(f"{key:30s} {value:.10g}" if isinstance(value, float) else f"{key:30s} {value}")
-    for m in data["modules"]:
-        out.echo(f"module_{m['module']}_limited_fraction{'':9s} {m['limited_fraction']:.10g}")

@@ -29,10 +29,9 @@ from tdesign.cli._common import (
     empty_workspace_exit,
     read_spec,
     resolve_design,
-    spec_base,
 )
 from tdesign.cli._progress import QuietOpt, Reporter, spinner
-from tdesign.cli.stack import SamplesOpt, ScramblesOpt
+from tdesign.cli.stack import SamplesOpt, ScramblesOpt, TipCellsOpt, TipGridOpt
 
 __all__ = ["register"]
 
@@ -75,18 +74,19 @@ def sweep(
         "sweep.csv"
     ),
     base: Annotated[
-        str | None, typer.Option("--base", help="Base design (name or file); overrides the spec's.")
+        str | None, typer.Option("--base", help="Base design or stack (name or file); overrides the spec's.")
     ] = None,
     params: Annotated[
         list[str] | None,
         typer.Option(
             "--param",
             help="Swept parameter NAME=MIN:MAX:NUM or NAME=V1,V2,... (repeatable; adds to or "
-            "replaces the spec's).",
+            "replaces the spec's); for a stack module.K.FIELD (one module) or FIELD (every module).",
             metavar="NAME=VALUES",
         ),
     ] = None,
-    grid: Annotated[int | None, typer.Option("--grid", help="Workspace cells per axis [1].")] = None,
+    grid: Annotated[int | None, typer.Option(
+        "--grid", help="Workspace cells per axis [1] (default 300; 64 for a stack).")] = None,
     metrics: MetricsOpt = None,
     samples: Annotated[
         int | None, typer.Option("--samples", help="Latin hypercube of N designs instead of a grid.")
@@ -106,7 +106,10 @@ def sweep(
     plot_path: PlotOpt = None,
     quiet: QuietOpt = False,
 ) -> None:
-    """Evaluate a family of designs (a grid or a Latin hypercube); journaled and resumable.
+    """Evaluate a family of designs or stacks (a grid or a Latin hypercube); journaled and resumable.
+
+    A stack as the base (a built-in stack or a file with [[module]] tables) sweeps stacks:
+    the columns are those of `tdesign evaluate STACK` (workspace, modulation).
 
     Exit codes: 0 done, 2 bad input (before any work), 3 done but some designs failed
     (their error column says why), 1 stopped by a lost worker or scheduler, 130/143
@@ -119,6 +122,7 @@ def sweep(
     with cli_errors():
         from tdesign.errors import InputError, RunAborted, Terminated
         from tdesign.limits import check_grid, metrics_bytes_per_cell
+        from tdesign.spec import spec_system
         from tdesign.sweep import SweepSpec, apply_cli_params, parse_spec, plan
         from tdesign.sweep_run import run_sweep, scheduler_address
 
@@ -135,11 +139,11 @@ def sweep(
         )
         if workers is not None and workers < 1:
             raise InputError("--workers", f"must be at least 1, got {workers}")
-        the_plan = plan(spec, spec_base(spec.base, spec_file))
+        the_plan = plan(spec, spec_system(spec.base, spec_file))  # a stack's sizes are checked here
         if scheduler is not None:
             scheduler_address(scheduler)
             _silence_dask()
-        else:
+        elif not the_plan.is_stack:
             local = min(workers or os.cpu_count() or 1, the_plan.n)
             check_grid("--grid" if grid is not None else "grid", spec.grid, copies=local,
                        per_cell=metrics_bytes_per_cell(spec.metrics, spec.wrench))
@@ -210,13 +214,16 @@ def evaluate(
     quiet: QuietOpt = False,
     samples: SamplesOpt = None,
     scrambles: ScramblesOpt = None,
+    tip_cells: TipCellsOpt = None,
+    tip_grid: TipGridOpt = None,
 ) -> None:
     """Figures of merit of one design: workspace, stiffness modulation and loads (the sweep's row).
 
     --wrench or --force-disc sets the wrench set of wrench_feasible_fraction (capacity group).
     Region figures are taken on a grid that resolves the narrow bands (region_grid), whatever
     --grid is. An empty static workspace is an error (exit code 3) unless --allow-empty is given.
-    A stack: the share of its 2N-torus, per module what it limits, and its tip workspace.
+    A stack: the share of its 2N-torus, per module what it limits, its tip workspace
+    (workspace group) and its modulation at the tip (modulation group); a stack sweep's row.
     """
     with cli_errors():
         from tdesign.cli.stack import is_stack_arg, only_for_stacks
@@ -225,10 +232,14 @@ def evaluate(
             from tdesign.cli.stack import evaluate_stack
             from tdesign.stack import load_stack
 
+            check_modulation_options(ratio, delta, cable_min, f_min)
             evaluate_stack(load_stack(design, sets or ()), design, 64 if grid is None else grid, json_path, samples,
-                           scrambles, quiet, {"--metrics": metrics, "--wrench": wrench, "--force-disc": force_disc})
+                           scrambles, quiet, {"--wrench": wrench, "--force-disc": force_disc},
+                           metrics=_metrics(metrics), tip_cells=tip_cells, tip_grid=tip_grid,
+                           modulation={"ratio": ratio, "delta": delta, "cable_min": cable_min, "f_min": f_min})
             return
-        only_for_stacks({"--samples": samples, "--scrambles": scrambles})
+        only_for_stacks({"--samples": samples, "--scrambles": scrambles, "--tip-cells": tip_cells,
+                         "--tip-grid": tip_grid})
         grid = 300 if grid is None else grid
         from tdesign.io import provenance, write_json
         from tdesign.limits import check_grid, metrics_bytes_per_cell

@@ -34,7 +34,7 @@ from tdesign.design import (
     parse_overrides,
     read_toml,
 )
-from tdesign.stack.model import BUILTIN_STACKS, Stack, StackError
+from tdesign.stack.model import BUILTIN_STACKS, Stack, StackError, split_field
 
 __all__ = ["is_stack_file", "load_stack", "load_system", "stack_from_mapping"]
 
@@ -117,16 +117,8 @@ def _apply_overrides(stack: Stack, overrides: Iterable[str]) -> Stack:
         if key == "name":
             name = raw.strip()
             continue
-        if key.startswith("module."):
-            index, dot, field = key[len("module."):].partition(".")
-            if not dot or not field:
-                raise StackError(key, "expected module.K.FIELD=VALUE")
-            try:
-                k = int(index)
-            except ValueError:
-                raise StackError(key, f"module index must be an integer in 1..{n}, got {index!r}") from None
-            if not 1 <= k <= n:
-                raise StackError(key, f"module index must be in 1..{n}, got {k}")
+        k, field = split_field(key, n)
+        if k is not None:
             per_module.setdefault(k, []).append(f"{field}={raw}")
         else:
             every.append(item)

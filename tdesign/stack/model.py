@@ -10,13 +10,13 @@ one-module stack is its design. Nothing here reads files (see :mod:`tdesign.stac
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from tdesign.design import BUILTIN_DESIGNS, Design, DesignError
 
-__all__ = ["BUILTIN_STACKS", "MAX_MODULES", "Stack", "StackError", "scaled"]
+__all__ = ["BUILTIN_STACKS", "MAX_MODULES", "Stack", "StackError", "scaled", "split_field"]
 
 #: Most modules in a stack (the joint space is the 2N-torus).
 MAX_MODULES = 16
@@ -113,9 +113,61 @@ class Stack:
         mods[k - 1] = new
         return Stack(tuple(mods), name=self.name)
 
+    def replace_fields(self, changes: Mapping[str, Any]) -> Stack:
+        """A validated copy with fields changed: ``"module.K.FIELD"`` in module ``K`` (from 1),
+        a plain ``"FIELD"`` in every module (the spelling of ``--set`` for a stack).
+
+        Raises
+        ------
+        StackError
+            A bad key, a module index outside ``1..N`` or an invalid value; the field names
+            the module (``module.2.l0``).
+        """
+        per_module: list[dict[str, Any]] = [{} for _ in self.modules]
+        every: dict[str, Any] = {}
+        for key, value in changes.items():
+            k, name = split_field(key, self.n_modules)
+            (every if k is None else per_module[k - 1])[name] = value
+        mods = list(self.modules)
+        for k, own in enumerate(per_module, start=1):
+            fields = {**every, **own}
+            if not fields:
+                continue
+            try:
+                mods[k - 1] = mods[k - 1].replace(**fields)
+            except DesignError as exc:
+                raise StackError(f"module.{k}.{exc.field}", str(exc).split(": ", 1)[-1]) from None
+        return Stack(tuple(mods), name=self.name)
+
     def to_dict(self) -> dict[str, Any]:
         """Name and every module's fields, base to tip (the TOML layout of a stack file)."""
         return {"name": self.name, "module": [d.to_dict() for d in self.modules]}
+
+
+def split_field(key: str, n_modules: int | None = None) -> tuple[int | None, str]:
+    """``"module.K.FIELD"`` as ``(K, FIELD)``, a plain ``"FIELD"`` as ``(None, FIELD)``.
+
+    ``K`` must be an integer from 1 (and at most ``n_modules`` when given); the field
+    itself is checked by whoever uses it.
+
+    Raises
+    ------
+    StackError
+        ``module.`` without ``K.FIELD``, a non-integer ``K`` or one out of range.
+    """
+    if not key.startswith("module."):
+        return None, key
+    index, dot, name = key[len("module."):].partition(".")
+    if not dot or not name or not index:
+        raise StackError(key, "expected module.K.FIELD")
+    top = "" if n_modules is None else f" in 1..{n_modules}"
+    try:
+        k = int(index)
+    except ValueError:
+        raise StackError(key, f"module index must be an integer{top}, got {index!r}") from None
+    if k < 1 or (n_modules is not None and k > n_modules):
+        raise StackError(key, f"module index must be{top or ' at least 1'}, got {k}")
+    return k, name
 
 
 def scaled(design: Design, factor: float, **changes: Any) -> Design:
