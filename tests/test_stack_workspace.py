@@ -9,7 +9,7 @@ from tdesign.design import BUILTIN_DESIGNS
 from tdesign.errors import InputError
 from tdesign.stack import BUILTIN_STACKS, Stack
 from tdesign.stack.statics import module_feasibility
-from tdesign.stack.workspace import check_stack_grid, joint_workspace, sobol_angles
+from tdesign.stack.workspace import ROUNDING_TOLERANCE, check_stack_grid, joint_workspace, sobol_angles
 from tdesign.workspace import classify_grid, grid_axis
 
 #: MODEL.md, "Stacks": the feasible share of s2's 4-torus (grids 32^4 and 40^4, cell centres).
@@ -106,3 +106,39 @@ def test_four_modules_run_and_each_limits_a_share() -> None:
     th, ph = sobol_angles(4, 1 << 11, 5)
     feas = module_feasibility(stack, th, ph)
     assert feas.shape == (1 << 11, 4)
+
+
+def test_s2_rounding_band_at_40_is_made_of_exact_ties_of_module_2_hanging_aligned() -> None:
+    """The poses of the band are module 2 in serial alignment with its weight: body 2 level or
+    upside down (theta_1 + theta_2 = 0 or pi) and its central cable vertical (phi_2 + theta_1 =
+    +-pi/2), where both lateral tensions are 0 in exact arithmetic; in floating point they come
+    out within 1e-13 N of 0 with either sign, while every other pose's lateral tensions are far
+    from 0. So the band does not depend on its tolerance, and no convention that decides these
+    ties all one way (all in: closed bounds in exact arithmetic; all out) gives the reference
+    within 1e-3."""
+    from tdesign.stack.statics import module_tensions
+    from tdesign.stack.workspace import two_module_grid
+
+    s2 = BUILTIN_STACKS["s2"]
+    n = 40
+    a = grid_axis(n)
+    t1, t2, p2 = (x.ravel() for x in np.meshgrid(a, a, a, indexing="ij"))
+    tensions, _ = module_tensions(s2, np.stack([t1, t2], -1), np.stack([np.zeros_like(t1), p2], -1))
+    lateral = np.abs(tensions[:, 1, 1:])
+    tie = (lateral < 1e-13).all(axis=1)
+
+    def on(angle: np.ndarray, period: float) -> np.ndarray:
+        return np.abs(np.remainder(angle + period / 2, period) - period / 2) < 1e-9
+
+    aligned = on(t1 + t2, np.pi) & on(p2 + t1 - np.pi / 2, np.pi)
+    assert aligned.sum() == 4 * n  # per theta_1: two theta_2 and two phi_2
+    np.testing.assert_array_equal(tie, aligned)
+    assert lateral[~aligned].min(axis=1).min() > 1e-6  # no other pose is anywhere near a tie
+
+    tol = ROUNDING_TOLERANCE * 200.0
+    for shift in (1e-13, -1e-13):
+        assert (two_module_grid(s2, n, bound_shift=shift).feasible_count
+                == two_module_grid(s2, n, bound_shift=shift / 1e-13 * tol).feasible_count)
+    low, high = joint_workspace(s2, n).rounding_band or (0.0, 0.0)
+    assert low < S2_REFERENCE * (1 - 1e-3)
+    assert high > S2_REFERENCE * (1 + 1e-3)

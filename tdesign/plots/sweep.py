@@ -32,6 +32,12 @@ DEFAULT_METRICS: tuple[str, ...] = (
     "f_lo",
     "f_max",
     "k_perp_max",
+    # a stack's (tdesign.stack.metrics)
+    "tip_area_m2",
+    "median_orientation_range_rad",
+    "tip_f_lo",
+    "tip_range",
+    "k_tip_min_max",
 )
 
 
@@ -56,11 +62,17 @@ LABELS: dict[str, str] = {
     "k2_lo": "k2 at F_lo (mixed units)", "k2_max": "k2 at F_max (mixed units)",
     "wrench_feasible_fraction": "wrench-feasible fraction [1]",
     "capacity_narrow_median": "narrow capacity median [N]", "capacity_narrow_max": "narrow capacity max [N]",
+    "tip_area_m2": "tip area [m^2]", "median_orientation_range_rad": "median orientation span [rad]",
+    "tip_f_lo": "F_lo at the tip [N]", "tip_range": "tip stiffness range [1]",
+    "k_tip_min_max": "k_tip_min at F_max [N/m]",
 }
 
 
 def label(name: str) -> str:
-    """The axis label of a sweep column, with its unit."""
+    """The axis label of a sweep column, with its unit (``module.2.l0``: module 2's ``l0``)."""
+    if name.startswith("module.") and name.count(".") == 2:
+        _, k, field = name.split(".")
+        return f"module {k} {LABELS.get(field, field)}"
     return LABELS.get(name, name)
 
 
