@@ -29,8 +29,10 @@ module (from 1 at the base) and a plain ``l0`` for every module; the metric grou
 stack's (:mod:`tdesign.stack.metrics`: ``workspace`` and ``modulation``). Only for a stack:
 ``tip_cells`` and ``tip_grid`` (the tip map, as ``tdesign evaluate STACK --tip-cells
 --tip-grid``), ``sobol_samples`` and ``scrambles`` (the estimate of ``N >= 3``, as
-``--samples --scrambles``). With ``congruent`` a swept ``b0`` (``h0``) drags ``b1``
-(``h1``) of the same module, or of every module for a plain name.
+``--samples --scrambles``), ``forces`` (the ``stiffness`` group's lateral forces, left and
+right per module, base first [N], as ``tdesign stiffness STACK --forces``). With
+``congruent`` a swept ``b0`` (``h0``) drags ``b1`` (``h1``) of the same module, or of every
+module for a plain name.
 
 On the command line ``--param l0=0.005:0.03:6`` (min:max:num; ``min:max`` with
 ``samples``) and ``--param
@@ -78,10 +80,10 @@ SWEEPABLE: tuple[str, ...] = tuple(f for f in DESIGN_FIELDS if f != "name")
 _TOP_KEYS = (
     "base", "grid", "metrics", "params", "congruent", "samples", "seed", "ratio", "delta",
     "cable_min", "f_min", "k_floor", "load", "wrench", "force_disc",
-    "tip_cells", "tip_grid", "sobol_samples", "scrambles",
+    "tip_cells", "tip_grid", "sobol_samples", "scrambles", "forces",
 )
 #: Spec keys of a stack base only, with the stack command's option of the same meaning.
-_STACK_KEYS = ("tip_cells", "tip_grid", "sobol_samples", "scrambles")
+_STACK_KEYS = ("tip_cells", "tip_grid", "sobol_samples", "scrambles", "forces")
 #: Default 2N-torus grid of a stack base (``tdesign evaluate STACK``'s).
 STACK_GRID = 64
 _TIED = {"b1": "b0", "h1": "h0"}
@@ -145,10 +147,21 @@ class SweepSpec:
     tip_grid: int | None = None
     sobol_samples: int | None = None
     scrambles: int | None = None
+    forces: tuple[float, ...] | None = None
 
     def param_names(self) -> tuple[str, ...]:
         """Names of the swept parameters, in spec order."""
         return tuple(p.name for p in self.params)
+
+
+def _metric_groups(metrics: Iterable[str]) -> tuple[str, ...]:
+    """A design's or a stack's metric groups, in canonical order (which base takes which is
+    checked by :func:`plan`)."""
+    chosen = list(metrics)
+    if "stiffness" not in chosen:
+        return check_metrics(chosen)
+    others = [m for m in chosen if m != "stiffness"]
+    return (check_metrics(others) if others else ()) + ("stiffness",)
 
 
 def _field(name: str, key: str) -> str:
@@ -238,19 +251,33 @@ def spec_from_mapping(data: Mapping[str, Any]) -> SweepSpec:
         m = data["metrics"]
         if not isinstance(m, list) or not all(isinstance(x, str) for x in m):
             raise InputError("metrics", f"must be a list of names, got {m!r}")
-        kw["metrics"] = check_metrics(m)
+        kw["metrics"] = _metric_groups(m)
     if "samples" in data:
         kw["samples"] = integer("samples", data["samples"], 1)
     kw["grid_set"] = "grid" in data
-    for key in _STACK_KEYS:
+    for key in _STACK_KEYS[:-1]:
         if key in data:
             kw[key] = integer(key, data[key], 1)
+    if "forces" in data:
+        kw["forces"] = _forces(data["forces"], "forces")
     params = data.get("params", {})
     if not isinstance(params, Mapping):
         raise InputError("params", "must be a table of parameters")
     kw["params"] = tuple(_param(str(k), v) for k, v in params.items())
     spec = SweepSpec(**kw)
     return _check(spec) if spec.params else spec
+
+
+def _forces(value: Any, key: str) -> tuple[float, ...]:
+    """A list of forces [N] (their count and signs are checked against the stack by :func:`plan`)."""
+    if isinstance(value, str):
+        try:
+            value = [float(v) for v in value.split(",")]
+        except ValueError:
+            raise InputError(key, f"expected numbers F1L,F1R,F2L,... in N, got {value!r}") from None
+    if not isinstance(value, list) or not value:
+        raise InputError(key, f"expected a list of forces [N] (left, right per module), got {value!r}")
+    return tuple(number(f"{key}[{i}]", v) for i, v in enumerate(value))
 
 
 def _number(name: str, text: str, key: str) -> float:
@@ -305,10 +332,12 @@ def apply_cli_params(spec: SweepSpec, items: Iterable[str], **overrides: Any) ->
     params = replace_named(spec.params, (parse_param(item) for item in items))
     changes = {k: v for k, v in overrides.items() if v is not None}
     if "metrics" in changes:
-        changes["metrics"] = check_metrics(changes["metrics"])
+        changes["metrics"] = _metric_groups(changes["metrics"])
     if "grid" in changes:
         changes["grid"] = integer("grid", changes["grid"], 2)
         changes["grid_set"] = True
+    if "forces" in changes:
+        changes["forces"] = _forces(changes["forces"], "--forces")
     if "samples" in changes:
         changes["samples"] = integer("samples", changes["samples"], 1)
     if {"cable_min", "f_min", "k_floor", "load"} & set(changes):
@@ -359,20 +388,18 @@ class SweepPlan:
             raise TypeError("a stack sweep has stacks: use system()")
         return self.base.replace(name=f"{self.base.name}-{index}", **self.points[index])
 
-    def stack_settings(self) -> tuple[int | None, int, int, int]:
-        """``(tip_cells, tip_grid, sobol_samples, scrambles)`` of a stack base (resolved)."""
+    def stack_options(self) -> dict[str, Any]:
+        """The keyword arguments of :func:`tdesign.stack.metrics.stack_evaluation` a stack base's
+        spec sets: ``tip_cells``, ``tip_grid``, ``samples``, ``scrambles``, ``forces``."""
         s = self.spec
-        if s.tip_grid is None or s.sobol_samples is None or s.scrambles is None:
+        if not self.is_stack or s.tip_grid is None or s.sobol_samples is None or s.scrambles is None:
             raise ValueError("not the plan of a stack base (its settings are resolved by plan())")
-        return s.tip_cells, s.tip_grid, s.sobol_samples, s.scrambles
+        return {"tip_cells": s.tip_cells, "tip_grid": s.tip_grid, "samples": s.sobol_samples,
+                "scrambles": s.scrambles, "forces": None if s.forces is None else list(s.forces)}
 
     def canonical(self) -> dict[str, Any]:
         """What determines every output row: designs, metrics, grid, options and version."""
-        stack = {}
-        if self.is_stack:
-            tip_cells, tip_grid, samples, scrambles = self.stack_settings()
-            stack = {"stack": {"tip_cells": tip_cells, "tip_grid": tip_grid, "sobol_samples": samples,
-                               "scrambles": scrambles}}
+        stack = {"stack": self.stack_options()} if self.is_stack else {}
         return {
             "tdesign_version": __version__,
             "base": self.base.to_dict(),
@@ -404,11 +431,11 @@ def _unit_samples(n_dims: int, samples: int, seed: int) -> Sequence[Sequence[flo
 
 def _stack_spec(spec: SweepSpec, stack: Stack) -> SweepSpec:
     """``spec`` checked against a stack base, with its stack settings resolved (before any work)."""
-    from tdesign.stack.metrics import check_stack_metrics
+    from tdesign.stack.metrics import check_stack_forces, check_stack_metrics
     from tdesign.stack.tip import DEFAULT_TIP_GRID, MAX_TIP_CELLS
     from tdesign.stack.workspace import DEFAULT_SAMPLES, DEFAULT_SCRAMBLES, check_stack_grid
 
-    check_stack_metrics(spec.metrics)
+    groups = check_stack_metrics(spec.metrics)
     for key, value in (("wrench", spec.wrench), ("k_floor", spec.k_floor or None), ("load", spec.load or None)):
         if value is not None:
             raise InputError(key, "not available for a stack base (a single module's option)")
@@ -432,6 +459,13 @@ def _stack_spec(spec: SweepSpec, stack: Stack) -> SweepSpec:
     tip_grid = DEFAULT_TIP_GRID if spec.tip_grid is None else spec.tip_grid
     if not 2 <= tip_grid <= 4096:
         raise InputError("tip_grid", f"must be in 2..4096, got {tip_grid}")
+    if "stiffness" in groups and spec.forces is None:
+        raise InputError("forces", f"the stiffness group needs {2 * n} lateral forces (left, right per module, "
+                         "base first) [N]")
+    if spec.forces is not None:
+        if "stiffness" not in groups:
+            raise InputError("forces", "only with the stiffness metric group")
+        check_stack_forces(spec.forces, n)
     return replace(spec, grid=grid, tip_grid=tip_grid, sobol_samples=samples, scrambles=scrambles)
 
 
@@ -474,6 +508,9 @@ def plan(spec: SweepSpec, base: Design | Stack) -> SweepPlan:
             if p.name.startswith("module."):
                 raise InputError(f"params.{p.name}", f"module.K.FIELD needs a stack base; {base.name!r} is a "
                                  "single design")
+        if "stiffness" in spec.metrics:
+            raise InputError("metrics", "stiffness is a stack's metric group (tdesign stiffness DESIGN gives a "
+                             "single module's); the base is a single design")
         given = [k for k in _STACK_KEYS if getattr(spec, k) is not None]
         if given:
             raise InputError(given[0], "only for a stack base")

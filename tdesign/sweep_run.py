@@ -96,8 +96,6 @@ _FSYNC_ROWS = 50
 
 Row = dict[str, Any]
 Item = tuple[int, dict[str, float]]
-#: A stack base's settings: ``(tip_cells, tip_grid, sobol_samples, scrambles)``.
-StackSettings = tuple[int | None, int, int, int]
 ProgressCallback = Callable[[int, int], None]
 
 
@@ -127,7 +125,7 @@ def evaluate_chunk(
     wrench: WrenchSet | None = None,
     k_floor: float = 0.0,
     load: float = 0.0,
-    stack: StackSettings | None = None,
+    stack: Mapping[str, Any] | None = None,
 ) -> list[Row]:
     """Evaluate designs ``base.replace(**point)`` (or stacks ``base.replace_fields(point)``);
     one row per item, errors caught.
@@ -135,7 +133,8 @@ def evaluate_chunk(
     This is the unit of work sent to a process or a Dask worker. A row holds
     ``index``, the point's fields, the metrics (absent when the design failed) and
     ``error`` (empty on success, the one-line message otherwise). A stack base is
-    evaluated by :func:`tdesign.stack.metrics.stack_evaluation` with ``stack``'s settings.
+    evaluated by :func:`tdesign.stack.metrics.stack_evaluation` with the keyword arguments
+    ``stack`` (:meth:`~tdesign.sweep.SweepPlan.stack_options`).
     """
     rows: list[Row] = []
     for index, point in items:
@@ -144,15 +143,10 @@ def evaluate_chunk(
             name = f"{base.name}-{index}"
             if isinstance(base, Stack):
                 from tdesign.stack.metrics import stack_evaluation
-                from tdesign.stack.tip import DEFAULT_TIP_GRID
-                from tdesign.stack.workspace import DEFAULT_SAMPLES, DEFAULT_SCRAMBLES
 
-                tip_cells, tip_grid, samples, scrambles = stack or (None, DEFAULT_TIP_GRID, DEFAULT_SAMPLES,
-                                                                    DEFAULT_SCRAMBLES)
                 system = Stack(base.replace_fields(point).modules, name=name)
                 row.update(stack_evaluation(system, grid=grid, metrics=metrics, ratio=ratio, delta=delta,
-                                            cable_min=cable_min, f_min=f_min, samples=samples,
-                                            scrambles=scrambles, tip_cells=tip_cells, tip_grid=tip_grid).record)
+                                            cable_min=cable_min, f_min=f_min, **(stack or {})).record)
             else:
                 design = base.replace(name=name, **point)
                 row.update(evaluate(design, grid=grid, metrics=metrics, ratio=ratio, delta=delta,
@@ -412,7 +406,7 @@ def _task_args(plan: SweepPlan) -> tuple[Any, ...]:
     """The arguments of :func:`evaluate_chunk` after ``base`` and ``items``, the plan's options."""
     s = plan.spec
     return (s.grid, list(s.metrics), s.ratio, s.delta, s.cable_min, s.f_min, s.wrench, s.k_floor, s.load,
-            plan.stack_settings() if plan.is_stack else None)
+            plan.stack_options() if plan.is_stack else None)
 
 
 def _run_local(

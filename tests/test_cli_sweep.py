@@ -258,7 +258,8 @@ base = "s2"
 grid = 10
 tip_cells = 24
 tip_grid = 12
-metrics = ["workspace", "modulation"]
+metrics = ["workspace", "modulation", "stiffness"]
+forces = [20, 10, 20, 10]
 
 [params]
 "module.2.l0" = [0.008, 0.012]
@@ -279,20 +280,32 @@ def test_stack_sweep_rows_equal_evaluate_of_each_stack(tmp_path: Path) -> None:
         path = tmp_path / f"e{row['index']}.json"
         res = runner.invoke(app, ["evaluate", "s2", "--grid", "10", "--tip-cells", "24", "--tip-grid", "12",
                                   "--set", f"module.2.l0={row['module.2.l0']}", "--set", f"mass={row['mass']}",
-                                  "--json", str(path), "--quiet"])
+                                  "--forces", "20,10,20,10", "--json", str(path), "--quiet"])
         assert res.exit_code == 0, res.output
         expected = json.loads(path.read_text(encoding="utf-8"))
         assert row["error"] == ""
         assert row["tip_modulation_status"] == expected["tip_modulation_status"] == "ok"
         assert row["joint_method"] == expected["joint_method"] == "grid"
+        assert row["stiffness_status"] == expected["stiffness_status"] == "ok"
         compared = 0
         for key in frame.columns:
             value = expected.get(key)
-            if isinstance(value, int | float) and key != "index":
+            if isinstance(value, bool):
+                assert bool(row[key]) is value, key
+                compared += 1
+            elif isinstance(value, int | float) and key != "index":
                 # the CSV holds 12 significant digits
                 assert float(row[key]) == pytest.approx(value, rel=1e-11, abs=1e-300), key
                 compared += 1
-        assert compared == len(frame.columns) - 8  # all but index, the 2 parameters and 5 strings
+        assert compared == len(frame.columns) - 9  # all but index, the 2 parameters and 6 strings
+    # the stiffness columns are tdesign stiffness STACK's row of the same forces
+    table = tmp_path / "k.csv"
+    res = runner.invoke(app, ["stiffness", "s2", "--set", "module.2.l0=0.012", "--set", "mass=0.03",
+                              "--forces", "20,10,20,10", "--csv", str(table)])
+    assert res.exit_code == 0, res.output
+    k = pd.read_csv(table).iloc[0]
+    for key in ("tip_x", "tip_y", "tip_theta", "k_tip_max", "k_tip_min", "stable", "t_central_2"):
+        assert float(frame[key].iloc[1]) == pytest.approx(float(k[key]), rel=1e-9), key  # its 10 digits
 
 
 def test_one_module_stack_sweep_equals_the_design_sweep_on_shared_columns(tmp_path: Path) -> None:
@@ -375,7 +388,23 @@ def test_bad_stack_spec_keys_exit_2(tmp_path: Path) -> None:
     res = runner.invoke(app, ["sweep", str(spec), "--out", str(tmp_path / "o.csv")])
     assert res.exit_code == 2
     assert res.output.strip().splitlines()[-1].startswith("error: params.module.2.l0: module.K.FIELD needs a stack")
-    spec = _write(tmp_path / "bad2.toml", STACK_SMALL.replace('"module.2.l0"', "l0"))
+    spec = _write(tmp_path / "bad2.toml", STACK_LONG.replace('"module.2.l0"', "l0").replace('"module.1.mass"', "h1"))
     res = runner.invoke(app, ["sweep", str(spec), "--base", "fig5", "--out", str(tmp_path / "o.csv")])
     assert res.exit_code == 2
     assert res.output.strip() == "error: tip_cells: only for a stack base"
+    res = runner.invoke(app, ["sweep", "--base", "fig5", "--param", "l0=0.01", "--metrics", "stiffness",
+                              "--out", str(tmp_path / "o.csv")])
+    assert res.exit_code == 2
+    assert res.output.strip().startswith("error: metrics: stiffness is a stack's metric group")
+    cases = (
+        (["--metrics", "stiffness"], "error: forces: the stiffness group needs 4 lateral forces"),
+        (["--forces", "1,2,3,4"], "error: forces: only with the stiffness metric group"),
+        (["--metrics", "stiffness", "--forces", "1,2"], "error: forces: a stack of 2 modules needs 4"),
+        (["--metrics", "stiffness", "--forces", "1,2,3,-4"], "error: forces: lateral forces are"),
+        (["--metrics", "stiffness", "--forces", "1,2,3,x"], "error: --forces: expected numbers"),
+    )
+    for extra, message in cases:
+        res = runner.invoke(app, ["sweep", "--base", "s2", "--param", "l0=0.01", *extra,
+                                  "--out", str(tmp_path / "o.csv")])
+        assert res.exit_code == 2, extra
+        assert res.output.strip().startswith(message), res.output

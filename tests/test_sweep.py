@@ -212,7 +212,8 @@ def test_a_stack_base_sweeps_one_module_or_every_module() -> None:
     assert stack.name == "s2-1"
     assert [m.l0 for m in stack.modules] == [s2.modules[0].l0, 0.012]
     assert [m.mass for m in stack.modules] == [0.03, 0.03]  # in SI, in every module
-    assert p.stack_settings() == (None, 256, 1 << 18, 8)
+    assert p.stack_options() == {"tip_cells": None, "tip_grid": 256, "samples": 1 << 18, "scrambles": 8,
+                                 "forces": None}
     with pytest.raises(TypeError):
         p.design(0)
     other = plan(parse_spec('base = "s2"\ntip_cells = 40\nmetrics = ["workspace"]\n[params]\n'
@@ -250,3 +251,17 @@ def test_a_stack_base_refuses_what_it_does_not_take_by_name(text: str, field: st
     with pytest.raises(InputError) as info:
         plan(parse_spec('base = "s2"\n' + text), stack)
     assert info.value.field == field
+
+
+def test_the_stack_example_plans_the_sweep_its_comment_describes() -> None:
+    from tdesign.spec import spec_system
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "sweep_stack.toml"
+    spec = parse_spec(path.read_text(encoding="utf-8"), str(path))
+    p = plan(spec, spec_system(spec.base, path))
+    assert p.is_stack
+    assert p.columns == ("module.2.l0", "module.2.mass")
+    assert p.n == 8
+    assert p.spec.metrics == ("workspace", "modulation", "stiffness")
+    assert p.stack_options()["forces"] == [40.0, 20.0, 40.0, 20.0]
+    assert p.system(7).modules[1].mass == 0.08

@@ -194,34 +194,54 @@ def pose_stack(stack: Stack, design_arg: str, theta: str, phi: str, json_path: P
              f"{report['limiting_cable']} cable")
 
 
+def _default_groups(forces: str | None) -> tuple[str, ...]:
+    """Every group of a stack; the stiffness group only when forces are given."""
+    from tdesign.stack.metrics import STACK_METRIC_GROUPS
+
+    return tuple(g for g in STACK_METRIC_GROUPS if g != "stiffness" or forces is not None)
+
+
 def evaluate_stack(stack: Stack, design_arg: str, grid: int, json_path: Path | None, samples: int | None,
                    scrambles: int | None, quiet: bool, unsupported: dict[str, Any],
                    metrics: tuple[str, ...] | None = None, tip_cells: int | None = None,
-                   tip_grid: int | None = None, modulation: dict[str, float] | None = None) -> None:
+                   tip_grid: int | None = None, modulation: dict[str, float] | None = None,
+                   forces: str | None = None) -> None:
     """``tdesign evaluate STACK``: the stack's figures of merit, the row of a stack sweep
     (:func:`tdesign.stack.metrics.stack_evaluation`); the JSON adds the results behind them."""
     from tdesign.io import provenance, write_json
-    from tdesign.stack.metrics import STACK_METRIC_GROUPS, check_stack_metrics, stack_evaluation
+    from tdesign.stack.metrics import check_stack_metrics, stack_evaluation
     from tdesign.stack.tip import DEFAULT_TIP_GRID
 
     out = Outputs([("--json", json_path)], [design_arg])
-    _unsupported(unsupported, "evaluate of a stack: --metrics workspace,modulation, --grid, --samples, "
-                 "--scrambles, --tip-cells, --tip-grid, --ratio, --delta, --cable-min, --f-min, --json")
-    groups = check_stack_metrics(metrics or STACK_METRIC_GROUPS, "--metrics")
+    _unsupported(unsupported, "evaluate of a stack: --metrics workspace,modulation,stiffness, --grid, --samples, "
+                 "--scrambles, --tip-cells, --tip-grid, --forces, --ratio, --delta, --cable-min, --f-min, --json")
+    groups = check_stack_metrics(metrics or _default_groups(forces), "--metrics")
+    if "stiffness" in groups and forces is None:
+        raise InputError("--forces", f"the stiffness group needs {2 * stack.n_modules} lateral forces "
+                         f"(left, right per module), e.g. --forces {','.join(['20,10'] * stack.n_modules)}")
+    if forces is not None and "stiffness" not in groups:
+        raise InputError("--forces", "only with the stiffness metric group")
+    case = None
+    if forces is not None:
+        from tdesign.cli.stack_elastic import parse_stack_forces
+
+        case = parse_stack_forces([forces], stack.n_modules)[0]
     n_samples, n_scrambles = _check_sizes(stack, grid, samples, scrambles, tip_cells, tip_grid)
     options = modulation or {}
     what = f"{grid}^{2 * stack.n_modules} grid" if stack.n_modules <= 2 else f"{n_scrambles} x {n_samples} Sobol points"
     with spinner(f"evaluate {stack.name}: {stack.n_modules} modules, {what}, {', '.join(groups)}", quiet):
         ev = stack_evaluation(stack, grid, groups, samples=n_samples, scrambles=n_scrambles, tip_cells=tip_cells,
-                              tip_grid=DEFAULT_TIP_GRID if tip_grid is None else tip_grid, **options)
+                              tip_grid=DEFAULT_TIP_GRID if tip_grid is None else tip_grid, forces=case, **options)
     details: dict[str, Any] = {}
     if ev.joint is not None and ev.tip is not None:
         details.update({**ev.joint.to_dict(), **ev.tip.to_dict()})
     if ev.modulation is not None:
         details["modulation"] = ev.modulation.to_dict()
+    if ev.equilibrium is not None:
+        details["equilibrium"] = ev.equilibrium.to_dict()
     head = {"stack": stack.name, "n_modules": stack.n_modules}
     if json_path is not None:
-        write_json(json_path, {**provenance(stack, "auto", grid=grid, metrics=list(groups), **options),
+        write_json(json_path, {**provenance(stack, "auto", grid=grid, metrics=list(groups), forces=case, **options),
                                **details, **head, **ev.record})
     for key, value in {**head, **ev.record}.items():
         out.echo(f"{key:30s} {value:.10g}" if isinstance(value, float) else f"{key:30s} {value}")

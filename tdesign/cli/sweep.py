@@ -38,10 +38,14 @@ __all__ = ["register"]
 MetricsOpt = Annotated[
     str | None,
     typer.Option(
-        "--metrics", help="Metric groups, comma separated: workspace, modulation, capacity.",
+        "--metrics", help="Metric groups, comma separated: workspace, modulation, capacity (a stack: "
+        "workspace, modulation, stiffness).",
         metavar="LIST"
     ),
 ]
+StackForcesOpt = Annotated[str | None, typer.Option(
+    "--forces", help="A stack's stiffness group: the lateral forces F1L,F1R,F2L,F2R,... [N], base first.",
+    metavar="F1L,F1R,...")]
 
 
 def _metrics(text: str | None) -> tuple[str, ...] | None:
@@ -100,6 +104,7 @@ def sweep(
         float | None,
         typer.Option("--f-min", help="Smallest lateral force F = t_left the actuators control [N]."),
     ] = None,
+    forces: StackForcesOpt = None,
     workers: WorkersOpt = None,
     scheduler: SchedulerOpt = None,
     resume: ResumeOpt = False,
@@ -109,7 +114,7 @@ def sweep(
     """Evaluate a family of designs or stacks (a grid or a Latin hypercube); journaled and resumable.
 
     A stack as the base (a built-in stack or a file with [[module]] tables) sweeps stacks:
-    the columns are those of `tdesign evaluate STACK` (workspace, modulation).
+    the columns are those of `tdesign evaluate STACK` (workspace, modulation, stiffness).
 
     Exit codes: 0 done, 2 bad input (before any work), 3 done but some designs failed
     (their error column says why), 1 stopped by a lost worker or scheduler, 130/143
@@ -135,7 +140,7 @@ def sweep(
             spec = SweepSpec()
         spec = apply_cli_params(
             spec, params or (), base=base, grid=grid, samples=samples, seed=seed,
-            metrics=_metrics(metrics), cable_min=cable_min, f_min=f_min,
+            metrics=_metrics(metrics), cable_min=cable_min, f_min=f_min, forces=forces,
         )
         if workers is not None and workers < 1:
             raise InputError("--workers", f"must be at least 1, got {workers}")
@@ -216,6 +221,7 @@ def evaluate(
     scrambles: ScramblesOpt = None,
     tip_cells: TipCellsOpt = None,
     tip_grid: TipGridOpt = None,
+    forces: StackForcesOpt = None,
 ) -> None:
     """Figures of merit of one design: workspace, stiffness modulation and loads (the sweep's row).
 
@@ -223,7 +229,8 @@ def evaluate(
     Region figures are taken on a grid that resolves the narrow bands (region_grid), whatever
     --grid is. An empty static workspace is an error (exit code 3) unless --allow-empty is given.
     A stack: the share of its 2N-torus, per module what it limits, its tip workspace
-    (workspace group) and its modulation at the tip (modulation group); a stack sweep's row.
+    (workspace group), its modulation at the tip (modulation group) and the tip's stiffness at
+    the narrow equilibrium under --forces (stiffness group); a stack sweep's row.
     """
     with cli_errors():
         from tdesign.cli.stack import is_stack_arg, only_for_stacks
@@ -236,10 +243,11 @@ def evaluate(
             evaluate_stack(load_stack(design, sets or ()), design, 64 if grid is None else grid, json_path, samples,
                            scrambles, quiet, {"--wrench": wrench, "--force-disc": force_disc},
                            metrics=_metrics(metrics), tip_cells=tip_cells, tip_grid=tip_grid,
-                           modulation={"ratio": ratio, "delta": delta, "cable_min": cable_min, "f_min": f_min})
+                           modulation={"ratio": ratio, "delta": delta, "cable_min": cable_min, "f_min": f_min},
+                           forces=forces)
             return
         only_for_stacks({"--samples": samples, "--scrambles": scrambles, "--tip-cells": tip_cells,
-                         "--tip-grid": tip_grid})
+                         "--tip-grid": tip_grid, "--forces": forces})
         grid = 300 if grid is None else grid
         from tdesign.io import provenance, write_json
         from tdesign.limits import check_grid, metrics_bytes_per_cell

@@ -16,6 +16,12 @@ Two groups, as for one module (:mod:`tdesign.metrics`):
     condition (and module) that sets each end. The columns carry a ``tip_`` prefix: they are
     the tip's, and a one-module stack's agree with the single module's ``modulation`` group
     to about 1e-9, not bit for bit (another solver path), so they do not share its names.
+``stiffness``
+    The narrow equilibrium under one case of lateral forces (``forces``, left and right per
+    module, base first; :func:`~tdesign.stack.elastic.narrow_equilibrium`): the tip, its
+    stiffness ``k_tip_max`` and ``k_tip_min``, both stabilities and every module's central
+    tension, the row of ``tdesign stiffness STACK --forces``; ``stiffness_status`` is
+    ``no_narrow_equilibrium`` (numbers 0, flags false) when there is none.
 
 A one-module stack's ``joint_fraction`` and ``lp_poses`` are the single module's, bit for
 bit (the same grid classification). Missing values follow :mod:`tdesign.metrics`: a
@@ -26,7 +32,7 @@ workspace 0.0 for its orientation spans. Nothing here prints or writes files.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -39,14 +45,16 @@ __all__ = [
     "STACK_METRIC_GROUPS",
     "STACK_MODULATION_KEYS",
     "StackEvaluation",
+    "check_stack_forces",
     "check_stack_metrics",
     "stack_evaluation",
     "stack_metric_names",
+    "stack_stiffness_keys",
     "stack_workspace_keys",
 ]
 
 #: The stack's metric groups (the single module's ``capacity`` has no stack form).
-STACK_METRIC_GROUPS: tuple[str, ...] = ("workspace", "modulation")
+STACK_METRIC_GROUPS: tuple[str, ...] = ("workspace", "modulation", "stiffness")
 
 #: The ``modulation`` group of a stack, in column order (numbers, then modules and strings).
 STACK_MODULATION_KEYS: tuple[str, ...] = (
@@ -87,6 +95,26 @@ def stack_workspace_keys(n_modules: int) -> tuple[str, ...]:
     )
 
 
+def stack_stiffness_keys(n_modules: int) -> tuple[str, ...]:
+    """The ``stiffness`` group of an ``n_modules`` stack, in column order."""
+    return ("tip_x", "tip_y", "tip_theta", "k_tip_max", "k_tip_min", "stable", "stable_force_control",
+            *(f"t_central_{k}" for k in range(1, n_modules + 1)), "stiffness_status")
+
+
+def check_stack_forces(forces: Sequence[float], n_modules: int, key: str = "forces") -> tuple[float, ...]:
+    """``2N`` finite, non-negative lateral forces (left, right per module, base first) [N]."""
+    values = tuple(forces)
+    if len(values) != 2 * n_modules:
+        raise InputError(key, f"a stack of {n_modules} modules needs {2 * n_modules} forces (left, right per "
+                         f"module, base first), got {len(values)}")
+    for v in values:
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise InputError(key, f"forces are finite numbers in N, got {v!r}")
+        if v < 0.0:
+            raise InputError(key, f"lateral forces are cable tensions, never negative, got {v!r}")
+    return tuple(float(v) for v in values)
+
+
 def check_stack_metrics(metrics: Iterable[str], key: str = "metrics") -> tuple[str, ...]:
     """Validate the metric groups of a stack; returns them in canonical order without duplicates."""
     chosen = list(metrics)
@@ -107,6 +135,8 @@ def stack_metric_names(metrics: Iterable[str], n_modules: int) -> tuple[str, ...
         out += stack_workspace_keys(n_modules)
     if "modulation" in groups:
         out += STACK_MODULATION_KEYS
+    if "stiffness" in groups:
+        out += stack_stiffness_keys(n_modules)
     return out
 
 
@@ -115,18 +145,21 @@ class StackEvaluation:
     """What :func:`stack_evaluation` computed: the flat ``record`` and the results behind it.
 
     ``joint`` and ``tip`` are None without the ``workspace`` group, ``modulation`` (a
-    :class:`~tdesign.stack.modulation.StackModulationResult`) without ``modulation``.
+    :class:`~tdesign.stack.modulation.StackModulationResult`) without ``modulation``,
+    ``equilibrium`` (a :class:`~tdesign.stack.elastic.StackEquilibrium`) without
+    ``stiffness`` or a narrow equilibrium.
     """
 
-    record: dict[str, float | int | str]
+    record: dict[str, float | int | str | bool]
     joint: StackWorkspace | None = None
     tip: TipWorkspace | None = None
     modulation: Any = None
+    equilibrium: Any = None
 
 
-def _workspace_record(stack: Stack, joint: StackWorkspace, tip: TipWorkspace) -> dict[str, float | int | str]:
+def _workspace_record(stack: Stack, joint: StackWorkspace, tip: TipWorkspace) -> dict[str, float | int | str | bool]:
     data = tip.to_dict()
-    out: dict[str, float | int | str] = {
+    out: dict[str, float | int | str | bool] = {
         "joint_fraction": float(joint.joint_fraction),
         "joint_fraction_ci_low": float(joint.ci_low),
         "joint_fraction_ci_high": float(joint.ci_high),
@@ -147,8 +180,8 @@ def _workspace_record(stack: Stack, joint: StackWorkspace, tip: TipWorkspace) ->
     return out
 
 
-def _modulation_record(result: Any) -> dict[str, float | int | str]:
-    zeros: dict[str, float | int | str] = {
+def _modulation_record(result: Any) -> dict[str, float | int | str | bool]:
+    zeros: dict[str, float | int | str | bool] = {
         **dict.fromkeys(_MODULATION_NUMERIC, 0.0), "tip_f_lo_module": 0, "tip_f_max_module": 0,
         "tip_f_lo_limit": "", "tip_f_max_limit": "",
     }
@@ -159,7 +192,7 @@ def _modulation_record(result: Any) -> dict[str, float | int | str]:
         "tip_drift": result.drift, "k_tip_min_lo": result.k_tip_min_lo, "k_tip_min_max": result.k_tip_min_max,
         "k_tip_max_lo": result.k_tip_max_lo, "k_tip_max_max": result.k_tip_max_max,
     }
-    out: dict[str, float | int | str] = {key: float(value) for key, value in numbers.items()}
+    out: dict[str, float | int | str | bool] = {key: float(value) for key, value in numbers.items()}
     bad = [key for key, value in out.items() if not math.isfinite(float(value))]
     if bad:
         return {**zeros, "tip_modulation_status": f"non_finite_{bad[0]}"}
@@ -168,6 +201,26 @@ def _modulation_record(result: Any) -> dict[str, float | int | str]:
     out["tip_f_lo_limit"] = result.f_lo_limit
     out["tip_f_max_limit"] = result.f_max_limit
     out["tip_modulation_status"] = "ok"
+    return out
+
+
+def _stiffness_record(stack: Stack, e: Any) -> dict[str, float | int | str | bool]:
+    n = stack.n_modules
+    zeros: dict[str, float | int | str | bool] = {
+        "tip_x": 0.0, "tip_y": 0.0, "tip_theta": 0.0, "k_tip_max": 0.0, "k_tip_min": 0.0, "stable": False,
+        "stable_force_control": False, **{f"t_central_{k}": 0.0 for k in range(1, n + 1)},
+    }
+    if e is None:
+        return {**zeros, "stiffness_status": "no_narrow_equilibrium"}
+    data = e.to_dict()
+    out: dict[str, float | int | str | bool] = {}
+    for key in stack_stiffness_keys(n)[:-1]:
+        value = data[key]
+        out[key] = bool(value) if key.startswith("stable") else float(value)
+    bad = [k for k, v in out.items() if isinstance(v, float) and not math.isfinite(v)]
+    if bad:
+        return {**zeros, "stiffness_status": f"non_finite_{bad[0]}"}
+    out["stiffness_status"] = "ok"
     return out
 
 
@@ -183,6 +236,7 @@ def stack_evaluation(
     scrambles: int = DEFAULT_SCRAMBLES,
     tip_cells: int | None = None,
     tip_grid: int = DEFAULT_TIP_GRID,
+    forces: Sequence[float] | None = None,
 ) -> StackEvaluation:
     """Figures of merit of a stack (see the module docstring).
 
@@ -208,6 +262,9 @@ def stack_evaluation(
         for one module ``grid``, the single module's Cartesian grid).
     tip_grid : int
         Module 1's joint grid of a two-module tip map [1].
+    forces : sequence of float, optional
+        The ``stiffness`` group's lateral forces, ``2N`` of them (left, right per module,
+        base first) [N].
 
     Returns
     -------
@@ -215,8 +272,13 @@ def stack_evaluation(
         ``record`` has the keys of :func:`stack_metric_names`; its floats are finite.
     """
     groups = check_stack_metrics(metrics)
-    record: dict[str, float | int | str] = {}
-    joint = tip = result = None
+    case: tuple[float, ...] = ()
+    if "stiffness" in groups:
+        if forces is None:
+            raise InputError("forces", "the stiffness group needs the lateral forces (left, right per module)")
+        case = check_stack_forces(forces, stack.n_modules)
+    record: dict[str, float | int | str | bool] = {}
+    joint = tip = result = e = None
     if "workspace" in groups:
         joint = joint_workspace(stack, int(grid), samples=int(samples), scrambles=int(scrambles))
         cells = int(grid) if stack.n_modules == 1 and tip_cells is None else tip_cells
@@ -228,7 +290,12 @@ def stack_evaluation(
         result = stack_modulation(stack, ratio=float(ratio), delta=float(delta), cable_min=float(cable_min),
                                   f_min=float(f_min))
         record.update(_modulation_record(result))
+    if "stiffness" in groups:
+        from tdesign.stack.elastic import narrow_equilibrium
+
+        e = narrow_equilibrium(stack, case)
+        record.update(_stiffness_record(stack, e))
     for key, value in record.items():
         if isinstance(value, float) and not math.isfinite(value):
             raise ValueError(f"metric {key} is not finite ({value!r})")
-    return StackEvaluation(record, joint, tip, result)
+    return StackEvaluation(record, joint, tip, result, e)
