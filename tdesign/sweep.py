@@ -26,7 +26,8 @@ list parameter the element ``floor(u * len)``.
 A stack as ``base`` (a built-in stack such as ``s2`` or a file with ``[[module]]`` tables)
 sweeps stacks: a parameter is spelled as in ``--set`` for a stack, ``module.2.l0`` for one
 module (from 1 at the base) and a plain ``l0`` for every module; the metric groups are the
-stack's (:mod:`tdesign.stack.metrics`: ``workspace`` and ``modulation``). Only for a stack:
+stack's (:mod:`tdesign.stack.metrics`: ``workspace``, ``modulation``, ``stiffness``); where a
+plain name and a module's own name are both swept, the module's own wins. Only for a stack:
 ``tip_cells`` and ``tip_grid`` (the tip map, as ``tdesign evaluate STACK --tip-cells
 --tip-grid``), ``sobol_samples`` and ``scrambles`` (the estimate of ``N >= 3``, as
 ``--samples --scrambles``), ``forces`` (the ``stiffness`` group's lateral forces, left and
@@ -142,7 +143,9 @@ class SweepSpec:
     wrench: WrenchSet | None = None
     k_floor: float = 0.0
     load: float = 0.0
+    #: Whether ``grid`` was given (a stack base's default grid is :data:`STACK_GRID`, not 300).
     grid_set: bool = False
+    # a stack base only (None: the defaults of tdesign evaluate STACK)
     tip_cells: int | None = None
     tip_grid: int | None = None
     sobol_samples: int | None = None
@@ -456,6 +459,8 @@ def _stack_spec(spec: SweepSpec, stack: Stack) -> SweepSpec:
     check_stack_grid("grid", stack, grid, samples, scrambles)
     if spec.tip_cells is not None and not 4 <= spec.tip_cells <= MAX_TIP_CELLS:
         raise InputError("tip_cells", f"must be in 4..{MAX_TIP_CELLS}, got {spec.tip_cells}")
+    if spec.tip_grid is not None and n != 2:
+        raise InputError("tip_grid", "only for a two-module stack (module 1's joint grid of its tip map)")
     tip_grid = DEFAULT_TIP_GRID if spec.tip_grid is None else spec.tip_grid
     if not 2 <= tip_grid <= 4096:
         raise InputError("tip_grid", f"must be in 2..4096, got {tip_grid}")

@@ -243,6 +243,7 @@ def test_congruent_stack_sweep_ties_each_swept_triangle_in_its_own_module() -> N
     ('metrics = ["capacity"]\n[params]\nl0 = [0.01]\n', "metrics"),
     ('scrambles = 1\n[params]\nl0 = [0.01]\n', "scrambles"),
     ('tip_cells = 2\n[params]\nl0 = [0.01]\n', "tip_cells"),
+    ('tip_grid = 32\nscrambles = 4\n[params]\nl0 = [0.01]\n', "tip_grid"),
 ])
 def test_a_stack_base_refuses_what_it_does_not_take_by_name(text: str, field: str) -> None:
     from tdesign.stack import BUILTIN_STACKS

@@ -115,7 +115,8 @@ class Stack:
 
     def replace_fields(self, changes: Mapping[str, Any]) -> Stack:
         """A validated copy with fields changed: ``"module.K.FIELD"`` in module ``K`` (from 1),
-        a plain ``"FIELD"`` in every module (the spelling of ``--set`` for a stack).
+        a plain ``"FIELD"`` in every module (the spelling of ``--set`` for a stack); where
+        both name a module's field, the module's own key wins.
 
         Raises
         ------
