@@ -4,9 +4,10 @@ Execution
     The designs (or stacks: the plan's base says which) of a :class:`~tdesign.sweep.SweepPlan`
     are cut into chunks (a few to twenty designs) and each chunk is one task,
     :func:`evaluate_chunk`. Tasks run in this process (``workers=1``), on a
-    :class:`~concurrent.futures.ProcessPoolExecutor` (``workers > 1``, default all cores) or on a Dask ``distributed`` cluster
-    (``scheduler=ADDRESS``). A design that fails, for invalid parameters or inside the
-    metrics, becomes a row whose ``error`` column holds the message.
+    :class:`~concurrent.futures.ProcessPoolExecutor` (``workers > 1``, default all cores)
+    or on a Dask ``distributed`` cluster (``scheduler=ADDRESS``). A design that fails, for
+    invalid parameters or inside the metrics, becomes a row whose ``error`` column holds
+    the message.
 
 Journal
     Every finished row is appended to ``OUT.journal`` (JSON lines, next to the output)
