@@ -330,7 +330,8 @@ def apply_cli_params(spec: SweepSpec, items: Iterable[str], **overrides: Any) ->
     """The spec with CLI ``--param`` items (replacing same-named ones) and other overrides.
 
     ``overrides`` are spec fields (``base``, ``grid``, ``samples``, ``seed``,
-    ``metrics``, ``congruent``, ``cable_min``, ``f_min``); ``None`` values are ignored.
+    ``metrics``, ``congruent``, ``cable_min``, ``f_min``, ``k_floor``, ``load``, ``forces``);
+    ``None`` values are ignored.
     """
     params = replace_named(spec.params, (parse_param(item) for item in items))
     changes = {k: v for k, v in overrides.items() if v is not None}

@@ -102,6 +102,40 @@ def test_bad_cli_param_exits_2(tmp_path: Path) -> None:
     assert "--param l0" in res.output
 
 
+def test_service_condition_options_equal_the_spec_keys(tmp_path: Path) -> None:
+    """--k-floor and --load set the spec's k_floor and load: the same rows as the spec
+    spelling them, and the low end of the reference-like design held by the floor."""
+    spec = _write(tmp_path / "s.toml", 'base = "fig5"\ngrid = 60\nmetrics = ["modulation"]\n'
+                  "k_floor = 500.0\nload = 0.05\n[params]\nl0 = [0.01, 0.02]\n")
+    by_spec, by_options = tmp_path / "spec.csv", tmp_path / "options.csv"
+    res = runner.invoke(app, ["sweep", str(spec), "--out", str(by_spec), "--workers", "1"])
+    assert res.exit_code == 0, res.output
+    res = runner.invoke(app, [
+        "sweep", "--base", "fig5", "--param", "l0=0.01,0.02", "--grid", "60",
+        "--metrics", "modulation", "--k-floor", "500", "--load", "0.05",
+        "--out", str(by_options), "--workers", "1"])
+    assert res.exit_code == 0, res.output
+    a, b = pd.read_csv(by_spec), pd.read_csv(by_options)
+    pd.testing.assert_frame_equal(a, b)
+    plain = tmp_path / "plain.csv"
+    res = runner.invoke(app, ["sweep", "--base", "fig5", "--param", "l0=0.01,0.02", "--grid",
+                              "60", "--metrics", "modulation", "--out", str(plain), "--workers", "1"])
+    assert res.exit_code == 0, res.output
+    # the load bounds the top end, which t_central sets without it
+    assert (b["f_max_limit"] == "load").all()
+    assert (pd.read_csv(plain)["f_max_limit"] == "t_central").all()
+    assert (b["f_max"] < pd.read_csv(plain)["f_max"]).all()
+
+
+@pytest.mark.parametrize(("option", "value"), [("--k-floor", "-1"), ("--load", "-0.5")])
+def test_negative_service_condition_options_exit_2(tmp_path: Path, option: str, value: str) -> None:
+    res = runner.invoke(app, ["sweep", "--base", "fig5", "--param", "l0=0.01,0.02",
+                              option, value, "--out", str(tmp_path / "o.csv")])
+    assert res.exit_code == 2
+    assert len(res.output.strip().splitlines()) == 1
+    assert not (tmp_path / "o.csv").exists()
+
+
 def _cmd(spec: Path, out: Path, *extra: str) -> list[str]:
     return [sys.executable, "-m", "tdesign.cli", "sweep", str(spec), "--out", str(out), *extra]
 

@@ -104,6 +104,16 @@ def sweep(
         float | None,
         typer.Option("--f-min", help="Smallest lateral force F = t_left the actuators control [N]."),
     ] = None,
+    k_floor: Annotated[
+        float | None,
+        typer.Option("--k-floor", help="Service condition: smallest k_perp kept along the "
+                     "modulation branch [N/m]; 0 = off (the spec's k_floor otherwise)."),
+    ] = None,
+    load: Annotated[
+        float | None,
+        typer.Option("--load", help="Service condition: capacity margin kept along the "
+                     "modulation branch [N]; 0 = off (the spec's load otherwise)."),
+    ] = None,
     forces: StackForcesOpt = None,
     workers: WorkersOpt = None,
     scheduler: SchedulerOpt = None,
@@ -140,7 +150,8 @@ def sweep(
             spec = SweepSpec()
         spec = apply_cli_params(
             spec, params or (), base=base, grid=grid, samples=samples, seed=seed,
-            metrics=_metrics(metrics), cable_min=cable_min, f_min=f_min, forces=forces,
+            metrics=_metrics(metrics), cable_min=cable_min, f_min=f_min, k_floor=k_floor,
+            load=load, forces=forces,
         )
         if workers is not None and workers < 1:
             raise InputError("--workers", f"must be at least 1, got {workers}")
