@@ -1,10 +1,10 @@
 """Stiffness modulation along a force ratio (the model guide, "Stiffness modulation").
 
 Along ``t_left = F``, ``t_right = F / r`` the stable narrow equilibrium ``P(F)`` is followed
-by continuation (Newton from the neighbouring level,
-:func:`tdesign.kinetostatics.refine_equilibrium`) over a geometric grid of levels, and
-every boundary is root-found with :func:`tdesign.roots.brentq` (scipy's algorithm) on a function of ``F``
-along the branch. The conditions, checked along the whole branch, each a margin that is
+by continuation (Newton from the neighbouring level) over a geometric grid of levels, and
+every boundary is root-found with Brent's method (that of :func:`tdesign.roots.brentq`,
+scipy's algorithm) on a function of ``F`` along the branch; both compiled
+(:mod:`tdesign.kernels.continuation`), one kernel call for the branch and one per end. The conditions, checked along the whole branch, each a margin that is
 ``>= 0`` where it holds:
 
 ``t_central``, ``t_left``, ``t_right``
@@ -64,7 +64,9 @@ import numpy as np
 from tdesign.design import Design
 from tdesign.display import Plotted
 from tdesign.geometry import FloatArray
-from tdesign.kinetostatics import Equilibrium, equilibria, refine_equilibrium
+from tdesign.kernels import continuation as kc
+from tdesign.kernels import equilibrium as ke
+from tdesign.kinetostatics import MODE_KINDS, Equilibrium, _from_row, equilibria
 from tdesign.regions import Regions
 
 __all__ = [
@@ -367,13 +369,41 @@ class _Conditions:
             out["load"] = float(capacity_at(d, e.q)[0]) - self.load
         return out
 
-    def with_drift(self, p_ref: FloatArray, delta: float) -> Callable[[Equilibrium], dict[str, float]]:
-        def margins(e: Equilibrium) -> dict[str, float]:
-            out = self.margins(e)
-            out["drift"] = delta - float(np.hypot(e.x - p_ref[0], e.y - p_ref[1]))
-            return out
+    def with_drift(self, p_ref: FloatArray, delta: float) -> _Margins:
+        """The margins with ``drift``: ``delta - |P - p_ref|`` [m]."""
+        return _Margins(self, (float(p_ref[0]), float(p_ref[1])), float(delta))
 
-        return margins
+    def options(self) -> FloatArray:
+        """The float vector of :func:`tdesign.kernels.continuation.margin` (no drift)."""
+        d, reg = self.design, self.region
+        return np.array([d.t_min, d.t_max, self.cable_min, self.f_min, self.k_floor, 0.0, 0.0, 0.0,
+                         reg.eps, 2.0 * np.pi / reg.n])
+
+    def reach(self) -> int:
+        """Cells the region's distance search spans (that of :meth:`Regions.distance_to_narrow`)."""
+        return math.ceil(2.0 * self.region.eps / (2.0 * np.pi / self.region.n)) + 1
+
+
+@dataclass(frozen=True)
+class _Margins:
+    """The margins of :class:`_Conditions`, with ``drift`` from ``p_ref`` when it is given."""
+
+    conditions: _Conditions
+    p_ref: tuple[float, float] | None = None
+    delta: float = 0.0
+
+    def __call__(self, e: Equilibrium) -> dict[str, float]:
+        out = self.conditions.margins(e)
+        if self.p_ref is not None:
+            out["drift"] = self.delta - float(np.hypot(e.x - self.p_ref[0], e.y - self.p_ref[1]))
+        return out
+
+    def options(self) -> FloatArray:
+        """:meth:`_Conditions.options` with ``delta`` and ``p_ref``."""
+        out = self.conditions.options()
+        if self.p_ref is not None:
+            out[5], out[6], out[7] = self.delta, self.p_ref[0], self.p_ref[1]
+        return out
 
 
 def _binding(margins: dict[str, float], names: tuple[str, ...]) -> str:
@@ -386,57 +416,104 @@ def _binding(margins: dict[str, float], names: tuple[str, ...]) -> str:
 
 
 class _Branch:
-    """Continuation along ``t_left = F, t_right = F / ratio``."""
+    """Continuation along ``t_left = F, t_right = F / ratio``, compiled
+    (:mod:`tdesign.kernels.continuation`): the branch over the levels, the curve, the end
+    of the branch and the root of a condition, one kernel call each."""
 
     def __init__(self, design: Design, ratio: float) -> None:
-        self.design = design
-        self.ratio = ratio
+        from tdesign.kernels import design_params
 
-    def step(self, e: Equilibrium, level: float, depth: int = 4) -> Equilibrium | None:
+        self.design = design
+        self.ratio = float(ratio)
+        self.params = design_params(design)
+
+    @staticmethod
+    def _start(e: Equilibrium) -> FloatArray:
+        return np.array([e.theta, e.phi, e.central_length])
+
+    def step(self, e: Equilibrium, level: float) -> Equilibrium | None:
         """Equilibrium at ``level`` from ``e`` (at a nearby level), subdividing if needed."""
-        new = refine_equilibrium(self.design, level, level / self.ratio, e)
-        if new is not None or depth == 0:
-            return new
-        both_positive = level > 0 and e.t_left > 0
-        mid = math.sqrt(level * e.t_left) if both_positive else 0.5 * (level + e.t_left)
-        half = self.step(e, mid, depth - 1)
-        return None if half is None else self.step(half, level, depth - 1)
+        row = np.empty(ke.N_FIELDS)
+        ok = kc.step(self.params, self._start(e), e.t_left, float(level), self.ratio, kc.STEP_DEPTH, row)
+        return _from_row(row, False) if ok else None
 
     def track(
         self, seed: Equilibrium, seed_index: int, levels: FloatArray
     ) -> list[Equilibrium | None]:
         """Equilibria at every level, continued outward from ``levels[seed_index]``."""
-        out: list[Equilibrium | None] = [None] * len(levels)
+        rows = np.empty((len(levels), ke.N_FIELDS))
+        found = np.empty(len(levels), dtype=np.bool_)
+        kc.track(self.params, self._start(seed), seed.t_left, seed_index, np.asarray(levels, dtype=float),
+                 self.ratio, rows, found)
+        out: list[Equilibrium | None] = [_from_row(r, False) if ok else None for r, ok in zip(rows, found, strict=True)]
         out[seed_index] = seed
-        for direction in (1, -1):
-            e: Equilibrium | None = seed
-            i = seed_index + direction
-            while e is not None and 0 <= i < len(levels):
-                e = self.step(e, float(levels[i]))
-                out[i] = e
-                i += direction
         return out
+
+    def follow(self, e: Equilibrium, levels: FloatArray) -> FloatArray:
+        """Rows of :data:`~tdesign.kernels.equilibrium.FIELDS` at ``levels`` in turn from
+        ``e``, up to the first level the branch does not reach."""
+        rows = np.empty((len(levels), ke.N_FIELDS))
+        count = kc.follow(self.params, self._start(e), e.t_left, np.asarray(levels, dtype=float), self.ratio,
+                          rows)
+        return rows[:count]
 
     def end(self, e_ok: Equilibrium, f_bad: float) -> tuple[float, Equilibrium]:
         """Last level of the branch between ``e_ok.t_left`` and ``f_bad`` (bisection)."""
+        row = np.empty(ke.N_FIELDS)
+        f_end, moved = kc.branch_end(self.params, self._start(e_ok), e_ok.t_left, float(f_bad), self.ratio,
+                                     _FOLD_RTOL, row)
+        return float(f_end), (_from_row(row, False) if moved else e_ok)
+
+    def root(
+        self, e_ok: Equilibrium, f_bad: float, name: str, margins: _Margins
+    ) -> tuple[float, Equilibrium] | None:
+        """Level between ``e_ok`` (``name`` holds) and ``f_bad`` (it fails) where the margin
+        ``name`` crosses zero, with its equilibrium; None when it does not change sign along
+        the branch. Brent's method (:func:`tdesign.roots.brentq`) to ``_XTOL``."""
         f_ok = e_ok.t_left
-        for _ in range(60):
-            if abs(f_bad - f_ok) <= _FOLD_RTOL * max(1.0, abs(f_ok)):
-                break
-            mid = 0.5 * (f_ok + f_bad)
-            e = self.step(e_ok, mid, depth=2)
-            if e is None:
-                f_bad = mid
-            else:
-                f_ok, e_ok = mid, e
-        return f_ok, e_ok
+        xtol = _XTOL * max(1.0, abs(f_ok))
+        if name == "load":  # the capacity margin is not compiled (a conic program where W is ill conditioned)
+            return _python_root(self, e_ok, f_bad, name, margins, xtol)
+        row = np.empty(ke.N_FIELDS)
+        reg = margins.conditions.region
+        status, root = kc.boundary_root(
+            self.params, self._start(e_ok), f_ok, float(f_bad), self.ratio, kc.CONDITIONS.index(name),
+            margins.options(), reg.labels, margins.conditions.reach(), xtol, 1e-15, row)
+        if status == 1:
+            return None
+        if status == 2:
+            raise ValueError(f"the margin {name} is NaN along the branch; solver cannot continue.")
+        if status == 3:
+            raise RuntimeError("brentq failed to converge after 100 iterations")
+        assert status == 0  # brentq only evaluated levels where the branch exists
+        return float(root), _from_row(row, False)
+
+
+def _python_root(
+    branch: _Branch, e_ok: Equilibrium, f_bad: float, name: str,
+    margins: Callable[[Equilibrium], dict[str, float]], xtol: float,
+) -> tuple[float, Equilibrium] | None:
+    """:meth:`_Branch.root` with the margin computed in Python."""
+    from tdesign.roots import brentq
+
+    def g(level: float) -> float:
+        e = branch.step(e_ok, level)
+        if e is None:
+            return -1.0
+        return margins(e)[name]
+
+    f_ok = e_ok.t_left
+    g_ok, g_bad = g(f_ok), g(f_bad)
+    if not (g_ok >= 0.0 > g_bad):  # no sign change: the condition fails only off the branch
+        return None
+    root = float(brentq(g, f_ok, f_bad, xtol=xtol, rtol=1e-15))
+    e_root = branch.step(e_ok, root)
+    assert e_root is not None  # brentq only evaluated levels where the branch exists
+    return root, e_root
 
 
 def _boundary(
-    branch: _Branch,
-    e_ok: Equilibrium,
-    f_bad: float,
-    conditions: Callable[[Equilibrium], dict[str, float]],
+    branch: _Branch, e_ok: Equilibrium, f_bad: float, conditions: _Margins
 ) -> tuple[float, Equilibrium, str]:
     """Level between ``e_ok`` (all conditions hold) and ``f_bad`` where the first one fails."""
     e_bad = branch.step(e_ok, f_bad)
@@ -446,32 +523,17 @@ def _boundary(
         if min(conditions(e_end).values()) >= 0.0:
             return f_end, e_end, "branch_end"
         f_bad, e_bad, limit_if_none = f_end, e_end, "branch_end"
-    from tdesign.roots import brentq
-
     failing = [k for k, v in conditions(e_bad).items() if v < 0.0]
     f_ok = e_ok.t_left
-    best: tuple[float, str] | None = None
+    best: tuple[float, Equilibrium, str] | None = None
     for name in failing:
-
-        def g(level: float, name: str = name) -> float:
-            e = branch.step(e_ok, level)
-            if e is None:
-                return -1.0
-            return conditions(e)[name]
-
-        g_ok, g_bad = g(f_ok), g(f_bad)
-        if not (g_ok >= 0.0 > g_bad):  # no sign change: the condition fails only off the branch
-            continue
-        root = float(brentq(g, f_ok, f_bad, xtol=_XTOL * max(1.0, abs(f_ok)), rtol=1e-15))
-        if best is None or abs(root - f_ok) < abs(best[0] - f_ok):
-            best = (root, name)
+        found = branch.root(e_ok, f_bad, name, conditions)
+        if found is not None and (best is None or abs(found[0] - f_ok) < abs(best[0] - f_ok)):
+            best = (*found, name)
     if best is None:
         return f_ok, e_ok, limit_if_none or "branch_end"
-    root, name = best
-    e_root = branch.step(e_ok, root)
-    assert e_root is not None  # brentq only evaluated levels where the branch exists
     # the root is the last level where the condition holds up to brentq's tolerance
-    return root, e_root, name
+    return best
 
 
 def _levels(design: Design, ratio: float, f_min: float) -> tuple[float, float]:
@@ -536,15 +598,11 @@ def _analyse_branch(
         f_max, e_max = float(levels[i_max]), e_top
         f_max_limit = _binding(conditions.margins(e_max), ("t_left", "t_right"))
     else:
-        f_max, e_max, f_max_limit = _boundary(
-            branch, e_top, float(levels[i_max + 1]), conditions.margins
-        )
+        f_max, e_max, f_max_limit = _boundary(branch, e_top, float(levels[i_max + 1]), _Margins(conditions))
     p_max = np.array([e_max.x, e_max.y])
     full = conditions.with_drift(p_max, delta)
 
-    def downward(
-        conds: Callable[[Equilibrium], dict[str, float]],
-    ) -> tuple[float, Equilibrium, str]:
+    def downward(conds: _Margins) -> tuple[float, Equilibrium, str]:
         # walk down the grid from F_max while the conditions hold, then root-find the edge
         e_ok = e_max
         for i in range(i_max, -1, -1):
@@ -559,25 +617,16 @@ def _analyse_branch(
         return e_ok.t_left, e_ok, _binding(conds(e_ok), ("f_min", "t_left", "t_right"))
 
     f_lo, e_lo, f_lo_limit = downward(full)
-    f_adm, _, _ = downward(conditions.margins)
+    f_adm, _, _ = downward(_Margins(conditions))
     drift = float(np.hypot(e_lo.x - p_max[0], e_lo.y - p_max[1]))
 
     # the curve over the admissible stretch, continued down from F_max
     curve_f = np.geomspace(f_max, f_adm, _N_CURVE)
-    chain: list[Equilibrium] = []
-    e_c: Equilibrium | None = e_max
-    for f in curve_f:
-        e_c = branch.step(e_c, float(f)) if e_c is not None else None
-        if e_c is None:
-            break
-        chain.append(e_c)
-    chain.reverse()
-    rows = [(e.t_left, e.x, e.y, e.k_perp, _k2(e), float(np.hypot(e.x - p_max[0], e.y - p_max[1])),
-             e.t_central, min(e.lateral_lengths)) for e in chain]
-    arr = np.array(rows, dtype=float).reshape(-1, 8)
-    stable = np.array([e.stable for e in chain], dtype=bool)
+    chain = branch.follow(e_max, curve_f)[::-1]
+    curve_drift = np.hypot(chain[:, 0] - p_max[0], chain[:, 1] - p_max[1])
+    curve_k2 = np.array([_k2_of_row(r) for r in chain], dtype=float)
     design = conditions.design
-    poses = np.array([e.q for e in (e_lo, e_max, *chain)]).reshape(-1, 3)
+    poses = np.concatenate([np.array([e_lo.q, e_max.q]), _poses_of_rows(chain)])
     capacity = capacity_at(design, poses)
     cable_min_along = _shortest_lateral(branch, e_lo, e_max, chain)
     limits_known = f_lo_limit in LIMITS and f_max_limit in LIMITS
@@ -623,42 +672,57 @@ def _analyse_branch(
         cable_length_lo=min(e_lo.lateral_lengths),
         cable_length_max=min(e_max.lateral_lengths),
         cable_length_min=cable_min_along,
-        curve_f=arr[:, 0],
-        curve_x=arr[:, 1],
-        curve_y=arr[:, 2],
-        curve_k_perp=arr[:, 3],
-        curve_k2=arr[:, 4],
-        curve_drift=arr[:, 5],
-        curve_t_central=arr[:, 6],
-        curve_stable=stable,
+        curve_f=chain[:, 5].copy(),
+        curve_x=chain[:, 0].copy(),
+        curve_y=chain[:, 1].copy(),
+        curve_k_perp=chain[:, 40].copy(),
+        curve_k2=curve_k2,
+        curve_drift=curve_drift,
+        curve_t_central=chain[:, 4].copy(),
+        curve_stable=chain[:, 9] > 0.0,
         curve_capacity=capacity[2:],
-        curve_cable_length=arr[:, 7],
+        curve_cable_length=np.minimum(chain[:, 35], chain[:, 36]),
     )
 
 
-def _shortest_lateral(
-    branch: _Branch, e_lo: Equilibrium, e_max: Equilibrium, chain: list[Equilibrium]
-) -> float:
+def _k2_of_row(row: FloatArray) -> float:
+    """:func:`_k2` of a row of :data:`~tdesign.kernels.equilibrium.FIELDS`."""
+    kinds = [int(k) for k in row[32:35]]
+    return float(row[20 + kinds.index(MODE_KINDS.index("perpendicular"))])
+
+
+def _poses_of_rows(rows: FloatArray) -> FloatArray:
+    """``q = (x, y, theta)`` of rows of :data:`~tdesign.kernels.equilibrium.FIELDS`, theta
+    wrapped as :class:`Equilibrium` has it, shape ``(n, 3)``."""
+    out = np.empty((len(rows), 3))
+    out[:, 0], out[:, 1] = rows[:, 0], rows[:, 1]
+    out[:, 2] = (rows[:, 2] + math.pi) % (2.0 * math.pi) - math.pi
+    return out
+
+
+def _shortest_lateral(branch: _Branch, e_lo: Equilibrium, e_max: Equilibrium, chain: FloatArray) -> float:
     """Shortest lateral cable of the elastic equilibria from ``F_lo`` to ``F_max`` [m].
 
-    The smallest of both ends and of the curve samples between them; a minimum at an
-    inner sample is refined by a bounded scalar search between its neighbours.
+    The smallest of both ends and of the curve samples (rows, by rising level) between
+    them; a minimum at an inner sample is refined by a bounded scalar search between its
+    neighbours.
     """
-    inner = [e for e in chain if e_lo.t_left < e.t_left < e_max.t_left]
-    seq = [e_lo, *inner, e_max]
-    lengths = [min(e.lateral_lengths) for e in seq]
+    inner = chain[(chain[:, 5] > e_lo.t_left) & (chain[:, 5] < e_max.t_left)]
+    levels = [e_lo.t_left, *inner[:, 5].tolist(), e_max.t_left]
+    lengths = [min(e_lo.lateral_lengths), *np.minimum(inner[:, 35], inner[:, 36]).tolist(),
+               min(e_max.lateral_lengths)]
     i = int(np.argmin(lengths))
-    if i in (0, len(seq) - 1):
+    if i in (0, len(levels) - 1):
         return float(lengths[i])
     from scipy.optimize import minimize_scalar
 
-    start = seq[i]
+    start = _from_row(inner[i - 1], False)
 
     def shortest(level: float) -> float:
         e = branch.step(start, level)
         return math.inf if e is None else min(e.lateral_lengths)
 
-    found = minimize_scalar(shortest, bounds=(seq[i - 1].t_left, seq[i + 1].t_left), method="bounded",
+    found = minimize_scalar(shortest, bounds=(levels[i - 1], levels[i + 1]), method="bounded",
                             options={"xatol": 1e-9 * max(1.0, start.t_left)})
     return float(min(lengths[i], float(found.fun)))
 

@@ -779,3 +779,87 @@ def regions_numpy(
         poses=poses,
         eps=eps,
     )
+
+
+# ---- the continuation in Python, one Newton call per step (old tdesign.modulation._Branch) ----
+
+
+def _row_of(e: Equilibrium) -> FloatArray:
+    """The fields of a row of :data:`tdesign.kernels.equilibrium.FIELDS` the modulation reads."""
+    from tdesign.kernels.equilibrium import FIELDS
+
+    row = np.full(len(FIELDS), np.nan)
+    row[:8] = (e.x, e.y, e.theta, e.phi, e.t_central, e.t_left, e.t_right, e.central_length)
+    row[9] = 1.0 if e.stable else 0.0
+    row[20:23] = e.k
+    row[32:35] = [MODE_KINDS.index(k) for k in e.kind]
+    row[35:37] = e.lateral_lengths
+    row[40] = e.k_perp
+    return row
+
+
+class PythonBranch:
+    """The modulation's continuation as it was in Python: :func:`refine` per step, the
+    same subdivision, bisection and Brent root finding (the oracle of the compiled one).
+
+    ``refine`` is :func:`tdesign.kinetostatics.refine_equilibrium` or its numpy twin.
+    """
+
+    refine: Any = None
+
+    def __init__(self, design: Design, ratio: float) -> None:
+        from tdesign.kinetostatics import refine_equilibrium
+
+        self.design, self.ratio = design, ratio
+        self._refine = refine_equilibrium if self.refine is None else self.refine
+
+    def step(self, e: Equilibrium, level: float, depth: int = 4) -> Equilibrium | None:
+        new = self._refine(self.design, level, level / self.ratio, e)
+        if new is not None or depth == 0:
+            return new
+        both_positive = level > 0 and e.t_left > 0
+        mid = math.sqrt(level * e.t_left) if both_positive else 0.5 * (level + e.t_left)
+        half = self.step(e, mid, depth - 1)
+        return None if half is None else self.step(half, level, depth - 1)
+
+    def track(self, seed: Equilibrium, seed_index: int, levels: FloatArray) -> list[Equilibrium | None]:
+        out: list[Equilibrium | None] = [None] * len(levels)
+        out[seed_index] = seed
+        for direction in (1, -1):
+            e: Equilibrium | None = seed
+            i = seed_index + direction
+            while e is not None and 0 <= i < len(levels):
+                e = self.step(e, float(levels[i]))
+                out[i] = e
+                i += direction
+        return out
+
+    def follow(self, e: Equilibrium, levels: FloatArray) -> FloatArray:
+        chain = []
+        e_c: Equilibrium | None = e
+        for f in levels:
+            e_c = self.step(e_c, float(f)) if e_c is not None else None
+            if e_c is None:
+                break
+            chain.append(_row_of(e_c))
+        from tdesign.kernels.equilibrium import N_FIELDS
+
+        return np.array(chain, dtype=float).reshape(-1, N_FIELDS)
+
+    def end(self, e_ok: Equilibrium, f_bad: float) -> tuple[float, Equilibrium]:
+        f_ok = e_ok.t_left
+        for _ in range(60):
+            if abs(f_bad - f_ok) <= 1e-9 * max(1.0, abs(f_ok)):
+                break
+            mid = 0.5 * (f_ok + f_bad)
+            e = self.step(e_ok, mid, depth=2)
+            if e is None:
+                f_bad = mid
+            else:
+                f_ok, e_ok = mid, e
+        return f_ok, e_ok
+
+    def root(self, e_ok: Equilibrium, f_bad: float, name: str, margins: Any) -> tuple[float, Equilibrium] | None:
+        from tdesign.modulation import _python_root
+
+        return _python_root(self, e_ok, f_bad, name, margins, 1e-12 * max(1.0, abs(e_ok.t_left)))  # type: ignore[arg-type]

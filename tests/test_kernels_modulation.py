@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from legacy import equilibria_numpy, refine_equilibrium_numpy
+from legacy import PythonBranch, equilibria_numpy, refine_equilibrium_numpy
 from scipy.optimize import brentq as scipy_brentq
 
 import tdesign.modulation as mod
@@ -30,10 +30,16 @@ DESIGNS = [BUILTIN_DESIGNS["fig5"], BUILTIN_DESIGNS["fig1a"],
            *perturbed(BUILTIN_DESIGNS["fig5"], 12, 3), *perturbed(BUILTIN_DESIGNS["fig1a"], 8, 4)]
 
 
+class NumpyBranch(PythonBranch):
+    """The continuation in Python on the numpy Newton."""
+
+    refine = staticmethod(refine_equilibrium_numpy)
+
+
 def pure_python(design: Design, monkeypatch: pytest.MonkeyPatch) -> mod.ModulationResult:
     with monkeypatch.context() as m:
         m.setattr(mod, "equilibria", equilibria_numpy)
-        m.setattr(mod, "refine_equilibrium", refine_equilibrium_numpy)
+        m.setattr(mod, "_Branch", NumpyBranch)
         m.setattr(tdesign.roots, "brentq", scipy_brentq)
         return mod.modulation(design)
 
