@@ -34,6 +34,8 @@ from tdesign.design import BUILTIN_DESIGNS  # noqa: E402
 
 #: The last commit of ``main`` before the compiled kernels (the "old" implementation).
 OLD_COMMIT = "a65609e"
+#: The last commit of ``main`` before the compiled continuation (the optimiser evaluation's "old").
+OLD_EVAL_COMMIT = "83d1b90"
 
 Row = dict[str, Any]
 
@@ -157,9 +159,58 @@ def in_process_rows(grid: int) -> list[Row]:
     step = iter(range(1, 10_000))
     new, new_cpu = best_times(lambda: problem.evaluate((fig5.l0 * (1.0 + 1e-9 * next(step)), fig5.h1)), 9)
     rows.append(row("optimiser_eval_grid200_new_design", 1, new,
-                    "fig5 moved by 1e-9 l0 each call: nothing cached; target <= 15 ms", "evaluations",
+                    "fig5 moved by 1e-9 l0 each call: nothing cached; target <= 12 ms", "evaluations",
                     cpu=new_cpu))
-    return rows
+    return rows + optimiser_side_by_side()
+
+
+#: One process's best new-design optimiser evaluation: wall and CPU time [s] (grid 200, fig5
+#: moved by 1e-9 l0 each call, so nothing is cached), after 5 to warm up.
+_EVAL_PROBE = """
+import time
+from tdesign.design import BUILTIN_DESIGNS
+from tdesign.optimise import Bound, Problem
+from tdesign.optimise.problem import Space
+fig5 = BUILTIN_DESIGNS["fig5"]
+problem = Problem(Space(base=fig5, bounds=(Bound("l0", 0.005, 0.03), Bound("h1", 0.03, 0.09))), grid=200)
+wall = cpu = float("inf")
+for k in range(1, 26):
+    point = (fig5.l0 * (1.0 + 1e-9 * k), fig5.h1)
+    s, c = time.perf_counter(), time.process_time()
+    problem.evaluate(point)
+    if k > 5:
+        wall, cpu = min(wall, time.perf_counter() - s), min(cpu, time.process_time() - c)
+print(wall, cpu, problem.evaluate((fig5.l0 * 1.5e-9 + fig5.l0, fig5.h1)).metrics["modulation_range"])
+"""
+
+
+def optimiser_side_by_side(turns: int = 3) -> list[Row]:
+    """The new-design evaluation on this tree and on :data:`OLD_EVAL_COMMIT` (a ``git
+    archive`` of ``tdesign``), each in its own process, the two taking turns; best of each."""
+    with tempfile.TemporaryDirectory() as tmp:
+        try:
+            archive = subprocess.run(["git", "-C", str(ROOT), "archive", OLD_EVAL_COMMIT, "tdesign"],
+                                     check=True, capture_output=True).stdout
+        except (OSError, subprocess.CalledProcessError):
+            return []
+        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+        envs = {"new": {**os.environ, "PYTHONPATH": str(ROOT)}, "old": {**os.environ, "PYTHONPATH": tmp}}
+        best = {name: (np.inf, np.inf, 0.0) for name in envs}
+        for turn in range(turns + 1):  # the first turn compiles the old tree's kernels
+            for name, env in envs.items():
+                out = subprocess.run([sys.executable, "-c", _EVAL_PROBE], check=True, capture_output=True,
+                                     text=True, env=env, cwd=tmp).stdout.split()
+                wall, cpu, m = float(out[0]), float(out[1]), float(out[2])
+                if turn:
+                    best[name] = (min(best[name][0], wall), min(best[name][1], cpu), m)
+    (new, new_cpu, m_new), (old, old_cpu, m_old) = best["new"], best["old"]
+    same = f"M {m_new:.10g} (old {m_old:.10g})"
+    return [row("optimiser_eval_new_design_turns", 1, new,
+                f"as optimiser_eval_grid200_new_design, own process, taking turns with the old; {same}",
+                "evaluations", cpu=new_cpu),
+            row("optimiser_eval_new_design_old", 1, old, f"the same on the code of {OLD_EVAL_COMMIT}",
+                "evaluations", cpu=old_cpu),
+            ratio("ratio_optimiser_eval_new_design", old / new, "speed-up (wall), target: new <= 12 ms")]
 
 
 def _run(cmd: list[str], env: dict[str, str] | None = None) -> tuple[float, float, int]:

@@ -4,8 +4,9 @@ Along ``t_left = F``, ``t_right = F / r`` the stable narrow equilibrium ``P(F)``
 by continuation (Newton from the neighbouring level) over a geometric grid of levels, and
 every boundary is root-found with Brent's method (that of :func:`tdesign.roots.brentq`,
 scipy's algorithm) on a function of ``F`` along the branch; both compiled
-(:mod:`tdesign.kernels.continuation`), one kernel call for the branch and one per end. The conditions, checked along the whole branch, each a margin that is
-``>= 0`` where it holds:
+(:mod:`tdesign.kernels.continuation`), one kernel call for the branch and one per end
+(:func:`tdesign.continuation.boundary` decides which). The conditions, checked along the
+whole branch, each a margin that is ``>= 0`` where it holds:
 
 ``t_central``, ``t_left``, ``t_right``
     the tension within ``[t_min, t_max]`` [N];
@@ -61,6 +62,7 @@ from typing import Any
 
 import numpy as np
 
+from tdesign.continuation import FOLD_RTOL, XTOL, boundary, python_root
 from tdesign.design import Design
 from tdesign.display import Plotted
 from tdesign.geometry import FloatArray
@@ -109,8 +111,6 @@ F_MIN = 1.0
 
 _N_LEVELS = 48
 _N_CURVE = 60
-_XTOL = 1e-12  # brentq absolute tolerance on F, relative to the level scale
-_FOLD_RTOL = 1e-9  # bisection tolerance on the end (fold) of a branch, relative
 _VANISHING = 1e-6  # k_perp at a stability-limited end below this share of the other's: lost
 
 
@@ -431,6 +431,11 @@ class _Branch:
     def _start(e: Equilibrium) -> FloatArray:
         return np.array([e.theta, e.phi, e.central_length])
 
+    @staticmethod
+    def level_of(e: Equilibrium) -> float:
+        """``F = t_left`` [N]."""
+        return e.t_left
+
     def step(self, e: Equilibrium, level: float) -> Equilibrium | None:
         """Equilibrium at ``level`` from ``e`` (at a nearby level), subdividing if needed."""
         row = np.empty(ke.N_FIELDS)
@@ -461,19 +466,21 @@ class _Branch:
         """Last level of the branch between ``e_ok.t_left`` and ``f_bad`` (bisection)."""
         row = np.empty(ke.N_FIELDS)
         f_end, moved = kc.branch_end(self.params, self._start(e_ok), e_ok.t_left, float(f_bad), self.ratio,
-                                     _FOLD_RTOL, row)
+                                     FOLD_RTOL, row)
         return float(f_end), (_from_row(row, False) if moved else e_ok)
 
     def root(
-        self, e_ok: Equilibrium, f_bad: float, name: str, margins: _Margins
+        self, e_ok: Equilibrium, f_bad: float, name: str, margins: Callable[[Equilibrium], dict[str, float]]
     ) -> tuple[float, Equilibrium] | None:
         """Level between ``e_ok`` (``name`` holds) and ``f_bad`` (it fails) where the margin
         ``name`` crosses zero, with its equilibrium; None when it does not change sign along
-        the branch. Brent's method (:func:`tdesign.roots.brentq`) to ``_XTOL``."""
+        the branch. Brent's method (:func:`tdesign.roots.brentq`) to :data:`~tdesign.continuation.XTOL`,
+        compiled for the margins of :class:`_Margins` but the capacity margin (a conic
+        program where ``W`` is ill conditioned)."""
         f_ok = e_ok.t_left
-        xtol = _XTOL * max(1.0, abs(f_ok))
-        if name == "load":  # the capacity margin is not compiled (a conic program where W is ill conditioned)
-            return _python_root(self, e_ok, f_bad, name, margins, xtol)
+        if name == "load" or not isinstance(margins, _Margins):
+            return python_root(self, e_ok, f_bad, name, margins)
+        xtol = XTOL * max(1.0, abs(f_ok))
         row = np.empty(ke.N_FIELDS)
         reg = margins.conditions.region
         status, root = kc.boundary_root(
@@ -487,53 +494,6 @@ class _Branch:
             raise RuntimeError("brentq failed to converge after 100 iterations")
         assert status == 0  # brentq only evaluated levels where the branch exists
         return float(root), _from_row(row, False)
-
-
-def _python_root(
-    branch: _Branch, e_ok: Equilibrium, f_bad: float, name: str,
-    margins: Callable[[Equilibrium], dict[str, float]], xtol: float,
-) -> tuple[float, Equilibrium] | None:
-    """:meth:`_Branch.root` with the margin computed in Python."""
-    from tdesign.roots import brentq
-
-    def g(level: float) -> float:
-        e = branch.step(e_ok, level)
-        if e is None:
-            return -1.0
-        return margins(e)[name]
-
-    f_ok = e_ok.t_left
-    g_ok, g_bad = g(f_ok), g(f_bad)
-    if not (g_ok >= 0.0 > g_bad):  # no sign change: the condition fails only off the branch
-        return None
-    root = float(brentq(g, f_ok, f_bad, xtol=xtol, rtol=1e-15))
-    e_root = branch.step(e_ok, root)
-    assert e_root is not None  # brentq only evaluated levels where the branch exists
-    return root, e_root
-
-
-def _boundary(
-    branch: _Branch, e_ok: Equilibrium, f_bad: float, conditions: _Margins
-) -> tuple[float, Equilibrium, str]:
-    """Level between ``e_ok`` (all conditions hold) and ``f_bad`` where the first one fails."""
-    e_bad = branch.step(e_ok, f_bad)
-    limit_if_none = ""
-    if e_bad is None:
-        f_end, e_end = branch.end(e_ok, f_bad)
-        if min(conditions(e_end).values()) >= 0.0:
-            return f_end, e_end, "branch_end"
-        f_bad, e_bad, limit_if_none = f_end, e_end, "branch_end"
-    failing = [k for k, v in conditions(e_bad).items() if v < 0.0]
-    f_ok = e_ok.t_left
-    best: tuple[float, Equilibrium, str] | None = None
-    for name in failing:
-        found = branch.root(e_ok, f_bad, name, conditions)
-        if found is not None and (best is None or abs(found[0] - f_ok) < abs(best[0] - f_ok)):
-            best = (*found, name)
-    if best is None:
-        return f_ok, e_ok, limit_if_none or "branch_end"
-    # the root is the last level where the condition holds up to brentq's tolerance
-    return best
 
 
 def _levels(design: Design, ratio: float, f_min: float) -> tuple[float, float]:
@@ -598,7 +558,7 @@ def _analyse_branch(
         f_max, e_max = float(levels[i_max]), e_top
         f_max_limit = _binding(conditions.margins(e_max), ("t_left", "t_right"))
     else:
-        f_max, e_max, f_max_limit = _boundary(branch, e_top, float(levels[i_max + 1]), _Margins(conditions))
+        f_max, e_max, f_max_limit = boundary(branch, e_top, float(levels[i_max + 1]), _Margins(conditions))
     p_max = np.array([e_max.x, e_max.y])
     full = conditions.with_drift(p_max, delta)
 
@@ -611,7 +571,7 @@ def _analyse_branch(
                 continue
             e = track[i]
             if e is None or not _holds(conds(e)):
-                return _boundary(branch, e_ok, f, conds)
+                return boundary(branch, e_ok, f, conds)
             e_ok = e
         # the lowest level is where f_min or a lateral t_min binds
         return e_ok.t_left, e_ok, _binding(conds(e_ok), ("f_min", "t_left", "t_right"))

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from tdesign.continuation import Branch
 from tdesign.design import Design
 from tdesign.geometry import FloatArray, fixed_points, inverse_trig, wrap_angle
 from tdesign.kernels.equilibrium import MAX_ITER as _MAX_ITER
@@ -798,68 +799,28 @@ def _row_of(e: Equilibrium) -> FloatArray:
     return row
 
 
-class PythonBranch:
+class PythonBranch(Branch[Equilibrium]):
     """The modulation's continuation as it was in Python: :func:`refine` per step, the
     same subdivision, bisection and Brent root finding (the oracle of the compiled one).
 
     ``refine`` is :func:`tdesign.kinetostatics.refine_equilibrium` or its numpy twin.
     """
 
-    refine: Any = None
+    newton: Any = None
 
     def __init__(self, design: Design, ratio: float) -> None:
         from tdesign.kinetostatics import refine_equilibrium
 
         self.design, self.ratio = design, ratio
-        self._refine = refine_equilibrium if self.refine is None else self.refine
+        self._refine = refine_equilibrium if self.newton is None else self.newton
 
-    def step(self, e: Equilibrium, level: float, depth: int = 4) -> Equilibrium | None:
-        new = self._refine(self.design, level, level / self.ratio, e)
-        if new is not None or depth == 0:
-            return new
-        both_positive = level > 0 and e.t_left > 0
-        mid = math.sqrt(level * e.t_left) if both_positive else 0.5 * (level + e.t_left)
-        half = self.step(e, mid, depth - 1)
-        return None if half is None else self.step(half, level, depth - 1)
+    def refine(self, e: Equilibrium, level: float) -> Equilibrium | None:
+        return self._refine(self.design, level, level / self.ratio, e)  # type: ignore[no-any-return]
 
-    def track(self, seed: Equilibrium, seed_index: int, levels: FloatArray) -> list[Equilibrium | None]:
-        out: list[Equilibrium | None] = [None] * len(levels)
-        out[seed_index] = seed
-        for direction in (1, -1):
-            e: Equilibrium | None = seed
-            i = seed_index + direction
-            while e is not None and 0 <= i < len(levels):
-                e = self.step(e, float(levels[i]))
-                out[i] = e
-                i += direction
-        return out
+    def level_of(self, e: Equilibrium) -> float:
+        return e.t_left
 
-    def follow(self, e: Equilibrium, levels: FloatArray) -> FloatArray:
-        chain = []
-        e_c: Equilibrium | None = e
-        for f in levels:
-            e_c = self.step(e_c, float(f)) if e_c is not None else None
-            if e_c is None:
-                break
-            chain.append(_row_of(e_c))
+    def follow(self, e: Equilibrium, levels: FloatArray) -> FloatArray:  # type: ignore[override]
         from tdesign.kernels.equilibrium import N_FIELDS
 
-        return np.array(chain, dtype=float).reshape(-1, N_FIELDS)
-
-    def end(self, e_ok: Equilibrium, f_bad: float) -> tuple[float, Equilibrium]:
-        f_ok = e_ok.t_left
-        for _ in range(60):
-            if abs(f_bad - f_ok) <= 1e-9 * max(1.0, abs(f_ok)):
-                break
-            mid = 0.5 * (f_ok + f_bad)
-            e = self.step(e_ok, mid, depth=2)
-            if e is None:
-                f_bad = mid
-            else:
-                f_ok, e_ok = mid, e
-        return f_ok, e_ok
-
-    def root(self, e_ok: Equilibrium, f_bad: float, name: str, margins: Any) -> tuple[float, Equilibrium] | None:
-        from tdesign.modulation import _python_root
-
-        return _python_root(self, e_ok, f_bad, name, margins, 1e-12 * max(1.0, abs(e_ok.t_left)))  # type: ignore[arg-type]
+        return np.array([_row_of(c) for c in super().follow(e, levels)], dtype=float).reshape(-1, N_FIELDS)

@@ -33,7 +33,7 @@ DESIGNS = [BUILTIN_DESIGNS["fig5"], BUILTIN_DESIGNS["fig1a"],
 class NumpyBranch(PythonBranch):
     """The continuation in Python on the numpy Newton."""
 
-    refine = staticmethod(refine_equilibrium_numpy)
+    newton = staticmethod(refine_equilibrium_numpy)
 
 
 def pure_python(design: Design, monkeypatch: pytest.MonkeyPatch) -> mod.ModulationResult:

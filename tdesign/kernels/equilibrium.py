@@ -138,8 +138,14 @@ def evaluate(p, z, t_left, t_right, rigid, res, jac, t, work):  # type: ignore[n
 @kernel()
 def solve3(a, b, x):  # type: ignore[no-untyped-def]
     """``x = a^-1 b`` by Gaussian elimination with partial pivoting; False if singular."""
-    m = a.copy()
-    v = b.copy()
+    return solve3_into(a, b, x, np.empty((3, 3)), np.empty(3))
+
+
+@kernel(inline=True)
+def solve3_into(a, b, x, m, v):  # type: ignore[no-untyped-def]
+    """:func:`solve3` with its working copies of ``a`` and ``b`` in ``m`` and ``v``."""
+    m[:, :] = a
+    v[:] = b
     for col in range(3):
         piv = col
         for r in range(col + 1, 3):
@@ -174,7 +180,7 @@ work_buffers = kernel()(_work)
 
 def _scratch(max_iter):  # type: ignore[no-untyped-def]
     return (np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty(3), np.empty(3),
-            np.empty(3), np.empty(max_iter + 1))
+            np.empty(3), np.empty(max_iter + 1), np.empty((3, 3)), np.empty(3))
 
 
 scratch_buffers = kernel()(_scratch)
@@ -187,7 +193,7 @@ def newton(p, z, t_left, t_right, rigid, max_iter, res, t):  # type: ignore[no-u
                        scratch_buffers(max_iter))
 
 
-@kernel()
+@kernel(inline=True)
 def newton_into(p, z, t_left, t_right, rigid, max_iter, res, t, work, scratch):  # type: ignore[no-untyped-def]
     """Damped Newton from ``z`` (updated in place); ``res``, ``t`` at the final ``z``.
 
@@ -197,7 +203,7 @@ def newton_into(p, z, t_left, t_right, rigid, max_iter, res, t, work, scratch): 
     (:data:`RES_TOL`) or, after 10 iterations, when its residual no longer halves in 5.
     Returns the final residual norm.
     """
-    jac, r_t, j_t, t_t, step, trial, history = scratch
+    jac, r_t, j_t, t_t, step, trial, history, m, v = scratch
     max_len_step = 0.25 * max(p[4], max(p[3], p[1]))
     norm = evaluate(p, z, t_left, t_right, rigid, res, jac, t, work)
     history[0] = norm
@@ -206,7 +212,7 @@ def newton_into(p, z, t_left, t_right, rigid, max_iter, res, t, work, scratch): 
             break
         if it >= 10 and not norm < 0.5 * history[it - 5]:
             break
-        if not solve3(jac, res, step):
+        if not solve3_into(jac, res, step, m, v):
             lstsq3(jac, res, step)
         for j in range(3):
             step[j] = -step[j] if np.isfinite(step[j]) else 0.0

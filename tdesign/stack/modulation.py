@@ -4,8 +4,8 @@ Every module on its narrow branch; all lateral forces scaled by one level ``F``:
 ``k`` pulls ``t_left = F``, ``t_right = F / r_k`` (each module at its own ratio ``r_k``).
 The stack's narrow equilibrium (:func:`tdesign.stack.elastic.narrow_equilibrium`) at a seed
 level is followed by continuation in ``F`` over a geometric grid of levels, and every
-boundary is root-found with :func:`tdesign.roots.brentq`. The conditions of the single
-module, checked in every module ``k`` (each a margin ``>= 0`` where it holds, named
+boundary is root-found with :func:`tdesign.roots.brentq` (:mod:`tdesign.continuation`). The
+conditions of the single module, checked in every module ``k`` (each a margin ``>= 0`` where it holds, named
 ``NAME`` for the stack and ``NAME.k`` for module ``k``):
 
 ``t_central.k``, ``t_left.k``, ``t_right.k``
@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from tdesign.continuation import Branch, boundary
 from tdesign.geometry import FloatArray
 from tdesign.modulation import CABLE_MIN, F_MIN, check_options
 from tdesign.regions import Regions
@@ -71,8 +72,6 @@ STACK_STATUSES: tuple[str, ...] = (
 
 _N_LEVELS = 48
 _N_CURVE = 40
-_XTOL = 1e-12
-_FOLD_RTOL = 1e-9
 
 
 def similar_cable_min(stack: Stack, reference_height: float, cable_min: float = CABLE_MIN) -> tuple[float, ...]:
@@ -252,7 +251,7 @@ def _split(limit: str) -> tuple[str, int]:
     return name, int(module) if module else 0
 
 
-class _Branch:
+class _Branch(Branch[StackEquilibrium]):
     """Continuation along ``t_left_k = F``, ``t_right_k = F / r_k``."""
 
     def __init__(self, stack: Stack, ratios: tuple[float, ...]) -> None:
@@ -262,74 +261,11 @@ class _Branch:
     def forces(self, level: float) -> FloatArray:
         return np.stack([np.full(len(self.ratios), level), level / self.ratios], axis=-1)
 
-    def step(self, e: StackEquilibrium, level: float, depth: int = 4) -> StackEquilibrium | None:
-        new = refine_stack_equilibrium(self.stack, self.forces(level), e)
-        if new is not None or depth == 0:
-            return new
-        f0 = float(e.forces[0, 0])
-        mid = math.sqrt(level * f0) if level > 0 and f0 > 0 else 0.5 * (level + f0)
-        half = self.step(e, mid, depth - 1)
-        return None if half is None else self.step(half, level, depth - 1)
+    def refine(self, e: StackEquilibrium, level: float) -> StackEquilibrium | None:
+        return refine_stack_equilibrium(self.stack, self.forces(level), e)
 
-    def track(self, seed: StackEquilibrium, seed_index: int, levels: FloatArray) -> list[StackEquilibrium | None]:
-        out: list[StackEquilibrium | None] = [None] * len(levels)
-        out[seed_index] = seed
-        for direction in (1, -1):
-            e: StackEquilibrium | None = seed
-            i = seed_index + direction
-            while e is not None and 0 <= i < len(levels):
-                e = self.step(e, float(levels[i]))
-                out[i] = e
-                i += direction
-        return out
-
-    def end(self, e_ok: StackEquilibrium, f_bad: float) -> tuple[float, StackEquilibrium]:
-        f_ok = float(e_ok.forces[0, 0])
-        for _ in range(60):
-            if abs(f_bad - f_ok) <= _FOLD_RTOL * max(1.0, abs(f_ok)):
-                break
-            mid = 0.5 * (f_ok + f_bad)
-            e = self.step(e_ok, mid, depth=2)
-            if e is None:
-                f_bad = mid
-            else:
-                f_ok, e_ok = mid, e
-        return f_ok, e_ok
-
-
-def _boundary(
-    branch: _Branch, e_ok: StackEquilibrium, f_bad: float, conditions: Callable[[StackEquilibrium], Margins]
-) -> tuple[float, StackEquilibrium, str]:
-    """Level between ``e_ok`` (every condition holds) and ``f_bad`` where the first one fails."""
-    from tdesign.roots import brentq
-
-    e_bad = branch.step(e_ok, f_bad)
-    limit_if_none = ""
-    if e_bad is None:
-        f_end, e_end = branch.end(e_ok, f_bad)
-        if _holds(conditions(e_end)):
-            return f_end, e_end, "branch_end"
-        f_bad, e_bad, limit_if_none = f_end, e_end, "branch_end"
-    failing = [k for k, v in conditions(e_bad).items() if v < 0.0]
-    f_ok = float(e_ok.forces[0, 0])
-    best: tuple[float, str] | None = None
-    for name in failing:
-
-        def g(level: float, name: str = name) -> float:
-            e = branch.step(e_ok, level)
-            return -1.0 if e is None else conditions(e)[name]
-
-        if not (g(f_ok) >= 0.0 > g(f_bad)):
-            continue
-        root = float(brentq(g, f_ok, f_bad, xtol=_XTOL * max(1.0, abs(f_ok)), rtol=1e-15))
-        if best is None or abs(root - f_ok) < abs(best[0] - f_ok):
-            best = (root, name)
-    if best is None:
-        return f_ok, e_ok, limit_if_none or "branch_end"
-    root, name = best
-    e_root = branch.step(e_ok, root)
-    assert e_root is not None
-    return root, e_root, name
+    def level_of(self, e: StackEquilibrium) -> float:
+        return float(e.forces[0, 0])
 
 
 def _check(
@@ -419,7 +355,7 @@ def stack_modulation(
         lateral = [k for k in conditions.margins(e_max) if k.startswith(("t_left.", "t_right."))]
         f_max_limit = _binding(conditions.margins(e_max), lateral)
     else:
-        f_max, e_max, f_max_limit = _boundary(branch, e_top, float(levels[i_max + 1]), conditions.margins)
+        f_max, e_max, f_max_limit = boundary(branch, e_top, float(levels[i_max + 1]), conditions.margins)
     tip_max = e_max.tip.copy()
     full = conditions.with_drift(tip_max, delta)
 
@@ -431,7 +367,7 @@ def stack_modulation(
                 continue
             e = track[i]
             if e is None or not _holds(conds(e)):
-                return _boundary(branch, e_ok, f, conds)
+                return boundary(branch, e_ok, f, conds)
             e_ok = e
         m = conds(e_ok)
         lower = ["f_min", *(k for k in m if k.startswith(("t_left.", "t_right.")))]
@@ -440,14 +376,8 @@ def stack_modulation(
     f_lo, e_lo, f_lo_limit = downward(full)
     f_adm, _, _ = downward(conditions.margins)
     curve = np.geomspace(f_max, f_adm, _N_CURVE) if f_adm < f_max else np.array([f_max])
-    rows = []
-    e_c: StackEquilibrium | None = e_max
-    for f in curve:
-        e_c = branch.step(e_c, float(f)) if e_c is not None else None
-        if e_c is None:
-            break
-        rows.append((float(f), e_c.tip[0], e_c.tip[1], e_c.k_tip_min, e_c.k_tip_max,
-                     float(np.hypot(*(e_c.tip - tip_max)))))
+    rows = [(float(f), e_c.tip[0], e_c.tip[1], e_c.k_tip_min, e_c.k_tip_max, float(np.hypot(*(e_c.tip - tip_max))))
+            for f, e_c in zip(curve, branch.follow(e_max, curve), strict=False)]
     arr = np.array(rows[::-1], dtype=float).reshape(-1, 6)
     lo_name, lo_module = _split(f_lo_limit)
     max_name, max_module = _split(f_max_limit)
