@@ -29,33 +29,54 @@ def cables(p, q, length, grad, hess, unit):  # type: ignore[no-untyped-def]
 
 
 @kernel(inline=True)
+def attachments(b0h, b1h, h0, h1, i):  # type: ignore[no-untyped-def]
+    """Ends of cable ``i`` (0 central, 1 left, 2 right): ``(mx, my)`` on the moving body in its
+    own frame, ``(fx, fy)`` on the fixed one in its frame [m]."""
+    if i == 0:
+        return 0.0, -h1, 0.0, h0
+    if i == 1:
+        return -b1h, 0.0, -b0h, 0.0
+    return b1h, 0.0, b0h, 0.0
+
+
+@kernel(inline=True)
+def rotate(c, s, x, y):  # type: ignore[no-untyped-def]
+    """``(x, y)`` turned by the angle of cosine ``c`` and sine ``s``."""
+    return c * x - s * y, s * x + c * y
+
+
+@kernel(inline=True)
+def direction(dx, dy):  # type: ignore[no-untyped-def]
+    """Length, its inverse and the unit vector of ``(dx, dy)``."""
+    ell = np.hypot(dx, dy)
+    inv = 1.0 / ell
+    return ell, inv, dx * inv, dy * inv
+
+
+@kernel(inline=True)
+def end_vectors(rx, ry, ux, uy):  # type: ignore[no-untyped-def]
+    """``(g, a)`` of the end at offset ``r`` of a body of a cable along ``u`` (from that end):
+    the length grows by ``-g . dq`` when the body moves by ``dq = (dx, dy, dtheta)``, and
+    ``a a^T / length`` is the body's part of the length's Hessian, ``a`` along ``n = (-u_y, u_x)``."""
+    nx, ny = -uy, ux
+    return ux, uy, rx * uy - ry * ux, nx, ny, rx * ny - ry * nx
+
+
+@kernel(inline=True)
 def _cables(p, q, ct, st, length, grad, hess, unit):  # type: ignore[no-untyped-def]
     """:func:`cables` given ``cos`` and ``sin`` of ``theta = q[2]``."""
     b0h, b1h, h0, h1 = p[0] / 2.0, p[1] / 2.0, p[2], p[3]
     for i in range(3):
-        if i == 0:
-            bx, by, fx, fy = 0.0, -h1, 0.0, h0
-        elif i == 1:
-            bx, by, fx, fy = -b1h, 0.0, -b0h, 0.0
-        else:
-            bx, by, fx, fy = b1h, 0.0, b0h, 0.0
-        rx = ct * bx - st * by
-        ry = st * bx + ct * by
-        dx = fx - (q[0] + rx)
-        dy = fy - (q[1] + ry)
-        ell = np.hypot(dx, dy)
-        inv = 1.0 / ell
-        ux = dx * inv
-        uy = dy * inv
-        nx = -uy
-        ny = ux
+        bx, by, fx, fy = attachments(b0h, b1h, h0, h1, i)
+        rx, ry = rotate(ct, st, bx, by)
+        ell, inv, ux, uy = direction(fx - (q[0] + rx), fy - (q[1] + ry))
         length[i] = ell
         unit[i, 0] = ux
         unit[i, 1] = uy
-        grad[i, 0] = -ux
-        grad[i, 1] = -uy
-        grad[i, 2] = -(rx * uy - ry * ux)
-        a0, a1, a2 = nx, ny, rx * ny - ry * nx
+        g0, g1, g2, a0, a1, a2 = end_vectors(rx, ry, ux, uy)
+        grad[i, 0] = -g0
+        grad[i, 1] = -g1
+        grad[i, 2] = -g2
         hess[i, 0, 0] = a0 * a0 * inv
         hess[i, 0, 1] = a0 * a1 * inv
         hess[i, 0, 2] = a0 * a2 * inv

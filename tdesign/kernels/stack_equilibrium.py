@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from tdesign.kernels._jit import kernel
-from tdesign.kernels.equilibrium import pose
+from tdesign.kernels.equilibrium import attachments, direction, end_vectors, pose, rotate
 
 RES_TOL = 1e-11  # [N], [N m]
 MAX_ANGLE_STEP = 0.3  # [rad]
@@ -126,24 +126,10 @@ def assemble(params, q, forces, s, held, grad, hess, tension, length):  # type: 
             hess[ia, base + 1] += cw * sa
             hess[base + 1, ia] += cw * sa
         for i in range(3):
-            if i == 0:
-                mx, my, fx, fy = 0.0, -h1, 0.0, h0
-            elif i == 1:
-                mx, my, fx, fy = -b1h, 0.0, -b0h, 0.0
-            else:
-                mx, my, fx, fy = b1h, 0.0, b0h, 0.0
-            rfx = ca * fx - sa * fy
-            rfy = sa * fx + ca * fy
-            rmx = cb * mx - sb * my
-            rmy = sb * mx + cb * my
-            dx = ax + rfx - (q[k, 0] + rmx)
-            dy = ay + rfy - (q[k, 1] + rmy)
-            ell = np.hypot(dx, dy)
-            inv = 1.0 / ell
-            ux = dx * inv
-            uy = dy * inv
-            nx = -uy
-            ny = ux
+            mx, my, fx, fy = attachments(b0h, b1h, h0, h1, i)
+            rfx, rfy = rotate(ca, sa, fx, fy)
+            rmx, rmy = rotate(cb, sb, mx, my)
+            ell, inv, ux, uy = direction(ax + rfx - (q[k, 0] + rmx), ay + rfy - (q[k, 1] + rmy))
             if i == 0:
                 t = kc * (ell - l0)
                 kk = kc
@@ -153,14 +139,14 @@ def assemble(params, q, forces, s, held, grad, hess, tension, length):  # type: 
             tension[k, i] = t
             length[k, i] = ell
             # moving end (body k) in slots 0..2, fixed end (body k-1) in 3..5
-            gv[0], gv[1], gv[2] = -ux, -uy, -(rmx * uy - rmy * ux)
-            av[0], av[1], av[2] = -nx, -ny, -(rmx * ny - rmy * nx)
+            g0, g1, g2, a0, a1, a2 = end_vectors(rmx, rmy, ux, uy)
+            gv[0], gv[1], gv[2] = -g0, -g1, -g2
+            av[0], av[1], av[2] = -a0, -a1, -a2
             idx[0], idx[1], idx[2] = mov, mov + 1, mov + 2
             m = 3
             if k > 0:
                 base = 3 * (k - 1)
-                gv[3], gv[4], gv[5] = ux, uy, rfx * uy - rfy * ux
-                av[3], av[4], av[5] = nx, ny, rfx * ny - rfy * nx
+                gv[3], gv[4], gv[5], av[3], av[4], av[5] = end_vectors(rfx, rfy, ux, uy)
                 idx[3], idx[4], idx[5] = base, base + 1, base + 2
                 m = 6
             for r in range(m):
