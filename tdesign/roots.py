@@ -1,8 +1,9 @@
 """Brent's root finder in plain Python (the algorithm of :func:`scipy.optimize.brentq`).
 
 A one-shot command that needs a few scalar roots should not import ``scipy.optimize``
-(0.1 s to 1 s of start-up). :func:`brentq` follows scipy's C implementation step by step,
-so it returns the same root for the same function (tested).
+(0.1 s to 1 s of start-up). :func:`brentq` follows scipy's C implementation step by step
+(:func:`tdesign.kernels.brent.advance`, compiled, which the modulation's kernels share), so
+it returns the same root for the same function (tested).
 """
 
 from __future__ import annotations
@@ -53,8 +54,11 @@ def brentq(
             raise ValueError(f"The function value at x={x:f} is NaN; solver cannot continue.")
         return value
 
+    import numpy as np
+
+    from tdesign.kernels.brent import advance
+
     xpre, xcur = float(a), float(b)
-    xblk = fblk = spre = scur = 0.0
     fpre, fcur = call(xpre), call(xcur)
     if fpre == 0:
         return xpre
@@ -62,31 +66,10 @@ def brentq(
         return xcur
     if math.copysign(1.0, fpre) == math.copysign(1.0, fcur):
         raise ValueError("f(a) and f(b) must have different signs")
+    state = np.array([xpre, xcur, 0.0, fpre, fcur, 0.0, 0.0, 0.0])
     for _ in range(maxiter):
-        if fpre != 0 and fcur != 0 and math.copysign(1.0, fpre) != math.copysign(1.0, fcur):
-            xblk, fblk = xpre, fpre
-            spre = scur = xcur - xpre
-        if abs(fblk) < abs(fcur):
-            xpre, xcur, xblk = xcur, xblk, xcur
-            fpre, fcur, fblk = fcur, fblk, fcur
-        delta = (xtol + rtol * abs(xcur)) / 2
-        sbis = (xblk - xcur) / 2
-        if fcur == 0 or abs(sbis) < delta:
-            return xcur
-        if abs(spre) > delta and abs(fcur) < abs(fpre):
-            if xpre == xblk:
-                stry = -fcur * (xcur - xpre) / (fcur - fpre)  # interpolate
-            else:
-                dpre = (fpre - fcur) / (xpre - xcur)  # extrapolate
-                dblk = (fblk - fcur) / (xblk - xcur)
-                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
-            if 2 * abs(stry) < min(abs(spre), 3 * abs(sbis) - delta):
-                spre, scur = scur, stry  # good short step
-            else:
-                spre = scur = sbis
-        else:
-            spre = scur = sbis
-        xpre, fpre = xcur, fcur
-        xcur += scur if abs(scur) > delta else (delta if sbis > 0 else -delta)
-        fcur = call(xcur)
+        done, x = advance(state, xtol, rtol)
+        if done:
+            return float(x)
+        state[4] = call(float(x))
     raise RuntimeError(f"brentq failed to converge after {maxiter} iterations")

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from tdesign.kernels import brent
 from tdesign.kernels._jit import kernel
 from tdesign.kernels.equilibrium import N_FIELDS, refine
 from tdesign.kernels.labels import distances_to
@@ -43,7 +44,6 @@ OPTIONS: tuple[str, ...] = (
     "t_min", "t_max", "cable_min", "f_min", "k_floor", "delta", "x_ref", "y_ref", "eps", "cell",
 )
 _NARROW = 1  # tdesign.regions.NARROW
-_BRENT_EPS = 2.220446049250313e-16
 
 
 @kernel(inline=True)
@@ -212,48 +212,21 @@ def boundary_root(p, z0, f0, f_bad, ratio, code, options, labels, reach, xtol, r
     g_bad = _level_margin(p, z0, f0, f_bad, ratio, code, options, labels, reach, row)
     if not (g_ok >= 0.0 > g_bad):
         return 1, np.nan
-    # Brent's method, as tdesign.roots.brentq (scipy's brentq.c)
-    xpre, xcur = f_ok, f_bad
-    fpre, fcur = g_ok, g_bad
-    xblk = fblk = spre = scur = 0.0
-    root = np.nan
-    status = 3
-    if fpre == 0:
-        root, status = xpre, 0
+    # Brent's method as tdesign.roots.brentq runs it
+    root = f_ok
+    done = g_ok == 0
+    state = np.empty(8)
+    brent.start(f_ok, f_bad, g_ok, g_bad, state)
     for _ in range(100):
-        if status == 0:
+        if done:
             break
-        if fpre != 0 and fcur != 0 and np.copysign(1.0, fpre) != np.copysign(1.0, fcur):
-            xblk, fblk = xpre, fpre
-            spre = scur = xcur - xpre
-        if abs(fblk) < abs(fcur):
-            xpre, xcur, xblk = xcur, xblk, xcur
-            fpre, fcur, fblk = fcur, fblk, fcur
-        delta = (xtol + rtol * abs(xcur)) / 2
-        sbis = (xblk - xcur) / 2
-        if fcur == 0 or abs(sbis) < delta:
-            root, status = xcur, 0
-            break
-        if abs(spre) > delta and abs(fcur) < abs(fpre):
-            if xpre == xblk:
-                stry = -fcur * (xcur - xpre) / (fcur - fpre)
-            else:
-                dpre = (fpre - fcur) / (xpre - xcur)
-                dblk = (fblk - fcur) / (xblk - xcur)
-                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
-            if 2 * abs(stry) < min(abs(spre), 3 * abs(sbis) - delta):
-                spre, scur = scur, stry
-            else:
-                spre = scur = sbis
-        else:
-            spre = scur = sbis
-        xpre, fpre = xcur, fcur
-        xcur += scur if abs(scur) > delta else (delta if sbis > 0 else -delta)
-        fcur = _level_margin(p, z0, f0, xcur, ratio, code, options, labels, reach, row)
-        if fcur != fcur:
-            return 2, np.nan
-    if status != 0:
-        return status, np.nan
+        done, root = brent.advance(state, xtol, rtol)
+        if not done:
+            state[4] = _level_margin(p, z0, f0, root, ratio, code, options, labels, reach, row)
+            if state[4] != state[4]:
+                return 2, np.nan
+    if not done:
+        return 3, np.nan
     if not step(p, z0, f0, root, ratio, STEP_DEPTH, out):
         return 4, np.nan
     return 0, root
