@@ -2,7 +2,9 @@
 
 Rows (appended to ``reports/bench.csv`` by ``pipelines/bench.py``): grid classification,
 workspace summary, multi-start equilibria, the modulation analysis and one optimiser
-evaluation (the same point again, and a new design each call), each new next to old;
+evaluation (the same point again, and a new design each call), each new next to old; the
+new-design evaluation once more in its own process, taking turns with one on the code of
+:data:`OLD_EVAL_COMMIT` (before the compiled continuation);
 end-to-end CLI commands in subprocesses, taking turns with the old ones (run from a
 ``git archive`` of the commit before the kernels, :data:`OLD_COMMIT`) and with two floors
 (``import numba``; numba with one cached one-line kernel), wall and CPU time; the
@@ -76,21 +78,26 @@ def ratio(case: str, value: float, note: str) -> Row:
             "agreement_with_lp": "", "note": note, "peak_rss_mb": "", "cpu_seconds": ""}
 
 
+class _NumpyBranch(legacy.PythonBranch):
+    """The continuation in Python on the old numpy Newton."""
+
+    newton = staticmethod(legacy.refine_equilibrium_numpy)
+
+
 @contextmanager
 def old_modulation() -> Iterator[None]:
-    """``tdesign.modulation`` running on the old numpy Newton."""
+    """``tdesign.modulation`` running on the old numpy Newton, its continuation in Python."""
     from scipy.optimize import brentq
 
     import tdesign.modulation as mod
     import tdesign.roots
 
-    saved = (mod.equilibria, mod.refine_equilibrium, tdesign.roots.brentq)
-    mod.equilibria, mod.refine_equilibrium = legacy.equilibria_numpy, legacy.refine_equilibrium_numpy
-    tdesign.roots.brentq = brentq
+    saved = (mod.equilibria, mod._Branch, tdesign.roots.brentq)
+    mod.equilibria, mod._Branch, tdesign.roots.brentq = legacy.equilibria_numpy, _NumpyBranch, brentq
     try:
         yield
     finally:
-        mod.equilibria, mod.refine_equilibrium, tdesign.roots.brentq = saved
+        mod.equilibria, mod._Branch, tdesign.roots.brentq = saved
 
 
 def old_summary(design: Any, n: int) -> Any:
@@ -164,8 +171,8 @@ def in_process_rows(grid: int) -> list[Row]:
     return rows + optimiser_side_by_side()
 
 
-#: One process's best new-design optimiser evaluation: wall and CPU time [s] (grid 200, fig5
-#: moved by 1e-9 l0 each call, so nothing is cached), after 5 to warm up.
+#: One process's best new-design optimiser evaluation of 40: wall and CPU time [s] (grid 200,
+#: fig5 moved by 1e-9 l0 each call, so nothing is cached), after 5 to warm up.
 _EVAL_PROBE = """
 import time
 from tdesign.design import BUILTIN_DESIGNS
@@ -174,7 +181,7 @@ from tdesign.optimise.problem import Space
 fig5 = BUILTIN_DESIGNS["fig5"]
 problem = Problem(Space(base=fig5, bounds=(Bound("l0", 0.005, 0.03), Bound("h1", 0.03, 0.09))), grid=200)
 wall = cpu = float("inf")
-for k in range(1, 26):
+for k in range(1, 46):
     point = (fig5.l0 * (1.0 + 1e-9 * k), fig5.h1)
     s, c = time.perf_counter(), time.process_time()
     problem.evaluate(point)
@@ -210,7 +217,8 @@ def optimiser_side_by_side(turns: int = 3) -> list[Row]:
                 "evaluations", cpu=new_cpu),
             row("optimiser_eval_new_design_old", 1, old, f"the same on the code of {OLD_EVAL_COMMIT}",
                 "evaluations", cpu=old_cpu),
-            ratio("ratio_optimiser_eval_new_design", old / new, "speed-up (wall), target: new <= 12 ms")]
+            ratio("ratio_optimiser_eval_new_design", old / new, "speed-up (wall), target: new <= 12 ms"),
+            ratio("ratio_optimiser_eval_new_design_cpu", old_cpu / new_cpu, "speed-up (CPU time)")]
 
 
 def _run(cmd: list[str], env: dict[str, str] | None = None) -> tuple[float, float, int]:
