@@ -99,10 +99,12 @@ def main() -> None:
     parser.add_argument("--memory-grids", default="2000,8000,20000",
                         help="grids of the peak-memory rows (comma separated; empty for none)")
     parser.add_argument("--cli-repeat", type=int, default=3, help="runs of each warm CLI command (best taken)")
+    parser.add_argument("--eval-turns", type=int, default=3,
+                        help="turns of the new-design optimiser evaluation against the old code (0: none)")
     parser.add_argument("--kernels-only", action="store_true", help="only the compiled-kernel rows")
     parser.add_argument("--no-optimise", action="store_true", help="skip the optimisation row")
     args = parser.parse_args()
-    kernel_rows = in_process_rows(args.grid)
+    kernel_rows = in_process_rows(args.grid, args.eval_turns)
     kernel_rows += stack_rows(args.grid)
     kernel_rows += stack_elastic_rows()
     kernel_rows += subprocess_rows([int(g) for g in args.memory_grids.split(",") if g], args.cli_repeat)

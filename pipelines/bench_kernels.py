@@ -115,7 +115,8 @@ def old_summary(design: Any, n: int) -> Any:
     return legacy.components_numpy(grid, reg), legacy.cartesian_numpy(design, n, region_grid=reg)
 
 
-def in_process_rows(grid: int) -> list[Row]:
+def in_process_rows(grid: int, eval_turns: int = 3) -> list[Row]:
+    """The in-process rows; ``eval_turns`` turns of :func:`optimiser_side_by_side` (0: none)."""
     from tdesign.kinetostatics import equilibria
     from tdesign.modulation import modulation
     from tdesign.optimise import Bound, Problem
@@ -168,7 +169,7 @@ def in_process_rows(grid: int) -> list[Row]:
     rows.append(row("optimiser_eval_grid200_new_design", 1, new,
                     "fig5 moved by 1e-9 l0 each call: nothing cached; target <= 12 ms", "evaluations",
                     cpu=new_cpu))
-    return rows + optimiser_side_by_side()
+    return rows + (optimiser_side_by_side(eval_turns) if eval_turns > 0 else [])
 
 
 #: One process's best new-design optimiser evaluation of 40: wall and CPU time [s] (grid 200,

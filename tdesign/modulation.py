@@ -436,10 +436,11 @@ class _Branch:
         """``F = t_left`` [N]."""
         return e.t_left
 
-    def step(self, e: Equilibrium, level: float) -> Equilibrium | None:
-        """Equilibrium at ``level`` from ``e`` (at a nearby level), subdividing if needed."""
+    def step(self, e: Equilibrium, level: float, depth: int = kc.STEP_DEPTH) -> Equilibrium | None:
+        """Equilibrium at ``level`` from ``e`` (at a nearby level), a failed step split up to
+        ``depth`` times."""
         row = np.empty(ke.N_FIELDS)
-        ok = kc.step(self.params, self._start(e), e.t_left, float(level), self.ratio, kc.STEP_DEPTH, row)
+        ok = kc.step(self.params, self._start(e), e.t_left, float(level), self.ratio, int(depth), row)
         return _from_row(row, False) if ok else None
 
     def track(
