@@ -2,7 +2,9 @@
 
 Rows (appended to ``reports/bench.csv`` by ``pipelines/bench.py``): grid classification,
 workspace summary, multi-start equilibria, the modulation analysis and one optimiser
-evaluation (the same point again, and a new design each call), each new next to old;
+evaluation (the same point again, and a new design each call), each new next to old; the
+new-design evaluation once more in its own process, taking turns with one on the code of
+:data:`OLD_EVAL_COMMIT` (before the compiled continuation);
 end-to-end CLI commands in subprocesses, taking turns with the old ones (run from a
 ``git archive`` of the commit before the kernels, :data:`OLD_COMMIT`) and with two floors
 (``import numba``; numba with one cached one-line kernel), wall and CPU time; the
@@ -34,6 +36,8 @@ from tdesign.design import BUILTIN_DESIGNS  # noqa: E402
 
 #: The last commit of ``main`` before the compiled kernels (the "old" implementation).
 OLD_COMMIT = "a65609e"
+#: The last commit of ``main`` before the compiled continuation (the optimiser evaluation's "old").
+OLD_EVAL_COMMIT = "83d1b90"
 
 Row = dict[str, Any]
 
@@ -74,21 +78,26 @@ def ratio(case: str, value: float, note: str) -> Row:
             "agreement_with_lp": "", "note": note, "peak_rss_mb": "", "cpu_seconds": ""}
 
 
+class _NumpyBranch(legacy.PythonBranch):
+    """The continuation in Python on the old numpy Newton."""
+
+    newton = staticmethod(legacy.refine_equilibrium_numpy)
+
+
 @contextmanager
 def old_modulation() -> Iterator[None]:
-    """``tdesign.modulation`` running on the old numpy Newton."""
+    """``tdesign.modulation`` running on the old numpy Newton, its continuation in Python."""
     from scipy.optimize import brentq
 
     import tdesign.modulation as mod
     import tdesign.roots
 
-    saved = (mod.equilibria, mod.refine_equilibrium, tdesign.roots.brentq)
-    mod.equilibria, mod.refine_equilibrium = legacy.equilibria_numpy, legacy.refine_equilibrium_numpy
-    tdesign.roots.brentq = brentq
+    saved = (mod.equilibria, mod._Branch, tdesign.roots.brentq)
+    mod.equilibria, mod._Branch, tdesign.roots.brentq = legacy.equilibria_numpy, _NumpyBranch, brentq
     try:
         yield
     finally:
-        mod.equilibria, mod.refine_equilibrium, tdesign.roots.brentq = saved
+        mod.equilibria, mod._Branch, tdesign.roots.brentq = saved
 
 
 def old_summary(design: Any, n: int) -> Any:
@@ -106,7 +115,8 @@ def old_summary(design: Any, n: int) -> Any:
     return legacy.components_numpy(grid, reg), legacy.cartesian_numpy(design, n, region_grid=reg)
 
 
-def in_process_rows(grid: int) -> list[Row]:
+def in_process_rows(grid: int, eval_turns: int = 3) -> list[Row]:
+    """The in-process rows; ``eval_turns`` turns of :func:`optimiser_side_by_side` (0: none)."""
     from tdesign.kinetostatics import equilibria
     from tdesign.modulation import modulation
     from tdesign.optimise import Bound, Problem
@@ -157,9 +167,59 @@ def in_process_rows(grid: int) -> list[Row]:
     step = iter(range(1, 10_000))
     new, new_cpu = best_times(lambda: problem.evaluate((fig5.l0 * (1.0 + 1e-9 * next(step)), fig5.h1)), 9)
     rows.append(row("optimiser_eval_grid200_new_design", 1, new,
-                    "fig5 moved by 1e-9 l0 each call: nothing cached; target <= 15 ms", "evaluations",
+                    "fig5 moved by 1e-9 l0 each call: nothing cached; target <= 12 ms", "evaluations",
                     cpu=new_cpu))
-    return rows
+    return rows + (optimiser_side_by_side(eval_turns) if eval_turns > 0 else [])
+
+
+#: One process's best new-design optimiser evaluation of 40: wall and CPU time [s] (grid 200,
+#: fig5 moved by 1e-9 l0 each call, so nothing is cached), after 5 to warm up.
+_EVAL_PROBE = """
+import time
+from tdesign.design import BUILTIN_DESIGNS
+from tdesign.optimise import Bound, Problem
+from tdesign.optimise.problem import Space
+fig5 = BUILTIN_DESIGNS["fig5"]
+problem = Problem(Space(base=fig5, bounds=(Bound("l0", 0.005, 0.03), Bound("h1", 0.03, 0.09))), grid=200)
+wall = cpu = float("inf")
+for k in range(1, 46):
+    point = (fig5.l0 * (1.0 + 1e-9 * k), fig5.h1)
+    s, c = time.perf_counter(), time.process_time()
+    problem.evaluate(point)
+    if k > 5:
+        wall, cpu = min(wall, time.perf_counter() - s), min(cpu, time.process_time() - c)
+print(wall, cpu, problem.evaluate((fig5.l0 * 1.5e-9 + fig5.l0, fig5.h1)).metrics["modulation_range"])
+"""
+
+
+def optimiser_side_by_side(turns: int = 3) -> list[Row]:
+    """The new-design evaluation on this tree and on :data:`OLD_EVAL_COMMIT` (a ``git
+    archive`` of ``tdesign``), each in its own process, the two taking turns; best of each."""
+    with tempfile.TemporaryDirectory() as tmp:
+        try:
+            archive = subprocess.run(["git", "-C", str(ROOT), "archive", OLD_EVAL_COMMIT, "tdesign"],
+                                     check=True, capture_output=True).stdout
+        except (OSError, subprocess.CalledProcessError):
+            return []
+        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+        envs = {"new": {**os.environ, "PYTHONPATH": str(ROOT)}, "old": {**os.environ, "PYTHONPATH": tmp}}
+        best = {name: (np.inf, np.inf, 0.0) for name in envs}
+        for turn in range(turns + 1):  # the first turn compiles the old tree's kernels
+            for name, env in envs.items():
+                out = subprocess.run([sys.executable, "-c", _EVAL_PROBE], check=True, capture_output=True,
+                                     text=True, env=env, cwd=tmp).stdout.split()
+                wall, cpu, m = float(out[0]), float(out[1]), float(out[2])
+                if turn:
+                    best[name] = (min(best[name][0], wall), min(best[name][1], cpu), m)
+    (new, new_cpu, m_new), (old, old_cpu, m_old) = best["new"], best["old"]
+    same = f"M {m_new:.10g} (old {m_old:.10g})"
+    return [row("optimiser_eval_new_design_turns", 1, new,
+                f"as optimiser_eval_grid200_new_design, own process, taking turns with the old; {same}",
+                "evaluations", cpu=new_cpu),
+            row("optimiser_eval_new_design_old", 1, old, f"the same on the code of {OLD_EVAL_COMMIT}",
+                "evaluations", cpu=old_cpu),
+            ratio("ratio_optimiser_eval_new_design", old / new, "speed-up (wall), target: new <= 12 ms"),
+            ratio("ratio_optimiser_eval_new_design_cpu", old_cpu / new_cpu, "speed-up (CPU time)")]
 
 
 def _run(cmd: list[str], env: dict[str, str] | None = None) -> tuple[float, float, int]:

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from tdesign.continuation import Branch
 from tdesign.design import Design
 from tdesign.geometry import FloatArray, fixed_points, inverse_trig, wrap_angle
 from tdesign.kernels.equilibrium import MAX_ITER as _MAX_ITER
@@ -779,3 +780,47 @@ def regions_numpy(
         poses=poses,
         eps=eps,
     )
+
+
+# ---- the continuation in Python, one Newton call per step (old tdesign.modulation._Branch) ----
+
+
+def _row_of(e: Equilibrium) -> FloatArray:
+    """The fields of a row of :data:`tdesign.kernels.equilibrium.FIELDS` the modulation reads."""
+    from tdesign.kernels.equilibrium import FIELDS
+
+    row = np.full(len(FIELDS), np.nan)
+    row[:8] = (e.x, e.y, e.theta, e.phi, e.t_central, e.t_left, e.t_right, e.central_length)
+    row[9] = 1.0 if e.stable else 0.0
+    row[20:23] = e.k
+    row[32:35] = [MODE_KINDS.index(k) for k in e.kind]
+    row[35:37] = e.lateral_lengths
+    row[40] = e.k_perp
+    return row
+
+
+class PythonBranch(Branch[Equilibrium]):
+    """The modulation's continuation as it was in Python: :func:`refine` per step, the
+    same subdivision, bisection and Brent root finding (the oracle of the compiled one).
+
+    ``refine`` is :func:`tdesign.kinetostatics.refine_equilibrium` or its numpy twin.
+    """
+
+    newton: Any = None
+
+    def __init__(self, design: Design, ratio: float) -> None:
+        from tdesign.kinetostatics import refine_equilibrium
+
+        self.design, self.ratio = design, ratio
+        self._refine = refine_equilibrium if self.newton is None else self.newton
+
+    def refine(self, e: Equilibrium, level: float) -> Equilibrium | None:
+        return self._refine(self.design, level, level / self.ratio, e)  # type: ignore[no-any-return]
+
+    def level_of(self, e: Equilibrium) -> float:
+        return e.t_left
+
+    def follow(self, e: Equilibrium, levels: FloatArray) -> FloatArray:  # type: ignore[override]
+        from tdesign.kernels.equilibrium import N_FIELDS
+
+        return np.array([_row_of(c) for c in super().follow(e, levels)], dtype=float).reshape(-1, N_FIELDS)
