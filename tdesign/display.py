@@ -5,20 +5,25 @@ declared with ``@dataclass(repr=False)``; what it shows is one function here per
 (:data:`_SUMMARIES`, keyed by the class name), which picks the design, the grid and the
 key figures with their units. The text is a title line and at most
 :data:`MAX_LINES` - 1 ``name: value`` lines; ``_repr_html_`` is the same as a two-column
-table. ``plot(ax=None)`` draws the result's figure on one axes
-(:func:`tdesign.plots.results.plot_result`) and returns it.
+table. ``plot(ax=None)`` draws the result's figure on one axes and returns it.
 
-Nothing here imports a result's module: the functions read attributes, so the result
-modules can import this one.
+Imports point down: the result modules import this one, and this one imports neither a
+result's module (the functions read attributes) nor the plotting layer. The drawing
+functions live in :mod:`tdesign.plots.results`, which registers one per type name with
+:func:`register_drawer` when it is imported. The one place the core names the plotting
+layer is :data:`PLOT_MODULE`: :meth:`Plotted.plot` imports that module by name the first
+time a figure is asked for (as pandas finds its plotting backend), so that
+``import tdesign`` and every computation stay free of matplotlib.
 """
 
 from __future__ import annotations
 
 import html
+import importlib
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, TypeVar
 
-__all__ = ["MAX_LINES", "Plotted", "Shown", "summary_lines"]
+__all__ = ["MAX_LINES", "PLOT_MODULE", "Plotted", "Shown", "drawer", "register_drawer", "summary_lines"]
 
 #: Most lines of a result's ``repr`` [1].
 MAX_LINES = 20
@@ -214,6 +219,122 @@ def _equilibrium(e: Any) -> tuple[str, Rows]:
     ]
 
 
+def _robustness(r: Any) -> tuple[str, Rows]:
+    spec, probs = r.spec, r.probabilities
+    tols = ", ".join(f"{t.name} +-{_g(t.halfwidth)}" if t.sigma is None else f"{t.name} sigma {_g(t.sigma)}"
+                     for t in spec.tolerances[:_LIST])
+    more = f" ... and {len(spec.tolerances) - _LIST} more" if len(spec.tolerances) > _LIST else ""
+    rows: Rows = [
+        ("samples", f"{r.samples} ({r.failed} failed), scrambled Sobol, seed {spec.seed}, grid {spec.grid}"),
+        ("tolerances [SI]", tols + more),
+    ]
+    labels = {"narrow_region": "P(narrow region)", "modulation_ok": "P(modulation ok)",
+              "keep": f"P(M > {_g(spec.keep)} x nominal)"}
+    rows += [(label, _g(probs[k], 4)) for k, label in labels.items() if probs.get(k) is not None]
+    stats = r.summary["statistics"]
+    for key in ("narrow_joint_fraction", "modulation_range", "k_perp_max", "joint_fraction"):
+        s = stats.get(key)
+        if s is None or s["p50"] is None:
+            continue
+        rows.append((key, f"nominal {_g(s['nominal'])}, p5 {_g(s['p5'])}, p50 {_g(s['p50'])}, "
+                          f"p95 {_g(s['p95'])}; most influential {s['most_influential'] or '-'}"))
+    return "RobustnessStudy: metrics under manufacturing tolerances", rows
+
+
+def _vector(values: Any, digits: int = 5) -> str:
+    """Per-module values, module 1 first (the first :data:`_LIST`, then how many more)."""
+    items = [_g(v, digits) for v in list(values)]
+    more = f" ... and {len(items) - _LIST} more" if len(items) > _LIST else ""
+    return "(" + ", ".join(items[:_LIST]) + ")" + more
+
+
+def _stack_joint(w: Any) -> tuple[str, Rows]:
+    interval = "" if w.method == "grid" else f" [{_g(w.ci_low)}, {_g(w.ci_high)}]"
+    rows: Rows = [
+        ("stack", f"{w.stack.name}, {w.stack.n_modules} modules"),
+        ("method", f"{w.method}, resolution {w.resolution}"
+                   + (f", {w.scrambles} scrambles" if w.method == "sobol" else "")),
+        ("joint fraction", _g(w.joint_fraction) + interval),
+        ("module limits", _vector(w.module_limits)),
+        ("module alone", _vector(w.module_alone)),
+        ("LP poses", str(w.lp_poses)),
+    ]
+    if w.rounding_band is not None:
+        rows.append(("rounding band", _pair(w.rounding_band)))
+    rows.append(("seconds", _g(w.seconds, 3)))
+    return "StackWorkspace: feasible share of the 2N-torus", rows
+
+
+def _stack_tip(t: Any) -> tuple[str, Rows]:
+    return "TipWorkspace: the tip's static workspace", [
+        ("stack", f"{t.stack.name}, {t.stack.n_modules} modules"),
+        ("map", f"{t.x.size} x {t.y.size} cells, x in [{_g(t.x[0])}, {_g(t.x[-1])}] m, "
+                f"y in [{_g(t.y[0])}, {_g(t.y[-1])}] m"),
+        ("area", f"{_g(t.area)} +- {_g(t.area_error, 2)} m^2"),
+        ("reached cells", str(int(t.reached.sum()))),
+        ("method", f"{t.method}, resolution {t.resolution}, {t.configurations} configurations"),
+        ("seconds", _g(t.seconds, 3)),
+    ]
+
+
+def _stack_summary(s: Any) -> tuple[str, Rows]:
+    j, t = s.joint, s.tip
+    interval = "" if j.method == "grid" else f" [{_g(j.ci_low)}, {_g(j.ci_high)}]"
+    return "StackWorkspaceSummary: static workspace of a stack", [
+        ("stack", f"{j.stack.name}, {j.stack.n_modules} modules"),
+        ("joint fraction", f"{_g(j.joint_fraction)}{interval} ({j.method}, resolution {j.resolution})"),
+        ("tip area", f"{_g(t.area)} +- {_g(t.area_error, 2)} m^2 ({t.x.size} x {t.y.size} cells)"),
+        ("seconds", f"{_g(j.seconds, 3)} (joint), {_g(t.seconds, 3)} (tip)"),
+    ]
+
+
+def _stack_statics(s: Any) -> tuple[str, Rows]:
+    rows: Rows = [
+        ("pose", f"theta {_vector(s.theta)} rad, phi {_vector(s.phi)} rad"),
+        ("feasible", f"{s.feasible} (per module {tuple(bool(v) for v in s.module_feasible)})"),
+    ]
+    for k, t in enumerate(s.tensions[:_LIST]):
+        rows.append((f"module {k + 1} tensions [N]", f"central {_g(t[0])}, left {_g(t[1])}, right {_g(t[2])}"
+                                                    f" ({s.source[k]})"))
+    if len(s.tensions) > _LIST:
+        rows.append(("...", f"and {len(s.tensions) - _LIST} more modules"))
+    module, cable = s.limiting
+    rows.append(("limiting", f"module {module}, {cable} cable"))
+    return "StackStatics: statics of one stack pose", rows
+
+
+def _stack_equilibrium(e: Any) -> tuple[str, Rows]:
+    tip = e.q[-1]
+    return "StackEquilibrium: one equilibrium of a stack", [
+        ("modules", str(e.n_modules)),
+        ("tip", f"({_g(tip[0])}, {_g(tip[1])}) m, orientation {_g(tip[2])} rad"),
+        ("stable", f"{bool(e.stable)} (force control: {bool(e.stable_force_control)})"),
+        ("K_tip eigenvalues", f"{_g(e.k_tip_min)}, {_g(e.k_tip_max)} N/m"),
+        ("residual", _g(e.residual, 3)),
+    ]
+
+
+def _of_module(k: int) -> str:
+    return f" of module {k}" if k else ""
+
+
+def _stack_modulation(m: Any) -> tuple[str, Rows]:
+    rows: Rows = [
+        ("status", m.status + ("" if m.status == "ok" else f": {m.reason}")),
+        ("ratios, delta", f"{_vector(m.ratios)}, {_g(m.delta)} m"),
+    ]
+    if m.status == "ok":
+        rows += [
+            ("F_lo", f"{_g(m.f_lo)} N (limit: {m.f_lo_limit}{_of_module(m.f_lo_module)})"),
+            ("F_max", f"{_g(m.f_max)} N (limit: {m.f_max_limit}{_of_module(m.f_max_module)})"),
+            ("K_tip min", f"{_g(m.k_tip_min_lo)} -> {_g(m.k_tip_min_max)} N/m"),
+            ("K_tip max", f"{_g(m.k_tip_max_lo)} -> {_g(m.k_tip_max_max)} N/m"),
+            ("tip range", f"{_g(m.tip_range)} (K_tip min at F_max / at F_lo)"),
+            ("drift", f"{_g(m.drift)} m"),
+        ]
+    return "StackModulationResult", rows
+
+
 _SUMMARIES: dict[str, Callable[[Any], tuple[str, Rows]]] = {
     "WorkspaceSummary": _workspace,
     "GridClassification": _grid,
@@ -230,6 +351,13 @@ _SUMMARIES: dict[str, Callable[[Any], tuple[str, Rows]]] = {
     "CertifiedWorkspace": _certified_workspace,
     "PoseReport": _pose,
     "Equilibrium": _equilibrium,
+    "RobustnessStudy": _robustness,
+    "StackWorkspace": _stack_joint,
+    "TipWorkspace": _stack_tip,
+    "StackWorkspaceSummary": _stack_summary,
+    "StackStatics": _stack_statics,
+    "StackEquilibrium": _stack_equilibrium,
+    "StackModulationResult": _stack_modulation,
 }
 
 
@@ -270,6 +398,39 @@ class Plotted(Shown):
         ``options`` are those of the type's drawing function in
         :mod:`tdesign.plots.results` (for instance ``space="cartesian"``).
         """
-        from tdesign.plots.results import plot_result
+        return drawer(type(self).__name__)(self, ax, **options)
 
-        return plot_result(self, ax, **options)
+
+#: The module whose import registers the drawing functions (:func:`register_drawer`).
+PLOT_MODULE = "tdesign.plots.results"
+
+Draw = Callable[..., Any]
+_D = TypeVar("_D", bound=Draw)
+#: ``plot(result, ax, **options) -> axes`` per result type name, filled by :data:`PLOT_MODULE`.
+_DRAWERS: dict[str, Draw] = {}
+
+
+def register_drawer(type_name: str) -> Callable[[_D], _D]:
+    """Decorator: ``plot(result, ax, **options)`` draws results of the type named ``type_name``."""
+
+    def register(plot: _D) -> _D:
+        _DRAWERS[type_name] = plot
+        return plot
+
+    return register
+
+
+def drawer(type_name: str) -> Draw:
+    """The registered drawing function of a result type (importing :data:`PLOT_MODULE` once).
+
+    Raises
+    ------
+    TypeError
+        The type has no figure.
+    """
+    if type_name not in _DRAWERS:
+        importlib.import_module(PLOT_MODULE)
+    try:
+        return _DRAWERS[type_name]
+    except KeyError:
+        raise TypeError(f"{type_name} has no figure") from None

@@ -1,8 +1,11 @@
 """``result.plot(ax=None)``: each result type's figure drawn on one axes, for notebooks.
 
-:func:`plot_result` is what :meth:`tdesign.display.Plotted.plot` calls: it takes the
-user's axes (or makes a figure with pyplot, so that a notebook shows it under its own
-backend), draws and returns the axes. One function per type, keyed by the class name.
+One drawing function per type, keyed by the class name (:data:`_DRAW`). Importing this
+module registers each with :func:`tdesign.display.register_drawer`, which is how
+:meth:`tdesign.display.Plotted.plot` finds it (the result modules never import the
+plotting layer). The registered function takes the user's axes (or makes a figure with
+pyplot, so that a notebook shows it under its own backend), draws and returns the axes;
+:func:`plot_result` is the same for any result.
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from tdesign.display import drawer, register_drawer
 from tdesign.plots.style import COLORS, torus_axes
 
 __all__ = ["plot_result"]
@@ -122,6 +126,38 @@ def _optimise(ax: Any, r: Any) -> None:
     ax.legend(fontsize=7)
 
 
+def _robustness(ax: Any, r: Any, metric: str | None = None, kind: str = "histogram") -> None:
+    """One metric's distribution over the samples (``kind="histogram"``), or the first-order
+    sensitivity indices of every toleranced field (``kind="sensitivity"``) on ``metric`` or,
+    when it is ``None``, on the key metrics."""
+    from tdesign.errors import InputError
+    from tdesign.plots.robustness import draw_distribution, draw_sensitivity, key_metrics
+
+    if kind not in ("histogram", "sensitivity"):
+        raise InputError("kind", f"must be 'histogram' or 'sensitivity', got {kind!r}")
+    stats = r.summary["statistics"]
+    known = [k for k in stats if stats[k]["p50"] is not None]
+    if metric is not None and metric not in known:
+        raise InputError("metric", f"no distribution of {metric!r} in this study "
+                                   f"(it has: {', '.join(known) or 'none'})")
+    keys = (key_metrics(r.summary) or known[:1]) if metric is None else [metric]
+    if kind == "sensitivity":
+        draw_sensitivity(ax, r.summary, keys, r.parameters)
+        return
+    if not keys:
+        raise InputError("metric", "no metric of this study has a distribution")
+    draw_distribution(ax, r.table, stats, keys[0])
+    ax.set_title(f"{r.design.name}, {r.samples} samples: " + ax.get_title(), fontsize=8)
+    ax.legend(fontsize=7)
+
+
+def _stack_workspace(ax: Any, s: Any) -> None:
+    """The tip map of a stack: orientation span, cells reached only near a singularity."""
+    from tdesign.plots.stack import draw_tip_workspace
+
+    draw_tip_workspace(ax, s.tip)
+
+
 _DRAW: dict[str, Callable[..., None]] = {
     "WorkspaceSummary": _workspace,
     "CurveSet": _curves,
@@ -129,7 +165,22 @@ _DRAW: dict[str, Callable[..., None]] = {
     "CapacityMap": _capacity,
     "CertifiedSummary": _certified,
     "OptimiseResult": _optimise,
+    "RobustnessStudy": _robustness,
+    "StackWorkspaceSummary": _stack_workspace,
 }
+
+
+def _registered(draw: Callable[..., None]) -> Callable[..., Any]:
+    def plot(result: Any, ax: Any = None, **options: Any) -> Any:
+        target = _axes(ax)
+        draw(target, result, **options)
+        return target
+
+    return plot
+
+
+for _name, _draw in _DRAW.items():
+    register_drawer(_name)(_registered(_draw))
 
 
 def plot_result(result: Any, ax: Any = None, **options: Any) -> Any:
@@ -137,14 +188,14 @@ def plot_result(result: Any, ax: Any = None, **options: Any) -> Any:
 
     Parameters
     ----------
-    result : WorkspaceSummary, CurveSet, ModulationResult, CapacityMap, CertifiedSummary or OptimiseResult
+    result : any result type with a figure (:data:`_DRAW`)
     ax : matplotlib.axes.Axes, optional
     **options
         ``space="joint"`` or ``"cartesian"`` for a workspace, curves or a capacity map.
+
+    Raises
+    ------
+    TypeError
+        The result has no figure.
     """
-    draw = _DRAW.get(type(result).__name__)
-    if draw is None:
-        raise TypeError(f"{type(result).__name__} has no figure")
-    target = _axes(ax)
-    draw(target, result, **options)
-    return target
+    return drawer(type(result).__name__)(result, ax, **options)

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy.typing as npt
 
+from tdesign.display import Plotted
 from tdesign.stack.model import Stack
 from tdesign.stack.statics import StackStatics, stack_statics
 from tdesign.stack.tip import DEFAULT_TIP_GRID, TipWorkspace, tip_samples, tip_workspace
@@ -36,9 +37,13 @@ def as_stack(stack: Stack | str | Path) -> Stack:
     return load_stack(stack)
 
 
-@dataclass(frozen=True)
-class StackWorkspaceSummary:
-    """The joint-space share of a stack and its tip workspace (see :func:`stack_workspace`)."""
+@dataclass(frozen=True, repr=False)
+class StackWorkspaceSummary(Plotted):
+    """The joint-space share of a stack and its tip workspace (see :func:`stack_workspace`).
+
+    ``plot(ax=None)`` draws the tip map (orientation span, cells reached only near a
+    singularity) and returns the axes.
+    """
 
     joint: StackWorkspace
     tip: TipWorkspace
@@ -46,23 +51,6 @@ class StackWorkspaceSummary:
     def to_dict(self) -> dict[str, Any]:
         """The keys of ``tdesign workspace STACK --json``."""
         return {**self.joint.to_dict(), **self.tip.to_dict()}
-
-    def plot(self, ax: Any = None) -> Any:
-        """Draw the tip map (orientation span, cells reached only near a singularity); returns the axes."""
-        from tdesign.plots.stack import draw_tip_workspace
-        from tdesign.plots.style import new_figure
-
-        if ax is None:
-            _, axes = new_figure(1, width=6.0, height=5.2)
-            ax = axes[0]
-        draw_tip_workspace(ax, self.tip)
-        return ax
-
-    def __repr__(self) -> str:
-        j, t = self.joint, self.tip
-        return (f"StackWorkspaceSummary({j.stack.name!r}, N={j.stack.n_modules}, joint_fraction="
-                f"{j.joint_fraction:.5g} [{j.ci_low:.5g}, {j.ci_high:.5g}] ({j.method}), tip_area="
-                f"{t.area:.4g} +- {t.area_error:.2g} m^2)")
 
 
 def stack_workspace(stack: Stack | str | Path, grid: int = 64, tip_cells: int | None = None,
