@@ -45,26 +45,19 @@ _API: dict[str, str] = {
     "optimise_design": "tdesign.api",  # optimise
     "capacity_map": "tdesign.api",  # capacity
     "certified_workspace": "tdesign.api",  # workspace --certified
+    "robustness_study": "tdesign.api",  # robustness
     "PoseReport": "tdesign.api",
 }
 
 __all__ = ["__version__", *_API]
 
 
-def _package_version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version("tdesign")
-    except PackageNotFoundError:  # pragma: no cover - running from a source tree
-        return "0.0.0+unknown"
-
-
 def __getattr__(name: str) -> Any:
     if name == "__version__":  # looked up on first use: the metadata lookup is slow
-        value = _package_version()
-        globals()[name] = value
-        return value
+        from tdesign.version import __version__ as version
+
+        globals()[name] = version
+        return version
     module = _API.get(name)
     if module is None:
         raise AttributeError(f"module 'tdesign' has no attribute {name!r}")
@@ -88,6 +81,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only (redunda
     from tdesign.api import modulation_range as modulation_range
     from tdesign.api import optimise_design as optimise_design
     from tdesign.api import pose as pose
+    from tdesign.api import robustness_study as robustness_study
     from tdesign.api import static_workspace as static_workspace
     from tdesign.api import stiffness as stiffness
     from tdesign.api import sweep_designs as sweep_designs

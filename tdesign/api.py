@@ -20,16 +20,19 @@ command                function                               returns
 ``tdesign evaluate``   :func:`evaluate`                       ``pandas.Series``
 ``tdesign sweep``      :func:`sweep_designs`                  ``pandas.DataFrame``
 ``tdesign optimise``   :func:`optimise_design`                ``OptimiseResult``
+``tdesign robustness`` :func:`robustness_study`               ``RobustnessStudy``
 =====================  =====================================  ==========================
 
 Every result shows itself in a few lines (``repr``; an HTML table in a notebook), and
 the ones with a figure draw it with ``result.plot(ax=None)``, which returns the axes:
 :class:`~tdesign.workspace.WorkspaceSummary`, :class:`~tdesign.curves.CurveSet`,
 :class:`~tdesign.modulation.ModulationResult`, :class:`~tdesign.wrench.maps.CapacityMap`,
-:class:`~tdesign.certified.CertifiedSummary` and :class:`~tdesign.optimise.OptimiseResult`.
+:class:`~tdesign.certified.CertifiedSummary`, :class:`~tdesign.optimise.OptimiseResult` and
+:class:`~tdesign.robustness.RobustnessStudy`.
 Tables come back as pandas objects: :func:`stiffness`, :func:`sweep_designs`,
-``PoseReport.tension_table``, :func:`evaluate` (a Series), ``OptimiseResult.history_frame()``
-and ``OptimiseResult.comparison()``.
+``PoseReport.tension_table``, :func:`evaluate` (a Series), ``OptimiseResult.history_frame()``,
+``OptimiseResult.comparison()``, ``RobustnessStudy.table``, ``.statistics_frame()`` and
+``.sensitivity_frame()``.
 
 The names differ from the command names where a module of the package already has
 that name (``tdesign.workspace``, ``tdesign.curves``, ``tdesign.modulation``,
@@ -54,6 +57,7 @@ if TYPE_CHECKING:
     from tdesign.curves import CurveSet
     from tdesign.modulation import ModulationResult
     from tdesign.optimise import OptimiseResult, OptimiseSpec
+    from tdesign.robustness import RobustnessSpec, RobustnessStudy
     from tdesign.sweep import SweepSpec
     from tdesign.workspace import WorkspaceSummary
     from tdesign.wrench.maps import CapacityMap
@@ -69,6 +73,7 @@ __all__ = [
     "modulation_range",
     "optimise_design",
     "pose",
+    "robustness_study",
     "static_workspace",
     "stiffness",
     "sweep_designs",
@@ -500,3 +505,78 @@ def optimise_design(
         path = Path(spec)
         the_spec = parse_spec(read_spec(path), source=str(path))
     return optimise(the_spec, spec_base(the_spec.base, path), workers=workers, seed=seed, progress=progress)
+
+
+def robustness_study(
+    design: DesignLike,
+    spec: RobustnessSpec | Mapping[str, Any] | str | Path,
+    out: str | Path | None = None,
+    workers: int | None = 1,
+    resume: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+) -> RobustnessStudy:
+    """A design's metrics under manufacturing tolerances (``tdesign robustness``).
+
+    Parameters
+    ----------
+    design : Design, str or Path
+        The nominal design.
+    spec : RobustnessSpec, mapping, str or Path
+        The study: the object, the mapping of a TOML table (``samples``, ``seed``, ``grid``,
+        ``metrics``, ``keep``, ``tolerance`` = ``{field: halfwidth}`` or
+        ``{field: {sigma = ...}}``, in SI units or with a unit) or a TOML file.
+    out : str or Path, optional
+        The per-sample CSV to write (its folder is created if missing; the journal
+        ``OUT.journal`` lives beside it while it runs). ``None``: nothing is kept on disk.
+    workers : int, optional
+        Local processes (``None``: every core; ``1``: this process); the result does not
+        depend on it.
+    resume : bool
+        Continue the journal an interrupted run left.
+    progress : callable, optional
+        ``progress(done, total)`` after every finished chunk.
+
+    Returns
+    -------
+    RobustnessStudy
+        ``probabilities``, ``statistics_frame()``, ``sensitivity_frame()``, the per-sample
+        ``table`` and ``plot(ax=None, metric=None, kind="histogram")``.
+
+    Examples
+    --------
+    >>> import tdesign
+    >>> spec = {"samples": 8, "grid": 40, "metrics": ["workspace"], "tolerance": {"l0": 1e-4}}
+    >>> study = tdesign.robustness_study("fig5", spec)
+    >>> study.samples, study.failed
+    (8, 0)
+    """
+    import tempfile
+
+    import pandas as pd
+
+    from tdesign.metrics import evaluate
+    from tdesign.robustness import RobustnessSpec, parse_spec, robustness_plan, spec_from_mapping, study_result
+    from tdesign.spec import read_spec
+    from tdesign.sweep_run import run_sweep
+
+    if isinstance(spec, RobustnessSpec):
+        the_spec = spec
+    elif isinstance(spec, Mapping):
+        the_spec = spec_from_mapping(spec)
+    else:
+        the_spec = parse_spec(read_spec(Path(spec)), source=str(spec))
+    nominal = as_design(design)
+    the_plan = robustness_plan(the_spec, nominal)
+    record = evaluate(nominal, grid=the_spec.grid, metrics=the_spec.metrics, ratio=the_spec.ratio,
+                      delta=the_spec.delta, cable_min=the_spec.cable_min, f_min=the_spec.f_min,
+                      k_floor=the_spec.k_floor, load=the_spec.load)
+    if out is None:
+        with tempfile.TemporaryDirectory(prefix="tdesign-robustness-") as tmp:
+            table = Path(tmp) / "robustness.csv"
+            run_sweep(the_plan, table, workers=workers, resume=False, progress=progress)
+            frame = pd.read_csv(table, keep_default_na=False)
+    else:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        run_sweep(the_plan, out, workers=workers, resume=resume, progress=progress)
+        frame = pd.read_csv(out, keep_default_na=False)
+    return study_result(the_spec, nominal, record, frame)

@@ -23,18 +23,21 @@ A specification file holds the same as the command line::
 
 Probabilities are over every sample, a failed sample (an invalid design, an error in
 the metrics) counting as a loss; the statistics of a metric are over the samples that
-did not fail. Nothing here reads or writes files.
+did not fail. :func:`study_result` wraps the rows and the summary in a
+:class:`RobustnessStudy`, the result type of :func:`tdesign.robustness_study` (a short
+``repr``, the tables as DataFrames, ``plot``). Nothing here reads or writes files.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from tdesign.design import Design
+from tdesign.display import Plotted
 from tdesign.errors import InputError
 from tdesign.metrics import check_metrics, metric_names
 from tdesign.sensitivity import most_influential, sensitivities
@@ -50,12 +53,18 @@ from tdesign.tolerance import (
     unit_samples,
 )
 
+if TYPE_CHECKING:
+    import pandas as pd
+
 __all__ = [
     "PERCENTILES",
     "RobustnessSpec",
+    "RobustnessStudy",
     "apply_cli",
     "parse_spec",
     "robustness_plan",
+    "spec_from_mapping",
+    "study_result",
     "summarize_study",
 ]
 
@@ -97,7 +106,11 @@ def _check_keep(key: str, value: Any) -> float:
 
 def parse_spec(text: str, source: str = "spec") -> RobustnessSpec:
     """Parse and validate a study's TOML text; every mistake names its key."""
-    data = load_toml(text, source)
+    return spec_from_mapping(load_toml(text, source))
+
+
+def spec_from_mapping(data: Mapping[str, Any]) -> RobustnessSpec:
+    """Validate a parsed study table (see :func:`parse_spec`); every mistake names its key."""
     check_keys(data, _TOP_KEYS)
     kw: dict[str, Any] = common_keys(data)
     if "samples" in data:
@@ -239,3 +252,95 @@ def summarize_study(
         "most_influential": influential,
         "statistics": metrics,
     }
+
+
+@dataclass(frozen=True, repr=False, eq=False)
+class RobustnessStudy(Plotted):
+    """A finished tolerance study of one design (:func:`tdesign.robustness_study`).
+
+    Attributes
+    ----------
+    spec : RobustnessSpec
+        The study: tolerances, samples, seed, grid, metrics, ``keep``.
+    design : Design
+        The nominal design.
+    nominal_record : mapping
+        :func:`tdesign.metrics.evaluate` of the nominal design.
+    table : pandas.DataFrame
+        One row per sample: the toleranced fields [SI], the metrics and ``error`` (empty
+        when the sample did not fail; a failed sample's metrics are empty strings).
+    summary : dict
+        :func:`summarize_study` of the rows.
+
+    ``plot(ax=None, metric=None, kind="histogram")`` draws the distribution of one metric
+    (the first of narrow share, ``M``, ``k_perp_max`` ... the study has, when ``metric``
+    is ``None``) with its nominal value and p5 / p50 / p95, or with
+    ``kind="sensitivity"`` the first-order index of every toleranced field on the key
+    metrics; it returns the axes.
+    """
+
+    spec: RobustnessSpec
+    design: Design
+    nominal_record: Mapping[str, Any]
+    table: pd.DataFrame
+    summary: dict[str, Any]
+
+    @property
+    def samples(self) -> int:
+        """Samples drawn [1]."""
+        return int(self.summary["samples"])
+
+    @property
+    def failed(self) -> int:
+        """Samples whose design was invalid or whose metrics failed [1]."""
+        return int(self.summary["failed"])
+
+    @property
+    def probabilities(self) -> dict[str, float | None]:
+        """``narrow_region``, ``modulation_ok`` and ``keep`` over every sample [-] (``None``: not computed)."""
+        return dict(self.summary["probabilities"])
+
+    @property
+    def parameters(self) -> tuple[str, ...]:
+        """The toleranced fields, in table order."""
+        return tuple(t.name for t in self.spec.tolerances)
+
+    def statistics_frame(self) -> pd.DataFrame:
+        """One row per numeric metric: ``nominal``, ``mean``, ``p5``, ``p50``, ``p95`` (the
+        metric's unit) and ``most_influential`` (the field with the largest first-order index)."""
+        import pandas as pd
+
+        columns = ["nominal", "mean", *(f"p{p}" for p in PERCENTILES), "most_influential"]
+        stats = self.summary["statistics"]
+        return pd.DataFrame([[stats[k][c] for c in columns] for k in stats], columns=columns,
+                            index=pd.Index(list(stats), name="metric"))
+
+    def sensitivity_frame(self, index: str = "first_order") -> pd.DataFrame:
+        """The sensitivity of every metric (rows) to every toleranced field (columns) [-].
+
+        Parameters
+        ----------
+        index : {"first_order", "spearman"}
+            The first-order (Sobol) index or Spearman's rank correlation (:mod:`tdesign.sensitivity`).
+        """
+        import pandas as pd
+
+        if index not in ("first_order", "spearman"):
+            raise InputError("index", f"must be 'first_order' or 'spearman', got {index!r}")
+        stats = self.summary["statistics"]
+        return pd.DataFrame([[stats[k][index][p] for p in self.parameters] for k in stats],
+                            columns=list(self.parameters), index=pd.Index(list(stats), name="metric"))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The summary, as ``tdesign robustness --json`` writes it (without the provenance)."""
+        return {"nominal_record": dict(self.nominal_record), **self.summary}
+
+
+def study_result(
+    spec: RobustnessSpec, nominal: Design, nominal_record: Mapping[str, Any], table: pd.DataFrame,
+) -> RobustnessStudy:
+    """The :class:`RobustnessStudy` of finished rows (``table``: the sweep CSV read with
+    ``keep_default_na=False``) and the nominal design's record."""
+    summary = summarize_study(spec, nominal_record, {c: table[c].tolist() for c in table.columns})
+    return RobustnessStudy(spec=spec, design=nominal, nominal_record=nominal_record, table=table,
+                           summary=summary)

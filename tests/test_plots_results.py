@@ -127,3 +127,73 @@ def test_a_result_without_a_figure_says_so(workspace: Any) -> None:
 
     with pytest.raises(TypeError, match="no figure"):
         plot_result(workspace.grid)
+
+
+ROBUSTNESS_SPEC = {"samples": 8, "grid": 40, "metrics": ["workspace", "modulation"],
+                   "tolerance": {"l0": 1e-4, "mass": {"sigma": 2e-3}}}
+
+
+@pytest.fixture(scope="module")
+def study() -> Any:
+    return tdesign.robustness_study("fig5", ROBUSTNESS_SPEC)
+
+
+def test_robustness_plot_counts_every_sample_and_marks_the_nominal(study: Any, tmp_path: Any) -> None:
+    ax = study.plot()
+    counts = sum(patch.get_height() for patch in ax.patches)
+    assert counts == study.samples - study.failed  # every sample that did not fail, once
+    assert ax.get_xlabel().startswith("narrow share")  # the first key metric
+    nominal = _lines(ax, "nominal")
+    assert nominal[0].get_xdata()[0] == study.nominal_record["narrow_joint_fraction"]
+    ax = study.plot(metric="modulation_range")
+    stats = study.summary["statistics"]["modulation_range"]
+    xs = sorted(float(line.get_xdata()[0]) for line in ax.get_lines())
+    assert xs == sorted([stats["nominal"], stats["p5"], stats["p50"], stats["p95"]])
+    ax.figure.savefig(tmp_path / "robustness.png")
+    assert (tmp_path / "robustness.png").stat().st_size > 0
+
+
+def test_robustness_sensitivity_plot_draws_one_bar_per_field_and_metric(study: Any) -> None:
+    _, given = plt.subplots()
+    ax = study.plot(given, kind="sensitivity", metric="modulation_range")
+    assert ax is given
+    heights = [patch.get_height() for patch in ax.patches]
+    first = study.summary["statistics"]["modulation_range"]["first_order"]
+    assert heights == [first["l0"], first["mass"]]
+    assert [t.get_text() for t in ax.get_xticklabels()] == ["l0", "mass"]
+    ax = study.plot(kind="sensitivity")
+    assert len(ax.patches) == 2 * 3  # two fields x the three key metrics
+
+
+def test_robustness_plot_refuses_a_metric_it_has_not_and_an_unknown_kind(study: Any) -> None:
+    with pytest.raises(InputError, match="no distribution of 'f_maxx'"):
+        study.plot(metric="f_maxx")
+    with pytest.raises(InputError, match="kind"):
+        study.plot(kind="violin")
+
+
+def test_stack_workspace_plot_draws_the_tip_map() -> None:
+    w = tdesign.stack_workspace("s2", grid=16, tip_cells=20, tip_grid=16)
+    ax = w.plot()
+    image = ax.get_images()[0]
+    assert image.get_array().shape == (20, 20)
+    assert int((~image.get_array().mask).sum()) == int(w.tip.reached.sum())
+    assert ax.get_xlabel() == "x [m]"
+
+
+def test_the_core_does_not_import_the_plotting_layer() -> None:
+    """Results know the plotting layer by name only (tdesign.display.PLOT_MODULE): computing
+    a workspace loads neither tdesign.plots nor matplotlib; its first .plot() does."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, tdesign\n"
+        "w = tdesign.static_workspace('fig5', grid=20)\n"
+        "print(sorted(m for m in sys.modules if m.startswith(('tdesign.plots', 'matplotlib.pyplot'))))\n"
+        "import matplotlib; matplotlib.use('Agg')\n"
+        "w.plot()\n"
+        "print('tdesign.plots.results' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split("\n")
+    assert out[:2] == ["[]", "True"]

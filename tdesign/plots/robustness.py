@@ -17,7 +17,7 @@ import numpy as np
 
 from tdesign.plots.style import COLORS, new_figure
 
-__all__ = ["KEY_METRICS", "plot_comparison", "plot_robustness"]
+__all__ = ["KEY_METRICS", "draw_distribution", "draw_sensitivity", "key_metrics", "plot_comparison", "plot_robustness"]
 
 #: Metrics drawn when present, in this order (at most three).
 KEY_METRICS: tuple[str, ...] = (
@@ -38,40 +38,36 @@ _LABELS = {
 _BAR_COLORS = ("#1b5e20", "#1f77b4", "#ff7f0e")
 
 
-def plot_robustness(frame: Any, summary: Mapping[str, Any], params: Sequence[str]) -> Any:
-    """Draw a study's distributions and sensitivities.
-
-    Parameters
-    ----------
-    frame : pandas.DataFrame
-        The study's CSV, read with ``keep_default_na=False`` (failed rows hold ``""``).
-    summary : mapping
-        :func:`tdesign.robustness.summarize_study` of the same rows.
-    params : sequence of str
-        The toleranced parameters, in table order.
-    """
+def key_metrics(summary: Mapping[str, Any]) -> list[str]:
+    """The :data:`KEY_METRICS` a study's summary has statistics of (at most three)."""
     stats = summary["statistics"]
-    keys = [k for k in KEY_METRICS if k in stats and stats[k]["p50"] is not None][:3]
+    return [k for k in KEY_METRICS if k in stats and stats[k]["p50"] is not None][:3]
+
+
+def draw_distribution(ax: Any, frame: Any, stats: Mapping[str, Any], key: str) -> None:
+    """Histogram of one metric over the samples that did not fail, its nominal value dashed,
+    p5 / p50 / p95 dotted."""
     from matplotlib.ticker import MaxNLocator
 
-    fig, axes = new_figure(ncols=len(keys) + 1, width=4.2, height=3.6)
     ok = frame["error"].astype(str) == ""
-    for ax, key in zip(axes, keys, strict=False):
-        values = frame.loc[ok, key].astype(float).to_numpy()
-        ax.hist(values, bins=min(40, max(5, values.size // 8)), color=COLORS["workspace"],
-                edgecolor=COLORS["workspace_edge"], linewidth=0.5)
-        ax.axvline(stats[key]["nominal"], color="black", linestyle="--", linewidth=1.2, label="nominal")
-        for p in ("p5", "p50", "p95"):
-            ax.axvline(stats[key][p], color="0.4", linestyle=":", linewidth=1.0)
-        ax.xaxis.set_major_locator(MaxNLocator(4))
-        ax.ticklabel_format(axis="x", style="sci", scilimits=(-2, 4), useOffset=False)
-        ax.set_xlabel(_LABELS.get(key, key))
-        ax.set_ylabel("samples")
-        ax.set_title(f"p5 {stats[key]['p5']:.4g}  p50 {stats[key]['p50']:.4g}  p95 {stats[key]['p95']:.4g}",
-                     fontsize=8)
-    if keys:
-        axes[0].legend(fontsize=8)
-    ax = axes[-1]
+    values = frame.loc[ok, key].astype(float).to_numpy()
+    ax.hist(values, bins=min(40, max(5, values.size // 8)), color=COLORS["workspace"],
+            edgecolor=COLORS["workspace_edge"], linewidth=0.5)
+    ax.axvline(stats[key]["nominal"], color="black", linestyle="--", linewidth=1.2, label="nominal")
+    for p in ("p5", "p50", "p95"):
+        ax.axvline(stats[key][p], color="0.4", linestyle=":", linewidth=1.0)
+    ax.xaxis.set_major_locator(MaxNLocator(4))
+    ax.ticklabel_format(axis="x", style="sci", scilimits=(-2, 4), useOffset=False)
+    ax.set_xlabel(_LABELS.get(key, key))
+    ax.set_ylabel("samples")
+    ax.set_title(f"p5 {stats[key]['p5']:.4g}  p50 {stats[key]['p50']:.4g}  p95 {stats[key]['p95']:.4g}",
+                 fontsize=8)
+
+
+def draw_sensitivity(ax: Any, summary: Mapping[str, Any], keys: Sequence[str], params: Sequence[str]) -> None:
+    """Bars of the first-order index of every parameter on each metric of ``keys``; the
+    probabilities in the title."""
+    stats = summary["statistics"]
     x = np.arange(len(params))
     width = 0.8 / max(1, len(keys))
     for i, key in enumerate(keys):
@@ -86,6 +82,27 @@ def plot_robustness(frame: Any, summary: Mapping[str, Any], params: Sequence[str
     ax.set_title(title or "sensitivity", fontsize=8)
     if keys:
         ax.legend(fontsize=7)
+
+
+def plot_robustness(frame: Any, summary: Mapping[str, Any], params: Sequence[str]) -> Any:
+    """Draw a study's distributions and sensitivities.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        The study's CSV, read with ``keep_default_na=False`` (failed rows hold ``""``).
+    summary : mapping
+        :func:`tdesign.robustness.summarize_study` of the same rows.
+    params : sequence of str
+        The toleranced parameters, in table order.
+    """
+    keys = key_metrics(summary)
+    fig, axes = new_figure(ncols=len(keys) + 1, width=4.2, height=3.6)
+    for ax, key in zip(axes, keys, strict=False):
+        draw_distribution(ax, frame, summary["statistics"], key)
+    if keys:
+        axes[0].legend(fontsize=8)
+    draw_sensitivity(axes[-1], summary, keys, params)
     fig.tight_layout()
     return fig
 
