@@ -13,6 +13,8 @@ import tdesign
 from tdesign.display import MAX_LINES, Plotted, Shown
 from tdesign.kinetostatics import equilibria
 
+ROBUSTNESS_SPEC = {"samples": 8, "grid": 40, "metrics": ["workspace", "modulation"],
+                   "tolerance": {"l0": 1e-4, "mass": {"sigma": 2e-3}}}
 OPTIMISE_SPEC = {
     "base": "fig5", "grid": 600, "objective": "joint_fraction", "seed": 2,
     "params": {"l0": {"min": 0.008, "max": 0.012}}, "search": {"popsize": 2, "maxiter": 1, "polish": False},
@@ -39,6 +41,26 @@ def results() -> dict[str, Any]:
         "PoseReport": tdesign.pose("fig5", 0.0, -math.pi / 2),
         "Equilibrium": equilibria(tdesign.as_design("fig5"), 20.0, 10.0)[0],
         "OptimiseResult": tdesign.optimise_design(OPTIMISE_SPEC),
+        "RobustnessStudy": tdesign.robustness_study("fig5", ROBUSTNESS_SPEC),
+        **_stack_results(),
+    }
+
+
+def _stack_results() -> dict[str, Any]:
+    """One of each public stack result type."""
+    from tdesign.stack import Stack
+    from tdesign.stack.elastic import stack_equilibria
+    from tdesign.stack.modulation import stack_modulation
+
+    w = tdesign.stack_workspace("s2", grid=16, tip_cells=20, tip_grid=16)
+    stack = w.joint.stack
+    return {
+        "StackWorkspaceSummary": w,
+        "StackWorkspace": w.joint,
+        "TipWorkspace": w.tip,
+        "StackStatics": tdesign.stack_pose_statics(stack, [0.0, 0.0], [-1.5, -1.5]),
+        "StackEquilibrium": stack_equilibria(stack, [20.0, 10.0, 20.0, 10.0], grid=8)[0],
+        "StackModulationResult": stack_modulation(Stack.of(tdesign.as_design("fig5"))),
     }
 
 
@@ -64,13 +86,27 @@ def _expected(name: str, r: Any) -> list[str]:
         return [f"{r.k_perp:.5g} N/m"]
     if name == "CapacityMap":
         return ["30 x 30"]
+    if name == "RobustnessStudy":
+        m = r.summary["statistics"]["modulation_range"]
+        return ["fig5", "8 (0 failed)", f"p50 {m['p50']:.5g}", "l0 +-0.0001", "mass sigma 0.002"]
+    if name == "StackWorkspaceSummary":
+        return ["s2, 2 modules", f"{r.joint.joint_fraction:.5g}", f"{r.tip.area:.5g}"]
+    if name == "TipWorkspace":
+        return ["20 x 20 cells", f"{r.area:.5g}", str(int(r.reached.sum()))]
+    if name == "StackStatics":
+        return [f"{r.tensions[1, 0]:.5g}", f"module {r.limiting[0]}, {r.limiting[1]}"]
+    if name == "StackEquilibrium":
+        return [f"{r.k_tip_min:.5g}", f"{r.k_tip_max:.5g} N/m"]
+    if name == "StackModulationResult":
+        return [r.status] + ([f"{r.f_max:.5g} N", r.f_max_limit] if r.status == "ok" else [])
     return []
 
 
 @pytest.mark.parametrize("name", [
     "WorkspaceSummary", "GridClassification", "CartesianWorkspace", "Regions", "Component", "CurveSet",
     "Polyline", "ImplicitPolynomial", "ModulationResult", "CapacityMap", "CertifiedSummary", "PoseReport",
-    "Equilibrium", "OptimiseResult",
+    "Equilibrium", "OptimiseResult", "RobustnessStudy", "StackWorkspaceSummary", "StackWorkspace",
+    "TipWorkspace", "StackStatics", "StackEquilibrium", "StackModulationResult",
 ])
 def test_repr_is_short_and_shows_the_key_figures(results: dict[str, Any], name: str) -> None:
     r = results[name]
@@ -91,7 +127,24 @@ def test_repr_is_short_and_shows_the_key_figures(results: dict[str, Any], name: 
 def test_the_results_with_a_figure_are_the_plotted_ones(results: dict[str, Any]) -> None:
     plotted = {n for n, r in results.items() if isinstance(r, Plotted)}
     assert plotted == {"WorkspaceSummary", "CurveSet", "ModulationResult", "CapacityMap", "CertifiedSummary",
-                       "OptimiseResult"}
+                       "OptimiseResult", "RobustnessStudy", "StackWorkspaceSummary"}
+
+
+def test_every_plotted_type_has_a_registered_drawer_and_a_test_of_it(results: dict[str, Any]) -> None:
+    """Each ``.plot`` is exercised in tests/test_plots_results.py (the issue's target)."""
+    from tdesign.display import drawer
+
+    source = (Path(__file__).parent / "test_plots_results.py").read_text(encoding="utf-8")
+    for name, r in results.items():
+        if isinstance(r, Plotted):
+            assert callable(drawer(name))
+            assert f"{_fixture_name(name)}.plot(" in source, name
+
+
+def _fixture_name(name: str) -> str:
+    return {"WorkspaceSummary": "workspace", "CurveSet": "curves", "ModulationResult": "m",
+            "CapacityMap": "cmap", "CertifiedSummary": "cert", "OptimiseResult": "result",
+            "RobustnessStudy": "study", "StackWorkspaceSummary": "w"}[name]
 
 
 def test_the_old_repr_was_the_problem(results: dict[str, Any]) -> None:

@@ -40,6 +40,7 @@ import numpy as np
 import numpy.typing as npt
 
 from tdesign.design import Design
+from tdesign.display import Shown
 from tdesign.geometry import FloatArray, wrap_angle
 from tdesign.kinetostatics import Equilibrium, equilibria
 from tdesign.regions import Regions
@@ -198,8 +199,8 @@ def tip_stiffness(stiffness: npt.ArrayLike) -> tuple[FloatArray, float, float]:
     return np.array([[out[2], out[3]], [out[3], out[4]]]), float(out[0]), float(out[1])
 
 
-@dataclass(frozen=True)
-class StackEquilibrium:
+@dataclass(frozen=True, repr=False)
+class StackEquilibrium(Shown):
     """One equilibrium of a stack under given lateral forces.
 
     Attributes

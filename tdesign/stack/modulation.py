@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from tdesign.display import Shown
 from tdesign.geometry import FloatArray
 from tdesign.modulation import CABLE_MIN, F_MIN, check_options
 from tdesign.regions import Regions
@@ -87,8 +88,8 @@ def similar_cable_min(stack: Stack, reference_height: float, cable_min: float = 
     return tuple(cable_min * (d.h0 + d.l0 + d.h1) / reference_height for d in stack.modules)
 
 
-@dataclass(frozen=True)
-class StackModulationResult:
+@dataclass(frozen=True, repr=False)
+class StackModulationResult(Shown):
     """Outcome of :func:`stack_modulation`.
 
     Attributes

@@ -19,6 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from tdesign.design import Design
+from tdesign.display import Shown
 from tdesign.geometry import FloatArray
 from tdesign.stack.frames import _angles, module_loads, stack_pose
 from tdesign.stack.model import Stack
@@ -132,8 +133,8 @@ def classify_stack_poses(
     return np.asarray(module_feasibility(stack, theta, phi, method).all(axis=-1))
 
 
-@dataclass(frozen=True)
-class StackStatics:
+@dataclass(frozen=True, repr=False)
+class StackStatics(Shown):
     """Statics of one stack pose, module by module (base first).
 
     Attributes

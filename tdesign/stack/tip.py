@@ -43,6 +43,7 @@ import numpy as np
 import numpy.typing as npt
 
 from tdesign.design import Design
+from tdesign.display import Shown
 from tdesign.errors import InputError
 from tdesign.geometry import FloatArray
 from tdesign.stack.model import Stack
@@ -79,8 +80,8 @@ _FLAG_GRID = 256
 MAX_TIP_CELLS = 4096
 
 
-@dataclass(frozen=True)
-class TipWorkspace:
+@dataclass(frozen=True, repr=False)
+class TipWorkspace(Shown):
     """The tip's static workspace on a map of ``m x m`` cells, indexed ``[i_x, j_y]``.
 
     Attributes

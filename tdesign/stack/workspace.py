@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from tdesign.display import Shown
 from tdesign.errors import InputError
 from tdesign.geometry import FloatArray
 from tdesign.stack.model import Stack
@@ -96,8 +97,8 @@ def check_stack_grid(key: str, stack: Stack, grid: int, samples: int = DEFAULT_S
                          f"{_duration(seconds)}, more than the {_duration(MAX_SECONDS)} limit")
 
 
-@dataclass(frozen=True)
-class StackWorkspace:
+@dataclass(frozen=True, repr=False)
+class StackWorkspace(Shown):
     """The feasible share of a stack's 2N-torus (see :func:`joint_workspace`).
 
     Attributes
