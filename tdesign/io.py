@@ -39,9 +39,9 @@ from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
-from tdesign import __version__
 from tdesign.digits import stable_frame
 from tdesign.errors import InputError
+from tdesign.version import __version__
 
 if TYPE_CHECKING:
     import pandas as pd

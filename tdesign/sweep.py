@@ -42,12 +42,12 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from tdesign import __version__
 from tdesign.design import DESIGN_FIELDS, Design
 from tdesign.errors import InputError
 from tdesign.limits import check_designs, check_grid
 from tdesign.metrics import check_metrics
 from tdesign.spec import check_keys, common_keys, integer, load_toml, number, replace_named
+from tdesign.version import __version__
 from tdesign.wrench.sets import WrenchSet
 
 __all__ = [

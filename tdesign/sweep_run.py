@@ -61,12 +61,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-from tdesign import __version__
 from tdesign.design import Design
 from tdesign.errors import InputError, RunAborted
 from tdesign.io import journal_path
 from tdesign.metrics import evaluate, metric_names
 from tdesign.sweep import SweepPlan
+from tdesign.version import __version__
 from tdesign.wrench.sets import WrenchSet
 
 __all__ = [

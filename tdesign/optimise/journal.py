@@ -18,9 +18,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import IO, Any
 
-from tdesign import __version__
 from tdesign.errors import InputError
 from tdesign.optimise.problem import Evaluation
+from tdesign.version import __version__
 
 __all__ = ["EvaluationJournal", "run_digest"]
 

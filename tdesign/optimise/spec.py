@@ -13,9 +13,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-from tdesign import __version__
 from tdesign.errors import InputError
 from tdesign.spec import boolean, check_keys, common_keys, integer, load_toml, number, positive, wrench_keys
+from tdesign.version import __version__
 from tdesign.wrench.sets import WrenchSet
 
 if TYPE_CHECKING:
