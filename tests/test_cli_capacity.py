@@ -45,6 +45,27 @@ def test_workspace_with_a_zero_wrench_set_is_the_static_workspace(tmp_path: Path
         assert data["wrench_cartesian_area_m2"] == pytest.approx(data["cartesian_area_m2"], rel=1e-12)
 
 
+def test_the_wrench_narrow_fraction_is_counted_where_the_bands_are_resolved(tmp_path: Path) -> None:
+    """On a coarse grid the narrow band has almost no cells of its own: the wrench-feasible
+    narrow share is counted on the region grid, as the static narrow share is."""
+    shares = {}
+    for grid in ("60", "150"):
+        js = tmp_path / f"w{grid}.json"
+        result = runner.invoke(app, ["workspace", "fig5", "--grid", grid, "--json", str(js), "--force-disc", "0"])
+        assert result.exit_code == 0, result.output
+        data = json.loads(js.read_text())
+        assert data["region_grid"] > int(grid)
+        assert data["wrench_narrow_fraction"] == data["narrow_joint_fraction"]  # the zero set: the static one
+        js = tmp_path / f"b{grid}.json"
+        result = runner.invoke(app, ["workspace", "fig5", "--grid", grid, "--json", str(js),
+                                     "--force-disc", "0.05"])
+        assert result.exit_code == 0, result.output
+        loaded = json.loads(js.read_text())
+        assert 0.0 < loaded["wrench_narrow_fraction"] < loaded["narrow_joint_fraction"]
+        shares[grid] = (loaded["region_grid"], loaded["wrench_narrow_fraction"])
+    assert shares["60"] == shares["150"]  # the same region grid, the same share, whatever --grid
+
+
 def test_workspace_with_a_box_shrinks_and_adds_a_csv_column(tmp_path: Path) -> None:
     js, csv, png = tmp_path / "w.json", tmp_path / "w.csv", tmp_path / "w.png"
     result = runner.invoke(app, ["workspace", "fig1a", "--grid", "100", "--wrench", "fx=-0.2:0.2,fy=-0.2:0.2",

@@ -74,8 +74,11 @@ class WrenchWorkspace:
     ----------
     label : str
         The wrench set, e.g. ``fx=-1:1,fy=-1:1,mz=0:0`` or ``|f|<=0.5``.
-    joint, narrow : ndarray of bool, shape (n, n)
-        Wrench-feasible poses, and those of them in the static narrow region.
+    joint : ndarray of bool, shape (n, n)
+        Wrench-feasible poses of the summary's grid.
+    narrow : ndarray of bool, shape (m, m)
+        Wrench-feasible poses of the static narrow region, on the grid that resolves the
+        narrow bands (``m``: the summary's ``region_grid``, which may be finer than ``n``).
     plane : ndarray of bool, shape (n, n)
         Wrench-feasible points P (some branch), ``[i_x, j_y]``.
     cell_area : float
@@ -97,7 +100,7 @@ class WrenchWorkspace:
         return {
             "wrench_set": self.label,
             "wrench_feasible_fraction": float(self.joint.sum() / total),
-            "wrench_narrow_fraction": float(self.narrow.sum() / total),
+            "wrench_narrow_fraction": float(self.narrow.sum() / self.narrow.size),
             "wrench_cartesian_area_m2": float(self.plane.sum() * self.cell_area),
             "wrench_lp_poses": self.lp_poses,
         }
@@ -106,14 +109,19 @@ class WrenchWorkspace:
 def wrench_workspace(design: Design, summary: WorkspaceSummary, wrench_set: WrenchSet, method: str) -> WrenchWorkspace:
     """Wrench-feasible poses of ``summary``'s torus grid and of the plane box of the same size.
 
-    The narrow part is the wrench-feasible part of the summary's narrow region.
+    The narrow part is the wrench-feasible part of the static narrow region, counted on the
+    grid that resolves the narrow bands (:func:`tdesign.workspace.resolving_regions`, the
+    summary's ``region_grid``) like every other region figure, whatever the user's grid.
     """
     n = summary.grid.n
     joint = wrench_grid(design, n, wrench_set, method)
     x, y, plane = wrench_cartesian(design, n, wrench_set, method)
-    narrow = joint.values & summary.regions.narrow
+    reg = resolving_regions(design, summary)
+    fine = joint if reg.n == n else wrench_grid(design, reg.n, wrench_set, method)
+    narrow = fine.values & reg.narrow
     cell = float((x[1] - x[0]) * (y[1] - y[0]))
-    return WrenchWorkspace(wrench_set.label(), joint.values, narrow, plane, cell, joint.lp_poses)
+    lp_poses = joint.lp_poses + (0 if fine is joint else fine.lp_poses)
+    return WrenchWorkspace(wrench_set.label(), joint.values, narrow, plane, cell, lp_poses)
 
 
 def capacity_record(
