@@ -70,7 +70,20 @@ REPORTS := reports
 FIGS := $(REPORTS)/figures
 TABS := $(REPORTS)/tables
 DEPS_MK := build/report-deps.mk
-PIPELINES := $(filter-out pipelines/deps.py,$(wildcard pipelines/*.py))
+PIPELINES := $(filter-out pipelines/deps.py pipelines/checkout_times.py,$(wildcard pipelines/*.py))
+
+# A fresh checkout's files all carry the checkout time, tdesign/ a little later than the
+# reports/ made from it (git writes in path order), which would remake every step. Once per
+# checkout (the stamp is in build/, which no clone has), pipelines/checkout_times.py dates
+# the committed inputs and outputs by their content: what $(MADE_FROM) says the committed
+# report was made from counts as up to date; what differs from it is remade. Make re-reads
+# the timestamps after this include is made. `make check-report` still regenerates all.
+MADE_FROM := $(REPORTS)/made_from.txt
+CHECKOUT_TIMES := build/checkout-times.mk
+$(CHECKOUT_TIMES):
+	python3 pipelines/checkout_times.py restore --record $(MADE_FROM) --stamp $@
+
+-include $(CHECKOUT_TIMES)
 
 $(DEPS_MK): pipelines/deps.py $(PIPELINES) $(wildcard tdesign/*.py tdesign/*/*.py)
 	python3 pipelines/deps.py --out $@ $(PIPELINES)
@@ -198,9 +211,15 @@ $(REPORTS)/report.md $(REPORT_INPUTS): export NPY_DISABLE_CPU_FEATURES = $(NUMPY
 
 $(REPORTS)/report.md: $(DEPS_report) $(REPORT_INPUTS) | $(VENV_STAMP)
 	$(PY) pipelines/report.py --reports $(REPORTS) --out $@
+	python3 pipelines/checkout_times.py record --out $(MADE_FROM)
 
+# The steps are independent processes of one or two threads: REPORT_JOBS of them at a time
+# (the outputs do not depend on it: make check-report). Each step's output is printed whole
+# when it ends (--output-sync).
+REPORT_JOBS ?= 2
 .PHONY: report
-report: $(REPORTS)/report.md
+report:
+	+$(MAKE) --no-print-directory -j$(REPORT_JOBS) --output-sync=target $(REPORTS)/report.md
 
 # Does the committed report reproduce? A fresh clone of HEAD, its generated files deleted,
 # `make report` there with a fresh numba cache, 1 thread and numba's generic x86-64 target

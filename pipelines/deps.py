@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import functools
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -38,7 +39,8 @@ def _runtime_nodes(tree: ast.AST) -> list[ast.AST]:
     return out
 
 
-def _imports(path: Path) -> set[str]:
+@functools.cache  # each file is parsed once, not once per script that reaches it
+def _imports(path: Path) -> frozenset[str]:
     names: set[str] = set()
     for node in _runtime_nodes(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.Import):
@@ -46,7 +48,7 @@ def _imports(path: Path) -> set[str]:
         elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
             names.add(node.module)
             names.update(f"{node.module}.{a.name}" for a in node.names)
-    return {n for n in names if n == "tdesign" or n.startswith("tdesign.")}
+    return frozenset(n for n in names if n == "tdesign" or n.startswith("tdesign."))
 
 
 def dependencies(script: Path) -> list[Path]:
