@@ -10,10 +10,10 @@ regeneration is the job of ``make check-report``). Timestamps cannot say what th
 content of the files can, so:
 
 * ``record`` (the last step of ``make report``, after the report is written): one line
-  per tracked file, ``<git blob id> <path>``, of every input (``tdesign/``,
+  per file, ``<git blob id> <path>``, of every tracked input (``tdesign/``,
   ``pipelines/``, ``examples/``, ``reports/bench*``) and every output (the rest of
-  ``reports/``), sorted by path. The record is the same bytes wherever the same files
-  are made.
+  ``reports/``, untracked ones too, ignored ones not), sorted by path. The record is the
+  same bytes wherever the same files are made.
 * ``restore`` (once per checkout: its stamp lives in ``build/``, which no clone has):
   an input whose content is the recorded one is dated two days back, an output whose
   content is the recorded one a day back; an output that differs from the record is
@@ -40,14 +40,21 @@ KEPT = ("bench", "mutation")
 DAY = 86400.0
 
 
+def _git_paths(root: Path, *args: str) -> set[str]:
+    out = subprocess.run(["git", "ls-files", "-z", *args], cwd=root, check=True, capture_output=True).stdout
+    return {p for p in out.decode("utf-8", "surrogateescape").split("\0") if p}
+
+
 def _tracked(root: Path) -> list[str] | None:
-    """The tracked paths of the checkout at ``root`` (``None`` outside a git checkout)."""
+    """The paths of the checkout at ``root`` the record covers: the tracked inputs and every
+    file of reports/ but the ignored ones (an output made but not yet added to git is in the
+    record it will be committed with); ``None`` outside a git checkout."""
     try:
-        out = subprocess.run(["git", "ls-files", "-z", "--", *INPUTS, "reports/"], cwd=root,
-                             check=True, capture_output=True).stdout
+        paths = _git_paths(root, "--", *INPUTS) | _git_paths(root, "--cached", "--others",
+                                                             "--exclude-standard", "--", "reports/")
     except (OSError, subprocess.CalledProcessError):
         return None
-    return sorted(p for p in out.decode("utf-8", "surrogateescape").split("\0") if p)
+    return sorted(paths)
 
 
 def blob_id(path: Path) -> str:

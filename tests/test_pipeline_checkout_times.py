@@ -73,6 +73,17 @@ def test_the_record_lists_every_input_and_output_by_content(origin: Path) -> Non
     assert ct.record_text(_clone(origin, "again"), RECORD) == (origin / RECORD).read_text()  # same bytes
 
 
+def test_an_output_not_yet_added_is_in_the_record_it_is_committed_with(origin: Path) -> None:
+    (origin / "reports" / "new.csv").write_text("a\n2\n")
+    (origin / "scratch.txt").write_text("not an input\n")
+    (origin / ".gitignore").write_text("*.journal\n")
+    (origin / "reports" / "x.csv.journal").write_text("ignored\n")
+    names = [line.split(" ", 1)[1] for line in ct.record_text(origin, RECORD).splitlines()]
+    assert "reports/new.csv" in names
+    assert "scratch.txt" not in names
+    assert "reports/x.csv.journal" not in names
+
+
 def test_a_fresh_clone_of_an_unchanged_report_is_up_to_date(origin: Path) -> None:
     clone = _clone(origin, "c1")
     assert not _up_to_date(clone)  # what plain checkout times say
