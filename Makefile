@@ -104,9 +104,9 @@ MODULATION := $(FIGS)/modulation.png $(FIGS)/modulation.pdf $(TABS)/modulation_f
 $(MODULATION) &: $(DEPS_modulation) | $(VENV_STAMP)
 	$(PY) pipelines/modulation.py --out-dir $(FIGS) --table $(TABS)/modulation_fig5.csv
 
-CERTIFIED := $(FIGS)/certified.png $(FIGS)/certified.pdf $(TABS)/certified.csv $(TABS)/certified_indeterminate.csv
+CERTIFIED := $(FIGS)/certified.png $(FIGS)/certified.pdf $(TABS)/certified.csv $(TABS)/certified_indeterminate.csv $(TABS)/certified_stack.csv
 $(CERTIFIED) &: $(DEPS_certified) | $(VENV_STAMP)
-	$(PY) pipelines/certified.py --out $(TABS)/certified.csv --z-out $(TABS)/certified_indeterminate.csv --out-dir $(FIGS)
+	$(PY) pipelines/certified.py --out $(TABS)/certified.csv --z-out $(TABS)/certified_indeterminate.csv --stack-out $(TABS)/certified_stack.csv --out-dir $(FIGS)
 
 # Loads (tdesign.wrench): capacity-margin maps of fig1a and fig5 and their table.
 CAPACITY := $(foreach f,capacity_fig1a capacity_fig5,$(FIGS)/$(f).png $(FIGS)/$(f).pdf) \

@@ -190,6 +190,21 @@ def main() -> None:
                  "note": f"boxes; robust set in [{rob.inner_rad2:.5f}, {rob.robust_outer_rad2:.5f}] rad^2, "
                          f"gap {(rob.robust_outer_rad2 - rob.inner_rad2) / rob.inner_rad2:.2e}, target <= 5e-3"})
 
+    from tdesign.certified.stack import certified_stack
+    from tdesign.stack import BUILTIN_STACKS
+
+    cert_s2 = certified_stack(BUILTIN_STACKS["s2"], 5e-2, 60.0)
+    cells = int(np.prod(cert_s2.resolution[:2])) * cert_s2.resolution[2] ** 2
+    curve = "; ".join(f"{'x'.join(map(str, h['resolution']))}: gap "
+                      f"{(h['outer_fraction'] - h['inner_fraction']) / h['inner_fraction']:.3g} in {h['seconds']:.2f} s"
+                      for h in cert_s2.history if h["inner_fraction"] > 0)
+    rows.append({"case": "certified_s2_4torus", "poses": cells, "seconds": cert_s2.seconds,
+                 "poses_per_second": cells / cert_s2.seconds, "agreement_with_lp": "",
+                 "note": f"4-D boxes of the last level; share in [{cert_s2.inner_fraction:.5f}, "
+                         f"{cert_s2.outer_fraction:.5f}], gap {cert_s2.relative_gap:.3g} (target <= 5e-2 in < 60 s); "
+                         f"per level {curve}"})
+    print(f"certified s2: {cert_s2.seconds:.2f} s, gap {cert_s2.relative_gap:.3g}")
+
     rows.append({"case": "ratio_closed_form_over_floor", "poses": n_fast, "seconds": sec_cf / sec_floor,
                  "poses_per_second": 0.0, "agreement_with_lp": "", "note": "target <= 2.5"})
     rows.append({"case": "ratio_lp_batched_over_clarabel_loop", "poses": n_lp,

@@ -12,6 +12,11 @@ widened by it; then, with every length at +- ``--tol`` [m], the robust workspace
 narrow region: their own inner and outer bounds (poses feasible for every build) and the
 outer bound of the union (poses feasible for some build). The figure shows the boxes of
 both designs with the grid-2000 outline.
+
+For the stack s2 (``--stack-out``): the certified inner and outer shares of its 4-torus
+(``tdesign.certified.stack``, refined within ``--stack-budget`` seconds), beside the model
+guide's reference share and the grid shares at 32^4 and 40^4 with their discretisation
+error (boundary cells' share), each checked against the bounds widened by it.
 """
 
 from __future__ import annotations
@@ -25,15 +30,50 @@ import pandas as pd
 
 from tdesign.certified import certified_workspace, grid_discretisation_error
 from tdesign.certified.robust import LENGTH_FIELDS
+from tdesign.certified.stack import certified_stack, grid_share_error
 from tdesign.design import BUILTIN_DESIGNS
 from tdesign.io import provenance, write_csv, write_figure
 from tdesign.plots.certified import draw_certified
 from tdesign.plots.style import new_figure
 from tdesign.regions import NARROW, indeterminate_poses, regions
+from tdesign.stack import BUILTIN_STACKS
 from tdesign.workspace import classify_grid
 
 DESIGNS = ("fig1a", "fig5")
 GRIDS = (1200, 2000)
+#: The two-module stack, its reference share of the 4-torus (grids 32^4 and 40^4, cell
+#: centres, an independent implementation) and the grids compared.
+STACK = "s2"
+STACK_REFERENCE = 0.01982
+STACK_GRIDS = (32, 40)
+
+
+def stack_rows(precision: float, budget: float) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+    """Rows of the stack table: reference, grid shares, certified bounds (shares [1])."""
+    stack = BUILTIN_STACKS[STACK]
+    cert = certified_stack(stack, precision, budget)
+    lo, hi = cert.inner_fraction, cert.outer_fraction
+    base = {"stack": STACK, "inner_fraction": lo, "outer_fraction": hi,
+            "relative_gap": cert.relative_gap if lo > 0 else ""}
+    rows = [{**base, "case": "reference", "grid": 32, "share": STACK_REFERENCE, "error": "",
+             "within_widened_bounds": lo <= STACK_REFERENCE <= hi, "seconds": "", "resolution": ""}]
+    for n in STACK_GRIDS:
+        share, err = grid_share_error(stack, n)
+        rows.append({**base, "case": "grid", "grid": n, "share": share, "error": err,
+                     "within_widened_bounds": lo - err <= share <= hi + err, "seconds": "",
+                     "resolution": ""})
+    rows.append({**base, "case": "certified", "grid": 0, "share": 0.5 * (lo + hi), "error": 0.5 * (hi - lo),
+                 "within_widened_bounds": True, "seconds": cert.seconds,
+                 "resolution": "x".join(str(r) for r in cert.resolution)})
+    for h in cert.history:
+        r = h["resolution"]
+        gap = (h["outer_fraction"] - h["inner_fraction"]) / h["inner_fraction"] if h["inner_fraction"] > 0 else ""
+        rows.append({"stack": STACK, "case": "level", "grid": 0,
+                     "share": 0.5 * (h["inner_fraction"] + h["outer_fraction"]),
+                     "error": 0.5 * (h["outer_fraction"] - h["inner_fraction"]), "inner_fraction": h["inner_fraction"],
+                     "outer_fraction": h["outer_fraction"], "relative_gap": gap, "within_widened_bounds": True,
+                     "seconds": h["seconds"], "resolution": "x".join(str(v) for v in r)})
+    return rows, stack.to_dict()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -44,7 +84,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--precision", type=float, default=1e-4, help="target relative gap")
     parser.add_argument("--robust-precision", type=float, default=1e-3)
     parser.add_argument("--tol", type=float, default=1e-4, help="half-width on every length [m]")
+    parser.add_argument("--stack-out", type=Path, default=Path("reports/tables/certified_stack.csv"))
+    parser.add_argument("--stack-precision", type=float, default=5e-2)
+    parser.add_argument("--stack-budget", type=float, default=60.0, help="refinement wall time [s]")
     args = parser.parse_args(argv)
+
+    s_rows, s_meta = stack_rows(args.stack_precision, args.stack_budget)
+    write_csv(args.stack_out, pd.DataFrame(s_rows), provenance(
+        s_meta, f"tdesign.certified.stack.certified_stack(s2, {args.stack_precision}, budget "
+        f"{args.stack_budget} s); grid rows: tdesign.stack.workspace.two_module_grid(s2, n), error = share "
+        "of boundary cells; reference: the model guide's share (grids 32^4 and 40^4); level rows: the "
+        "bounds of each refinement level (resolution theta_1 x phi_1 x (theta_2, phi_2) per axis) and "
+        "its wall time", precision=args.stack_precision))
 
     rows: list[dict[str, Any]] = []
     z_rows: list[dict[str, Any]] = []

@@ -462,6 +462,28 @@ def _certified_section(reports: Path) -> list[str]:
     if (reports / "figures" / "certified.png").is_file():
         out += [_figure("certified", "Certified workspace: boxes proven inside, undecided boxes, and "
                         "the grid workspace's outline."), ""]
+    s_path = reports / "tables" / "certified_stack.csv"
+    if s_path.is_file():
+        st, s_meta = _read(s_path)
+        cert_row = st[st["case"] == "certified"].iloc[0]
+        target = float(s_meta.get("precision", "nan"))
+        met = float(cert_row["relative_gap"]) <= target
+        out += ["### A certified arm: the share of a two-module stack's 4-torus", "",
+                "The same enclosures per module, with the upper module's weight turned by theta_1 and the "
+                "moment it puts on module 1 enclosed on every box: module 2 is decided on boxes of "
+                "(theta_1, theta_2, phi_2), module 1 gives on boxes of (theta_1, phi_1) a proven inner "
+                "interval of moments (every moment in it is held at every pose of the box) and an outer "
+                "one (no moment outside it is held anywhere there), and a 4-D box is proven feasible when "
+                "module 2 is and its moment lies in the inner interval. inner_fraction is the share of the "
+                "4-torus proven feasible, outer_fraction the share not proven infeasible; the reference "
+                "and the grid shares must lie within them, a grid's widened by its boundary cells' share "
+                f"(error). Target gap {target:g}: "
+                + ("met." if met else "not met within the time budget; the level rows show the gap "
+                   "against the wall time of each refinement level (the gap about halves per doubling "
+                   "of the resolution, the time grows about eightfold).")
+                + f" ({s_meta.get('method', '')}; `tdesign workspace s2 --certified --precision P`).", "",
+                _table(st, ["stack", "case", "grid", "resolution", "share", "error", "inner_fraction",
+                            "outer_fraction", "relative_gap", "within_widened_bounds", "seconds"]), ""]
     return out
 
 

@@ -33,6 +33,7 @@ _API: dict[str, str] = {
     "BUILTIN_STACKS": "tdesign.stack",
     "stack_workspace": "tdesign.stack.jobs",  # workspace STACK
     "stack_pose_statics": "tdesign.stack.jobs",  # pose STACK
+    "certified_stack_workspace": "tdesign.stack.jobs",  # workspace STACK --certified
     # one function per job (the CLI command in brackets)
     "pose": "tdesign.api",  # pose
     "static_workspace": "tdesign.api",  # workspace

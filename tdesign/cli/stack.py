@@ -126,17 +126,37 @@ def _summary(stack: Stack, grid: int, method: str, samples: int, scrambles: int,
 
 def workspace_stack(stack: Stack, design_arg: str, grid: int, method: str, json_path: Path | None,
                     plot_path: Path | None, samples: int | None, scrambles: int | None, tip_cells: int | None,
-                    tip_grid: int | None, quiet: bool, unsupported: dict[str, Any]) -> None:
-    """``tdesign workspace STACK``: the share of the 2N-torus, per module what it limits, the tip map."""
+                    tip_grid: int | None, quiet: bool, unsupported: dict[str, Any],
+                    certified: float | None = None) -> None:
+    """``tdesign workspace STACK``: the share of the 2N-torus, per module what it limits, the tip map.
+
+    ``certified``: the target relative gap of ``--certified`` (proven bounds of the share,
+    :func:`tdesign.certified.stack.certified_stack`; one or two modules), or None.
+    """
     from tdesign.io import provenance, write_figure, write_json
 
     start = time.perf_counter()
     out = Outputs([("--json", json_path), ("--plot", plot_path)], [design_arg])
-    _unsupported(unsupported, "workspace of a stack: --json, --plot, --grid, --samples, --tip-cells")
+    _unsupported(unsupported, "workspace of a stack: --json, --plot, --grid, --samples, --tip-cells, --certified")
     if method not in ("auto", "closed-form"):
         raise InputError("--method", f"a stack takes auto or closed-form, got {method!r}")
+    if certified is not None:
+        from tdesign.certified import check_precision
+        from tdesign.limits import check_precision as precision_limit
+
+        precision_limit("--precision", certified)
+        check_precision(certified)
+        if stack.n_modules > 2:
+            raise InputError("--certified", f"proven bounds need one or two modules, got {stack.n_modules}")
     n_samples, n_scrambles = _check_sizes(stack, grid, samples, scrambles, tip_cells, tip_grid)
     joint, tip, data = _summary(stack, grid, method, n_samples, n_scrambles, tip_cells, tip_grid, quiet)
+    cert = None
+    if certified is not None:
+        from tdesign.certified.stack import certified_stack
+
+        with spinner(f"workspace {stack.name}: certifying the share to {certified:g}", quiet):
+            cert = certified_stack(stack, certified)
+        data.update(cert.to_dict())
     meta = provenance(stack, method, grid=grid)
     if plot_path is not None:
         from tdesign.plots.stack import plot_tip_workspace
@@ -146,6 +166,17 @@ def workspace_stack(stack: Stack, design_arg: str, grid: int, method: str, json_
     if json_path is not None:
         write_json(json_path, {**meta, **data})
     _echo_workspace(out, joint, tip, data)
+    if cert is not None:
+        res = "x".join(str(r) for r in cert.resolution) or "single-module boxes"
+        out.echo(f"  certified: share of the {2 * stack.n_modules}-torus in [{cert.inner_fraction:.6f}, "
+                 f"{cert.outer_fraction:.6f}] (gap {cert.relative_gap:.2e}), boxes {res}, "
+                 f"{cert.seconds:.2f} s")
+        if not cert.relative_gap <= cert.precision:
+            typer.echo(
+                f"certified: stopped short of --precision {cert.precision:g} at a gap of {cert.relative_gap:.3g} "
+                "(the certifier's time budget); the bounds above hold, the target was not met", err=True,
+            )
+            raise typer.Exit(3)
 
 
 def _echo_workspace(out: Outputs, joint: Any, tip: Any, data: dict[str, Any]) -> None:

@@ -87,7 +87,8 @@ def workspace(
             workspace_stack(load_stack(design, sets or ()), design, 64 if grid is None else grid, method, json_path,
                             plot_path,
                             samples, scrambles, tip_cells, tip_grid, quiet, {"--csv": csv_path, "--wrench": wrench,
-                            "--force-disc": force_disc, "--certified": certified, "--tol": tols})
+                            "--force-disc": force_disc, "--tol": tols},
+                            precision if certified else None)
             return
         only_for_stacks({"--samples": samples, "--scrambles": scrambles, "--tip-cells": tip_cells,
                          "--tip-grid": tip_grid})

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy.typing as npt
 
@@ -24,7 +24,11 @@ from tdesign.stack.workspace import (
     joint_workspace,
 )
 
-__all__ = ["StackWorkspaceSummary", "as_stack", "stack_pose_statics", "stack_workspace"]
+if TYPE_CHECKING:
+    from tdesign.certified.stack import CertifiedStack
+
+__all__ = ["StackWorkspaceSummary", "as_stack", "certified_stack_workspace", "stack_pose_statics",
+           "stack_workspace"]
 
 
 def as_stack(stack: Stack | str | Path) -> Stack:
@@ -125,3 +129,34 @@ def stack_pose_statics(stack: Stack | str | Path, theta: npt.ArrayLike, phi: npt
     ('closed-form', 'closed-form')
     """
     return stack_statics(as_stack(stack), theta, phi)
+
+
+def certified_stack_workspace(stack: Stack | str | Path, precision: float = 5e-2,
+                              budget: float = 60.0) -> CertifiedStack:
+    """Proven inner and outer bounds of a stack's feasible share (``workspace STACK --certified``).
+
+    Parameters
+    ----------
+    stack : Stack, str or Path
+        One or two modules.
+    precision : float
+        Target relative gap ``(outer - inner) / inner`` [1].
+    budget : float
+        Wall time after which no finer level is started [s].
+
+    Returns
+    -------
+    CertifiedStack
+        ``inner_fraction``, ``outer_fraction`` (shares of the 2N-torus), ``relative_gap``,
+        ``history`` (bounds and time per level), ``to_dict()``.
+
+    Examples
+    --------
+    >>> import tdesign
+    >>> c = tdesign.certified_stack_workspace("s2", precision=0.9, budget=1.0)
+    >>> c.inner_fraction <= 0.01982 <= c.outer_fraction
+    True
+    """
+    from tdesign.certified.stack import certified_stack
+
+    return certified_stack(as_stack(stack), precision, budget)

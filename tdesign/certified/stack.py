@@ -1,0 +1,320 @@
+"""Certified feasible share of a two-module stack's 4-torus: proven inner and outer bounds.
+
+The structure (the model guide, "Stacks"): module 2's load in body 1's frame is its weight
+turned by ``-theta_1``, with no moment about ``P_2``, so module 2's feasibility depends on
+``(theta_1, theta_2, phi_2)``; module 1 carries the fixed force ``(0, -(m_1 + m_2) g)`` and the
+moment ``M = -m_2 g x_world(P_2 - P_1)``, which depends on ``(theta_1, theta_2, phi_2)`` too,
+and its tensions are affine in ``M``: module 1 is feasible exactly for ``M`` in an interval
+``I(theta_1, phi_1)``. The 4-torus is cut into boxes ``T x F x B`` (``T`` of ``theta_1``,
+``F`` of ``phi_1``, ``B`` of ``(theta_2, phi_2)``, edges multiples of ``pi`` by dyadic
+floats, so exact); per ``T``:
+
+1. module 2's enclosures on each ``B`` (:func:`~tdesign.certified.loads.upper_rows`) with
+   ``T``'s proven sine and cosine decide it on ``T x B`` and enclose ``M``;
+2. module 1's enclosures on each ``T x F`` (:func:`~tdesign.certified.loads.lower_rows`) give
+   an inner interval of ``M`` (every ``M`` in it is feasible at every pose of ``T x F``) and
+   an outer one (no ``M`` outside it is feasible anywhere there): :func:`moment_bounds`;
+3. :func:`~tdesign.certified.stack_kernel.count_rows` counts the proven and the possible
+   boxes for every ``F`` and ``B`` at once.
+
+A box where a module is singular (its ``D`` of both signs) is never proven feasible; module
+1's outer interval there is the hull of both signs' (at ``D = 0`` a balance needs every
+numerator zero). The counts are integers of finest cells; the shares are their quotients by
+the number of cells, rounded outwards.
+
+Refinement: the resolution doubles on every axis until the relative gap
+``(outer - inner) / inner`` is below the precision, or the next level would exceed the
+time budget. For one module the single-module certification is used and its areas divided
+by ``(2 pi)^2`` (outward).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from tdesign.certified.interval import Interval
+from tdesign.certified.loads import enclose_functions, lower_rows, upper_rows
+from tdesign.certified.trig import PI, cos_sin_pi_box
+from tdesign.errors import InputError
+from tdesign.stack.model import Stack
+
+__all__ = ["CertifiedStack", "certified_stack", "grid_share_error", "moment_bounds"]
+
+FloatArray = npt.NDArray[np.float64]
+
+#: Bins of the moment axis per unit of the largest moment (the kernel's end rounding).
+MOMENT_BINS = 1 << 14
+#: Resolutions tried, ``(n_theta1, n_phi1, n_2)``: ``n_2^2`` boxes of ``(theta_2, phi_2)``.
+LEVELS: tuple[tuple[int, int, int], ...] = (
+    (32, 32, 32), (64, 64, 64), (128, 128, 128), (256, 256, 256), (512, 512, 512), (1024, 1024, 1024),
+)
+#: Default wall-time budget of the refinement [s].
+DEFAULT_BUDGET = 60.0
+
+
+@dataclass(frozen=True)
+class CertifiedStack:
+    """Proven bounds of the feasible share of a stack's 2N-torus.
+
+    Attributes
+    ----------
+    stack : Stack
+    inner_fraction, outer_fraction : float
+        Shares of the 2N-torus proven feasible and not proven infeasible [1].
+    resolution : tuple of int
+        Boxes per axis of the last level ``(theta_1, phi_1, theta_2 = phi_2)``.
+    history : tuple of dict
+        Per level: resolution, bounds and wall time.
+    precision : float
+        Target relative gap.
+    seconds : float
+        Wall time [s].
+    """
+
+    stack: Stack
+    inner_fraction: float
+    outer_fraction: float
+    resolution: tuple[int, ...]
+    history: tuple[dict[str, Any], ...]
+    precision: float
+    seconds: float
+
+    @property
+    def relative_gap(self) -> float:
+        """``(outer - inner) / inner`` (inf when nothing is proven)."""
+        if self.inner_fraction <= 0.0:
+            return math.inf
+        return (self.outer_fraction - self.inner_fraction) / self.inner_fraction
+
+    @property
+    def inner_rad(self) -> float:
+        """Proven lower bound of the feasible volume [rad^(2N)]."""
+        return float((Interval(self.inner_fraction) * _torus_volume(2 * self.stack.n_modules)).lo)
+
+    @property
+    def outer_rad(self) -> float:
+        """Proven upper bound of the feasible volume [rad^(2N)]."""
+        return float((Interval(self.outer_fraction) * _torus_volume(2 * self.stack.n_modules)).hi)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON keys of ``tdesign workspace STACK --certified`` (shares [1], time [s])."""
+        return {
+            "certified_inner_fraction": self.inner_fraction,
+            "certified_outer_fraction": self.outer_fraction,
+            "certified_relative_gap": self.relative_gap,
+            "certified_inner_rad": self.inner_rad,
+            "certified_outer_rad": self.outer_rad,
+            "certified_resolution": list(self.resolution),
+            "certified_levels": [dict(h) for h in self.history],
+            "precision": self.precision,
+            "certified_seconds": self.seconds,
+        }
+
+
+def _torus_volume(dims: int) -> Interval:
+    """Enclosure of ``(2 pi)^dims`` [rad^dims]."""
+    side = PI * 2.0
+    out = Interval(1.0)
+    for _ in range(dims):
+        out = out * side
+    return out
+
+
+def _edges(n: int) -> tuple[FloatArray, FloatArray]:
+    """Edges of ``n`` equal boxes of ``[-1, 1)`` (units of pi; exact for a power of two)."""
+    e = -1.0 + np.arange(n + 1) * (2.0 / n)
+    return np.asarray(e[:-1]), np.asarray(e[1:])
+
+
+def _half_line(e0: FloatArray, gamma: FloatArray, inner: bool) -> tuple[FloatArray, FloatArray]:
+    """``{M : e0 + M gamma >= 0}`` as ``[lo, hi]`` (``lo > hi`` empty), the ends rounded
+    inwards (``inner``) or outwards."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # an overflow is a correct infinity
+        r = -e0 / np.where(gamma == 0.0, 1.0, gamma)
+    towards_lo = np.nextafter(r, np.inf if inner else -np.inf)  # a lower end
+    towards_hi = np.nextafter(r, -np.inf if inner else np.inf)  # an upper end
+    lo = np.where(gamma > 0.0, towards_lo, -np.inf)
+    hi = np.where(gamma < 0.0, towards_hi, np.inf)
+    empty = (gamma == 0.0) & (e0 < 0.0)
+    return np.where(empty, np.inf, lo), np.where(empty, -np.inf, hi)
+
+
+def moment_bounds(lo: FloatArray, hi: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Module 1's inner and outer intervals of moments from :func:`~tdesign.certified.loads.lower_rows`.
+
+    Parameters
+    ----------
+    lo, hi : ndarray, shape (10, ...)
+        Enclosures of ``D``, ``a_i``, ``b_i``, ``J_i`` on boxes of ``(theta_1, phi_1)``.
+
+    Returns
+    -------
+    in_lo, in_hi, out_lo, out_hi : ndarray
+        Every ``M`` [N m] in ``[in_lo, in_hi]`` is feasible at every pose of the box; no
+        ``M`` outside ``[out_lo, out_hi]`` is feasible at any (``lo > hi``: empty).
+
+    Notes
+    -----
+    With ``s = sgn D`` the conditions are ``e + M c >= 0`` for ``(e, c) = (s a_i, -s J_i)``
+    and ``(s b_i, s J_i)``. Over intervals ``[e] x [c]`` it holds for every member when
+    ``e_lo + M c_lo >= 0`` and ``e_lo + M c_hi >= 0`` (``min(M c_lo, M c_hi)`` is the least
+    of ``M c``), and for some member only if ``e_hi + M c_lo >= 0`` or ``e_hi + M c_hi >= 0``:
+    the larger half-line when ``c`` has one sign, every ``M`` otherwise. Where ``D`` takes
+    both signs nothing is inner and the outer interval is the hull of both signs'.
+    """
+    d_lo, d_hi = lo[0], hi[0]
+    shape = d_lo.shape
+    sides: dict[float, tuple[FloatArray, FloatArray, FloatArray, FloatArray]] = {}
+    for s in (1.0, -1.0):
+        i_lo, i_hi = np.full(shape, -np.inf), np.full(shape, np.inf)
+        o_lo, o_hi = np.full(shape, -np.inf), np.full(shape, np.inf)
+        for i in range(3):
+            a = (lo[1 + i], hi[1 + i]) if s > 0 else (-hi[1 + i], -lo[1 + i])
+            b = (lo[4 + i], hi[4 + i]) if s > 0 else (-hi[4 + i], -lo[4 + i])
+            j = (lo[7 + i], hi[7 + i]) if s > 0 else (-hi[7 + i], -lo[7 + i])
+            for e, c in ((a, (-j[1], -j[0])), (b, j)):
+                for gamma in c:
+                    h_lo, h_hi = _half_line(e[0], gamma, inner=True)
+                    i_lo, i_hi = np.maximum(i_lo, h_lo), np.minimum(i_hi, h_hi)
+                one_sign = (c[0] > 0.0) | (c[1] < 0.0)
+                l1, u1 = _half_line(e[1], c[0], inner=False)
+                l2, u2 = _half_line(e[1], c[1], inner=False)
+                o_lo = np.maximum(o_lo, np.where(one_sign, np.minimum(l1, l2), -np.inf))
+                o_hi = np.minimum(o_hi, np.where(one_sign, np.maximum(u1, u2), np.inf))
+        sides[s] = (i_lo, i_hi, o_lo, o_hi)
+    pos, neg = d_lo > 0.0, d_hi < 0.0
+    p, n = sides[1.0], sides[-1.0]
+    in_lo = np.where(pos, p[0], np.where(neg, n[0], np.inf))
+    in_hi = np.where(pos, p[1], np.where(neg, n[1], -np.inf))
+    p_ok, n_ok = p[2] <= p[3], n[2] <= n[3]
+    hull_lo = np.where(p_ok & n_ok, np.minimum(p[2], n[2]), np.where(p_ok, p[2], n[2]))
+    hull_hi = np.where(p_ok & n_ok, np.maximum(p[3], n[3]), np.where(p_ok, p[3], n[3]))
+    out_lo = np.where(pos, p[2], np.where(neg, n[2], hull_lo))
+    out_hi = np.where(pos, p[3], np.where(neg, n[3], hull_hi))
+    return in_lo, in_hi, out_lo, out_hi
+
+
+def _level(stack: Stack, n1: int, nf: int, n2: int) -> tuple[int, int, int]:
+    """Proven and possible counts of finest cells at one resolution, and the cell count."""
+    from tdesign.certified.stack_kernel import count_rows
+
+    d1, d2 = stack.modules
+    w2 = d2.mass * d2.g
+    force = d1.mass * d1.g + w2
+    t_lo, t_hi = _edges(n1)
+    f_lo, f_hi = _edges(nf)
+    b_lo, b_hi = _edges(n2)
+    th2_lo, ph2_lo = (a.ravel() for a in np.meshgrid(b_lo, b_lo, indexing="ij"))
+    th2_hi, ph2_hi = (a.ravel() for a in np.meshgrid(b_hi, b_hi, indexing="ij"))
+    up_lo, up_hi = enclose_functions(lambda ct, st, cp, sp: upper_rows(ct, st, cp, sp, d2, w2),
+                                     th2_lo, th2_hi, ph2_lo, ph2_hi)
+    upper = np.ascontiguousarray(np.stack([up_lo, up_hi]))
+    g_lo = np.repeat(t_lo, nf)
+    g_hi = np.repeat(t_hi, nf)
+    h_lo = np.tile(f_lo, n1)
+    h_hi = np.tile(f_hi, n1)
+    low_lo, low_hi = enclose_functions(lambda ct, st, cp, sp: lower_rows(ct, st, cp, sp, d1, force),
+                                       g_lo, g_hi, h_lo, h_hi)
+    in_lo, in_hi, out_lo, out_hi = (np.ascontiguousarray(v.reshape(n1, nf)) for v in moment_bounds(low_lo, low_hi))
+    cos_t, sin_t = cos_sin_pi_box(t_lo, t_hi)
+    reach = float(d2.l0 + d2.h1 + d2.h0)
+    m_max = 1.01 * w2 * reach
+    edges = np.concatenate([[-np.inf], np.linspace(-m_max, m_max, MOMENT_BINS + 1), [np.inf]])
+    inner = np.zeros(n1, dtype=np.int64)
+    outer = np.zeros(n1, dtype=np.int64)
+    status = np.zeros((n1, n2 * n2), dtype=np.uint8)
+    count_rows(sin_t.lo, sin_t.hi, cos_t.lo, cos_t.hi, upper, np.ones(n2 * n2, dtype=np.int64),
+               float(d2.t_min), float(d2.t_max), w2, edges, in_lo, in_hi, out_lo, out_hi,
+               np.ones(nf, dtype=np.int64), inner, outer, status)
+    return int(inner.sum()), int(outer.sum()), n1 * nf * n2 * n2
+
+
+def _share(count: int, cells: int, up: bool) -> float:
+    """``count / cells`` rounded outwards (Python's int division is correctly rounded)."""
+    q = count / cells
+    return float(np.nextafter(q, np.inf if up else -np.inf)) if count else 0.0
+
+
+def certified_stack(stack: Stack, precision: float = 5e-2, budget: float | None = None,
+                    levels: tuple[tuple[int, int, int], ...] = LEVELS) -> CertifiedStack:
+    """Prove inner and outer bounds of a stack's feasible share of its 2N-torus.
+
+    Parameters
+    ----------
+    stack : Stack
+        One or two modules.
+    precision : float
+        Target relative gap ``(outer - inner) / inner``; refinement stops there.
+    budget : float, optional
+        Wall time after which no further level is started [s] (a level's cost is
+        extrapolated from the last: about 8 times); default :data:`DEFAULT_BUDGET`.
+    levels : tuple of (int, int, int)
+        Resolutions to try in turn, powers of two (default :data:`LEVELS`).
+
+    Returns
+    -------
+    CertifiedStack
+    """
+    from tdesign.certified import certified_workspace, check_precision
+
+    check_precision(precision)
+    budget = DEFAULT_BUDGET if budget is None else float(budget)
+    if stack.n_modules > 2:
+        raise InputError("stack", f"a certified share needs one or two modules, got {stack.n_modules}")
+    start = time.perf_counter()
+    if stack.n_modules == 1:
+        cert = certified_workspace(stack.modules[0], precision)
+        w = cert.workspace
+        area = _torus_volume(2)  # divisions correctly rounded, then one step outwards
+        inner = max(float(np.nextafter(w.inner_rad2 / float(area.hi), -np.inf)), 0.0)
+        outer = float(np.nextafter(w.outer_rad2 / float(area.lo), np.inf))
+        seconds = time.perf_counter() - start
+        hist = ({"levels": w.levels, "inner_fraction": inner, "outer_fraction": outer, "seconds": seconds},)
+        return CertifiedStack(stack, inner, outer, (), hist, float(precision), seconds)
+    _level(stack, 2, 2, 2)  # compiles the kernel (or loads it from the cache) outside the timed levels
+    history: list[dict[str, Any]] = []
+    inner = 0.0
+    outer = 1.0
+    resolution: tuple[int, ...] = ()
+    last = 0.0
+    for n1, nf, n2 in levels:
+        elapsed = time.perf_counter() - start
+        if history and elapsed + 8.0 * last > budget:
+            break
+        t0 = time.perf_counter()
+        c_in, c_out, cells = _level(stack, n1, nf, n2)
+        last = time.perf_counter() - t0
+        inner = max(inner, _share(c_in, cells, up=False))
+        outer = min(outer, _share(c_out, cells, up=True))
+        resolution = (n1, nf, n2)
+        history.append({"resolution": [n1, nf, n2], "inner_fraction": inner, "outer_fraction": outer,
+                        "seconds": last})
+        if inner > 0.0 and (outer - inner) <= precision * inner:
+            break
+    return CertifiedStack(stack, inner, outer, resolution, tuple(history), float(precision),
+                          time.perf_counter() - start)
+
+
+def grid_share_error(stack: Stack, n: int) -> tuple[float, float]:
+    """A two-module stack's ``n^4`` cell-centred grid share and its discretisation error [1].
+
+    The error is the share of boundary cells (a cell whose neighbour along any of the four
+    axes, across the seams, differs from it): only such a cell can be partly feasible, so
+    the true share lies within it of the grid's when the grid resolves the boundary.
+    """
+    from tdesign.stack.workspace import two_module_grid
+
+    g = two_module_grid(stack, n)
+    m = g.moment[:, None, :]
+    feasible = (g.upper_feasible[:, None, :] & (g.low[:, :, None] <= m) & (m <= g.high[:, :, None])).reshape(n, n, n, n)
+    edge = np.zeros(feasible.shape, dtype=bool)
+    for axis in range(4):
+        for shift in (1, -1):
+            edge |= feasible != np.roll(feasible, shift, axis=axis)
+    return g.feasible_count / n**4, float(edge.mean())
