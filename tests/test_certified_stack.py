@@ -10,7 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from tdesign.certified import certified_workspace
-from tdesign.certified.loads import enclose_functions, lower_rows, upper_rows
+from tdesign.certified.loads import enclose_functions, lower_ratios, lower_rows, upper_rows
 from tdesign.certified.stack import (
     _edges,
     certified_stack,
@@ -72,9 +72,13 @@ def test_moment_bounds_nest_the_pointwise_intervals(n: int) -> None:
     rng = np.random.default_rng(n)
     idx = rng.integers(0, n, (2, 300))
     lo_e, hi_e = _edges(n)
-    lo, hi = enclose_functions(lambda ct, st, cp, sp: lower_rows(ct, st, cp, sp, d1, force),
+    lo, hi = enclose_functions(lambda ct, st, cp, sp: lower_ratios(ct, st, cp, sp, d1, force),
                                lo_e[idx[0]], hi_e[idx[0]], lo_e[idx[1]], hi_e[idx[1]])
     in_lo, in_hi, out_lo, out_hi = moment_bounds(lo, hi)
+    plain = moment_bounds(lo[:10], hi[:10])  # without the tight moments: nested in the above
+    inner = plain[0] <= plain[1]
+    assert (in_lo[inner] <= plain[0][inner]).all() and (in_hi[inner] >= plain[1][inner]).all()
+    assert (out_lo >= plain[2]).all() and (out_hi <= plain[3]).all()
     assert (in_lo <= in_hi).sum() > 20  # some boxes prove an interval
     assert (out_lo > out_hi).sum() > 20  # some boxes are proven infeasible for every moment
     for _ in range(4):

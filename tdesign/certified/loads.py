@@ -37,11 +37,11 @@ import numpy as np
 import numpy.typing as npt
 
 from tdesign.certified.enclosure import cable_matrix
-from tdesign.certified.interval import Dual, Interval, norm
+from tdesign.certified.interval import Dual, Interval, _down, _up, norm, square
 from tdesign.certified.trig import cos_sin_pi, cos_sin_pi_box, times_pi
 from tdesign.design import Design
 
-__all__ = ["cofactors", "enclose_functions", "lower_rows", "upper_rows"]
+__all__ = ["cofactors", "enclose_functions", "lower_ratios", "lower_rows", "quotient", "upper_rows"]
 
 FloatArray = npt.NDArray[np.float64]
 Num = Any  # Interval or Dual
@@ -86,6 +86,40 @@ def lower_rows(ct: Num, st: Num, cp: Num, sp: Num, design: Design, force: float)
     b_rows = [det * float(design.t_max) - k[i] for i in range(3)]
     j_rows = [lengths[i] * c[2][i] for i in range(3)]
     return [det, *a_rows, *b_rows, *j_rows]
+
+
+def _reciprocal(x: Interval) -> Interval:
+    """``1 / x`` where ``x`` has one strict sign (IEEE division is correctly rounded, one
+    ulp outward holds it); ``[1, 1]`` elsewhere (the callers discard those)."""
+    strict = (x.lo > 0.0) | (x.hi < 0.0)
+    lo = np.where(strict, x.hi, 1.0)
+    hi = np.where(strict, x.lo, 1.0)
+    return Interval(_down(1.0 / lo), _up(1.0 / hi))
+
+
+def quotient(e: Num, c: Num) -> Num:
+    """``e / c`` on intervals or duals, valid where ``c``'s value has one strict sign.
+
+    The derivative of ``1 / c`` is ``-c' / c^2``, enclosed as ``-c' (1 / c)^2``.
+    """
+    if isinstance(c, Dual):
+        inv = _reciprocal(c.val)
+        inv2 = square(inv)
+        r = Dual(inv, [None if g is None else -(g * inv2) for g in c.grad])
+        return e * r if isinstance(e, Dual) else r * e
+    return e * _reciprocal(c)
+
+
+def lower_ratios(ct: Num, st: Num, cp: Num, sp: Num, design: Design, force: float) -> list[Num]:
+    """:func:`lower_rows`, the moments ``a_i / J_i`` and ``-b_i / J_i`` where each
+    constraint of cable ``i`` is tight [N m], and the natural extensions of ``J_i`` (19
+    functions; the ratios are valid on a box where that natural extension has one strict
+    sign: their values and derivatives are computed from it)."""
+    rows = lower_rows(ct, st, cp, sp, design, force)
+    a, b, j = rows[1:4], rows[4:7], rows[7:10]
+    natural = [x.val if isinstance(x, Dual) else x for x in j]  # where the quotients are valid
+    return [*rows, *(quotient(a[i], j[i]) for i in range(3)), *(quotient(-b[i], j[i]) for i in range(3)),
+            *natural]
 
 
 def enclose_functions(rows: Callable[[Num, Num, Num, Num], list[Num]], theta_lo: FloatArray, theta_hi: FloatArray,

@@ -39,7 +39,7 @@ import numpy as np
 import numpy.typing as npt
 
 from tdesign.certified.interval import Interval
-from tdesign.certified.loads import enclose_functions, lower_rows, upper_rows
+from tdesign.certified.loads import enclose_functions, lower_ratios, upper_rows
 from tdesign.certified.trig import PI, cos_sin_pi_box
 from tdesign.errors import InputError
 from tdesign.stack.model import Stack
@@ -146,12 +146,14 @@ def _half_line(e0: FloatArray, gamma: FloatArray, inner: bool) -> tuple[FloatArr
 
 
 def moment_bounds(lo: FloatArray, hi: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Module 1's inner and outer intervals of moments from :func:`~tdesign.certified.loads.lower_rows`.
+    """Module 1's inner and outer intervals of moments from :func:`~tdesign.certified.loads.lower_ratios`.
 
     Parameters
     ----------
-    lo, hi : ndarray, shape (10, ...)
-        Enclosures of ``D``, ``a_i``, ``b_i``, ``J_i`` on boxes of ``(theta_1, phi_1)``.
+    lo, hi : ndarray, shape (19, ...) or (10, ...)
+        Enclosures of ``D``, ``a_i``, ``b_i``, ``J_i`` on boxes of ``(theta_1, phi_1)``, and
+        (19 rows) of the tight moments ``a_i / J_i``, ``-b_i / J_i`` and the natural
+        extensions of ``J_i`` (the ratios are used where those have one strict sign).
 
     Returns
     -------
@@ -165,11 +167,15 @@ def moment_bounds(lo: FloatArray, hi: FloatArray) -> tuple[FloatArray, FloatArra
     and ``(s b_i, s J_i)``. Over intervals ``[e] x [c]`` it holds for every member when
     ``e_lo + M c_lo >= 0`` and ``e_lo + M c_hi >= 0`` (``min(M c_lo, M c_hi)`` is the least
     of ``M c``), and for some member only if ``e_hi + M c_lo >= 0`` or ``e_hi + M c_hi >= 0``:
-    the larger half-line when ``c`` has one sign, every ``M`` otherwise. Where ``D`` takes
-    both signs nothing is inner and the outer interval is the hull of both signs'.
+    the larger half-line when ``c`` has one sign, every ``M`` otherwise. Where ``c`` has one
+    sign the tight moment ``-e / c`` enclosed as one function (its mean-value form keeps the
+    dependence of ``e`` and ``c`` on the pose) gives a second inner and outer half-line:
+    the hull of the two inner ones is inner, the intersection of the outer ones outer. Where
+    ``D`` takes both signs nothing is inner and the outer interval is the hull of both signs'.
     """
     d_lo, d_hi = lo[0], hi[0]
     shape = d_lo.shape
+    ratios = lo.shape[0] >= 19
     sides: dict[float, tuple[FloatArray, FloatArray, FloatArray, FloatArray]] = {}
     for s in (1.0, -1.0):
         i_lo, i_hi = np.full(shape, -np.inf), np.full(shape, np.inf)
@@ -178,15 +184,29 @@ def moment_bounds(lo: FloatArray, hi: FloatArray) -> tuple[FloatArray, FloatArra
             a = (lo[1 + i], hi[1 + i]) if s > 0 else (-hi[1 + i], -lo[1 + i])
             b = (lo[4 + i], hi[4 + i]) if s > 0 else (-hi[4 + i], -lo[4 + i])
             j = (lo[7 + i], hi[7 + i]) if s > 0 else (-hi[7 + i], -lo[7 + i])
-            for e, c in ((a, (-j[1], -j[0])), (b, j)):
+            valid = ((lo[16 + i] > 0.0) | (hi[16 + i] < 0.0)) if ratios else np.zeros(shape, dtype=bool)
+            for e, c, row in ((a, (-j[1], -j[0]), 10 + i), (b, j, 13 + i)):
+                # this constraint's inner interval, from [e] and [c] ...
+                c_lo, c_hi = np.full(shape, -np.inf), np.full(shape, np.inf)
                 for gamma in c:
                     h_lo, h_hi = _half_line(e[0], gamma, inner=True)
-                    i_lo, i_hi = np.maximum(i_lo, h_lo), np.minimum(i_hi, h_hi)
+                    c_lo, c_hi = np.maximum(c_lo, h_lo), np.minimum(c_hi, h_hi)
                 one_sign = (c[0] > 0.0) | (c[1] < 0.0)
                 l1, u1 = _half_line(e[1], c[0], inner=False)
                 l2, u2 = _half_line(e[1], c[1], inner=False)
                 o_lo = np.maximum(o_lo, np.where(one_sign, np.minimum(l1, l2), -np.inf))
                 o_hi = np.minimum(o_hi, np.where(one_sign, np.maximum(u1, u2), np.inf))
+                if ratios:
+                    # ... and from the tight moment enclosed as one function (M >= it where
+                    # c > 0, M <= it where c < 0): the hull of both inner intervals is inner,
+                    # the intersection of both outer ones outer
+                    r_lo, r_hi = lo[row], hi[row]
+                    up, down = valid & (c[0] > 0.0), valid & (c[1] < 0.0)
+                    c_lo = np.where(up, np.minimum(c_lo, r_hi), c_lo)
+                    c_hi = np.where(down, np.maximum(c_hi, r_lo), c_hi)
+                    o_lo = np.where(up, np.maximum(o_lo, r_lo), o_lo)
+                    o_hi = np.where(down, np.minimum(o_hi, r_hi), o_hi)
+                i_lo, i_hi = np.maximum(i_lo, c_lo), np.minimum(i_hi, c_hi)
         sides[s] = (i_lo, i_hi, o_lo, o_hi)
     pos, neg = d_lo > 0.0, d_hi < 0.0
     p, n = sides[1.0], sides[-1.0]
@@ -200,39 +220,88 @@ def moment_bounds(lo: FloatArray, hi: FloatArray) -> tuple[FloatArray, FloatArra
     return in_lo, in_hi, out_lo, out_hi
 
 
-def _level(stack: Stack, n1: int, nf: int, n2: int) -> tuple[int, int, int]:
-    """Proven and possible counts of finest cells at one resolution, and the cell count."""
+@dataclass(frozen=True)
+class _Level:
+    """What a level proved that the next, finer one reuses (each of its boxes lies in one
+    box of this level, so what is proven infeasible here is there).
+
+    Attributes
+    ----------
+    n1, nf, n2 : int
+        Boxes per axis of ``theta_1``, ``phi_1`` and ``(theta_2, phi_2)``.
+    alive : ndarray of int64, shape (m,)
+        The boxes ``B`` kept, ``i n2 + j`` (the others are proven infeasible for module 2 at
+        every ``theta_1``).
+    status : ndarray of uint8, shape (n1, m)
+        Module 2 on ``T x B`` (0 proven infeasible, 1 proven feasible, 2 undecided).
+    held : ndarray of bool, shape (n1, nf)
+        Module 1's outer interval on ``T x F`` is not empty.
+    """
+
+    n1: int
+    nf: int
+    n2: int
+    alive: npt.NDArray[np.int64]
+    status: npt.NDArray[np.uint8]
+    held: npt.NDArray[np.bool_]
+
+
+def _level(stack: Stack, n1: int, nf: int, n2: int, prev: _Level | None = None) -> tuple[int, int, int, _Level]:
+    """Proven and possible counts of cells at one resolution, the cell count and what the
+    next level reuses (``prev``: the last level, each of its counts per axis dividing these)."""
     from tdesign.certified.stack_kernel import count_rows
 
+    if prev is not None and (n1 % prev.n1 or nf % prev.nf or n2 % prev.n2):
+        prev = None  # not nested in the last level's boxes: nothing to reuse
     d1, d2 = stack.modules
     w2 = d2.mass * d2.g
     force = d1.mass * d1.g + w2
     t_lo, t_hi = _edges(n1)
     f_lo, f_hi = _edges(nf)
     b_lo, b_hi = _edges(n2)
-    th2_lo, ph2_lo = (a.ravel() for a in np.meshgrid(b_lo, b_lo, indexing="ij"))
-    th2_hi, ph2_hi = (a.ravel() for a in np.meshgrid(b_hi, b_hi, indexing="ij"))
+    # boxes B: the children of the last level's boxes not proven infeasible for every T
+    if prev is None:
+        alive = np.arange(n2 * n2, dtype=np.int64)
+        parent = alive
+    else:
+        r = n2 // prev.n2
+        kept = prev.alive[(prev.status != 0).any(axis=0)]
+        kept_pos = np.flatnonzero((prev.status != 0).any(axis=0))
+        px, py = kept // prev.n2, kept % prev.n2
+        dx, dy = (a.ravel() for a in np.meshgrid(np.arange(r), np.arange(r), indexing="ij"))
+        alive = ((px[:, None] * r + dx) * n2 + py[:, None] * r + dy).ravel()
+        parent = np.repeat(kept_pos, r * r)
+    ix, iy = alive // n2, alive % n2
     up_lo, up_hi = enclose_functions(lambda ct, st, cp, sp: upper_rows(ct, st, cp, sp, d2, w2),
-                                     th2_lo, th2_hi, ph2_lo, ph2_hi)
+                                     b_lo[ix], b_hi[ix], b_lo[iy], b_hi[iy])
     upper = np.ascontiguousarray(np.stack([up_lo, up_hi]))
-    g_lo = np.repeat(t_lo, nf)
-    g_hi = np.repeat(t_hi, nf)
-    h_lo = np.tile(f_lo, n1)
-    h_hi = np.tile(f_hi, n1)
-    low_lo, low_hi = enclose_functions(lambda ct, st, cp, sp: lower_rows(ct, st, cp, sp, d1, force),
-                                       g_lo, g_hi, h_lo, h_hi)
-    in_lo, in_hi, out_lo, out_hi = (np.ascontiguousarray(v.reshape(n1, nf)) for v in moment_bounds(low_lo, low_hi))
+    # boxes T x F of module 1: those whose parent held some moment
+    tt, ff = (a.ravel() for a in np.meshgrid(np.arange(n1), np.arange(nf), indexing="ij"))
+    todo = np.ones(n1 * nf, dtype=bool) if prev is None else \
+        prev.held[tt // (n1 // prev.n1), ff // (nf // prev.nf)]
+    in_lo, in_hi = np.full(n1 * nf, np.inf), np.full(n1 * nf, -np.inf)
+    out_lo, out_hi = in_lo.copy(), in_hi.copy()
+    if todo.any():
+        low_lo, low_hi = enclose_functions(lambda ct, st, cp, sp: lower_ratios(ct, st, cp, sp, d1, force),
+                                           t_lo[tt[todo]], t_hi[tt[todo]], f_lo[ff[todo]], f_hi[ff[todo]])
+        in_lo[todo], in_hi[todo], out_lo[todo], out_hi[todo] = moment_bounds(low_lo, low_hi)
+    in_lo, in_hi, out_lo, out_hi = (np.ascontiguousarray(v.reshape(n1, nf)) for v in (in_lo, in_hi, out_lo, out_hi))
+    if prev is None:
+        skip = np.zeros((n1, alive.size), dtype=np.uint8)
+    else:
+        skip = np.ascontiguousarray((prev.status[np.arange(n1) // (n1 // prev.n1)][:, parent] == 0).view(np.uint8))
     cos_t, sin_t = cos_sin_pi_box(t_lo, t_hi)
     reach = float(d2.l0 + d2.h1 + d2.h0)
     m_max = 1.01 * w2 * reach
     edges = np.concatenate([[-np.inf], np.linspace(-m_max, m_max, MOMENT_BINS + 1), [np.inf]])
     inner = np.zeros(n1, dtype=np.int64)
     outer = np.zeros(n1, dtype=np.int64)
-    status = np.zeros((n1, n2 * n2), dtype=np.uint8)
-    count_rows(sin_t.lo, sin_t.hi, cos_t.lo, cos_t.hi, upper, np.ones(n2 * n2, dtype=np.int64),
+    status = np.zeros((n1, alive.size), dtype=np.uint8)
+    count_rows(sin_t.lo, sin_t.hi, cos_t.lo, cos_t.hi, upper, np.ones(alive.size, dtype=np.int64),
                float(d2.t_min), float(d2.t_max), w2, edges, in_lo, in_hi, out_lo, out_hi,
-               np.ones(nf, dtype=np.int64), inner, outer, status)
-    return int(inner.sum()), int(outer.sum()), n1 * nf * n2 * n2
+               np.ones(nf, dtype=np.int64), skip, inner, outer, status)
+    state = _Level(n1, nf, n2, alive, status, out_lo <= out_hi)
+    return int(inner.sum()), int(outer.sum()), n1 * nf * n2 * n2, state
 
 
 def _share(count: int, cells: int, up: bool) -> float:
@@ -283,12 +352,13 @@ def certified_stack(stack: Stack, precision: float = 5e-2, budget: float | None 
     outer = 1.0
     resolution: tuple[int, ...] = ()
     last = 0.0
+    prev: _Level | None = None
     for n1, nf, n2 in levels:
         elapsed = time.perf_counter() - start
         if history and elapsed + 8.0 * last > budget:
             break
         t0 = time.perf_counter()
-        c_in, c_out, cells = _level(stack, n1, nf, n2)
+        c_in, c_out, cells, prev = _level(stack, n1, nf, n2, prev)
         last = time.perf_counter() - t0
         inner = max(inner, _share(c_in, cells, up=False))
         outer = min(outer, _share(c_out, cells, up=True))

@@ -64,7 +64,7 @@ def _scale(c, lo, hi):  # type: ignore[no-untyped-def]
 
 @kernel(inline=True)
 def count_row(s_lo, s_hi, c_lo, c_hi, upper, weight, t_min, t_max, w2, edges,  # type: ignore[no-untyped-def]
-              in_lo, in_hi, out_lo, out_hi, phi_weight, status):
+              in_lo, in_hi, out_lo, out_hi, phi_weight, skip, status):
     """Proven and possible weight of ``T x F x B`` over every ``F`` and ``B`` for one ``T``.
 
     Parameters
@@ -83,6 +83,8 @@ def count_row(s_lo, s_hi, c_lo, c_hi, upper, weight, t_min, t_max, w2, edges,  #
         Module 1's inner and outer moment intervals on ``T x F`` (empty when ``lo > hi``).
     phi_weight : ndarray of int64, shape (nF,)
         Width of each ``F`` in finest cells.
+    skip : ndarray of uint8, shape (nB,)
+        Nonzero where module 2 is already proven infeasible on ``T x B`` (on a box holding it).
     status : ndarray of uint8, shape (nB,)
         Out: module 2 on ``T x B``: 1 proven feasible, 0 proven infeasible, 2 undecided.
 
@@ -100,6 +102,9 @@ def count_row(s_lo, s_hi, c_lo, c_hi, upper, weight, t_min, t_max, w2, edges,  #
     total_in = 0
     total_no = 0
     for b in range(nb):
+        if skip[b]:
+            status[b] = 0
+            continue
         d_lo = upper[0, 0, b]
         d_hi = upper[1, 0, b]
         d_pos = d_lo > 0.0
@@ -172,8 +177,8 @@ def count_row(s_lo, s_hi, c_lo, c_hi, upper, weight, t_min, t_max, w2, edges,  #
 
 @kernel(parallel=True)
 def count_rows(s_lo, s_hi, c_lo, c_hi, upper, weight, t_min, t_max, w2, edges,  # type: ignore[no-untyped-def]
-               in_lo, in_hi, out_lo, out_hi, phi_weight, inner, outer, status):
-    """:func:`count_row` for every ``T`` (row ``t`` of ``in_lo`` etc. and of ``status``)."""
+               in_lo, in_hi, out_lo, out_hi, phi_weight, skip, inner, outer, status):
+    """:func:`count_row` for every ``T`` (row ``t`` of ``in_lo``, ``skip`` etc. and of ``status``)."""
     for t in prange(s_lo.size):
         inner[t], outer[t] = count_row(s_lo[t], s_hi[t], c_lo[t], c_hi[t], upper, weight, t_min, t_max, w2, edges,
-                                       in_lo[t], in_hi[t], out_lo[t], out_hi[t], phi_weight, status[t])
+                                       in_lo[t], in_hi[t], out_lo[t], out_hi[t], phi_weight, skip[t], status[t])
