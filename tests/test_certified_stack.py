@@ -13,6 +13,7 @@ from tdesign.certified import certified_workspace
 from tdesign.certified.loads import enclose_functions, lower_ratios, lower_rows, upper_rows
 from tdesign.certified.stack import (
     _edges,
+    _level,
     certified_stack,
     grid_share_error,
     moment_bounds,
@@ -106,12 +107,16 @@ def test_kernel_status_agrees_with_pointwise_feasibility() -> None:
     lo, hi = enclose_functions(lambda ct, st, cp, sp: upper_rows(ct, st, cp, sp, d2, w2), g0, h0, g1, h1)
     upper = np.ascontiguousarray(np.stack([lo, hi]))
     c, s = cos_sin_pi_box(t_lo, t_hi)
-    status = np.zeros((n1, n2 * n2), dtype=np.uint8)
+    m = n2 * n2
+    status = np.zeros(n1 * m, dtype=np.uint8)
     wide = np.full((n1, 1), -np.inf), np.full((n1, 1), np.inf)
     edges = np.concatenate([[-np.inf], np.linspace(-1.0, 1.0, 65), [np.inf]])
     inner, outer = np.zeros(n1, dtype=np.int64), np.zeros(n1, dtype=np.int64)
-    count_rows(s.lo, s.hi, c.lo, c.hi, upper, np.ones(n2 * n2, dtype=np.int64), d2.t_min, d2.t_max, w2, edges,
-               wide[0], wide[1], wide[0].copy(), wide[1].copy(), np.ones(1, dtype=np.int64), inner, outer, status)
+    row_ptr = np.arange(n1 + 1, dtype=np.int64) * m
+    pairs = np.tile(np.arange(m, dtype=np.int32), n1)
+    count_rows(s.lo, s.hi, c.lo, c.hi, upper, row_ptr, pairs, d2.t_min, d2.t_max, w2, edges,
+               wide[0], wide[1], wide[0].copy(), wide[1].copy(), inner, outer, status)
+    status = status.reshape(n1, m)
     assert (status == 1).any()
     assert (status == 0).any()
     assert (status == 2).any()
@@ -126,6 +131,30 @@ def test_kernel_status_agrees_with_pointwise_feasibility() -> None:
     ph2 = np.pi * (g1[q] + u[2] * 2.0 / n2)
     feas = module_feasibility(S2, np.stack([th1, th2], -1), np.stack([np.zeros_like(th1), ph2], -1))[:, 1]
     np.testing.assert_array_equal(feas, status[i, q] == 1)
+
+
+def test_pruned_levels_equal_fresh_levels() -> None:
+    """A level built on the last one's proofs gives the counts of the same level from scratch."""
+    prev = _level(S2, 32, 32, 32)[3]
+    for lv in ((64, 64, 64), (128, 128, 64)):
+        fresh = _level(S2, *lv)
+        nxt = _level(S2, *lv, prev)
+        assert fresh[:3] == nxt[:3]
+        assert nxt[3].pairs.size < fresh[3].pairs.size
+        prev = nxt[3]
+
+
+def test_bin_edges_are_found_exactly() -> None:
+    from tdesign.certified.stack_kernel import _ceil_edge, _floor_edge
+
+    edges = np.concatenate([[-np.inf], np.linspace(-0.07, 0.07, 1025), [np.inf]])
+    first, inv = edges[1], 1024 / (edges[-2] - edges[1])
+    rng = np.random.default_rng(2)
+    xs = np.concatenate([rng.uniform(-0.1, 0.1, 2000), edges[1:-1], np.nextafter(edges[1:-1], np.inf),
+                         np.nextafter(edges[1:-1], -np.inf)])
+    for x in xs:
+        assert _floor_edge(edges, first, inv, x) == np.searchsorted(edges, x, side="right") - 1
+        assert _ceil_edge(edges, first, inv, x) == np.searchsorted(edges, x, side="left")
 
 
 def test_s2_bounds_contain_the_grid_shares_widened() -> None:

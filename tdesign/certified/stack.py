@@ -22,10 +22,15 @@ A box where a module is singular (its ``D`` of both signs) is never proven feasi
 numerator zero). The counts are integers of finest cells; the shares are their quotients by
 the number of cells, rounded outwards.
 
-Refinement: the resolution doubles on every axis until the relative gap
-``(outer - inner) / inner`` is below the precision, or the next level would exceed the
-time budget. For one module the single-module certification is used and its areas divided
-by ``(2 pi)^2`` (outward).
+Refinement: the resolution doubles level by level (:data:`LEVELS`) until the relative gap
+``(outer - inner) / inner`` is below the precision, or the next level would end after the
+time budget. A level decides only inside what the last one left open: the pairs ``T x B``
+whose module 2 was proven infeasible, the boxes ``T x F`` where module 1 holds no moment,
+and the boxes ``B`` infeasible at every ``theta_1`` have no children (a box inside a proven
+infeasible one is infeasible). Each level's bounds are proven on their own; the result
+keeps the best of each. The bounds close at first order in the box size (the gap about
+halves per level). For one module the single-module certification is used and its areas
+divided by ``(2 pi)^2`` (outward).
 """
 
 from __future__ import annotations
@@ -52,7 +57,8 @@ FloatArray = npt.NDArray[np.float64]
 MOMENT_BINS = 1 << 14
 #: Resolutions tried, ``(n_theta1, n_phi1, n_2)``: ``n_2^2`` boxes of ``(theta_2, phi_2)``.
 LEVELS: tuple[tuple[int, int, int], ...] = (
-    (32, 32, 32), (64, 64, 64), (128, 128, 128), (256, 256, 256), (512, 512, 512), (1024, 1024, 1024),
+    (32, 32, 32), (64, 64, 64), (128, 128, 128), (256, 256, 256), (512, 512, 512), (1024, 1024, 512),
+    (2048, 2048, 512), (2048, 2048, 1024), (4096, 4096, 1024),
 )
 #: Default wall-time budget of the refinement [s].
 DEFAULT_BUDGET = 60.0
@@ -229,11 +235,18 @@ class _Level:
     ----------
     n1, nf, n2 : int
         Boxes per axis of ``theta_1``, ``phi_1`` and ``(theta_2, phi_2)``.
-    alive : ndarray of int64, shape (m,)
+    codes : ndarray of int64, shape (m,)
         The boxes ``B`` kept, ``i n2 + j`` (the others are proven infeasible for module 2 at
         every ``theta_1``).
-    status : ndarray of uint8, shape (n1, m)
-        Module 2 on ``T x B`` (0 proven infeasible, 1 proven feasible, 2 undecided).
+    upper : ndarray, shape (2, 9, m)
+        Module 2's enclosures on them.
+    row_ptr : ndarray of int64, shape (n1 + 1,)
+        Row ``t``'s pairs are ``pairs[row_ptr[t]:row_ptr[t + 1]]``.
+    pairs : ndarray of int32
+        Indices into ``codes`` of the boxes ``B`` decided with each ``T`` (every other pair
+        is proven infeasible for module 2).
+    status : ndarray of uint8
+        Module 2 on each pair (0 proven infeasible, 1 proven feasible, 2 undecided).
     held : ndarray of bool, shape (n1, nf)
         Module 1's outer interval on ``T x F`` is not empty.
     """
@@ -241,9 +254,49 @@ class _Level:
     n1: int
     nf: int
     n2: int
-    alive: npt.NDArray[np.int64]
+    codes: npt.NDArray[np.int64]
+    upper: FloatArray
+    row_ptr: npt.NDArray[np.int64]
+    pairs: npt.NDArray[np.int32]
     status: npt.NDArray[np.uint8]
     held: npt.NDArray[np.bool_]
+
+
+def _children(prev: _Level, n1: int, n2: int) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64],
+                                                       npt.NDArray[np.int64], npt.NDArray[np.int32]]:
+    """The pairs of the next level inside the last level's pairs not proven infeasible.
+
+    Returns the parents' indices of the new boxes ``B`` (with ``r^2`` children each, in
+    order), their codes, the new ``row_ptr`` and ``pairs``.
+    """
+    from tdesign.certified.stack_kernel import expand_pairs
+
+    r1, r2 = n1 // prev.n1, n2 // prev.n2
+    rr = r2 * r2
+    keep = prev.status != 0
+    used = np.zeros(prev.codes.size, dtype=bool)
+    used[prev.pairs[keep]] = True
+    parents = np.flatnonzero(used)
+    rank = (np.cumsum(used) - 1).astype(np.int32)
+    px, py = prev.codes[parents] // prev.n2, prev.codes[parents] % prev.n2
+    dx, dy = (a.ravel() for a in np.meshgrid(np.arange(r2), np.arange(r2), indexing="ij"))
+    codes = ((px[:, None] * r2 + dx) * n2 + py[:, None] * r2 + dy).ravel()
+    row_ptr = np.zeros(n1 + 1, dtype=np.int64)
+    pairs = np.empty(int(keep.sum()) * r1 * rr, dtype=np.int32)
+    expand_pairs(prev.row_ptr, prev.pairs, prev.status, rank, r1, rr, row_ptr, pairs)
+    return parents, codes, row_ptr, pairs
+
+
+#: Boxes enclosed at once (bounds the memory of the interval temporaries).
+CHUNK = 1 << 16
+
+
+def _enclose(rows: Any, th_lo: FloatArray, th_hi: FloatArray, ph_lo: FloatArray, ph_hi: FloatArray
+             ) -> tuple[FloatArray, FloatArray]:
+    """:func:`~tdesign.certified.loads.enclose_functions` in chunks of :data:`CHUNK` boxes."""
+    parts = [enclose_functions(rows, th_lo[i:i + CHUNK], th_hi[i:i + CHUNK], ph_lo[i:i + CHUNK], ph_hi[i:i + CHUNK])
+             for i in range(0, th_lo.size, CHUNK)]
+    return np.concatenate([p[0] for p in parts], axis=1), np.concatenate([p[1] for p in parts], axis=1)
 
 
 def _level(stack: Stack, n1: int, nf: int, n2: int, prev: _Level | None = None) -> tuple[int, int, int, _Level]:
@@ -259,22 +312,19 @@ def _level(stack: Stack, n1: int, nf: int, n2: int, prev: _Level | None = None) 
     t_lo, t_hi = _edges(n1)
     f_lo, f_hi = _edges(nf)
     b_lo, b_hi = _edges(n2)
-    # boxes B: the children of the last level's boxes not proven infeasible for every T
     if prev is None:
-        alive = np.arange(n2 * n2, dtype=np.int64)
-        parent = alive
+        codes = np.arange(n2 * n2, dtype=np.int64)
+        row_ptr = np.arange(n1 + 1, dtype=np.int64) * codes.size
+        pairs = np.tile(np.arange(codes.size, dtype=np.int32), n1)
+        upper = None
     else:
-        r = n2 // prev.n2
-        kept = prev.alive[(prev.status != 0).any(axis=0)]
-        kept_pos = np.flatnonzero((prev.status != 0).any(axis=0))
-        px, py = kept // prev.n2, kept % prev.n2
-        dx, dy = (a.ravel() for a in np.meshgrid(np.arange(r), np.arange(r), indexing="ij"))
-        alive = ((px[:, None] * r + dx) * n2 + py[:, None] * r + dy).ravel()
-        parent = np.repeat(kept_pos, r * r)
-    ix, iy = alive // n2, alive % n2
-    up_lo, up_hi = enclose_functions(lambda ct, st, cp, sp: upper_rows(ct, st, cp, sp, d2, w2),
-                                     b_lo[ix], b_hi[ix], b_lo[iy], b_hi[iy])
-    upper = np.ascontiguousarray(np.stack([up_lo, up_hi]))
+        parents, codes, row_ptr, pairs = _children(prev, n1, n2)
+        upper = np.ascontiguousarray(prev.upper[:, :, parents]) if n2 == prev.n2 else None
+    if upper is None:
+        ix, iy = codes // n2, codes % n2
+        up_lo, up_hi = _enclose(lambda ct, st, cp, sp: upper_rows(ct, st, cp, sp, d2, w2),
+                                b_lo[ix], b_hi[ix], b_lo[iy], b_hi[iy])
+        upper = np.ascontiguousarray(np.stack([up_lo, up_hi]))
     # boxes T x F of module 1: those whose parent held some moment
     tt, ff = (a.ravel() for a in np.meshgrid(np.arange(n1), np.arange(nf), indexing="ij"))
     todo = np.ones(n1 * nf, dtype=bool) if prev is None else \
@@ -282,26 +332,31 @@ def _level(stack: Stack, n1: int, nf: int, n2: int, prev: _Level | None = None) 
     in_lo, in_hi = np.full(n1 * nf, np.inf), np.full(n1 * nf, -np.inf)
     out_lo, out_hi = in_lo.copy(), in_hi.copy()
     if todo.any():
-        low_lo, low_hi = enclose_functions(lambda ct, st, cp, sp: lower_ratios(ct, st, cp, sp, d1, force),
-                                           t_lo[tt[todo]], t_hi[tt[todo]], f_lo[ff[todo]], f_hi[ff[todo]])
+        low_lo, low_hi = _enclose(lambda ct, st, cp, sp: lower_ratios(ct, st, cp, sp, d1, force),
+                                  t_lo[tt[todo]], t_hi[tt[todo]], f_lo[ff[todo]], f_hi[ff[todo]])
         in_lo[todo], in_hi[todo], out_lo[todo], out_hi[todo] = moment_bounds(low_lo, low_hi)
     in_lo, in_hi, out_lo, out_hi = (np.ascontiguousarray(v.reshape(n1, nf)) for v in (in_lo, in_hi, out_lo, out_hi))
-    if prev is None:
-        skip = np.zeros((n1, alive.size), dtype=np.uint8)
-    else:
-        skip = np.ascontiguousarray((prev.status[np.arange(n1) // (n1 // prev.n1)][:, parent] == 0).view(np.uint8))
     cos_t, sin_t = cos_sin_pi_box(t_lo, t_hi)
     reach = float(d2.l0 + d2.h1 + d2.h0)
     m_max = 1.01 * w2 * reach
     edges = np.concatenate([[-np.inf], np.linspace(-m_max, m_max, MOMENT_BINS + 1), [np.inf]])
     inner = np.zeros(n1, dtype=np.int64)
     outer = np.zeros(n1, dtype=np.int64)
-    status = np.zeros((n1, alive.size), dtype=np.uint8)
-    count_rows(sin_t.lo, sin_t.hi, cos_t.lo, cos_t.hi, upper, np.ones(alive.size, dtype=np.int64),
-               float(d2.t_min), float(d2.t_max), w2, edges, in_lo, in_hi, out_lo, out_hi,
-               np.ones(nf, dtype=np.int64), skip, inner, outer, status)
-    state = _Level(n1, nf, n2, alive, status, out_lo <= out_hi)
+    status = np.zeros(pairs.size, dtype=np.uint8)
+    count_rows(sin_t.lo, sin_t.hi, cos_t.lo, cos_t.hi, upper, row_ptr, pairs, float(d2.t_min), float(d2.t_max),
+               w2, edges, in_lo, in_hi, out_lo, out_hi, inner, outer, status)
+    state = _Level(n1, nf, n2, codes, upper, row_ptr, pairs, status, out_lo <= out_hi)
     return int(inner.sum()), int(outer.sum()), n1 * nf * n2 * n2, state
+
+
+def _growth(last: tuple[int, ...], nxt: tuple[int, int, int]) -> float:
+    """How many times the last level's work the next one takes, about: the larger growth of
+    module 2's pairs (``n1 n2^2``) and of module 1's boxes (``n1 nf``)."""
+    if len(last) != 3:
+        return 8.0
+    pairs = nxt[0] * nxt[2] ** 2 / (last[0] * last[2] ** 2)
+    boxes = nxt[0] * nxt[1] / (last[0] * last[1])
+    return float(max(pairs, boxes, 1.0))
 
 
 def _share(count: int, cells: int, up: bool) -> float:
@@ -321,8 +376,8 @@ def certified_stack(stack: Stack, precision: float = 5e-2, budget: float | None 
     precision : float
         Target relative gap ``(outer - inner) / inner``; refinement stops there.
     budget : float, optional
-        Wall time after which no further level is started [s] (a level's cost is
-        extrapolated from the last: about 8 times); default :data:`DEFAULT_BUDGET`.
+        No level is started that would end after it, its cost extrapolated from the last
+        level's (:func:`_growth`) [s]; default :data:`DEFAULT_BUDGET`.
     levels : tuple of (int, int, int)
         Resolutions to try in turn, powers of two (default :data:`LEVELS`).
 
@@ -355,7 +410,7 @@ def certified_stack(stack: Stack, precision: float = 5e-2, budget: float | None 
     prev: _Level | None = None
     for n1, nf, n2 in levels:
         elapsed = time.perf_counter() - start
-        if history and elapsed + 8.0 * last > budget:
+        if history and elapsed + _growth(resolution, (n1, nf, n2)) * last > budget:
             break
         t0 = time.perf_counter()
         c_in, c_out, cells, prev = _level(stack, n1, nf, n2, prev)

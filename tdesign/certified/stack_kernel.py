@@ -16,8 +16,8 @@ Per ``T`` the boxes ``B`` are binned by the ends of ``[M]`` on a fixed grid of e
 lower end moved down, each upper end up, to an edge), so every ``F`` is counted from prefix
 sums in ``O(1)``: the inner count is at most the true count of proven pairs
 (``#{M_lo >= a, M_hi <= b} >= total - #{M_lo < a} - #{M_hi > b}``) and the outer count at least
-the true count of possible pairs (exact on the binned ends). Weights are integers (box
-volumes in finest cells), so the sums are exact.
+the true count of possible pairs (exact on the binned ends). All boxes of a level have one
+size, so the counts are integers and exact.
 
 Interval arithmetic here follows :mod:`~tdesign.certified.interval`: every product and sum
 is computed in round-to-nearest and moved one ulp outward (``|x| 2^-52 + 2^-1074``).
@@ -63,8 +63,37 @@ def _scale(c, lo, hi):  # type: ignore[no-untyped-def]
 
 
 @kernel(inline=True)
-def count_row(s_lo, s_hi, c_lo, c_hi, upper, weight, t_min, t_max, w2, edges,  # type: ignore[no-untyped-def]
-              in_lo, in_hi, out_lo, out_hi, phi_weight, skip, status):
+def _floor_edge(edges, first, inv_step, x):  # type: ignore[no-untyped-def]
+    """Largest ``j`` with ``edges[j] <= x`` (``edges[0] = -inf``): a guess from the uniform
+    spacing, then moved until the comparisons with the edges themselves hold."""
+    k = edges.size
+    g = (x - first) * inv_step
+    j = 1 + int(g) if 0.0 <= g < k else (0 if g < 0.0 else k - 1)
+    j = min(max(j, 0), k - 1)
+    while edges[j] > x:
+        j -= 1
+    while j + 1 < k and edges[j + 1] <= x:
+        j += 1
+    return j
+
+
+@kernel(inline=True)
+def _ceil_edge(edges, first, inv_step, x):  # type: ignore[no-untyped-def]
+    """Smallest ``j`` with ``edges[j] >= x`` (``edges[-1] = inf``)."""
+    k = edges.size
+    g = (x - first) * inv_step
+    j = 1 + int(g) if 0.0 <= g < k else (0 if g < 0.0 else k - 1)
+    j = min(max(j, 0), k - 1)
+    while edges[j] < x:
+        j += 1
+    while j > 0 and edges[j - 1] >= x:
+        j -= 1
+    return j
+
+
+@kernel(inline=True)
+def count_row(s_lo, s_hi, c_lo, c_hi, upper, pairs, t_min, t_max, w2, edges,  # type: ignore[no-untyped-def]
+              in_lo, in_hi, out_lo, out_hi, status):
     """Proven and possible weight of ``T x F x B`` over every ``F`` and ``B`` for one ``T``.
 
     Parameters
@@ -73,38 +102,36 @@ def count_row(s_lo, s_hi, c_lo, c_hi, upper, weight, t_min, t_max, w2, edges,  #
         Enclosures of ``sin`` and ``cos`` of ``theta_1`` over ``T``.
     upper : ndarray, shape (2, 9, nB)
         Ends (``lo``, ``hi``) of :func:`~tdesign.certified.loads.upper_rows` on each ``B``.
-    weight : ndarray of int64, shape (nB,)
-        Volume of each ``B`` in finest cells.
+    pairs : ndarray of int32, shape (k,)
+        The boxes ``B`` (indices into ``upper``) to decide with ``T``; every other is
+        already proven infeasible for module 2 on ``T x B``. Every box ``B``, ``F`` and ``T``
+        has the volume of one cell of the level.
     t_min, t_max, w2 : float
         Module 2's tension bounds [N] and weight [N].
     edges : ndarray, shape (K,)
         Increasing bin edges of ``M`` [N m] (``-inf`` first, ``inf`` last).
     in_lo, in_hi, out_lo, out_hi : ndarray, shape (nF,)
         Module 1's inner and outer moment intervals on ``T x F`` (empty when ``lo > hi``).
-    phi_weight : ndarray of int64, shape (nF,)
-        Width of each ``F`` in finest cells.
-    skip : ndarray of uint8, shape (nB,)
-        Nonzero where module 2 is already proven infeasible on ``T x B`` (on a box holding it).
-    status : ndarray of uint8, shape (nB,)
-        Out: module 2 on ``T x B``: 1 proven feasible, 0 proven infeasible, 2 undecided.
+    status : ndarray of uint8, shape (k,)
+        Out: module 2 on ``T x B`` per pair: 1 proven feasible, 0 proven infeasible, 2 undecided.
 
     Returns
     -------
     inner, outer : int
-        Sums of ``weight(B) phi_weight(F)`` over the proven and possible pairs.
+        The proven and possible boxes ``F x B``.
     """
-    nb = weight.size
+    nb = pairs.size
     k = edges.size
+    first = edges[1]
+    inv_step = (k - 3) / (edges[k - 2] - edges[1])
     lo_in = np.zeros(k + 1, dtype=np.int64)
     hi_in = np.zeros(k + 1, dtype=np.int64)
     lo_no = np.zeros(k + 1, dtype=np.int64)
     hi_no = np.zeros(k + 1, dtype=np.int64)
     total_in = 0
     total_no = 0
-    for b in range(nb):
-        if skip[b]:
-            status[b] = 0
-            continue
+    for k_b in range(nb):
+        b = pairs[k_b]
         d_lo = upper[0, 0, b]
         d_hi = upper[1, 0, b]
         d_pos = d_lo > 0.0
@@ -133,18 +160,18 @@ def count_row(s_lo, s_hi, c_lo, c_hi, upper, weight, t_min, t_max, w2, edges,  #
                 no_neg = True
         outside = (no_pos or d_neg) and (no_neg or d_pos)
         if outside:
-            status[b] = 0
+            status[k_b] = 0
             continue
-        status[b] = 1 if inside else 2
+        status[k_b] = 1 if inside else 2
         # M = -w2 (cos x - sin y)
         u_lo, u_hi = _mul(c_lo, c_hi, upper[0, 7, b], upper[1, 7, b])
         v_lo, v_hi = _mul(s_lo, s_hi, upper[0, 8, b], upper[1, 8, b])
         e_lo = _dn(u_lo - v_hi)
         e_hi = _upr(u_hi - v_lo)
         mm_lo, mm_hi = _scale(-w2, e_lo, e_hi)
-        j_lo = np.searchsorted(edges, mm_lo, side="right") - 1  # edges[j_lo] <= M_lo
-        j_hi = np.searchsorted(edges, mm_hi, side="left")  # edges[j_hi] >= M_hi
-        w = weight[b]
+        j_lo = _floor_edge(edges, first, inv_step, mm_lo)  # edges[j_lo] <= M_lo
+        j_hi = _ceil_edge(edges, first, inv_step, mm_hi)  # edges[j_hi] >= M_hi
+        w = 1
         lo_no[j_lo + 1] += w
         hi_no[j_hi + 1] += w
         total_no += w
@@ -159,26 +186,50 @@ def count_row(s_lo, s_hi, c_lo, c_hi, upper, weight, t_min, t_max, w2, edges,  #
         hi_no[j + 1] += hi_no[j]
     inner = 0
     outer = 0
-    for f in range(phi_weight.size):
+    for f in range(in_lo.size):
         a = in_lo[f]
         c = in_hi[f]
         if a <= c and total_in > 0:
             below = lo_in[np.searchsorted(edges, a, side="left")]  # binned M_lo < a
             above = total_in - hi_in[np.searchsorted(edges, c, side="right")]  # binned M_hi > c
-            inner += max(total_in - below - above, 0) * phi_weight[f]
+            inner += max(total_in - below - above, 0)
         a = out_lo[f]
         c = out_hi[f]
         if a <= c and total_no > 0:
             below = hi_no[np.searchsorted(edges, a, side="left")]  # binned M_hi < a
             above = total_no - lo_no[np.searchsorted(edges, c, side="right")]  # binned M_lo > c
-            outer += (total_no - below - above) * phi_weight[f]
+            outer += total_no - below - above
     return inner, outer
 
 
 @kernel(parallel=True)
-def count_rows(s_lo, s_hi, c_lo, c_hi, upper, weight, t_min, t_max, w2, edges,  # type: ignore[no-untyped-def]
-               in_lo, in_hi, out_lo, out_hi, phi_weight, skip, inner, outer, status):
-    """:func:`count_row` for every ``T`` (row ``t`` of ``in_lo``, ``skip`` etc. and of ``status``)."""
+def count_rows(s_lo, s_hi, c_lo, c_hi, upper, row_ptr, pairs, t_min, t_max, w2, edges,  # type: ignore[no-untyped-def]
+               in_lo, in_hi, out_lo, out_hi, inner, outer, status):
+    """:func:`count_row` for every ``T``: row ``t``'s pairs are ``pairs[row_ptr[t]:row_ptr[t + 1]]``
+    (their status the same slice of ``status``), its intervals row ``t`` of ``in_lo`` etc."""
     for t in prange(s_lo.size):
-        inner[t], outer[t] = count_row(s_lo[t], s_hi[t], c_lo[t], c_hi[t], upper, weight, t_min, t_max, w2, edges,
-                                       in_lo[t], in_hi[t], out_lo[t], out_hi[t], phi_weight, skip[t], status[t])
+        a = row_ptr[t]
+        b = row_ptr[t + 1]
+        inner[t], outer[t] = count_row(s_lo[t], s_hi[t], c_lo[t], c_hi[t], upper, pairs[a:b], t_min, t_max, w2,
+                                       edges, in_lo[t], in_hi[t], out_lo[t], out_hi[t], status[a:b])
+
+
+@kernel()
+def expand_pairs(row_ptr, pairs, status, rank, r1, rr, new_ptr, new_pairs):  # type: ignore[no-untyped-def]
+    """The next level's pairs: for each row ``t`` and each of its ``r1`` child rows, the
+    ``rr`` children ``rank[b] rr + c`` of every pair ``b`` of row ``t`` not proven infeasible.
+
+    ``new_ptr`` (``n1 r1 + 1``) is filled; ``new_pairs`` must have room for them all.
+    """
+    n1 = row_ptr.size - 1
+    k = 0
+    new_ptr[0] = 0
+    for t in range(n1):
+        for a in range(r1):
+            for q in range(row_ptr[t], row_ptr[t + 1]):
+                if status[q] != 0:
+                    base = rank[pairs[q]] * rr
+                    for c in range(rr):
+                        new_pairs[k] = base + c
+                        k += 1
+            new_ptr[t * r1 + a + 1] = k
