@@ -78,8 +78,10 @@ def test_moment_bounds_nest_the_pointwise_intervals(n: int) -> None:
     in_lo, in_hi, out_lo, out_hi = moment_bounds(lo, hi)
     plain = moment_bounds(lo[:10], hi[:10])  # without the tight moments: nested in the above
     inner = plain[0] <= plain[1]
-    assert (in_lo[inner] <= plain[0][inner]).all() and (in_hi[inner] >= plain[1][inner]).all()
-    assert (out_lo >= plain[2]).all() and (out_hi <= plain[3]).all()
+    assert (in_lo[inner] <= plain[0][inner]).all()
+    assert (in_hi[inner] >= plain[1][inner]).all()
+    assert (out_lo >= plain[2]).all()
+    assert (out_hi <= plain[3]).all()
     assert (in_lo <= in_hi).sum() > 20  # some boxes prove an interval
     assert (out_lo > out_hi).sum() > 20  # some boxes are proven infeasible for every moment
     for _ in range(4):
