@@ -249,6 +249,9 @@ class _Level:
         Module 2 on each pair (0 proven infeasible, 1 proven feasible, 2 undecided).
     held : ndarray of bool, shape (n1, nf)
         Module 1's outer interval on ``T x F`` is not empty.
+    seconds, sizes : tuple
+        Wall time [s] and count of its three parts: module 2's enclosures (boxes ``B``
+        enclosed), module 1's (boxes ``T x F``) and the pairs (the compiled count).
     """
 
     n1: int
@@ -260,6 +263,26 @@ class _Level:
     pairs: npt.NDArray[np.int32]
     status: npt.NDArray[np.uint8]
     held: npt.NDArray[np.bool_]
+    seconds: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    sizes: tuple[int, int, int] = (0, 0, 0)
+
+    def predict(self, n1: int, nf: int, n2: int) -> float:
+        """Wall time of the next level at this resolution, from this one's [s].
+
+        Its boxes ``B`` to enclose, boxes ``T x F`` and pairs are known exactly before it
+        runs (the children of what this level left open); each part's time is scaled by
+        its count over this level's.
+        """
+        r1, rf, r2 = n1 // self.n1, nf // self.nf, n2 // self.n2
+        keep = self.status != 0
+        used = np.zeros(self.codes.size, dtype=bool)
+        used[self.pairs[keep]] = True
+        counts = (int(used.sum()) * r2 * r2 if r2 > 1 else 0, int(self.held.sum()) * r1 * rf,
+                  int(keep.sum()) * r1 * r2 * r2)
+        rates = [t / n if n else 0.0 for t, n in zip(self.seconds, self.sizes, strict=True)]
+        if not self.sizes[0]:  # module 2's boxes were reused here: take module 1's rate per box
+            rates[0] = rates[1]
+        return float(sum(r * c for r, c in zip(rates, counts, strict=True)))
 
 
 def _children(prev: _Level, n1: int, n2: int) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64],
@@ -312,6 +335,8 @@ def _level(stack: Stack, n1: int, nf: int, n2: int, prev: _Level | None = None) 
     t_lo, t_hi = _edges(n1)
     f_lo, f_hi = _edges(nf)
     b_lo, b_hi = _edges(n2)
+    clock = time.perf_counter()
+    seconds = {"upper": 0.0, "lower": 0.0, "pairs": 0.0}
     if prev is None:
         codes = np.arange(n2 * n2, dtype=np.int64)
         row_ptr = np.arange(n1 + 1, dtype=np.int64) * codes.size
@@ -320,11 +345,16 @@ def _level(stack: Stack, n1: int, nf: int, n2: int, prev: _Level | None = None) 
     else:
         parents, codes, row_ptr, pairs = _children(prev, n1, n2)
         upper = np.ascontiguousarray(prev.upper[:, :, parents]) if n2 == prev.n2 else None
+    upper_new = upper is None
+    seconds["pairs"] += time.perf_counter() - clock
+    clock = time.perf_counter()
     if upper is None:
         ix, iy = codes // n2, codes % n2
         up_lo, up_hi = _enclose(lambda ct, st, cp, sp: upper_rows(ct, st, cp, sp, d2, w2),
                                 b_lo[ix], b_hi[ix], b_lo[iy], b_hi[iy])
         upper = np.ascontiguousarray(np.stack([up_lo, up_hi]))
+    seconds["upper"] = time.perf_counter() - clock
+    clock = time.perf_counter()
     # boxes T x F of module 1: those whose parent held some moment
     tt, ff = (a.ravel() for a in np.meshgrid(np.arange(n1), np.arange(nf), indexing="ij"))
     todo = np.ones(n1 * nf, dtype=bool) if prev is None else \
@@ -336,6 +366,8 @@ def _level(stack: Stack, n1: int, nf: int, n2: int, prev: _Level | None = None) 
                                   t_lo[tt[todo]], t_hi[tt[todo]], f_lo[ff[todo]], f_hi[ff[todo]])
         in_lo[todo], in_hi[todo], out_lo[todo], out_hi[todo] = moment_bounds(low_lo, low_hi)
     in_lo, in_hi, out_lo, out_hi = (np.ascontiguousarray(v.reshape(n1, nf)) for v in (in_lo, in_hi, out_lo, out_hi))
+    seconds["lower"] = time.perf_counter() - clock
+    clock = time.perf_counter()
     cos_t, sin_t = cos_sin_pi_box(t_lo, t_hi)
     reach = float(d2.l0 + d2.h1 + d2.h0)
     m_max = 1.01 * w2 * reach
@@ -345,18 +377,11 @@ def _level(stack: Stack, n1: int, nf: int, n2: int, prev: _Level | None = None) 
     status = np.zeros(pairs.size, dtype=np.uint8)
     count_rows(sin_t.lo, sin_t.hi, cos_t.lo, cos_t.hi, upper, row_ptr, pairs, float(d2.t_min), float(d2.t_max),
                w2, edges, in_lo, in_hi, out_lo, out_hi, inner, outer, status)
-    state = _Level(n1, nf, n2, codes, upper, row_ptr, pairs, status, out_lo <= out_hi)
+    seconds["pairs"] += time.perf_counter() - clock
+    state = _Level(n1, nf, n2, codes, upper, row_ptr, pairs, status, out_lo <= out_hi,
+                   (seconds["upper"], seconds["lower"], seconds["pairs"]), (codes.size if upper_new else 0,
+                                                                            int(todo.sum()), pairs.size))
     return int(inner.sum()), int(outer.sum()), n1 * nf * n2 * n2, state
-
-
-def _growth(last: tuple[int, ...], nxt: tuple[int, int, int]) -> float:
-    """How many times the last level's work the next one takes, about: the larger growth of
-    module 2's pairs (``n1 n2^2``) and of module 1's boxes (``n1 nf``)."""
-    if len(last) != 3:
-        return 8.0
-    pairs = nxt[0] * nxt[2] ** 2 / (last[0] * last[2] ** 2)
-    boxes = nxt[0] * nxt[1] / (last[0] * last[1])
-    return float(max(pairs, boxes, 1.0))
 
 
 def _share(count: int, cells: int, up: bool) -> float:
@@ -377,7 +402,7 @@ def certified_stack(stack: Stack, precision: float = 5e-2, budget: float | None 
         Target relative gap ``(outer - inner) / inner``; refinement stops there.
     budget : float, optional
         No level is started that would end after it, its cost extrapolated from the last
-        level's (:func:`_growth`) [s]; default :data:`DEFAULT_BUDGET`.
+        level's (``_Level.predict``) [s]; default :data:`DEFAULT_BUDGET`.
     levels : tuple of (int, int, int)
         Resolutions to try in turn, powers of two (default :data:`LEVELS`).
 
@@ -410,7 +435,7 @@ def certified_stack(stack: Stack, precision: float = 5e-2, budget: float | None 
     prev: _Level | None = None
     for n1, nf, n2 in levels:
         elapsed = time.perf_counter() - start
-        if history and elapsed + _growth(resolution, (n1, nf, n2)) * last > budget:
+        if prev is not None and elapsed + prev.predict(n1, nf, n2) > budget:
             break
         t0 = time.perf_counter()
         c_in, c_out, cells, prev = _level(stack, n1, nf, n2, prev)
