@@ -193,7 +193,7 @@ def main() -> None:
     from tdesign.certified.stack import certified_stack
     from tdesign.stack import BUILTIN_STACKS
 
-    cert_s2 = certified_stack(BUILTIN_STACKS["s2"], 5e-2, 60.0)
+    cert_s2 = certified_stack(BUILTIN_STACKS["s2"], 5e-2)
     cells = int(np.prod(cert_s2.resolution[:2])) * cert_s2.resolution[2] ** 2
     curve = "; ".join(f"{'x'.join(map(str, h['resolution']))}: gap "
                       f"{(h['outer_fraction'] - h['inner_fraction']) / h['inner_fraction']:.3g} in {h['seconds']:.2f} s"
@@ -201,7 +201,8 @@ def main() -> None:
     rows.append({"case": "certified_s2_4torus", "poses": cells, "seconds": cert_s2.seconds,
                  "poses_per_second": cells / cert_s2.seconds, "agreement_with_lp": "",
                  "note": f"4-D boxes of the last level; share in [{cert_s2.inner_fraction:.5f}, "
-                         f"{cert_s2.outer_fraction:.5f}], gap {cert_s2.relative_gap:.3g} (target <= 5e-2 in < 60 s); "
+                         f"{cert_s2.outer_fraction:.5f}], gap {cert_s2.relative_gap:.3g} "
+                         "(target <= 5e-2 in < 60 s; default work budget); "
                          f"per level {curve}"})
     print(f"certified s2: {cert_s2.seconds:.2f} s, gap {cert_s2.relative_gap:.3g}")
 

@@ -14,7 +14,7 @@ outer bound of the union (poses feasible for some build). The figure shows the b
 both designs with the grid-2000 outline.
 
 For the stack s2 (``--stack-out``): the certified inner and outer shares of its 4-torus
-(``tdesign.certified.stack``, refined within ``--stack-budget`` seconds), beside the model
+(``tdesign.certified.stack``, its default work budget), beside the model
 guide's reference share and the grid shares at 32^4 and 40^4 with their discretisation
 error (boundary cells' share), each checked against the bounds widened by it.
 """
@@ -48,22 +48,22 @@ STACK_REFERENCE = 0.01982
 STACK_GRIDS = (32, 40)
 
 
-def stack_rows(precision: float, budget: float) -> tuple[list[dict[str, Any]], dict[str, Any]]:
+def stack_rows(precision: float) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     """Rows of the stack table: reference, grid shares, certified bounds (shares [1])."""
     stack = BUILTIN_STACKS[STACK]
-    cert = certified_stack(stack, precision, budget)
+    cert = certified_stack(stack, precision)
     lo, hi = cert.inner_fraction, cert.outer_fraction
     base = {"stack": STACK, "inner_fraction": lo, "outer_fraction": hi,
             "relative_gap": cert.relative_gap if lo > 0 else ""}
     rows = [{**base, "case": "reference", "grid": 32, "share": STACK_REFERENCE, "error": "",
-             "within_widened_bounds": lo <= STACK_REFERENCE <= hi, "seconds": "", "resolution": ""}]
+             "within_widened_bounds": lo <= STACK_REFERENCE <= hi, "work": "", "resolution": ""}]
     for n in STACK_GRIDS:
         share, err = grid_share_error(stack, n)
         rows.append({**base, "case": "grid", "grid": n, "share": share, "error": err,
-                     "within_widened_bounds": lo - err <= share <= hi + err, "seconds": "",
+                     "within_widened_bounds": lo - err <= share <= hi + err, "work": "",
                      "resolution": ""})
     rows.append({**base, "case": "certified", "grid": 0, "share": 0.5 * (lo + hi), "error": 0.5 * (hi - lo),
-                 "within_widened_bounds": True, "seconds": cert.seconds,
+                 "within_widened_bounds": True, "work": sum(h["work"] for h in cert.history),
                  "resolution": "x".join(str(r) for r in cert.resolution)})
     for h in cert.history:
         r = h["resolution"]
@@ -72,7 +72,7 @@ def stack_rows(precision: float, budget: float) -> tuple[list[dict[str, Any]], d
                      "share": 0.5 * (h["inner_fraction"] + h["outer_fraction"]),
                      "error": 0.5 * (h["outer_fraction"] - h["inner_fraction"]), "inner_fraction": h["inner_fraction"],
                      "outer_fraction": h["outer_fraction"], "relative_gap": gap, "within_widened_bounds": True,
-                     "seconds": h["seconds"], "resolution": "x".join(str(v) for v in r)})
+                     "work": h["work"], "resolution": "x".join(str(v) for v in r)})
     return rows, stack.to_dict()
 
 
@@ -86,16 +86,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--tol", type=float, default=1e-4, help="half-width on every length [m]")
     parser.add_argument("--stack-out", type=Path, default=Path("reports/tables/certified_stack.csv"))
     parser.add_argument("--stack-precision", type=float, default=5e-2)
-    parser.add_argument("--stack-budget", type=float, default=60.0, help="refinement wall time [s]")
     args = parser.parse_args(argv)
 
-    s_rows, s_meta = stack_rows(args.stack_precision, args.stack_budget)
+    s_rows, s_meta = stack_rows(args.stack_precision)
     write_csv(args.stack_out, pd.DataFrame(s_rows), provenance(
-        s_meta, f"tdesign.certified.stack.certified_stack(s2, {args.stack_precision}, budget "
-        f"{args.stack_budget} s); grid rows: tdesign.stack.workspace.two_module_grid(s2, n), error = share "
+        s_meta, f"tdesign.certified.stack.certified_stack(s2, {args.stack_precision}) (its default work "
+        "budget); grid rows: tdesign.stack.workspace.two_module_grid(s2, n), error = share "
         "of boundary cells; reference: the model guide's share (grids 32^4 and 40^4); level rows: the "
         "bounds of each refinement level (resolution theta_1 x phi_1 x (theta_2, phi_2) per axis) and "
-        "its wall time", precision=args.stack_precision))
+        "its work (boxes enclosed x 20 + pairs counted)", precision=args.stack_precision))
 
     rows: list[dict[str, Any]] = []
     z_rows: list[dict[str, Any]] = []

@@ -478,12 +478,13 @@ def _certified_section(reports: Path) -> list[str]:
                 "4-torus proven feasible, outer_fraction the share not proven infeasible; the reference "
                 "and the grid shares must lie within them, a grid's widened by its boundary cells' share "
                 f"(error). Target gap {target:g}: "
-                + ("met." if met else "not met within the time budget; the level rows show the gap "
-                   "against the wall time of each refinement level (the gap about halves per doubling "
-                   "of the resolution, the time grows about eightfold).")
+                + ("met." if met else "not met within the work budget; the level rows show the gap "
+                   "and the work (boxes enclosed x 20 + pairs counted) of each refinement level: the gap "
+                   "about halves per level while the work grows two- to eightfold (wall times in "
+                   "`bench.csv`).")
                 + f" ({s_meta.get('method', '')}; `tdesign workspace s2 --certified --precision P`).", "",
                 _table(st, ["stack", "case", "grid", "resolution", "share", "error", "inner_fraction",
-                            "outer_fraction", "relative_gap", "within_widened_bounds", "seconds"]), ""]
+                            "outer_fraction", "relative_gap", "within_widened_bounds", "work"]), ""]
     return out
 
 

@@ -162,7 +162,7 @@ def test_bin_edges_are_found_exactly() -> None:
 def test_s2_bounds_contain_the_grid_shares_widened() -> None:
     """The model guide's reference and the 32^4 and 40^4 grid shares lie within the bounds,
     each grid's widened by its discretisation error; the bounds close as the boxes shrink."""
-    cert = certified_stack(S2, 0.01, budget=1e9, levels=FAST)
+    cert = certified_stack(S2, 0.01, work=1e12, levels=FAST)
     assert 0.0 < cert.inner_fraction <= 0.01982 <= cert.outer_fraction
     for n in (32, 40):
         share, err = grid_share_error(S2, n)
@@ -177,8 +177,8 @@ def test_s2_bounds_contain_the_grid_shares_widened() -> None:
 def test_module_limited_stack() -> None:
     """Module 2 with weak cables limits the arm: the bounds hold its grid shares too, below s2's."""
     weak = S2.replace_module(2, t_max=2.0)
-    cert = certified_stack(weak, 0.01, budget=1e9, levels=FAST[:2])
-    base = certified_stack(S2, 0.01, budget=1e9, levels=FAST[:2])
+    cert = certified_stack(weak, 0.01, work=1e12, levels=FAST[:2])
+    base = certified_stack(S2, 0.01, work=1e12, levels=FAST[:2])
     assert cert.outer_fraction < base.outer_fraction
     for n in (32, 40):
         share, err = grid_share_error(weak, n)
@@ -200,7 +200,7 @@ def test_cli_certified_stack(tmp_path, monkeypatch) -> None:
     import tdesign.certified.stack as cs
 
     out = tmp_path / "s2.json"
-    monkeypatch.setattr(cs, "DEFAULT_BUDGET", 0.0)  # one level only
+    monkeypatch.setattr(cs, "DEFAULT_WORK", 0.0)  # one level only
     result = runner.invoke(app, ["workspace", "s2", "--grid", "8", "--tip-cells", "8", "--tip-grid", "8",
                                  "--certified", "--precision", "0.5", "--json", str(out)])
     assert result.exit_code == 3, result.output

@@ -23,8 +23,8 @@ numerator zero). The counts are integers of finest cells; the shares are their q
 the number of cells, rounded outwards.
 
 Refinement: the resolution doubles level by level (:data:`LEVELS`) until the relative gap
-``(outer - inner) / inner`` is below the precision, or the next level would end after the
-time budget. A level decides only inside what the last one left open: the pairs ``T x B``
+``(outer - inner) / inner`` is below the precision, or the next level's work (counted before
+it runs) would exceed the budget. A level decides only inside what the last one left open: the pairs ``T x B``
 whose module 2 was proven infeasible, the boxes ``T x F`` where module 1 holds no moment,
 and the boxes ``B`` infeasible at every ``theta_1`` have no children (a box inside a proven
 infeasible one is infeasible). Each level's bounds are proven on their own; the result
@@ -60,8 +60,13 @@ LEVELS: tuple[tuple[int, int, int], ...] = (
     (32, 32, 32), (64, 64, 64), (128, 128, 128), (256, 256, 256), (512, 512, 512), (1024, 1024, 512),
     (2048, 2048, 512), (2048, 2048, 1024), (4096, 4096, 1024),
 )
-#: Default wall-time budget of the refinement [s].
-DEFAULT_BUDGET = 60.0
+#: Cost of enclosing one box (module 1 or 2) in units of one pair of the compiled count
+#: (measured: about 4 us a box, 0.2 us a pair, on 2 cores).
+WORK_PER_BOX = 20.0
+#: Default work budget: no level starts whose work would take the total past it (about
+#: 40 s on 2 cores; for s2 the levels up to 1024 x 1024 x 512). Counted, not timed, so
+#: the result is the same on every machine.
+DEFAULT_WORK = 1.2e8
 
 
 @dataclass(frozen=True)
@@ -266,23 +271,20 @@ class _Level:
     seconds: tuple[float, float, float] = (0.0, 0.0, 0.0)
     sizes: tuple[int, int, int] = (0, 0, 0)
 
-    def predict(self, n1: int, nf: int, n2: int) -> float:
-        """Wall time of the next level at this resolution, from this one's [s].
-
-        Its boxes ``B`` to enclose, boxes ``T x F`` and pairs are known exactly before it
-        runs (the children of what this level left open); each part's time is scaled by
-        its count over this level's.
-        """
+    def next_work(self, n1: int, nf: int, n2: int) -> float:
+        """Work of the next level at this resolution (:data:`WORK_PER_BOX` per box enclosed,
+        1 per pair), known exactly before it runs: the children of what this level left open."""
         r1, rf, r2 = n1 // self.n1, nf // self.nf, n2 // self.n2
         keep = self.status != 0
         used = np.zeros(self.codes.size, dtype=bool)
         used[self.pairs[keep]] = True
-        counts = (int(used.sum()) * r2 * r2 if r2 > 1 else 0, int(self.held.sum()) * r1 * rf,
-                  int(keep.sum()) * r1 * r2 * r2)
-        rates = [t / n if n else 0.0 for t, n in zip(self.seconds, self.sizes, strict=True)]
-        if not self.sizes[0]:  # module 2's boxes were reused here: take module 1's rate per box
-            rates[0] = rates[1]
-        return float(sum(r * c for r, c in zip(rates, counts, strict=True)))
+        boxes = (int(used.sum()) * r2 * r2 if r2 > 1 else 0) + int(self.held.sum()) * r1 * rf
+        return float(WORK_PER_BOX * boxes + int(keep.sum()) * r1 * r2 * r2)
+
+    @property
+    def work(self) -> float:
+        """Work of this level (as :meth:`next_work`)."""
+        return float(WORK_PER_BOX * (self.sizes[0] + self.sizes[1]) + self.sizes[2])
 
 
 def _children(prev: _Level, n1: int, n2: int) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64],
@@ -390,7 +392,7 @@ def _share(count: int, cells: int, up: bool) -> float:
     return float(np.nextafter(q, np.inf if up else -np.inf)) if count else 0.0
 
 
-def certified_stack(stack: Stack, precision: float = 5e-2, budget: float | None = None,
+def certified_stack(stack: Stack, precision: float = 5e-2, work: float | None = None,
                     levels: tuple[tuple[int, int, int], ...] = LEVELS) -> CertifiedStack:
     """Prove inner and outer bounds of a stack's feasible share of its 2N-torus.
 
@@ -400,9 +402,10 @@ def certified_stack(stack: Stack, precision: float = 5e-2, budget: float | None 
         One or two modules.
     precision : float
         Target relative gap ``(outer - inner) / inner``; refinement stops there.
-    budget : float, optional
-        No level is started that would end after it, its cost extrapolated from the last
-        level's (``_Level.predict``) [s]; default :data:`DEFAULT_BUDGET`.
+    work : float, optional
+        No level is started whose work (boxes enclosed times :data:`WORK_PER_BOX` plus pairs
+        counted, known before it runs) would take the total past it; default
+        :data:`DEFAULT_WORK`. The first level always runs.
     levels : tuple of (int, int, int)
         Resolutions to try in turn, powers of two (default :data:`LEVELS`).
 
@@ -413,7 +416,7 @@ def certified_stack(stack: Stack, precision: float = 5e-2, budget: float | None 
     from tdesign.certified import certified_workspace, check_precision
 
     check_precision(precision)
-    budget = DEFAULT_BUDGET if budget is None else float(budget)
+    budget = DEFAULT_WORK if work is None else float(work)
     if stack.n_modules > 2:
         raise InputError("stack", f"a certified share needs one or two modules, got {stack.n_modules}")
     start = time.perf_counter()
@@ -432,19 +435,20 @@ def certified_stack(stack: Stack, precision: float = 5e-2, budget: float | None 
     outer = 1.0
     resolution: tuple[int, ...] = ()
     last = 0.0
+    done = 0.0
     prev: _Level | None = None
     for n1, nf, n2 in levels:
-        elapsed = time.perf_counter() - start
-        if prev is not None and elapsed + prev.predict(n1, nf, n2) > budget:
+        if prev is not None and done + prev.next_work(n1, nf, n2) > budget:
             break
         t0 = time.perf_counter()
         c_in, c_out, cells, prev = _level(stack, n1, nf, n2, prev)
         last = time.perf_counter() - t0
+        done += prev.work
         inner = max(inner, _share(c_in, cells, up=False))
         outer = min(outer, _share(c_out, cells, up=True))
         resolution = (n1, nf, n2)
         history.append({"resolution": [n1, nf, n2], "inner_fraction": inner, "outer_fraction": outer,
-                        "seconds": last})
+                        "work": prev.work, "seconds": last})
         if inner > 0.0 and (outer - inner) <= precision * inner:
             break
     return CertifiedStack(stack, inner, outer, resolution, tuple(history), float(precision),

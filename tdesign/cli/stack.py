@@ -174,7 +174,7 @@ def workspace_stack(stack: Stack, design_arg: str, grid: int, method: str, json_
         if not cert.relative_gap <= cert.precision:
             typer.echo(
                 f"certified: stopped short of --precision {cert.precision:g} at a gap of {cert.relative_gap:.3g} "
-                "(the certifier's time budget); the bounds above hold, the target was not met", err=True,
+                "(the certifier's work budget); the bounds above hold, the target was not met", err=True,
             )
             raise typer.Exit(3)
 

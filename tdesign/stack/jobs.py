@@ -132,7 +132,7 @@ def stack_pose_statics(stack: Stack | str | Path, theta: npt.ArrayLike, phi: npt
 
 
 def certified_stack_workspace(stack: Stack | str | Path, precision: float = 5e-2,
-                              budget: float = 60.0) -> CertifiedStack:
+                              work: float | None = None) -> CertifiedStack:
     """Proven inner and outer bounds of a stack's feasible share (``workspace STACK --certified``).
 
     Parameters
@@ -141,8 +141,10 @@ def certified_stack_workspace(stack: Stack | str | Path, precision: float = 5e-2
         One or two modules.
     precision : float
         Target relative gap ``(outer - inner) / inner`` [1].
-    budget : float
-        Wall time after which no finer level is started [s].
+    work : float, optional
+        Work budget of the refinement (boxes enclosed and pairs counted, see
+        :func:`tdesign.certified.stack.certified_stack`); the default takes s2 about 40 s
+        on 2 cores.
 
     Returns
     -------
@@ -153,10 +155,10 @@ def certified_stack_workspace(stack: Stack | str | Path, precision: float = 5e-2
     Examples
     --------
     >>> import tdesign
-    >>> c = tdesign.certified_stack_workspace("s2", precision=0.9, budget=1.0)
+    >>> c = tdesign.certified_stack_workspace("s2", precision=0.9, work=1e6)
     >>> c.inner_fraction <= 0.01982 <= c.outer_fraction
     True
     """
     from tdesign.certified.stack import certified_stack
 
-    return certified_stack(as_stack(stack), precision, budget)
+    return certified_stack(as_stack(stack), precision, work)
