@@ -10,7 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from tdesign.certified import certified_workspace
-from tdesign.certified.loads import enclose_functions, lower_ratios, lower_rows, upper_rows
+from tdesign.certified.loads import enclose_functions, lower_ratios, lower_rows, upper_rows, weights
 from tdesign.certified.stack import (
     _edges,
     _level,
@@ -50,11 +50,11 @@ def test_upper_and_lower_rows_give_the_stack_tensions() -> None:
     """At degenerate boxes the rows reproduce every module's closed-form tensions."""
     d1, d2 = S2.modules
     w2 = d2.mass * d2.g
-    force = d1.mass * d1.g + w2
+    weight, force = weights((d2.mass,), d2.g), weights((d1.mass, d2.mass), d1.g)
     rng = np.random.default_rng(3)
     f = rng.uniform(-1.0, 1.0, (4, 40))
     t = module_tensions(S2, np.pi * f[[0, 2]].T, np.pi * f[[1, 3]].T)[0]
-    lo, hi = enclose_functions(lambda ct, st, cp, sp: upper_rows(ct, st, cp, sp, d2, w2), f[2], f[2], f[3], f[3])
+    lo, hi = enclose_functions(lambda ct, st, cp, sp: upper_rows(ct, st, cp, sp, d2, weight), f[2], f[2], f[3], f[3])
     m = 0.5 * (lo + hi)
     s1, c1 = np.sin(np.pi * f[0]), np.cos(np.pi * f[0])
     np.testing.assert_allclose(((s1 * m[1:4] + c1 * m[4:7]) / m[0]).T, t[:, 1], rtol=1e-9, atol=1e-9)
@@ -70,10 +70,11 @@ def test_moment_bounds_nest_the_pointwise_intervals(n: int) -> None:
     every feasible moment inside the outer interval."""
     d1, d2 = S2.modules
     force = (d1.mass + d2.mass) * d1.g
+    load = weights((d1.mass, d2.mass), d1.g)
     rng = np.random.default_rng(n)
     idx = rng.integers(0, n, (2, 300))
     lo_e, hi_e = _edges(n)
-    lo, hi = enclose_functions(lambda ct, st, cp, sp: lower_ratios(ct, st, cp, sp, d1, force),
+    lo, hi = enclose_functions(lambda ct, st, cp, sp: lower_ratios(ct, st, cp, sp, d1, load),
                                lo_e[idx[0]], hi_e[idx[0]], lo_e[idx[1]], hi_e[idx[1]])
     in_lo, in_hi, out_lo, out_hi = moment_bounds(lo, hi)
     plain = moment_bounds(lo[:10], hi[:10])  # without the tight moments: nested in the above
@@ -100,7 +101,7 @@ def test_moment_bounds_nest_the_pointwise_intervals(n: int) -> None:
 def test_kernel_status_agrees_with_pointwise_feasibility() -> None:
     """Module 2 proven feasible (infeasible) on T x B: feasible (infeasible) at sampled poses."""
     d2 = S2.modules[1]
-    w2 = d2.mass * d2.g
+    w2 = weights((d2.mass,), d2.g)
     n1, n2 = 16, 32
     t_lo, t_hi = _edges(n1)
     b_lo, b_hi = _edges(n2)
@@ -116,7 +117,7 @@ def test_kernel_status_agrees_with_pointwise_feasibility() -> None:
     inner, outer = np.zeros(n1, dtype=np.int64), np.zeros(n1, dtype=np.int64)
     row_ptr = np.arange(n1 + 1, dtype=np.int64) * m
     pairs = np.tile(np.arange(m, dtype=np.int32), n1)
-    count_rows(s.lo, s.hi, c.lo, c.hi, upper, row_ptr, pairs, d2.t_min, d2.t_max, w2, edges,
+    count_rows(s.lo, s.hi, c.lo, c.hi, upper, row_ptr, pairs, d2.t_min, d2.t_max, float(w2.lo), float(w2.hi), edges,
                wide[0], wide[1], wide[0].copy(), wide[1].copy(), inner, outer, status)
     status = status.reshape(n1, m)
     assert (status == 1).any()

@@ -41,7 +41,7 @@ from tdesign.certified.interval import Dual, Interval, _down, _up, norm, square
 from tdesign.certified.trig import cos_sin_pi, cos_sin_pi_box, times_pi
 from tdesign.design import Design
 
-__all__ = ["cofactors", "enclose_functions", "lower_ratios", "lower_rows", "quotient", "upper_rows"]
+__all__ = ["cofactors", "enclose_functions", "lower_ratios", "lower_rows", "quotient", "upper_rows", "weights"]
 
 FloatArray = npt.NDArray[np.float64]
 Num = Any  # Interval or Dual
@@ -63,12 +63,21 @@ def _params(design: Design) -> dict[str, Num]:
     return {f: Interval.exact(float(getattr(design, f))) for f in ("b0", "b1", "h0", "h1", "l0")}
 
 
-def upper_rows(ct: Num, st: Num, cp: Num, sp: Num, design: Design, weight: float) -> list[Num]:
-    """``D``, ``P_0..2``, ``Q_0..2`` [N m^3 .. scaled], ``x``, ``y`` [m] of a module whose load
-    is ``weight (-sin a, -cos a, 0)`` [N] (see the module docstring)."""
+def weights(masses: tuple[float, ...], g: float) -> Interval:
+    """Enclosure of ``g`` times the sum of the masses [N] (every sum and product rounded
+    outwards: the loads are the exact reals of the float inputs)."""
+    total = Interval.exact(0.0)
+    for m in masses:
+        total = total + Interval.exact(m) * g
+    return total
+
+
+def upper_rows(ct: Num, st: Num, cp: Num, sp: Num, design: Design, weight: Interval) -> list[Num]:
+    """``D``, ``P_0..2``, ``Q_0..2``, ``x``, ``y`` [m] of a module whose load is
+    ``weight (-sin a, -cos a, 0)`` (``weight`` an enclosure [N]; see the module docstring)."""
     p = _params(design)
     det, c, lengths = cofactors(ct, st, cp, sp, p)
-    w = Interval.exact(weight)
+    w = weight
     rows_p = [(lengths[i] * c[0][i]) * w for i in range(3)]
     rows_q = [(lengths[i] * c[1][i]) * w for i in range(3)]
     x = p["l0"] * cp - p["h1"] * st
@@ -76,9 +85,9 @@ def upper_rows(ct: Num, st: Num, cp: Num, sp: Num, design: Design, weight: float
     return [det, *rows_p, *rows_q, x, y]
 
 
-def lower_rows(ct: Num, st: Num, cp: Num, sp: Num, design: Design, force: float) -> list[Num]:
+def lower_rows(ct: Num, st: Num, cp: Num, sp: Num, design: Design, force: Interval) -> list[Num]:
     """``D``, ``a_0..2``, ``b_0..2``, ``J_0..2`` of a module carrying ``(0, -force, M)``
-    (force [N]; see the module docstring)."""
+    (``force`` an enclosure [N]; see the module docstring)."""
     p = _params(design)
     det, c, lengths = cofactors(ct, st, cp, sp, p)
     k = [(lengths[i] * c[1][i]) * force for i in range(3)]
@@ -90,10 +99,11 @@ def lower_rows(ct: Num, st: Num, cp: Num, sp: Num, design: Design, force: float)
 
 def _reciprocal(x: Interval) -> Interval:
     """``1 / x`` where ``x`` has one strict sign (IEEE division is correctly rounded, one
-    ulp outward holds it); ``[1, 1]`` elsewhere (the callers discard those)."""
+    ulp outward holds it); NaN elsewhere, which every later operation keeps (the callers
+    use a quotient only where it is finite)."""
     strict = (x.lo > 0.0) | (x.hi < 0.0)
-    lo = np.where(strict, x.hi, 1.0)
-    hi = np.where(strict, x.lo, 1.0)
+    lo = np.where(strict, x.hi, np.nan)
+    hi = np.where(strict, x.lo, np.nan)
     return Interval(_down(1.0 / lo), _up(1.0 / hi))
 
 
@@ -110,7 +120,7 @@ def quotient(e: Num, c: Num) -> Num:
     return e * _reciprocal(c)
 
 
-def lower_ratios(ct: Num, st: Num, cp: Num, sp: Num, design: Design, force: float) -> list[Num]:
+def lower_ratios(ct: Num, st: Num, cp: Num, sp: Num, design: Design, force: Interval) -> list[Num]:
     """:func:`lower_rows`, the moments ``a_i / J_i`` and ``-b_i / J_i`` where each
     constraint of cable ``i`` is tight [N m], and the natural extensions of ``J_i`` (19
     functions; the ratios are valid on a box where that natural extension has one strict

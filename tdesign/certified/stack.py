@@ -44,7 +44,7 @@ import numpy as np
 import numpy.typing as npt
 
 from tdesign.certified.interval import Interval
-from tdesign.certified.loads import enclose_functions, lower_ratios, upper_rows
+from tdesign.certified.loads import enclose_functions, lower_ratios, upper_rows, weights
 from tdesign.certified.trig import PI, cos_sin_pi_box
 from tdesign.errors import InputError
 from tdesign.stack.model import Stack
@@ -196,6 +196,9 @@ def moment_bounds(lo: FloatArray, hi: FloatArray) -> tuple[FloatArray, FloatArra
             b = (lo[4 + i], hi[4 + i]) if s > 0 else (-hi[4 + i], -lo[4 + i])
             j = (lo[7 + i], hi[7 + i]) if s > 0 else (-hi[7 + i], -lo[7 + i])
             valid = ((lo[16 + i] > 0.0) | (hi[16 + i] < 0.0)) if ratios else np.zeros(shape, dtype=bool)
+            if ratios:  # a quotient is NaN where its denominator's enclosure (box or centre) reached 0
+                valid &= np.isfinite(lo[10 + i]) & np.isfinite(hi[10 + i]) & np.isfinite(lo[13 + i]) \
+                    & np.isfinite(hi[13 + i])
             for e, c, row in ((a, (-j[1], -j[0]), 10 + i), (b, j, 13 + i)):
                 # this constraint's inner interval, from [e] and [c] ...
                 c_lo, c_hi = np.full(shape, -np.inf), np.full(shape, np.inf)
@@ -332,8 +335,8 @@ def _level(stack: Stack, n1: int, nf: int, n2: int, prev: _Level | None = None) 
     if prev is not None and (n1 % prev.n1 or nf % prev.nf or n2 % prev.n2):
         prev = None  # not nested in the last level's boxes: nothing to reuse
     d1, d2 = stack.modules
-    w2 = d2.mass * d2.g
-    force = d1.mass * d1.g + w2
+    w2 = weights((d2.mass,), d2.g)
+    force = weights((d1.mass, d2.mass), d1.g)
     t_lo, t_hi = _edges(n1)
     f_lo, f_hi = _edges(nf)
     b_lo, b_hi = _edges(n2)
@@ -371,14 +374,13 @@ def _level(stack: Stack, n1: int, nf: int, n2: int, prev: _Level | None = None) 
     seconds["lower"] = time.perf_counter() - clock
     clock = time.perf_counter()
     cos_t, sin_t = cos_sin_pi_box(t_lo, t_hi)
-    reach = float(d2.l0 + d2.h1 + d2.h0)
-    m_max = 1.01 * w2 * reach
+    m_max = 1.01 * float(w2.hi) * float(d2.l0 + d2.h1 + d2.h0)  # bins only: any increasing edges do
     edges = np.concatenate([[-np.inf], np.linspace(-m_max, m_max, MOMENT_BINS + 1), [np.inf]])
     inner = np.zeros(n1, dtype=np.int64)
     outer = np.zeros(n1, dtype=np.int64)
     status = np.zeros(pairs.size, dtype=np.uint8)
     count_rows(sin_t.lo, sin_t.hi, cos_t.lo, cos_t.hi, upper, row_ptr, pairs, float(d2.t_min), float(d2.t_max),
-               w2, edges, in_lo, in_hi, out_lo, out_hi, inner, outer, status)
+               float(w2.lo), float(w2.hi), edges, in_lo, in_hi, out_lo, out_hi, inner, outer, status)
     seconds["pairs"] += time.perf_counter() - clock
     state = _Level(n1, nf, n2, codes, upper, row_ptr, pairs, status, out_lo <= out_hi,
                    (seconds["upper"], seconds["lower"], seconds["pairs"]), (codes.size if upper_new else 0,

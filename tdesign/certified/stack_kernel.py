@@ -92,7 +92,7 @@ def _ceil_edge(edges, first, inv_step, x):  # type: ignore[no-untyped-def]
 
 
 @kernel(inline=True)
-def count_row(s_lo, s_hi, c_lo, c_hi, upper, pairs, t_min, t_max, w2, edges,  # type: ignore[no-untyped-def]
+def count_row(s_lo, s_hi, c_lo, c_hi, upper, pairs, t_min, t_max, w2_lo, w2_hi, edges,  # type: ignore[no-untyped-def]
               in_lo, in_hi, out_lo, out_hi, status):
     """Proven and possible weight of ``T x F x B`` over every ``F`` and ``B`` for one ``T``.
 
@@ -106,8 +106,10 @@ def count_row(s_lo, s_hi, c_lo, c_hi, upper, pairs, t_min, t_max, w2, edges,  # 
         The boxes ``B`` (indices into ``upper``) to decide with ``T``; every other is
         already proven infeasible for module 2 on ``T x B``. Every box ``B``, ``F`` and ``T``
         has the volume of one cell of the level.
-    t_min, t_max, w2 : float
-        Module 2's tension bounds [N] and weight [N].
+    t_min, t_max : float
+        Module 2's tension bounds [N].
+    w2_lo, w2_hi : float
+        Enclosure of module 2's weight [N].
     edges : ndarray, shape (K,)
         Increasing bin edges of ``M`` [N m] (``-inf`` first, ``inf`` last).
     in_lo, in_hi, out_lo, out_hi : ndarray, shape (nF,)
@@ -168,7 +170,7 @@ def count_row(s_lo, s_hi, c_lo, c_hi, upper, pairs, t_min, t_max, w2, edges,  # 
         v_lo, v_hi = _mul(s_lo, s_hi, upper[0, 8, b], upper[1, 8, b])
         e_lo = _dn(u_lo - v_hi)
         e_hi = _upr(u_hi - v_lo)
-        mm_lo, mm_hi = _scale(-w2, e_lo, e_hi)
+        mm_lo, mm_hi = _mul(-w2_hi, -w2_lo, e_lo, e_hi)
         j_lo = _floor_edge(edges, first, inv_step, mm_lo)  # edges[j_lo] <= M_lo
         j_hi = _ceil_edge(edges, first, inv_step, mm_hi)  # edges[j_hi] >= M_hi
         w = 1
@@ -203,15 +205,15 @@ def count_row(s_lo, s_hi, c_lo, c_hi, upper, pairs, t_min, t_max, w2, edges,  # 
 
 
 @kernel(parallel=True)
-def count_rows(s_lo, s_hi, c_lo, c_hi, upper, row_ptr, pairs, t_min, t_max, w2, edges,  # type: ignore[no-untyped-def]
+def count_rows(s_lo, s_hi, c_lo, c_hi, upper, row_ptr, pairs, t_min, t_max, w2_lo, w2_hi, edges,  # type: ignore[no-untyped-def]
                in_lo, in_hi, out_lo, out_hi, inner, outer, status):
     """:func:`count_row` for every ``T``: row ``t``'s pairs are ``pairs[row_ptr[t]:row_ptr[t + 1]]``
     (their status the same slice of ``status``), its intervals row ``t`` of ``in_lo`` etc."""
     for t in prange(s_lo.size):
         a = row_ptr[t]
         b = row_ptr[t + 1]
-        inner[t], outer[t] = count_row(s_lo[t], s_hi[t], c_lo[t], c_hi[t], upper, pairs[a:b], t_min, t_max, w2,
-                                       edges, in_lo[t], in_hi[t], out_lo[t], out_hi[t], status[a:b])
+        inner[t], outer[t] = count_row(s_lo[t], s_hi[t], c_lo[t], c_hi[t], upper, pairs[a:b], t_min, t_max,
+                                       w2_lo, w2_hi, edges, in_lo[t], in_hi[t], out_lo[t], out_hi[t], status[a:b])
 
 
 @kernel()
