@@ -225,3 +225,50 @@ def test_cli_certified_stack_bad_input(args: list[str], text: str) -> None:
     assert len(lines) == 1
     assert text in lines[0]
     assert "Traceback" not in result.output
+
+
+def test_counts_bound_the_boxes_decided_one_by_one() -> None:
+    """The kernel's binned counts against every 4-D box decided on its own: the proven count is
+    at most the boxes proven one by one, the possible count at least those not excluded; sampled
+    poses of proven boxes are feasible, of excluded boxes infeasible (floating point)."""
+    from tdesign.certified.interval import Interval
+
+    n1, nf, n2 = 64, 64, 32
+    d1, d2 = S2.modules
+    inner, outer, cells, state = _level(S2, n1, nf, n2)
+    status = state.status.reshape(n1, n2 * n2)
+    t_lo, t_hi = _edges(n1)
+    b_lo, b_hi = _edges(n2)
+    tt, ff = (a.ravel() for a in np.meshgrid(np.arange(n1), np.arange(nf), indexing="ij"))
+    lo, hi = enclose_functions(lambda ct, st, cp, sp: lower_ratios(ct, st, cp, sp, d1, weights((d1.mass, d2.mass),
+                                                                                                d1.g)),
+                               t_lo[tt], t_hi[tt], t_lo[ff], t_hi[ff])
+    in_lo, in_hi, out_lo, out_hi = (v.reshape(n1, nf) for v in moment_bounds(lo, hi))
+    g0, g1 = (a.ravel() for a in np.meshgrid(b_lo, b_lo, indexing="ij"))
+    h0, h1 = (a.ravel() for a in np.meshgrid(b_hi, b_hi, indexing="ij"))
+    up_lo, up_hi = enclose_functions(lambda ct, st, cp, sp: upper_rows(ct, st, cp, sp, d2, weights((d2.mass,), d2.g)),
+                                     g0, h0, g1, h1)
+    c, s = cos_sin_pi_box(t_lo, t_hi)
+    cos_t = Interval(c.lo[:, None], c.hi[:, None])
+    sin_t = Interval(s.lo[:, None], s.hi[:, None])
+    moment = (cos_t * Interval(up_lo[7], up_hi[7]) - sin_t * Interval(up_lo[8], up_hi[8])) * \
+        (-weights((d2.mass,), d2.g))  # (n1, n2^2)
+    m_lo, m_hi = moment.lo[:, None, :], moment.hi[:, None, :]
+    proven = (status[:, None, :] == 1) & (m_lo >= in_lo[:, :, None]) & (m_hi <= in_hi[:, :, None])
+    possible = (status[:, None, :] != 0) & (m_hi >= out_lo[:, :, None]) & (m_lo <= out_hi[:, :, None]) \
+        & (out_lo <= out_hi)[:, :, None]
+    assert 0 < inner <= proven.sum()
+    assert outer >= possible.sum()
+    assert proven.sum() < possible.sum() < cells
+    rng = np.random.default_rng(11)
+    for mask, expect in ((proven, True), (~possible, False)):
+        i, j, q = np.nonzero(mask)
+        pick = rng.choice(i.size, size=min(i.size, 2000), replace=False)
+        i, j, q = i[pick], j[pick], q[pick]
+        u = rng.uniform(0.02, 0.98, (4, i.size))
+        th1 = np.pi * (t_lo[i] + u[0] * 2.0 / n1)
+        ph1 = np.pi * (t_lo[j] + u[1] * 2.0 / nf)
+        th2 = np.pi * (g0[q] + u[2] * 2.0 / n2)
+        ph2 = np.pi * (g1[q] + u[3] * 2.0 / n2)
+        feas = module_feasibility(S2, np.stack([th1, th2], -1), np.stack([ph1, ph2], -1)).all(axis=1)
+        assert (feas == expect).all()
