@@ -58,15 +58,15 @@ MOMENT_BINS = 1 << 14
 #: Resolutions tried, ``(n_theta1, n_phi1, n_2)``: ``n_2^2`` boxes of ``(theta_2, phi_2)``.
 LEVELS: tuple[tuple[int, int, int], ...] = (
     (32, 32, 32), (64, 64, 64), (128, 128, 128), (256, 256, 256), (512, 512, 512), (1024, 1024, 512),
-    (2048, 2048, 512), (2048, 2048, 1024), (4096, 4096, 1024),
+    (2048, 2048, 512), (4096, 4096, 512), (4096, 4096, 1024),
 )
 #: Cost of enclosing one box (module 1 or 2) in units of one pair of the compiled count
 #: (measured: about 4 us a box, 0.2 us a pair, on 2 cores).
 WORK_PER_BOX = 20.0
-#: Default work budget: no level starts whose work would take the total past it (about
-#: 40 s on 2 cores; for s2 the levels up to 1024 x 1024 x 512). Counted, not timed, so
-#: the result is the same on every machine.
-DEFAULT_WORK = 1.2e8
+#: Default work budget: no level starts whose work would take the total past it (for s2
+#: the levels up to 2048 x 2048 x 512, 1.8e8). Counted, not timed, so the result is the
+#: same on every machine; the time is in the bench.
+DEFAULT_WORK = 3.0e8
 
 
 @dataclass(frozen=True)

@@ -50,10 +50,11 @@ def workspace(
     wrench: WrenchOpt = None,
     force_disc: ForceDiscOpt = None,
     certified: Annotated[bool, typer.Option(
-        "--certified", help="Also prove inner and outer bounds of the joint and narrow areas (interval analysis)."
+        "--certified", help="Also prove inner and outer bounds of the joint and narrow areas (interval analysis); "
+        "for a stack of one or two modules, of the feasible share of its torus."
     )] = False,
     precision: Annotated[float, typer.Option(
-        "--precision", help="Target (outer - inner) / inner of the certified joint area.", metavar="REL"
+        "--precision", help="Target (outer - inner) / inner of the certified joint area (share).", metavar="REL"
     )] = 1e-3,
     tols: Annotated[list[str] | None, typer.Option(
         "--tol", help="Certify for every design with this field within +- HW (repeatable).", metavar="NAME=HW"

@@ -143,8 +143,8 @@ def certified_stack_workspace(stack: Stack | str | Path, precision: float = 5e-2
         Target relative gap ``(outer - inner) / inner`` [1].
     work : float, optional
         Work budget of the refinement (boxes enclosed and pairs counted, see
-        :func:`tdesign.certified.stack.certified_stack`); the default takes s2 about 40 s
-        on 2 cores.
+        :func:`tdesign.certified.stack.certified_stack`; its default for s2 stops after the
+        2048 x 2048 x 512 level).
 
     Returns
     -------
