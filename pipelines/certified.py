@@ -55,13 +55,16 @@ def stack_rows(precision: float) -> tuple[list[dict[str, Any]], dict[str, Any]]:
     lo, hi = cert.inner_fraction, cert.outer_fraction
     base = {"stack": STACK, "inner_fraction": lo, "outer_fraction": hi,
             "relative_gap": cert.relative_gap if lo > 0 else ""}
-    rows = [{**base, "case": "reference", "grid": 32, "share": STACK_REFERENCE, "error": "",
-             "within_widened_bounds": lo <= STACK_REFERENCE <= hi, "work": "", "resolution": ""}]
+    rows: list[dict[str, Any]] = []
     for n in STACK_GRIDS:
         share, err = grid_share_error(stack, n)
         rows.append({**base, "case": "grid", "grid": n, "share": share, "error": err,
-                     "within_widened_bounds": lo - err <= share <= hi + err, "work": "",
-                     "resolution": ""})
+                     "within_widened_bounds": lo - err <= share <= hi + err, "work": 0, "resolution": ""})
+    # the reference is a count of the 32^4 grid: its error is that grid's
+    ref_err = float(rows[0]["error"])
+    rows.insert(0, {**base, "case": "reference", "grid": STACK_GRIDS[0], "share": STACK_REFERENCE, "error": ref_err,
+                    "within_widened_bounds": lo - ref_err <= STACK_REFERENCE <= hi + ref_err, "work": 0,
+                    "resolution": ""})
     rows.append({**base, "case": "certified", "grid": 0, "share": 0.5 * (lo + hi), "error": 0.5 * (hi - lo),
                  "within_widened_bounds": True, "work": sum(h["work"] for h in cert.history),
                  "resolution": "x".join(str(r) for r in cert.resolution)})
@@ -91,10 +94,11 @@ def main(argv: list[str] | None = None) -> int:
     s_rows, s_meta = stack_rows(args.stack_precision)
     write_csv(args.stack_out, pd.DataFrame(s_rows), provenance(
         s_meta, f"tdesign.certified.stack.certified_stack(s2, {args.stack_precision}) (its default work "
-        "budget); grid rows: tdesign.stack.workspace.two_module_grid(s2, n), error = share "
-        "of boundary cells; reference: the model guide's share (grids 32^4 and 40^4); level rows: the "
-        "bounds of each refinement level (resolution theta_1 x phi_1 x (theta_2, phi_2) per axis) and "
-        "its work (boxes enclosed x 20 + pairs counted)", precision=args.stack_precision))
+        "budget); grid rows: tdesign.stack.workspace.two_module_grid(s2, n), error = share of boundary "
+        "cells; reference: the model guide's share (grids 32^4 and 40^4; error: the 32^4 grid's); work 0: "
+        "not a certification; level rows: the bounds of each refinement level (resolution theta_1 x phi_1 x "
+        "(theta_2, phi_2) per axis) and its work (boxes enclosed x 20 + pairs counted)",
+        precision=args.stack_precision))
 
     rows: list[dict[str, Any]] = []
     z_rows: list[dict[str, Any]] = []
