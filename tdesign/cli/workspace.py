@@ -50,10 +50,11 @@ def workspace(
     wrench: WrenchOpt = None,
     force_disc: ForceDiscOpt = None,
     certified: Annotated[bool, typer.Option(
-        "--certified", help="Also prove inner and outer bounds of the joint and narrow areas (interval analysis)."
+        "--certified", help="Also prove inner and outer bounds of the joint and narrow areas (interval analysis); "
+        "for a stack of one or two modules, of the feasible share of its torus."
     )] = False,
     precision: Annotated[float, typer.Option(
-        "--precision", help="Target (outer - inner) / inner of the certified joint area.", metavar="REL"
+        "--precision", help="Target (outer - inner) / inner of the certified joint area (share).", metavar="REL"
     )] = 1e-3,
     tols: Annotated[list[str] | None, typer.Option(
         "--tol", help="Certify for every design with this field within +- HW (repeatable).", metavar="NAME=HW"
@@ -87,7 +88,8 @@ def workspace(
             workspace_stack(load_stack(design, sets or ()), design, 64 if grid is None else grid, method, json_path,
                             plot_path,
                             samples, scrambles, tip_cells, tip_grid, quiet, {"--csv": csv_path, "--wrench": wrench,
-                            "--force-disc": force_disc, "--certified": certified, "--tol": tols})
+                            "--force-disc": force_disc, "--tol": tols},
+                            precision if certified else None)
             return
         only_for_stacks({"--samples": samples, "--scrambles": scrambles, "--tip-cells": tip_cells,
                          "--tip-grid": tip_grid})
