@@ -107,6 +107,15 @@ FMinOpt = Annotated[
 ]
 
 
+def table_cell(value: Any) -> str:
+    """A value as a cell of a terminal table: yes/no, floats to 6 significant digits."""
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return str(value)
+
+
 def check_modulation_options(
     ratio: float, delta: float, cable_min: float, f_min: float, k_floor: float = 0.0, load: float = 0.0
 ) -> None:

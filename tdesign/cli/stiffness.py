@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any
+from typing import Annotated
 
 import typer
 
@@ -21,6 +21,7 @@ from tdesign.cli._common import (
     cli_errors,
     command,
     resolve_design,
+    table_cell,
 )
 from tdesign.cli._progress import QuietOpt, spinner
 from tdesign.errors import InputError
@@ -56,14 +57,6 @@ def parse_forces(items: list[str] | None) -> list[tuple[float, float]]:
             raise InputError("--forces", f"cable forces pull: they must be >= 0 N, got {item!r}")
         out.append((left, right))
     return out
-
-
-def _fmt(value: Any) -> str:
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    return str(value)
 
 
 def stiffness(
@@ -117,7 +110,7 @@ def stiffness(
             f"design {d.name}, {model}: {len(rows)} equilibria for {len(pairs)} force pair(s)"
         )
         cols = STIFFNESS_COLUMNS
-        cells = [[_fmt(r[c]) for c in cols] for r in rows]
+        cells = [[table_cell(r[c]) for c in cols] for r in rows]
         widths = [max([len(c)] + [len(row[j]) for row in cells]) for j, c in enumerate(cols)]
         out.echo("  ".join(c.rjust(w) for c, w in zip(cols, widths, strict=True)))
         for row in cells:
