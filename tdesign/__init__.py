@@ -33,7 +33,7 @@ _API: dict[str, str] = {
     "BUILTIN_STACKS": "tdesign.stack",
     "stack_workspace": "tdesign.stack.jobs",  # workspace STACK
     "stack_pose_statics": "tdesign.stack.jobs",  # pose STACK
-    "certified_stack_workspace": "tdesign.stack.jobs",  # workspace STACK --certified
+    "certified_stack_workspace": "tdesign.api",  # workspace STACK --certified
     # one function per job (the CLI command in brackets)
     "pose": "tdesign.api",  # pose
     "static_workspace": "tdesign.api",  # workspace
@@ -76,6 +76,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only (redunda
     from tdesign.api import PoseReport as PoseReport
     from tdesign.api import as_design as as_design
     from tdesign.api import capacity_map as capacity_map
+    from tdesign.api import certified_stack_workspace as certified_stack_workspace
     from tdesign.api import certified_workspace as certified_workspace
     from tdesign.api import evaluate as evaluate
     from tdesign.api import implicit_polynomial as implicit_polynomial

@@ -17,6 +17,7 @@ command                function                               returns
 ``tdesign modulation`` :func:`modulation_range`               ``ModulationResult``
 ``tdesign capacity``   :func:`capacity_map`                   ``CapacityMap``
 ``workspace --certif`` :func:`certified_workspace`            ``CertifiedSummary``
+(same, of a stack)     :func:`certified_stack_workspace`      ``CertifiedStack``
 ``tdesign evaluate``   :func:`evaluate`                       ``pandas.Series``
 ``tdesign sweep``      :func:`sweep_designs`                  ``pandas.DataFrame``
 ``tdesign optimise``   :func:`optimise_design`                ``OptimiseResult``
@@ -54,10 +55,12 @@ if TYPE_CHECKING:
 
     from tdesign.algebra import ImplicitPolynomial
     from tdesign.certified import CertifiedSummary
+    from tdesign.certified.stack import CertifiedStack
     from tdesign.curves import CurveSet
     from tdesign.modulation import ModulationResult
     from tdesign.optimise import OptimiseResult, OptimiseSpec
     from tdesign.robustness import RobustnessSpec, RobustnessStudy
+    from tdesign.stack import Stack
     from tdesign.sweep import SweepSpec
     from tdesign.workspace import WorkspaceSummary
     from tdesign.wrench.maps import CapacityMap
@@ -67,6 +70,7 @@ __all__ = [
     "PoseReport",
     "as_design",
     "capacity_map",
+    "certified_stack_workspace",
     "certified_workspace",
     "evaluate",
     "implicit_polynomial",
@@ -394,6 +398,40 @@ def certified_workspace(
     from tdesign.certified import certified_workspace as certify
 
     return certify(as_design(design), precision=float(precision), tolerances=tolerances)
+
+
+def certified_stack_workspace(stack: Stack | str | Path, precision: float = 5e-2,
+                              work: float | None = None) -> CertifiedStack:
+    """Proven inner and outer bounds of a stack's feasible share (``workspace STACK --certified``).
+
+    Parameters
+    ----------
+    stack : Stack, str or Path
+        One or two modules.
+    precision : float
+        Target relative gap ``(outer - inner) / inner`` [1].
+    work : float, optional
+        Work budget of the refinement (boxes enclosed and pairs counted, see
+        :func:`tdesign.certified.stack.certified_stack`; its default for s2 stops after the
+        2048 x 2048 x 512 level).
+
+    Returns
+    -------
+    CertifiedStack
+        ``inner_fraction``, ``outer_fraction`` (shares of the 2N-torus), ``relative_gap``,
+        ``history`` (bounds and time per level), ``to_dict()``.
+
+    Examples
+    --------
+    >>> import tdesign
+    >>> c = tdesign.certified_stack_workspace("s2", precision=0.9, work=1e6)
+    >>> c.inner_fraction <= 0.01982 <= c.outer_fraction
+    True
+    """
+    from tdesign.certified.stack import certified_stack
+    from tdesign.stack.jobs import as_stack
+
+    return certified_stack(as_stack(stack), precision, work)
 
 
 def _sweep_spec(spec: SweepSpec | Mapping[str, Any] | str | Path) -> tuple[SweepSpec, Path | None]:

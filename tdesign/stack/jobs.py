@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy.typing as npt
 
@@ -25,11 +25,7 @@ from tdesign.stack.workspace import (
     joint_workspace,
 )
 
-if TYPE_CHECKING:
-    from tdesign.certified.stack import CertifiedStack
-
-__all__ = ["StackWorkspaceSummary", "as_stack", "certified_stack_workspace", "stack_pose_statics",
-           "stack_workspace"]
+__all__ = ["StackWorkspaceSummary", "as_stack", "stack_pose_statics", "stack_workspace"]
 
 
 def as_stack(stack: Stack | str | Path) -> Stack:
@@ -117,36 +113,3 @@ def stack_pose_statics(stack: Stack | str | Path, theta: npt.ArrayLike, phi: npt
     ('closed-form', 'closed-form')
     """
     return stack_statics(as_stack(stack), theta, phi)
-
-
-def certified_stack_workspace(stack: Stack | str | Path, precision: float = 5e-2,
-                              work: float | None = None) -> CertifiedStack:
-    """Proven inner and outer bounds of a stack's feasible share (``workspace STACK --certified``).
-
-    Parameters
-    ----------
-    stack : Stack, str or Path
-        One or two modules.
-    precision : float
-        Target relative gap ``(outer - inner) / inner`` [1].
-    work : float, optional
-        Work budget of the refinement (boxes enclosed and pairs counted, see
-        :func:`tdesign.certified.stack.certified_stack`; its default for s2 stops after the
-        2048 x 2048 x 512 level).
-
-    Returns
-    -------
-    CertifiedStack
-        ``inner_fraction``, ``outer_fraction`` (shares of the 2N-torus), ``relative_gap``,
-        ``history`` (bounds and time per level), ``to_dict()``.
-
-    Examples
-    --------
-    >>> import tdesign
-    >>> c = tdesign.certified_stack_workspace("s2", precision=0.9, work=1e6)
-    >>> c.inner_fraction <= 0.01982 <= c.outer_fraction
-    True
-    """
-    from tdesign.certified.stack import certified_stack
-
-    return certified_stack(as_stack(stack), precision, work)
