@@ -29,6 +29,22 @@ def fig5() -> Design:
     return BUILTIN_DESIGNS["fig5"]
 
 
+def _clear_caches() -> None:
+    """Empty every ``functools`` cache of the loaded ``tdesign`` modules.
+
+    mutmut forks each mutant's pytest run from the process that ran the whole suite once;
+    a cached result (``design_regions``, ``classify_grid`` of a design) computed there by the
+    original code would hide the mutant from every test that reuses it.
+    """
+    import sys
+
+    for name, module in list(sys.modules.items()):
+        if name == "tdesign" or name.startswith("tdesign."):
+            for value in list(vars(module).values()):
+                if callable(getattr(value, "cache_clear", None)) and hasattr(value, "cache_info"):
+                    value.cache_clear()
+
+
 def pytest_sessionstart(session: pytest.Session) -> None:
     """Compile (or load from numba's cache) every kernel once, before xdist starts its workers.
 
@@ -39,6 +55,7 @@ def pytest_sessionstart(session: pytest.Session) -> None:
     ``NUMBA_DISABLE_JIT=1``: nothing to compile, and the warm-up's grids in plain Python
     would take minutes.
     """
+    _clear_caches()
     if hasattr(session.config, "workerinput"):  # an xdist worker: the controller warmed up
         return
     if os.environ.get("MUTANT_UNDER_TEST") or os.environ.get("NUMBA_DISABLE_JIT", "0") != "0":

@@ -2,19 +2,26 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
 import pytest
 
 from tdesign.design import BUILTIN_DESIGNS, Design
+from tdesign.geometry import wrap_angle
 from tdesign.regions import (
     NARROW,
+    NARROW_RADIUS,
+    NONE,
     Q_STAR,
     SUSPENDED,
+    IndeterminatePose,
+    Regions,
     cut_radius,
     indeterminate_poses,
     label_torus,
+    narrow_extent,
     regions,
     torus_distance,
 )
@@ -173,3 +180,181 @@ def test_the_compiled_residual_is_the_scaled_cramer_numerators_and_det() -> None
             z_residual(p, th[k], ph[k], out)
             np.testing.assert_allclose(out[:3], num[k] / d.weight, rtol=1e-12, atol=1e-15)
             assert out[3] == pytest.approx(det[k], rel=1e-12, abs=1e-15)
+
+
+# Small grids and synthetic masks: these run uncompiled under `make mutation` (NUMBA_DISABLE_JIT).
+def _pose(theta: float, phi: float) -> IndeterminatePose:
+    """A point of Z given by its angles only (regions() reads nothing else)."""
+    return IndeterminatePose(theta, phi, 0.0, 0.0, (1.0, 0.0, 0.0))
+
+
+def _cut_and_label_by_brute_force(feasible: np.ndarray, axis: np.ndarray,
+                                  poses: tuple[IndeterminatePose, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Components and region codes from the definition, every cell against every pose."""
+    th, ph = np.meshgrid(axis, axis, indexing="ij")
+    eps = cut_radius(axis.size)
+    cut = np.zeros(feasible.shape, dtype=bool)
+    q_disc = np.zeros(feasible.shape, dtype=bool)
+    for z in poses:
+        disc = torus_distance(th, ph, z.theta, z.phi) <= eps
+        cut |= disc
+        if float(torus_distance(z.theta, z.phi, *Q_STAR)) < 1e-6:
+            q_disc |= disc
+    comps, _ = label_torus(feasible & ~cut)
+    near_q = torus_distance(th, ph, *Q_STAR) <= NARROW_RADIUS
+    narrow_ids = np.unique(comps[near_q & (comps > 0)])
+    labels = np.where(feasible, SUSPENDED, NONE)
+    labels[np.isin(comps, narrow_ids[narrow_ids > 0])] = NARROW
+    labels[feasible & q_disc] = NARROW
+    return comps, labels
+
+
+@pytest.mark.parametrize("n", [200, 75])
+def test_the_cut_discs_and_labels_are_those_of_the_definition(n: int) -> None:
+    axis = -np.pi + (np.arange(n) + 0.5) * (2.0 * np.pi / n)
+    th, ph = np.meshgrid(axis, axis, indexing="ij")
+    rng = np.random.default_rng(n)
+    # two bands through Q* that touch only there, a blob elsewhere, random dust
+    bands = (np.abs(ph + np.pi / 2 - 0.8 * th) < 0.06) | (np.abs(ph + np.pi / 2 + 0.8 * th) < 0.06)
+    feasible = bands | (torus_distance(th, ph, 2.0, 1.0) < 0.5) | (rng.random((n, n)) < 0.02)
+    poses = (_pose(*Q_STAR), _pose(2.0, 1.0), _pose(-np.pi, 3.1), _pose(0.3, -np.pi / 2))
+    reg = regions(feasible, axis, poses)
+    comps, labels = _cut_and_label_by_brute_force(feasible, axis, poses)
+    assert reg.eps == cut_radius(n)
+    assert reg.poses == poses
+    assert np.array_equal(reg.components, comps)
+    assert reg.n_components == int(comps.max())
+    assert np.array_equal(reg.labels, labels)
+    assert reg.components.dtype == np.uint16
+    assert reg.labels.dtype == np.int8
+    assert reg.n == n
+    assert np.array_equal(reg.narrow, labels == NARROW)
+    assert np.array_equal(reg.suspended, labels == SUSPENDED)
+    assert set(reg.narrow_components) == set(np.unique(comps[labels == NARROW]).tolist()) - {0}
+    assert (labels == NARROW).any()
+    assert (labels == SUSPENDED).any()
+
+
+def test_the_pose_record_is_plain_python() -> None:
+    z = IndeterminatePose(0.25, -1.5, 0.01, 0.03, (0.9, 0.3, 0.1))
+    d = z.to_dict()
+    assert d == {"theta": 0.25, "phi": -1.5, "x": 0.01, "y": 0.03, "self_stress": [0.9, 0.3, 0.1]}
+    assert type(d["self_stress"]) is list
+    assert json.loads(json.dumps(d)) == d
+    reg = regions(np.ones((20, 20), dtype=bool), -np.pi + (np.arange(20) + 0.5) * np.pi / 10, (z,))
+    assert reg.summary_poses() == [d]
+
+
+def _small_regions(design: Design, n: int) -> Regions:
+    grid = classify_grid(design, n)
+    return regions(grid.feasible, grid.theta, indeterminate_poses(design, 48))
+
+
+def test_cells_of_scalars_and_arrays_agree_on_the_seams() -> None:
+    reg = _small_regions(BUILTIN_DESIGNS["fig5"], 36)
+    step = 2.0 * np.pi / 36
+    special = [-np.pi, np.pi, np.nextafter(np.pi, 0.0), np.nextafter(-np.pi, 0.0), 0.0, -1e-300,
+               2.0 * np.pi, -7.0, 11.0, 3 * step, -3 * step, step * 0.5, 17.5 * step - np.pi]
+    rng = np.random.default_rng(2)
+    values = special + rng.uniform(-10.0, 10.0, 40).tolist()
+    for t in values:
+        for p in values[::3]:
+            i, j = reg.cell_index(t, p)
+            assert reg._cell_of(t, p) == (int(i), int(j)), (t, p)
+            # the cell holds the pose: its centre is within half a cell on each axis
+            assert abs(float(wrap_angle(reg.theta[i] - t))) <= 0.5 * step + 1e-12
+            assert abs(float(wrap_angle(reg.phi[j] - p))) <= 0.5 * step + 1e-12
+    i, j = reg.cell_index(np.array([[-np.pi, 0.0], [3.0, -3.0]]), np.array([[0.0, np.pi], [0.0, np.pi]]))
+    assert i.shape == j.shape == (2, 2)
+    assert i.tolist() == [[0, 18], [35, 0]]
+    assert j.tolist() == [[18, 0], [18, 0]]
+
+
+def test_distance_to_narrow_is_that_of_the_nearest_narrow_cell_centre() -> None:
+    n = 60
+    axis = -np.pi + (np.arange(n) + 0.5) * (2.0 * np.pi / n)
+    th, ph = np.meshgrid(axis, axis, indexing="ij")
+    feasible = np.abs(ph + np.pi / 2 - 0.8 * th) < 0.12
+    reg = regions(feasible, axis, (_pose(*Q_STAR),))
+    assert reg.narrow.any()
+    ci, cj = np.nonzero(reg.narrow)
+    rng = np.random.default_rng(9)
+    t = rng.uniform(-4.0, 4.0, 300)
+    p = -np.pi / 2 + 0.8 * t + rng.uniform(-0.6, 0.6, 300)
+    got = reg.distance_to_narrow(t, p)
+    i, j = reg.cell_index(t, p)
+    want = np.array([float(torus_distance(reg.theta[a], reg.phi[b], axis[ci], axis[cj]).min())
+                     for a, b in zip(i, j, strict=True)])
+    exact = want <= 2.0 * reg.eps
+    assert exact.sum() > 30
+    assert (~exact).sum() > 30
+    np.testing.assert_allclose(got[exact], want[exact], rtol=1e-12, atol=1e-15)
+    assert (np.isinf(got[~exact]) | np.isclose(got[~exact], want[~exact], rtol=1e-12)).all()
+    assert (got[reg.narrow[i, j]] == 0.0).all()
+    # the scalar path (cached per cell) gives the same numbers, in any order of calls
+    for k in list(range(40)) + list(range(40))[::-1]:
+        assert float(reg.distance_to_narrow(float(t[k]), float(p[k]))) == got[k]
+    assert np.isinf(reg.distance_to_narrow(float(np.pi / 2), 0.0))
+    assert reg.distance_to_narrow(np.array([[0.0]]), np.array([[-np.pi / 2]])).shape == (1, 1)
+
+
+def test_region_of_small_grid_poses(fig5: Design) -> None:
+    reg = _small_regions(fig5, 72)
+    i, j = np.nonzero(reg.labels != NONE)
+    for feasible in (True, False):
+        codes = reg.region_of(reg.theta[i], reg.phi[j], feasible)
+        q = np.array([any(float(torus_distance(reg.theta[a], reg.phi[b], z.theta, z.phi)) <= reg.eps
+                          for z in reg.poses) for a, b in zip(i, j, strict=True)])
+        assert codes.dtype == np.int8
+        if feasible:
+            assert np.array_equal(codes[~q], reg.labels[i, j][~q])
+        else:
+            assert (codes == NONE).all()
+    # in the cut discs: narrow at Q*, suspended at the other points of Z, whatever the cell says
+    for z in reg.poses:
+        code = reg.region_of(z.theta + 0.5 * reg.eps, z.phi, True)
+        assert int(code) == (NARROW if float(torus_distance(z.theta, z.phi, *Q_STAR)) < 1e-6 else SUSPENDED)
+    # an infeasible cell takes the code of the nearest labelled one, suspended far from any
+    empty = np.argwhere(reg.labels == NONE)
+    far = [tuple(c) for c in empty
+           if not (reg.labels[max(c[0] - 5, 0):c[0] + 6, max(c[1] - 5, 0):c[1] + 6] != NONE).any()]
+    assert far
+    a, b = far[0]
+    assert int(reg.region_of(reg.theta[a], reg.phi[b], True)) == SUSPENDED
+    k = np.argwhere(reg.labels == NARROW)[0]
+    a, b = k[0], (k[1] + 1) % reg.n
+    while reg.labels[a, b] != NONE:
+        b = (b + 1) % reg.n
+    assert int(reg.region_of(reg.theta[a], reg.phi[b], True)) == reg.labels[a, (b - 1) % reg.n]
+
+
+def test_contacts_are_the_components_near_each_point_of_z() -> None:
+    n = 80
+    axis = -np.pi + (np.arange(n) + 0.5) * (2.0 * np.pi / n)
+    th, ph = np.meshgrid(axis, axis, indexing="ij")
+    feasible = (np.abs(ph + np.pi / 2 - 0.8 * th) < 0.1) | (np.abs(ph + np.pi / 2 + 0.8 * th) < 0.1)
+    feasible |= torus_distance(th, ph, 2.0, 1.0) < 0.4
+    poses = (_pose(*Q_STAR), _pose(2.0, 1.0), _pose(-2.0, 2.0))
+    reg = regions(feasible, axis, poses)
+    reach = reg.eps + 2.0 * 2.0 * np.pi / n
+    out = reg.contacts()
+    assert [z for z, _ in out] == list(poses)
+    for z, labels in out:
+        near = (torus_distance(th, ph, z.theta, z.phi) <= reach) & (reg.components > 0)
+        assert labels == tuple(sorted(set(reg.components[near].tolist())))
+    assert len(out[0][1]) >= 2  # the arms of the two bands touch at Q*
+    assert len(out[1][1]) == 1
+    assert out[2][1] == ()
+
+
+def test_narrow_extent_counts_columns_and_their_mean_width() -> None:
+    narrow = np.zeros((8, 8), dtype=bool)
+    assert narrow_extent(narrow) == (0.0, 0.0)
+    narrow[0, [0, 7]] = True  # two cells across the phi seam in column 0
+    narrow[7, 3] = True  # a column across the theta seam from it
+    narrow[4, 2:5] = True
+    step = 2.0 * math.pi / 8
+    span, width = narrow_extent(narrow)
+    assert span == pytest.approx(3 * step, rel=1e-15)
+    assert width == pytest.approx((2 + 1 + 3) / 3 * step, rel=1e-15)
+    assert narrow_extent(narrow.T) == pytest.approx((5 * step, 1.2 * step), rel=1e-15)
