@@ -405,3 +405,25 @@ def test_design_params_are_the_fields_in_order_and_cached() -> None:
     twin = Design(name="floor", b0=0.06, b1=0.03, h0=0.05, h1=0.02, l0=0.06, mass=0.2, t_min=1.0, t_max=12.0)
     assert design_params(twin) is not p
     assert np.array_equal(design_params(twin), p)
+
+
+def test_torus_gap_is_the_wrap_formula_bit_for_bit() -> None:
+    rng = np.random.default_rng(21)
+    a = np.concatenate([rng.uniform(-10.0, 10.0, 3000), [np.pi, -np.pi, 0.0, 2 * np.pi, np.nan, 1.0]])
+    b = np.concatenate([rng.uniform(-4.0, 4.0, 3000), [-np.pi, np.pi, 0.0, 0.0, 0.0, 1.0 + 2 * np.pi]])
+    want = np.abs(np.mod(a - b + np.pi, 2.0 * np.pi) - np.pi)
+    got = np.array([kl._torus_gap(float(x), float(y)) for x, y in zip(a, b, strict=True)])
+    assert np.array_equal(got, want, equal_nan=True)
+
+
+def test_disc_codes_include_the_rim_of_the_disc() -> None:
+    # radius equal to the pose's distance, bit for bit: on the rim, the pose is inside
+    for theta, phi in ((0.5, 0.0), (0.0, -0.5), (0.3, 0.4)):
+        radius = float(torus_distance(theta, phi, 0.0, 0.0))
+        out = np.zeros(1, dtype=np.int8)
+        kl.disc_codes(np.array([theta]), np.array([phi]), np.array([True]), np.zeros((1, 2)),
+                      np.array([5], dtype=np.int8), radius, out)
+        assert out[0] == 5, (theta, phi)
+        kl.disc_codes(np.array([theta]), np.array([phi]), np.array([True]), np.zeros((1, 2)),
+                      np.array([6], dtype=np.int8), np.nextafter(radius, 0.0), out)
+        assert out[0] == 5, (theta, phi)  # just outside: left as it was
