@@ -248,11 +248,12 @@ class Regions(Shown):
         return int(self.theta.size)
 
     def cell_index(self, theta: npt.ArrayLike, phi: npt.ArrayLike) -> tuple[npt.NDArray[np.intp], ...]:
-        """Grid cell ``(i, j)`` of poses of any shape [rad]."""
+        """Grid cell ``(i, j)`` of poses of any shape [rad], broadcast."""
         n = self.n
         step = 2.0 * np.pi / n
-        i = np.floor((wrap_angle(theta) + np.pi) / step).astype(np.intp) % n
-        j = np.floor((wrap_angle(phi) + np.pi) / step).astype(np.intp) % n
+        th, ph = np.broadcast_arrays(wrap_angle(theta), wrap_angle(phi))
+        i = np.floor((th + np.pi) / step).astype(np.intp) % n
+        j = np.floor((ph + np.pi) / step).astype(np.intp) % n
         return i, j
 
     def region_of(self, theta: npt.ArrayLike, phi: npt.ArrayLike, feasible: npt.ArrayLike) -> npt.NDArray[np.int8]:

@@ -295,6 +295,14 @@ def test_distance_to_narrow_is_that_of_the_nearest_narrow_cell_centre() -> None:
     for k in list(range(40)) + list(range(40))[::-1]:
         assert float(reg.distance_to_narrow(float(t[k]), float(p[k]))) == got[k]
     assert np.isinf(reg.distance_to_narrow(float(np.pi / 2), 0.0))
+    # one float and one array broadcast (they once gave one number, for the first pose only)
+    mixed = reg.distance_to_narrow(float(t[0]), p[:3])
+    assert mixed.shape == (3,)
+    assert np.array_equal(mixed, reg.distance_to_narrow(np.full(3, t[0]), p[:3]))
+    assert mixed[0] == got[0]
+    assert reg.cell_index(0.0, np.zeros((2, 3)))[0].shape == (2, 3)
+    huge = float(reg.distance_to_narrow(1e308, 1e308))  # theta + phi overflows: the array path
+    assert huge == float(reg.distance_to_narrow(np.array(1e308), np.array(1e308)))
     assert reg.distance_to_narrow(np.array([[0.0]]), np.array([[-np.pi / 2]])).shape == (1, 1)
 
 
@@ -345,6 +353,14 @@ def test_contacts_are_the_components_near_each_point_of_z() -> None:
     assert len(out[0][1]) >= 2  # the arms of the two bands touch at Q*
     assert len(out[1][1]) == 1
     assert out[2][1] == ()
+    # the rim: a lone cell 1.5 cells beyond the cut disc touches, one 2.5 cells beyond does not
+    lone = np.zeros((n, n), dtype=bool)
+    lone[10, 30] = lone[50, 60] = True
+    step = 2.0 * np.pi / n
+    eps = cut_radius(n)
+    near, far = _pose(axis[10] + eps + 1.5 * step, axis[30]), _pose(axis[50], axis[60] - eps - 2.5 * step)
+    rim = regions(lone, axis, (near, far)).contacts()
+    assert rim == [(near, (1,)), (far, ())]
 
 
 def test_narrow_extent_counts_columns_and_their_mean_width() -> None:
