@@ -271,6 +271,7 @@ def test_torus_labels_of_small_random_masks_are_those_of_scipy(density: float) -
         kl.paint(offsets, runs[0], runs[1], np.zeros(offsets[-1], dtype=np.int64), painted)
         assert np.array_equal(painted, mask.astype(np.int64))
         o, s, e, c = kl.label_runs(labels)
+        assert o.dtype == s.dtype == e.dtype == c.dtype == np.int64
         back = np.full(shape, -1, dtype=np.int64)
         kl.paint(o, s, e, c, back)
         assert np.array_equal(back, labels)
@@ -288,6 +289,8 @@ def test_run_stats_count_cells_weights_and_first_cells() -> None:
     assert cells.tolist() == [3, 3]
     assert weighted.tolist() == [1, 2]
     assert first.tolist() == [0, 13]
+    for a in (offsets, start, stop, comp, cells, weighted, first):
+        assert a.dtype == np.int64
 
 
 def test_circular_arcs_are_the_shortest_covers() -> None:
@@ -297,6 +300,7 @@ def test_circular_arcs_are_the_shortest_covers() -> None:
     lo = np.array([1, 6, 0, 9, 0, 4])
     hi = np.array([3, 8, 1, 10, 5, 10])
     first, gap = kl.circular_arcs(comp, lo, hi, 3, 10)
+    assert first.dtype == gap.dtype == np.int64  # cell indices and counts
     assert first.tolist() == [6, 9, 0]
     assert gap.tolist() == [3, 8, 0]
     first, gap = kl.circular_arcs(np.array([0, 0]), np.array([0, 5]), np.array([2, 6]), 1, 10)
