@@ -264,6 +264,11 @@ def test_cells_of_scalars_and_arrays_agree_on_the_seams() -> None:
             # the cell holds the pose: its centre is within half a cell on each axis
             assert abs(float(wrap_angle(reg.theta[i] - t))) <= 0.5 * step + 1e-12
             assert abs(float(wrap_angle(reg.phi[j] - p))) <= 0.5 * step + 1e-12
+    # the edges of the cells, over three turns, and the floats either side of them
+    edges = -np.pi + np.arange(-36, 72) * step
+    for t in np.concatenate([edges, np.nextafter(edges, np.inf), np.nextafter(edges, -np.inf)]):
+        i, j = reg.cell_index(t, -t)
+        assert reg._cell_of(float(t), float(-t)) == (int(i), int(j)), t
     i, j = reg.cell_index(np.array([[-np.pi, 0.0], [3.0, -3.0]]), np.array([[0.0, np.pi], [0.0, np.pi]]))
     assert i.shape == j.shape == (2, 2)
     assert i.tolist() == [[0, 18], [35, 0]]
@@ -290,6 +295,8 @@ def test_distance_to_narrow_is_that_of_the_nearest_narrow_cell_centre() -> None:
     assert (~exact).sum() > 30
     np.testing.assert_allclose(got[exact], want[exact], rtol=1e-12, atol=1e-15)
     assert (np.isinf(got[~exact]) | np.isclose(got[~exact], want[~exact], rtol=1e-12)).all()
+    step = 2.0 * np.pi / n
+    assert np.isinf(got[want > 2.0 * reg.eps + 2.0 * step]).all()  # the search reaches no further
     assert (got[reg.narrow[i, j]] == 0.0).all()
     # the scalar path (cached per cell) gives the same numbers, in any order of calls
     for k in list(range(40)) + list(range(40))[::-1]:
@@ -309,6 +316,9 @@ def test_distance_to_narrow_is_that_of_the_nearest_narrow_cell_centre() -> None:
 def test_region_of_small_grid_poses(fig5: Design) -> None:
     reg = _small_regions(fig5, 72)
     i, j = np.nonzero(reg.labels != NONE)
+    ones = np.ones(i.size, dtype=int)  # feasibility given as numbers is read as truth values
+    assert np.array_equal(reg.region_of(reg.theta[i], reg.phi[j], ones), reg.region_of(reg.theta[i], reg.phi[j], True))
+    assert (reg.region_of(reg.theta[i], reg.phi[j], 0 * ones) == NONE).all()
     for feasible in (True, False):
         codes = reg.region_of(reg.theta[i], reg.phi[j], feasible)
         q = np.array([any(float(torus_distance(reg.theta[a], reg.phi[b], z.theta, z.phi)) <= reg.eps
