@@ -431,3 +431,15 @@ def test_disc_codes_include_the_rim_of_the_disc() -> None:
         kl.disc_codes(np.array([theta]), np.array([phi]), np.array([True]), np.zeros((1, 2)),
                       np.array([6], dtype=np.int8), np.nextafter(radius, 0.0), out)
         assert out[0] == 5, (theta, phi)  # just outside: left as it was
+
+
+def test_nearest_labels_break_ties_in_row_major_order_of_the_window() -> None:
+    labels = np.zeros((7, 7), dtype=np.int8)
+    labels[3, 2], labels[3, 4] = 1, 2  # left and right of (3, 3), one cell each
+    labels[1, 3], labels[5, 3] = 3, 4  # above and below, two cells
+    out = np.zeros(2, dtype=np.int8)
+    kl.nearest_labels(labels, np.array([3, 3]), np.array([3, 5]), 2, 0, 9, out)
+    assert out.tolist() == [1, 2]
+    labels[3, 2] = labels[3, 4] = 0
+    kl.nearest_labels(labels, np.array([3, 0]), np.array([3, 0]), 2, 0, 9, out)
+    assert out.tolist() == [3, 9]  # the upper one first; (0, 0) has nothing within 2 cells

@@ -384,3 +384,20 @@ def test_narrow_extent_counts_columns_and_their_mean_width() -> None:
     assert span == pytest.approx(3 * step, rel=1e-15)
     assert width == pytest.approx((2 + 1 + 3) / 3 * step, rel=1e-15)
     assert narrow_extent(narrow.T) == pytest.approx((5 * step, 1.2 * step), rel=1e-15)
+
+
+def test_region_of_looks_five_cells_around_an_infeasible_cell() -> None:
+    n = 40
+    axis = -np.pi + (np.arange(n) + 0.5) * (2.0 * np.pi / n)
+    feasible = np.zeros((n, n), dtype=bool)
+    feasible[20, 20] = True
+    reg = regions(feasible, axis, ())
+    labels = np.zeros((n, n), dtype=np.int8)
+    labels[20, 20] = NARROW
+    reg = Regions(theta=reg.theta, phi=reg.phi, labels=labels, components=reg.components,
+                  n_components=reg.n_components, narrow_components=(1,), poses=(), eps=reg.eps)
+    for cells, code in ((1, NARROW), (3, NARROW), (5, NARROW), (6, SUSPENDED), (9, SUSPENDED)):
+        assert int(reg.region_of(axis[20 + cells], axis[20], True)) == code, cells
+        assert int(reg.region_of(axis[20], axis[20 - cells], True)) == code, cells
+    codes = reg.region_of(axis[[21, 30]], axis[[20, 20]], True)
+    assert codes.tolist() == [NARROW, SUSPENDED]
