@@ -15,7 +15,8 @@ kill them), crashed (pytest's internal error, exit 3: counted apart, *not* as a 
 no_tests and other (segfault, suspicious), and the score ``killed / (checked - equivalent)``;
 ``not_checked`` counts the mutants a run stopped before (the score is then over fewer).
 Each row records the commit and test selection it was measured with and the module's
-sha256; ``fresh`` says whether the module's source is still that one (a module changed
+sha256 (and, when survivors were re-run by name after new tests, that run's commit and tests
+as ``rechecked_*``); ``fresh`` says whether the module's source is still that one (a module changed
 since makes only its own row stale). Rows of modules not run again are kept as they were.
 
 The listed equivalents are checked in the same run: one that a test now kills leaves the
@@ -53,7 +54,7 @@ NO_TESTS = {5, 33}
 COLUMNS = [
     "module", "mutants", "not_checked", "killed", "survived", "equivalent", "crashed", "no_tests", "other",
     "score", "fresh", "source", "source_sha256", "commit", "tree_differs", "tests", "tests_sha256",
-    "env", "started", "wall_s",
+    "env", "started", "wall_s", "rechecked", "rechecked_commit", "rechecked_tests_sha256", "rechecked_started",
 ]
 
 
@@ -105,9 +106,15 @@ def _prune(keys: set[str], path: Path = EQUIVALENT) -> None:
     path.write_text("".join(kept), encoding="utf-8")
 
 
-def score(mutants_dir: Path, record: dict[str, Any], equivalent: dict[str, str]) -> tuple[
+def score(mutants_dir: Path, record: dict[str, Any], equivalent: dict[str, str],
+          partial: dict[str, Any] | None = None) -> tuple[
         dict[str, Any], list[dict[str, Any]], set[str], list[str]]:
-    """Row, survivors, killed equivalents and missing equivalents of one module's run."""
+    """Row, survivors, killed equivalents and missing equivalents of one module's run.
+
+    ``partial`` is a later run of named mutants of the module (survivors re-checked after new
+    tests): mutmut keeps its results in the same place, so they are in the score already; the
+    row says how many mutants it re-ran, at which commit and with which tests.
+    """
     meta = mutants_dir / (record["source"] + ".meta")
     codes: dict[str, int | None] = json.loads(meta.read_text(encoding="utf-8"))["exit_code_by_key"]
     mutated = mutants_dir / record["source"]
@@ -141,7 +148,12 @@ def score(mutants_dir: Path, record: dict[str, Any], equivalent: dict[str, str])
         "env": " ".join(f"{k}={v}" for k, v in sorted(record["env"].items())),
         "started": record["started"],
         "wall_s": record.get("wall_s"),
+        "rechecked": "", "rechecked_commit": "", "rechecked_tests_sha256": "", "rechecked_started": "",
     }
+    if partial is not None:
+        asked = [k for k in codes if any(fnmatch.fnmatchcase(k, p) for p in partial["mutants_asked"])]
+        row.update(rechecked=len(asked), rechecked_commit=partial["commit"],
+                   rechecked_tests_sha256=partial["tests_sha256"], rechecked_started=partial["started"])
     survivors = [{"module": record["module"], "mutant": k, "equivalent": k in listed,
                   "change": _change(functions, k), "reason": equivalent.get(k, "")} for k in alive]
     killed_listed = {k for k in listed if codes.get(k, 0) in KILLED}
@@ -221,7 +233,10 @@ def main() -> None:
             if not (mutants_dir / (record["source"] + ".meta")).exists():
                 print(f"tdesign.{module}: no mutants generated yet in {mutants_dir.name}/, not scored")
                 continue
-            row, alive, killed, missing = score(mutants_dir, record, equivalent)
+            later = runs.get("partial", {}).get(module)
+            if later is not None and later["started"] < record["started"]:
+                later = None  # (a launcher of before this rule left it there)
+            row, alive, killed, missing = score(mutants_dir, record, equivalent, later)
             rows[module], survivors[module] = row, alive
             scored.add(module)
             killed_listed |= killed

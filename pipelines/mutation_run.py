@@ -21,7 +21,9 @@ Groups of modules, each with its own mutants folder:
 The run's record goes to ``MUTANTS_DIR/runs.json`` (one entry per module, replaced by the
 module's next run): the commit, whether the tree differed from it, the module's sha256, the
 pytest selection and the sha256 of those test files, the environment set, the mutants
-asked for and the wall time. ``pipelines/mutation.py`` scores from it.
+asked for and the wall time. ``pipelines/mutation.py`` scores from it. A run of named mutants
+(survivors re-checked after new tests) is kept beside the module's full run, and its commit
+and tests go into the score's row as ``rechecked_*``; the module's next full run drops it.
 """
 
 from __future__ import annotations
@@ -126,8 +128,9 @@ def _save(runs_path: Path, record: dict[str, Any], partial: bool) -> None:
     runs = json.loads(runs_path.read_text(encoding="utf-8")) if runs_path.exists() else {}
     if partial:
         runs.setdefault("partial", {})[record["module"]] = record
-    else:
+    else:  # a full run re-runs every mutant: an earlier partial run no longer applies
         runs[record["module"]] = record
+        runs.get("partial", {}).pop(record["module"], None)
     runs_path.parent.mkdir(parents=True, exist_ok=True)
     runs_path.write_text(json.dumps(runs, indent=1, sort_keys=True) + "\n", encoding="utf-8")
 
