@@ -209,14 +209,14 @@ def _cut_and_label_by_brute_force(feasible: np.ndarray, axis: np.ndarray,
     return comps, labels
 
 
-@pytest.mark.parametrize("n", [200, 75])
+@pytest.mark.parametrize("n", [400, 333])  # NARROW_RADIUS must exceed eps by a cell or two
 def test_the_cut_discs_and_labels_are_those_of_the_definition(n: int) -> None:
     axis = -np.pi + (np.arange(n) + 0.5) * (2.0 * np.pi / n)
     th, ph = np.meshgrid(axis, axis, indexing="ij")
     rng = np.random.default_rng(n)
     # two bands through Q* that touch only there, a blob elsewhere, random dust
     bands = (np.abs(ph + np.pi / 2 - 0.8 * th) < 0.06) | (np.abs(ph + np.pi / 2 + 0.8 * th) < 0.06)
-    feasible = bands | (torus_distance(th, ph, 2.0, 1.0) < 0.5) | (rng.random((n, n)) < 0.02)
+    feasible = bands | (torus_distance(th, ph, 2.0, 1.0) < 0.5) | (rng.random((n, n)) < 0.02 * (n % 2 == 0))
     poses = (_pose(*Q_STAR), _pose(2.0, 1.0), _pose(-np.pi, 3.1), _pose(0.3, -np.pi / 2))
     reg = regions(feasible, axis, poses)
     comps, labels = _cut_and_label_by_brute_force(feasible, axis, poses)
@@ -233,6 +233,10 @@ def test_the_cut_discs_and_labels_are_those_of_the_definition(n: int) -> None:
     assert set(reg.narrow_components) == set(np.unique(comps[labels == NARROW]).tolist()) - {0}
     assert (labels == NARROW).any()
     assert (labels == SUSPENDED).any()
+    assert reg.narrow_components  # components reaching into the disc about Q*, not only its cut disc
+    assert (reg.narrow & (reg.components > 0)).any()
+    if n % 2:  # no dust: the bands are the first component
+        assert reg.narrow_components == (1,)
 
 
 def test_the_pose_record_is_plain_python() -> None:
@@ -401,3 +405,13 @@ def test_region_of_looks_five_cells_around_an_infeasible_cell() -> None:
         assert int(reg.region_of(axis[20], axis[20 - cells], True)) == code, cells
     codes = reg.region_of(axis[[21, 30]], axis[[20, 20]], True)
     assert codes.tolist() == [NARROW, SUSPENDED]
+
+
+@pytest.mark.parametrize("name", ["fig1a", "fig5"])
+def test_the_self_stress_is_signed_by_its_largest_component(name: str) -> None:
+    z = indeterminate_poses(BUILTIN_DESIGNS[name], 48)
+    assert len(z) == 8
+    for p in z:
+        s = np.array(p.self_stress)
+        assert s[int(np.argmax(np.abs(s)))] > 0.0
+    assert any(p.self_stress[0] < 0.0 for p in z)  # so the sign is not that of the first cable
