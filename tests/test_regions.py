@@ -415,3 +415,37 @@ def test_the_self_stress_is_signed_by_its_largest_component(name: str) -> None:
         s = np.array(p.self_stress)
         assert s[int(np.argmax(np.abs(s)))] > 0.0
     assert any(p.self_stress[0] < 0.0 for p in z)  # so the sign is not that of the first cable
+
+
+def test_the_search_starts_at_the_local_minima_of_the_residual_grid(monkeypatch: pytest.MonkeyPatch) -> None:
+    """As documented: the cells of the start grid whose residual is no larger than any of its
+    eight neighbours' (on the torus) start the Gauss-Newton, and Q* does too."""
+    from tdesign.kernels import design_params
+    from tdesign.kernels import indeterminate as ki
+
+    starts: list[np.ndarray] = []
+    real = ki.gauss_newton
+
+    def spy(params: np.ndarray, z0: np.ndarray, iters: int, z: np.ndarray, r: np.ndarray) -> None:
+        starts.append(np.array(z0))
+        real(params, z0, iters, z, r)
+
+    monkeypatch.setattr(ki, "gauss_newton", spy)
+    design, n = BUILTIN_DESIGNS["fig1a"], 30
+    found = indeterminate_poses(design, n)
+    p = design_params(design)
+    axis = -np.pi + (np.arange(n) + 0.5) * (2.0 * np.pi / n)
+    out = np.empty(4)
+    f = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            ki.z_residual(p, axis[i], axis[j], out)
+            f[i, j] = np.abs(out).sum()
+    want = [(axis[i], axis[j]) for i in range(n) for j in range(n)
+            if all(f[i, j] <= f[(i + di) % n, (j + dj) % n] for di in (-1, 0, 1) for dj in (-1, 0, 1))]
+    want.append(Q_STAR)
+    assert len(starts) == 1
+    got = sorted((round(float(wrap_angle(t)), 9), round(float(wrap_angle(q)), 9)) for t, q in starts[0])
+    assert got == sorted((round(float(wrap_angle(t)), 9), round(float(wrap_angle(q)), 9)) for t, q in want)
+    assert 10 < len(want) < n * n / 4
+    assert any(float(torus_distance(z.theta, z.phi, *Q_STAR)) < 1e-9 for z in found)
