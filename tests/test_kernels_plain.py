@@ -306,6 +306,14 @@ def test_circular_arcs_are_the_shortest_covers() -> None:
     first, gap = kl.circular_arcs(np.array([0, 0]), np.array([0, 5]), np.array([2, 6]), 1, 10)
     assert first.tolist() == [0]
     assert gap.tolist() == [4]
+    # two pieces that meet (no gap between them) cover the whole circle from the lowest cell
+    first, gap = kl.circular_arcs(np.array([0, 0]), np.array([0, 5]), np.array([5, 10]), 1, 10)
+    assert first.tolist() == [0]
+    assert gap.tolist() == [0]
+    # two interior gaps of 2 and a wrap gap of 2 on a circle of 9: the first gap wins
+    first, gap = kl.circular_arcs(np.zeros(3, dtype=np.int64), np.array([0, 3, 6]), np.array([1, 4, 7]), 1, 9)
+    assert first.tolist() == [3]
+    assert gap.tolist() == [2]
 
 
 def _nearest_brute(labels: np.ndarray, i: int, j: int, reach: int, none: int, fallback: int) -> int:
