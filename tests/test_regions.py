@@ -449,3 +449,19 @@ def test_the_search_starts_at_the_local_minima_of_the_residual_grid(monkeypatch:
     assert got == sorted((round(float(wrap_angle(t)), 9), round(float(wrap_angle(q)), 9)) for t, q in want)
     assert 10 < len(want) < n * n / 4
     assert any(float(torus_distance(z.theta, z.phi, *Q_STAR)) < 1e-9 for z in found)
+
+
+def test_region_of_in_a_cut_disc_is_narrow_at_q_star_and_suspended_elsewhere() -> None:
+    n = 40
+    axis = -np.pi + (np.arange(n) + 0.5) * (2.0 * np.pi / n)
+    z_other = _pose(2.0, 1.0)
+    base = regions(np.ones((n, n), dtype=bool), axis, (_pose(*Q_STAR), z_other))
+    for fill, inside in ((SUSPENDED, (0.1, Q_STAR)), (NARROW, (0.1, (2.0, 1.0)))):
+        labels = np.full((n, n), fill, dtype=np.int8)
+        reg = Regions(theta=axis, phi=axis.copy(), labels=labels, components=base.components,
+                      n_components=base.n_components, narrow_components=(), poses=base.poses, eps=0.2)
+        offset, (t, p) = inside
+        codes = reg.region_of(np.array([t + offset, t - 0.5 * offset, t + 0.3, t]),
+                              np.array([p, p + offset, p, p - 0.25]), np.array([True, True, True, False]))
+        disc = NARROW if fill == SUSPENDED else SUSPENDED
+        assert codes.tolist() == [disc, disc, fill, NONE]
