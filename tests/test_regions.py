@@ -415,6 +415,9 @@ def test_the_self_stress_is_signed_by_its_largest_component(name: str) -> None:
         s = np.array(p.self_stress)
         assert s[int(np.argmax(np.abs(s)))] > 0.0
     assert any(p.self_stress[0] < 0.0 for p in z)  # so the sign is not that of the first cable
+    keys = [(round(p.theta, 9), round(p.phi, 9)) for p in z]  # sorted by theta, then phi
+    assert keys == sorted(keys)
+    assert len({k[0] for k in keys}) < len(keys)  # (some share a theta: phi decides)
 
 
 def test_the_search_starts_at_the_local_minima_of_the_residual_grid(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -465,3 +468,47 @@ def test_region_of_in_a_cut_disc_is_narrow_at_q_star_and_suspended_elsewhere() -
                               np.array([p, p + offset, p, p - 0.25]), np.array([True, True, True, False]))
         disc = NARROW if fill == SUSPENDED else SUSPENDED
         assert codes.tolist() == [disc, disc, fill, NONE]
+
+
+@pytest.mark.parametrize("largest", ["b0", "b1", "h0", "h1", "l0"])
+def test_a_start_is_kept_when_its_residuals_are_within_1e_10_of_the_largest_length(
+        largest: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The Gauss-Newton's verdict, replaced by residuals just below, at and just above
+    1e-10 * max(b0, b1, h0, h1, l0): the first two starts are kept, the third is not."""
+    from tdesign.kernels import indeterminate as ki
+
+    sizes = dict(b0=0.05, b1=0.04, h0=0.045, h1=0.035, l0=0.03)
+    sizes[largest] = 0.2
+    design = BUILTIN_DESIGNS["fig5"].replace(name=f"large_{largest}", **sizes)
+    tol = 1e-10 * 0.2
+    angles = np.array([[0.5, 1.0], [-1.0, 2.0], [2.5, -2.0]])
+
+    def verdict(params: np.ndarray, z0: np.ndarray, iters: int, z: np.ndarray, r: np.ndarray) -> None:
+        z[:] = 0.0
+        r[:] = 1.0  # every other start: not converged
+        z[:3] = angles
+        r[:3] = 0.0
+        r[0, 1], r[1, 3], r[2, 2] = 0.5 * tol, tol, np.nextafter(tol, 1.0)
+
+    monkeypatch.setattr(ki, "gauss_newton", verdict)
+    found = indeterminate_poses(design, 16)
+    assert [(round(p.theta, 12), round(p.phi, 12)) for p in found] == [(-1.0, 2.0), (0.5, 1.0)]
+
+
+def test_the_poses_are_sorted_by_theta_then_phi_to_nine_digits(monkeypatch: pytest.MonkeyPatch) -> None:
+    from tdesign.kernels import indeterminate as ki
+
+    # theta equal to nine digits decides by phi; otherwise theta decides, however close
+    angles = np.array([[0.4, -2.0], [0.2, -1.0], [0.5 + 4e-10, 1.0], [0.5, 2.0], [0.5 - 2e-9, 2.5],
+                       [-0.3, -0.4], [-0.3, -0.2], [1.7, -1.3]])
+
+    def verdict(params: np.ndarray, z0: np.ndarray, iters: int, z: np.ndarray, r: np.ndarray) -> None:
+        z[:] = 0.0
+        r[:] = 1.0
+        z[:len(angles)] = angles
+        r[:len(angles)] = 0.0
+
+    monkeypatch.setattr(ki, "gauss_newton", verdict)
+    found = [(round(p.theta, 12), round(p.phi, 12)) for p in indeterminate_poses(BUILTIN_DESIGNS["fig5"], 16)]
+    assert found == [(-0.3, -0.4), (-0.3, -0.2), (0.2, -1.0), (0.4, -2.0), (0.5 - 2e-9, 2.5),
+                     (0.5 + 4e-10, 1.0), (0.5, 2.0), (1.7, -1.3)]
