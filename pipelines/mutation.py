@@ -147,7 +147,7 @@ def score(mutants_dir: Path, record: dict[str, Any], equivalent: dict[str, str],
         "tests_sha256": record["tests_sha256"],
         "env": " ".join(f"{k}={v}" for k, v in sorted(record["env"].items())),
         "started": record["started"],
-        "wall_s": record.get("wall_s"),
+        "wall_s": record.get("wall_s", ""),  # none while the run goes on
         "rechecked": "", "rechecked_commit": "", "rechecked_tests_sha256": "", "rechecked_started": "",
     }
     if partial is not None:

@@ -512,3 +512,23 @@ def test_the_poses_are_sorted_by_theta_then_phi_to_nine_digits(monkeypatch: pyte
     found = [(round(p.theta, 12), round(p.phi, 12)) for p in indeterminate_poses(BUILTIN_DESIGNS["fig5"], 16)]
     assert found == [(-0.3, -0.4), (-0.3, -0.2), (0.2, -1.0), (0.4, -2.0), (0.5 - 2e-9, 2.5),
                      (0.5 + 4e-10, 1.0), (0.5, 2.0), (1.7, -1.3)]
+
+
+def test_components_are_uint16_up_to_65535_and_int32_past_it() -> None:
+    """The component image of regions() (``_labels(mask, uint16)``) falls back to int32 past
+    65535 components, and reads any mask for truth."""
+    from tdesign.regions import _labels
+
+    n = 512
+    mask = np.zeros((n, n), dtype=bool)
+    mask[::2, ::2] = True  # 256 x 256 lone cells: 65536 components
+    many, count = _labels(mask, np.uint16)
+    assert count == 65536
+    assert many.dtype == np.int32
+    assert int(many.max()) == 65536
+    mask[0, 0] = False
+    fewer, count = _labels(mask, np.uint16)
+    assert count == 65535
+    assert fewer.dtype == np.uint16
+    assert int(fewer[0, 2]) == 1
+    assert int(fewer[-2, -2]) == 65535
