@@ -58,12 +58,23 @@ COLUMNS = [
 ]
 
 
+def _group_dirs() -> dict[str, Path]:
+    """The mutants folder of every group: ``core`` (``[tool.mutmut]``) and each
+    ``[tool.tdesign.mutation.*]`` table (a module's own table inherits its group's folder)."""
+    tool = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["tool"]
+    core = tool["mutmut"].get("mutants_dir", "mutants")
+    groups = tool.get("tdesign", {}).get("mutation", {})
+    kernels = groups.get("kernels", {}).get("mutants_dir", core)
+    out = {"core": ROOT / core}
+    for name, table in groups.items():
+        inherited = kernels if name.startswith("kernels.") else core
+        out[name] = ROOT / table.get("mutants_dir", inherited)
+    return out
+
+
 def _mutants_dirs() -> list[Path]:
     """The mutants folder of every group (``[tool.mutmut]`` and ``[tool.tdesign.mutation.*]``)."""
-    tool = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["tool"]
-    dirs = [tool["mutmut"].get("mutants_dir", "mutants")]
-    dirs += [g.get("mutants_dir", "mutants") for g in tool.get("tdesign", {}).get("mutation", {}).values()]
-    return [ROOT / d for d in dict.fromkeys(dirs)]
+    return list(dict.fromkeys(_group_dirs().values()))
 
 
 def _sha256(path: Path) -> str:
@@ -215,11 +226,15 @@ def main() -> None:
             survivors.setdefault(module, []).append({**row, "module": module})
     killed_listed: set[str] = set()
     scored: set[str] = set()
+    group_dirs = _group_dirs()
     for mutants_dir in args.mutants_dir or _mutants_dirs():
         runs_path = mutants_dir / "runs.json"
         if not runs_path.exists():
             continue
         runs = json.loads(runs_path.read_text(encoding="utf-8"))
+        for module in [m for m, r in runs.items() if m != "partial" and "group" in r]:
+            if group_dirs.get(runs[module]["group"], mutants_dir).resolve() != mutants_dir.resolve():
+                del runs[module]  # a run of before the module had a folder of its own
         for module, record in sorted(runs.get("partial", {}).items()):
             if module in runs:
                 continue  # a full run of the module is scored below

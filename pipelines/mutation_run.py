@@ -16,7 +16,8 @@ Groups of modules, each with its own mutants folder:
   ``@kernel(...)`` is mutated like an undecorated one (under ``NUMBA_DISABLE_JIT`` that
   decorator returns the function itself, so the trampoline mutmut puts under it is called
   as plain Python);
-- a module with a table ``[tool.tdesign.mutation.MODULE]`` of its own (``regions``).
+- a module with a table ``[tool.tdesign.mutation.MODULE]`` of its own (``regions``,
+  ``"kernels.cartesian"``), on top of its group's: its own mutants folder and tests.
 
 The run's record goes to ``MUTANTS_DIR/runs.json`` (one entry per module, replaced by the
 module's next run): the commit, whether the tree differed from it, the module's sha256, the
@@ -48,11 +49,13 @@ def group_config(module: str) -> tuple[str, dict[str, Any]]:
     tool = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["tool"]
     settings = dict(tool["mutmut"])
     groups = tool.get("tdesign", {}).get("mutation", {})
-    group = "kernels" if module == KERNELS or module.startswith(KERNELS + ".") else module
-    if group not in groups:
-        group = "core"
-    if group != "core":
-        settings.update(tool["tdesign"]["mutation"][group])
+    group = "core"
+    if (module == KERNELS or module.startswith(KERNELS + ".")) and KERNELS in groups:
+        group = KERNELS
+        settings.update(groups[KERNELS])
+    if module in groups:  # a module's own table, on top of its group's
+        group = module
+        settings.update(groups[module])
     settings.setdefault("mutants_dir", "mutants")
     settings.setdefault("env", {})
     return group, settings
