@@ -36,12 +36,13 @@ bench: $(VENV_STAMP)
 	$(PY) pipelines/bench_regions.py
 
 clean:
-	rm -rf .venv .pytest_cache .mypy_cache .ruff_cache build *.egg-info docs/generated docs/gallery docs/modules mutants
+	rm -rf .venv .pytest_cache .mypy_cache .ruff_cache build *.egg-info docs/generated docs/gallery docs/modules mutants mutants-kernels mutants-regions mutants-cartesian
 
 # Mutation testing, one module at a time (pipelines/mutation_run.py; settings [tool.mutmut] and
 # [tool.tdesign.mutation.*] in pyproject.toml): the core modules with the kernels compiled; the
 # kernels (tdesign/kernels/, but equilibrium.py) and regions.py as plain Python
-# (NUMBA_DISABLE_JIT=1) against tests/test_kernels_plain.py. Each run records its commit, test
+# (NUMBA_DISABLE_JIT=1) against tests/test_kernels_plain.py (regions.py and cartesian.py with their
+# own small tests too, in folders of their own). Each run records its commit, test
 # selection and the module's sha256; every mutant of a listed module is run again, the listed
 # equivalents (pipelines/mutation_equivalent.toml) included, so one a test kills leaves the list.
 # Scores and survivors: reports/mutation.csv (column `fresh`: the module's source is still the
@@ -49,9 +50,11 @@ clean:
 # A part: `make mutation MUTATE="regions kernels.labels"`; named mutants:
 # `.venv/bin/python pipelines/mutation_run.py MODULE NAME...`.
 # Cost, measured with --max-children 2 on a quiet 2-core machine: statics 2 min, geometry 9, lp 5,
-# kinetostatics 8, modulation 13, workspace 10 (3476 mutants, 45-60 min in all). On a 2-core
-# machine shared by 8 sessions (load 11-21) at nice 10-19 with one child: generating the core
-# mutants 193 s; a worker got 15 s of CPU in 36 min, so no module finished (Dec 2026).
+# kinetostatics 8, modulation 13, workspace 10 (3476 mutants, 45-60 min in all). At nice 19 with
+# 2 children on a 2-core machine shared with 4 other sessions (load 8-18, Dec 2026): regions 630
+# mutants in 21 min, kernels.labels 551 in 22 min, statics 242 in 12 min (stats and clean run
+# included), kernels.cartesian 354 in 7 min. A test file edited after a run resets (mutmut) every
+# result its tests covered: re-run the module in full, not only its survivors by name.
 MUTATE ?= statics geometry lp workspace kinetostatics modulation regions kernels kernels.grid \
 	kernels.cartesian kernels.labels kernels.indeterminate
 MUTATION_CHILDREN ?= 1

@@ -25,6 +25,9 @@ pytest selection and the sha256 of those test files, the environment set, the mu
 asked for and the wall time. ``pipelines/mutation.py`` scores from it. A run of named mutants
 (survivors re-checked after new tests) is kept beside the module's full run, and its commit
 and tests go into the score's row as ``rechecked_*``; the module's next full run drops it.
+mutmut resets every result that an edited test file covered, so after new tests a run of
+named mutants leaves the other mutants of those functions not checked: run the module in
+full after editing its tests (named runs are for survivors with the tests unchanged).
 """
 
 from __future__ import annotations
