@@ -500,7 +500,7 @@ def test_the_poses_are_sorted_by_theta_then_phi_to_nine_digits(monkeypatch: pyte
 
     # theta equal to nine digits decides by phi; otherwise theta decides, however close
     angles = np.array([[0.4, -2.0], [0.2, -1.0], [0.5 + 4e-10, 1.0], [0.5, 2.0], [0.5 - 2e-9, 2.5],
-                       [-0.3, -0.4], [-0.3, -0.2], [1.7, -1.3]])
+                       [-0.3, -0.2], [-0.3, -0.4], [1.7, -1.3]])  # the tied pair not in order
 
     def verdict(params: np.ndarray, z0: np.ndarray, iters: int, z: np.ndarray, r: np.ndarray) -> None:
         z[:] = 0.0
@@ -532,3 +532,24 @@ def test_components_are_uint16_up_to_65535_and_int32_past_it() -> None:
     assert fewer.dtype == np.uint16
     assert int(fewer[0, 2]) == 1
     assert int(fewer[-2, -2]) == 65535
+
+
+def test_distance_to_narrow_is_inf_past_two_cut_radii_and_two_cells() -> None:
+    n = 60
+    axis = -np.pi + (np.arange(n) + 0.5) * (2.0 * np.pi / n)
+    labels = np.zeros((n, n), dtype=np.int8)
+    labels[30, 30] = NARROW
+    base = regions(labels > 0, axis, ())
+    step = 2.0 * np.pi / n
+    for eps in (0.5 * step, 3 * step, cut_radius(n)):
+        reg = Regions(theta=axis, phi=axis.copy(), labels=labels, components=base.components,
+                      n_components=base.n_components, narrow_components=(1,), poses=(), eps=eps)
+        far = math.ceil(2.0 * eps / step) + 2  # cells: beyond the search window
+        for k in range(far + 3):
+            d = reg.distance_to_narrow(axis[30], axis[(30 + k) % n])
+            e = reg.distance_to_narrow(np.array([axis[(30 - k) % n]]), np.array([axis[30]]))[0]
+            if k * step <= 2.0 * eps:
+                assert float(d) == pytest.approx(k * step, rel=1e-12), (eps, k)
+            if k >= far:
+                assert np.isinf(d), (eps, k)
+            assert float(d) == float(e)
