@@ -36,7 +36,7 @@ bench: $(VENV_STAMP)
 	$(PY) pipelines/bench_regions.py
 
 clean:
-	rm -rf .venv .pytest_cache .mypy_cache .ruff_cache build *.egg-info docs/generated docs/gallery docs/modules mutants mutants-kernels mutants-regions mutants-cartesian
+	rm -rf .venv .pytest_cache .mypy_cache .ruff_cache build *.egg-info docs/generated docs/gallery docs/modules mutants mutants-kernels mutants-regions mutants-cartesian mutants-indeterminate
 
 # Mutation testing, one module at a time (pipelines/mutation_run.py; settings [tool.mutmut] and
 # [tool.tdesign.mutation.*] in pyproject.toml): the core modules with the kernels compiled; the
