@@ -64,3 +64,28 @@ def test_solver_settings_are_the_documented_ones() -> None:
     assert s.verbose is False
     assert s.presolve_enable is False
     assert (s.tol_gap_abs, s.tol_gap_rel, s.tol_feas) == (1e-11, 1e-11, 1e-11)
+
+
+def test_a_load_per_pose_is_the_same_program_as_that_load_for_every_pose(fig5: Design) -> None:
+    """``w_p`` of shape ``(n, 3)`` (a module of a stack): each pose is decided as with its own
+    load given for every pose, in blocks and alone."""
+    from tdesign.lp import feasibility_from_wrench, slack_tolerance
+
+    fig5 = fig5.replace(t_min=0.1)  # both bounds in play
+    rng = np.random.default_rng(8)
+    n = 40
+    th, ph = rng.uniform(-np.pi, np.pi, (2, n))
+    w = wrench_matrix(fig5, th, ph)
+    loads = gravity_wrench(fig5) * rng.uniform(0.5, 1.5, (n, 1)) + rng.uniform(-0.05, 0.05, (n, 3))
+    tol = slack_tolerance(fig5)
+    for batch in (1, 5):
+        both = feasibility_from_wrench(w, loads, fig5.t_min, fig5.t_max, tol, batch)
+        for k in range(n):
+            one = feasibility_from_wrench(w[k:k + 1], loads[k], fig5.t_min, fig5.t_max, tol, 1)
+            assert both.feasible[k] == one.feasible[0], (batch, k)
+            np.testing.assert_allclose(both.slack[k], one.slack[0], rtol=1e-5, atol=1e-7)
+            if one.feasible[0]:
+                residual = w[k] @ both.witness[k] + loads[k]
+                np.testing.assert_allclose(residual, 0.0, atol=1e-6)
+        assert both.feasible.any()
+        assert (~both.feasible).any()
