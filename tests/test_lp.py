@@ -89,3 +89,20 @@ def test_a_load_per_pose_is_the_same_program_as_that_load_for_every_pose(fig5: D
                 np.testing.assert_allclose(residual, 0.0, atol=1e-6)
         assert both.feasible.any()
         assert (~both.feasible).any()
+
+
+def test_a_load_per_pose_broadcasts_over_a_grid_of_poses(fig5: Design) -> None:
+    """Wrenches of shape (2, 5, 3, 3) with loads of shape (5, 3): each row of poses takes the
+    same five loads, as the loads broadcast to (2, 5, 3) would give."""
+    from tdesign.lp import feasibility_from_wrench, slack_tolerance
+
+    rng = np.random.default_rng(4)
+    th, ph = rng.uniform(-np.pi, np.pi, (2, 2, 5))
+    w = wrench_matrix(fig5, th, ph)
+    loads = gravity_wrench(fig5) * rng.uniform(0.5, 1.5, (5, 1))
+    tol = slack_tolerance(fig5)
+    got = feasibility_from_wrench(w, loads, fig5.t_min, fig5.t_max, tol)
+    want = feasibility_from_wrench(w, np.broadcast_to(loads, (2, 5, 3)).copy(), fig5.t_min, fig5.t_max, tol)
+    assert got.feasible.shape == (2, 5)
+    np.testing.assert_array_equal(got.feasible, want.feasible)
+    np.testing.assert_allclose(got.slack, want.slack, rtol=1e-6, atol=1e-9)
