@@ -15,7 +15,8 @@ kill them), crashed (pytest's internal error, exit 3: counted apart, *not* as a 
 no_tests and other (segfault, suspicious), and the score ``killed / (checked - equivalent)``;
 ``not_checked`` counts the mutants a run stopped before (the score is then over fewer).
 Each row records the commit and test selection it was measured with and the module's
-sha256; ``fresh`` says whether the module's source is still that one (a module changed
+sha256 (and, when survivors were re-run by name after new tests, that run's commit and tests
+as ``rechecked_*``); ``fresh`` says whether the module's source is still that one (a module changed
 since makes only its own row stale). Rows of modules not run again are kept as they were.
 
 The listed equivalents are checked in the same run: one that a test now kills leaves the
@@ -53,16 +54,27 @@ NO_TESTS = {5, 33}
 COLUMNS = [
     "module", "mutants", "not_checked", "killed", "survived", "equivalent", "crashed", "no_tests", "other",
     "score", "fresh", "source", "source_sha256", "commit", "tree_differs", "tests", "tests_sha256",
-    "env", "started", "wall_s",
+    "env", "started", "wall_s", "rechecked", "rechecked_commit", "rechecked_tests_sha256", "rechecked_started",
 ]
+
+
+def _group_dirs() -> dict[str, Path]:
+    """The mutants folder of every group: ``core`` (``[tool.mutmut]``) and each
+    ``[tool.tdesign.mutation.*]`` table (a module's own table inherits its group's folder)."""
+    tool = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["tool"]
+    core = tool["mutmut"].get("mutants_dir", "mutants")
+    groups = tool.get("tdesign", {}).get("mutation", {})
+    kernels = groups.get("kernels", {}).get("mutants_dir", core)
+    out = {"core": ROOT / core}
+    for name, table in groups.items():
+        inherited = kernels if name.startswith("kernels.") else core
+        out[name] = ROOT / table.get("mutants_dir", inherited)
+    return out
 
 
 def _mutants_dirs() -> list[Path]:
     """The mutants folder of every group (``[tool.mutmut]`` and ``[tool.tdesign.mutation.*]``)."""
-    tool = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["tool"]
-    dirs = [tool["mutmut"].get("mutants_dir", "mutants")]
-    dirs += [g.get("mutants_dir", "mutants") for g in tool.get("tdesign", {}).get("mutation", {}).values()]
-    return [ROOT / d for d in dict.fromkeys(dirs)]
+    return list(dict.fromkeys(_group_dirs().values()))
 
 
 def _sha256(path: Path) -> str:
@@ -105,9 +117,15 @@ def _prune(keys: set[str], path: Path = EQUIVALENT) -> None:
     path.write_text("".join(kept), encoding="utf-8")
 
 
-def score(mutants_dir: Path, record: dict[str, Any], equivalent: dict[str, str]) -> tuple[
+def score(mutants_dir: Path, record: dict[str, Any], equivalent: dict[str, str],
+          partial: dict[str, Any] | None = None) -> tuple[
         dict[str, Any], list[dict[str, Any]], set[str], list[str]]:
-    """Row, survivors, killed equivalents and missing equivalents of one module's run."""
+    """Row, survivors, killed equivalents and missing equivalents of one module's run.
+
+    ``partial`` is a later run of named mutants of the module (survivors re-checked after new
+    tests): mutmut keeps its results in the same place, so they are in the score already; the
+    row says how many mutants it re-ran, at which commit and with which tests.
+    """
     meta = mutants_dir / (record["source"] + ".meta")
     codes: dict[str, int | None] = json.loads(meta.read_text(encoding="utf-8"))["exit_code_by_key"]
     mutated = mutants_dir / record["source"]
@@ -140,8 +158,13 @@ def score(mutants_dir: Path, record: dict[str, Any], equivalent: dict[str, str])
         "tests_sha256": record["tests_sha256"],
         "env": " ".join(f"{k}={v}" for k, v in sorted(record["env"].items())),
         "started": record["started"],
-        "wall_s": record.get("wall_s"),
+        "wall_s": record.get("wall_s", ""),  # none while the run goes on
+        "rechecked": "", "rechecked_commit": "", "rechecked_tests_sha256": "", "rechecked_started": "",
     }
+    if partial is not None:
+        asked = [k for k in codes if any(fnmatch.fnmatchcase(k, p) for p in partial["mutants_asked"])]
+        row.update(rechecked=len(asked), rechecked_commit=partial["commit"],
+                   rechecked_tests_sha256=partial["tests_sha256"], rechecked_started=partial["started"])
     survivors = [{"module": record["module"], "mutant": k, "equivalent": k in listed,
                   "change": _change(functions, k), "reason": equivalent.get(k, "")} for k in alive]
     killed_listed = {k for k in listed if codes.get(k, 0) in KILLED}
@@ -203,11 +226,15 @@ def main() -> None:
             survivors.setdefault(module, []).append({**row, "module": module})
     killed_listed: set[str] = set()
     scored: set[str] = set()
+    group_dirs = _group_dirs()
     for mutants_dir in args.mutants_dir or _mutants_dirs():
         runs_path = mutants_dir / "runs.json"
         if not runs_path.exists():
             continue
         runs = json.loads(runs_path.read_text(encoding="utf-8"))
+        for module in [m for m, r in runs.items() if m != "partial" and "group" in r]:
+            if group_dirs.get(runs[module]["group"], mutants_dir).resolve() != mutants_dir.resolve():
+                del runs[module]  # a run of before the module had a folder of its own
         for module, record in sorted(runs.get("partial", {}).items()):
             if module in runs:
                 continue  # a full run of the module is scored below
@@ -221,7 +248,10 @@ def main() -> None:
             if not (mutants_dir / (record["source"] + ".meta")).exists():
                 print(f"tdesign.{module}: no mutants generated yet in {mutants_dir.name}/, not scored")
                 continue
-            row, alive, killed, missing = score(mutants_dir, record, equivalent)
+            later = runs.get("partial", {}).get(module)
+            if later is not None and later["started"] < record["started"]:
+                later = None  # (a launcher of before this rule left it there)
+            row, alive, killed, missing = score(mutants_dir, record, equivalent, later)
             rows[module], survivors[module] = row, alive
             scored.add(module)
             killed_listed |= killed

@@ -16,12 +16,18 @@ Groups of modules, each with its own mutants folder:
   ``@kernel(...)`` is mutated like an undecorated one (under ``NUMBA_DISABLE_JIT`` that
   decorator returns the function itself, so the trampoline mutmut puts under it is called
   as plain Python);
-- a module with a table ``[tool.tdesign.mutation.MODULE]`` of its own (``regions``).
+- a module with a table ``[tool.tdesign.mutation.MODULE]`` of its own (``regions``,
+  ``"kernels.cartesian"``), on top of its group's: its own mutants folder and tests.
 
 The run's record goes to ``MUTANTS_DIR/runs.json`` (one entry per module, replaced by the
 module's next run): the commit, whether the tree differed from it, the module's sha256, the
 pytest selection and the sha256 of those test files, the environment set, the mutants
-asked for and the wall time. ``pipelines/mutation.py`` scores from it.
+asked for and the wall time. ``pipelines/mutation.py`` scores from it. A run of named mutants
+(survivors re-checked after new tests) is kept beside the module's full run, and its commit
+and tests go into the score's row as ``rechecked_*``; the module's next full run drops it.
+mutmut resets every result that an edited test file covered, so after new tests a run of
+named mutants leaves the other mutants of those functions not checked: run the module in
+full after editing its tests (named runs are for survivors with the tests unchanged).
 """
 
 from __future__ import annotations
@@ -46,11 +52,13 @@ def group_config(module: str) -> tuple[str, dict[str, Any]]:
     tool = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["tool"]
     settings = dict(tool["mutmut"])
     groups = tool.get("tdesign", {}).get("mutation", {})
-    group = "kernels" if module == KERNELS or module.startswith(KERNELS + ".") else module
-    if group not in groups:
-        group = "core"
-    if group != "core":
-        settings.update(tool["tdesign"]["mutation"][group])
+    group = "core"
+    if (module == KERNELS or module.startswith(KERNELS + ".")) and KERNELS in groups:
+        group = KERNELS
+        settings.update(groups[KERNELS])
+    if module in groups:  # a module's own table, on top of its group's
+        group = module
+        settings.update(groups[module])
     settings.setdefault("mutants_dir", "mutants")
     settings.setdefault("env", {})
     return group, settings
@@ -126,8 +134,9 @@ def _save(runs_path: Path, record: dict[str, Any], partial: bool) -> None:
     runs = json.loads(runs_path.read_text(encoding="utf-8")) if runs_path.exists() else {}
     if partial:
         runs.setdefault("partial", {})[record["module"]] = record
-    else:
+    else:  # a full run re-runs every mutant: an earlier partial run no longer applies
         runs[record["module"]] = record
+        runs.get("partial", {}).pop(record["module"], None)
     runs_path.parent.mkdir(parents=True, exist_ok=True)
     runs_path.write_text(json.dumps(runs, indent=1, sort_keys=True) + "\n", encoding="utf-8")
 

@@ -271,6 +271,7 @@ def test_torus_labels_of_small_random_masks_are_those_of_scipy(density: float) -
         kl.paint(offsets, runs[0], runs[1], np.zeros(offsets[-1], dtype=np.int64), painted)
         assert np.array_equal(painted, mask.astype(np.int64))
         o, s, e, c = kl.label_runs(labels)
+        assert o.dtype == s.dtype == e.dtype == c.dtype == np.int64
         back = np.full(shape, -1, dtype=np.int64)
         kl.paint(o, s, e, c, back)
         assert np.array_equal(back, labels)
@@ -288,6 +289,8 @@ def test_run_stats_count_cells_weights_and_first_cells() -> None:
     assert cells.tolist() == [3, 3]
     assert weighted.tolist() == [1, 2]
     assert first.tolist() == [0, 13]
+    for a in (offsets, start, stop, comp, cells, weighted, first):
+        assert a.dtype == np.int64
 
 
 def test_circular_arcs_are_the_shortest_covers() -> None:
@@ -297,11 +300,20 @@ def test_circular_arcs_are_the_shortest_covers() -> None:
     lo = np.array([1, 6, 0, 9, 0, 4])
     hi = np.array([3, 8, 1, 10, 5, 10])
     first, gap = kl.circular_arcs(comp, lo, hi, 3, 10)
+    assert first.dtype == gap.dtype == np.int64  # cell indices and counts
     assert first.tolist() == [6, 9, 0]
     assert gap.tolist() == [3, 8, 0]
     first, gap = kl.circular_arcs(np.array([0, 0]), np.array([0, 5]), np.array([2, 6]), 1, 10)
     assert first.tolist() == [0]
     assert gap.tolist() == [4]
+    # two pieces that meet (no gap between them) cover the whole circle from the lowest cell
+    first, gap = kl.circular_arcs(np.array([0, 0]), np.array([0, 5]), np.array([5, 10]), 1, 10)
+    assert first.tolist() == [0]
+    assert gap.tolist() == [0]
+    # two interior gaps of 2 and a wrap gap of 2 on a circle of 9: the first gap wins
+    first, gap = kl.circular_arcs(np.zeros(3, dtype=np.int64), np.array([0, 3, 6]), np.array([1, 4, 7]), 1, 9)
+    assert first.tolist() == [3]
+    assert gap.tolist() == [2]
 
 
 def _nearest_brute(labels: np.ndarray, i: int, j: int, reach: int, none: int, fallback: int) -> int:
@@ -405,3 +417,37 @@ def test_design_params_are_the_fields_in_order_and_cached() -> None:
     twin = Design(name="floor", b0=0.06, b1=0.03, h0=0.05, h1=0.02, l0=0.06, mass=0.2, t_min=1.0, t_max=12.0)
     assert design_params(twin) is not p
     assert np.array_equal(design_params(twin), p)
+
+
+def test_torus_gap_is_the_wrap_formula_bit_for_bit() -> None:
+    rng = np.random.default_rng(21)
+    a = np.concatenate([rng.uniform(-10.0, 10.0, 3000), [np.pi, -np.pi, 0.0, 2 * np.pi, np.nan, 1.0]])
+    b = np.concatenate([rng.uniform(-4.0, 4.0, 3000), [-np.pi, np.pi, 0.0, 0.0, 0.0, 1.0 + 2 * np.pi]])
+    want = np.abs(np.mod(a - b + np.pi, 2.0 * np.pi) - np.pi)
+    got = np.array([kl._torus_gap(float(x), float(y)) for x, y in zip(a, b, strict=True)])
+    assert np.array_equal(got, want, equal_nan=True)
+
+
+def test_disc_codes_include_the_rim_of_the_disc() -> None:
+    # radius equal to the pose's distance, bit for bit: on the rim, the pose is inside
+    for theta, phi in ((0.5, 0.0), (0.0, -0.5), (0.3, 0.4)):
+        radius = float(torus_distance(theta, phi, 0.0, 0.0))
+        out = np.zeros(1, dtype=np.int8)
+        kl.disc_codes(np.array([theta]), np.array([phi]), np.array([True]), np.zeros((1, 2)),
+                      np.array([5], dtype=np.int8), radius, out)
+        assert out[0] == 5, (theta, phi)
+        kl.disc_codes(np.array([theta]), np.array([phi]), np.array([True]), np.zeros((1, 2)),
+                      np.array([6], dtype=np.int8), np.nextafter(radius, 0.0), out)
+        assert out[0] == 5, (theta, phi)  # just outside: left as it was
+
+
+def test_nearest_labels_break_ties_in_row_major_order_of_the_window() -> None:
+    labels = np.zeros((7, 7), dtype=np.int8)
+    labels[3, 2], labels[3, 4] = 1, 2  # left and right of (3, 3), one cell each
+    labels[1, 3], labels[5, 3] = 3, 4  # above and below, two cells
+    out = np.zeros(2, dtype=np.int8)
+    kl.nearest_labels(labels, np.array([3, 3]), np.array([3, 5]), 2, 0, 9, out)
+    assert out.tolist() == [1, 2]
+    labels[3, 2] = labels[3, 4] = 0
+    kl.nearest_labels(labels, np.array([3, 0]), np.array([3, 0]), 2, 0, 9, out)
+    assert out.tolist() == [3, 9]  # the upper one first; (0, 0) has nothing within 2 cells
