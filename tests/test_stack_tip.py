@@ -25,6 +25,24 @@ def test_one_module_tip_area_is_the_single_module_cartesian_area(name: str) -> N
     assert 0 < tip.area_error < tip.area
 
 
+def test_every_path_maps_a_one_module_tip_on_its_joint_grid() -> None:
+    """The API, ``evaluate`` and ``tdesign workspace`` take a one-module stack's tip map on
+    the joint grid (the design's Cartesian grid), unless tip_cells says otherwise."""
+    import tdesign
+    from tdesign.stack.metrics import stack_evaluation
+    from tdesign.stack.tip import tip_cells_for
+
+    design = BUILTIN_DESIGNS["fig5"]
+    one = Stack.of(design)
+    assert tip_cells_for(one, 90, None) == 90
+    assert tip_cells_for(one, 90, 40) == 40
+    assert tip_cells_for(BUILTIN_STACKS["s2"], 90, None) is None
+    area = cartesian_workspace(design, 90).area
+    assert tdesign.stack_workspace(one, grid=90).tip.area == pytest.approx(area, rel=1e-12)
+    record = stack_evaluation(one, 90, ("workspace",)).record
+    assert record["tip_area_m2"] == pytest.approx(area, rel=1e-12)
+
+
 def _reached_slowly(stack: Stack, n: int, x: float, y: float) -> bool:
     """Any (theta_1, phi_1) node of module 1's grid with a module-2 branch to (x, y), all feasible."""
     d1, d2 = stack.modules

@@ -110,16 +110,15 @@ def _check_sizes(stack: Stack, grid: int, samples: int | None, scrambles: int | 
 
 def _summary(stack: Stack, grid: int, method: str, samples: int, scrambles: int, tip_cells: int | None,
              tip_grid: int | None, quiet: bool) -> tuple[Any, Any, dict[str, Any]]:
-    from tdesign.stack.tip import DEFAULT_TIP_GRID, tip_samples, tip_workspace
+    from tdesign.stack.tip import DEFAULT_TIP_GRID, tip_cells_for, tip_samples, tip_workspace
     from tdesign.stack.workspace import joint_workspace
 
     what = f"{grid}^{2 * stack.n_modules} grid" if stack.n_modules <= 2 else f"{scrambles} x {samples} Sobol points"
     with spinner(f"workspace {stack.name}: {stack.n_modules} modules, {what}", quiet):
         joint = joint_workspace(stack, grid, method, samples=samples, scrambles=scrambles)
-    if stack.n_modules == 1 and tip_cells is None:  # the single module's Cartesian grid is its torus grid
-        tip_cells = grid
     with spinner(f"workspace {stack.name}: tip map", quiet):
-        tip = tip_workspace(stack, tip_cells, grid=DEFAULT_TIP_GRID if tip_grid is None else tip_grid,
+        tip = tip_workspace(stack, tip_cells_for(stack, grid, tip_cells),
+                            grid=DEFAULT_TIP_GRID if tip_grid is None else tip_grid,
                             samples=tip_samples(samples, scrambles))
     return joint, tip, {**joint.to_dict(), **tip.to_dict()}
 

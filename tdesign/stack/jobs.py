@@ -16,7 +16,7 @@ import numpy.typing as npt
 from tdesign.display import Plotted
 from tdesign.stack.model import Stack
 from tdesign.stack.statics import StackStatics, stack_statics
-from tdesign.stack.tip import DEFAULT_TIP_GRID, TipWorkspace, tip_samples, tip_workspace
+from tdesign.stack.tip import DEFAULT_TIP_GRID, TipWorkspace, tip_cells_for, tip_samples, tip_workspace
 from tdesign.stack.workspace import (
     DEFAULT_SAMPLES,
     DEFAULT_SCRAMBLES,
@@ -65,7 +65,8 @@ def stack_workspace(stack: Stack | str | Path, grid: int = 64, tip_cells: int | 
     grid : int
         Cells per axis of the 2N-torus grid for one or two modules [1].
     tip_cells : int, optional
-        Cells per axis of the tip map [1].
+        Cells per axis of the tip map [1] (default: :func:`~tdesign.stack.tip.tip_cells_for`,
+        the joint grid for one module, as ``tdesign workspace`` and ``evaluate`` take it).
     tip_grid : int
         Module 1's joint grid of a two-module tip map [1].
     samples, scrambles : int
@@ -87,7 +88,8 @@ def stack_workspace(stack: Stack | str | Path, grid: int = 64, tip_cells: int | 
     s = as_stack(stack)
     check_stack_grid("grid", s, grid, samples, scrambles)
     joint = joint_workspace(s, grid, samples=samples, scrambles=scrambles)
-    tip = tip_workspace(s, tip_cells, grid=tip_grid, samples=tip_samples(samples, scrambles))
+    tip = tip_workspace(s, tip_cells_for(s, grid, tip_cells), grid=tip_grid,
+                        samples=tip_samples(samples, scrambles))
     return StackWorkspaceSummary(joint, tip)
 
 

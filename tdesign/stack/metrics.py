@@ -38,7 +38,7 @@ from typing import Any
 
 from tdesign.errors import InputError
 from tdesign.stack.model import Stack
-from tdesign.stack.tip import DEFAULT_TIP_GRID, TipWorkspace, tip_samples, tip_workspace
+from tdesign.stack.tip import DEFAULT_TIP_GRID, TipWorkspace, tip_cells_for, tip_samples, tip_workspace
 from tdesign.stack.workspace import DEFAULT_SAMPLES, DEFAULT_SCRAMBLES, StackWorkspace, joint_workspace
 
 __all__ = [
@@ -281,8 +281,8 @@ def stack_evaluation(
     joint = tip = result = e = None
     if "workspace" in groups:
         joint = joint_workspace(stack, int(grid), samples=int(samples), scrambles=int(scrambles))
-        cells = int(grid) if stack.n_modules == 1 and tip_cells is None else tip_cells
-        tip = tip_workspace(stack, cells, grid=int(tip_grid), samples=tip_samples(int(samples), int(scrambles)))
+        tip = tip_workspace(stack, tip_cells_for(stack, grid, tip_cells), grid=int(tip_grid),
+                            samples=tip_samples(int(samples), int(scrambles)))
         record.update(_workspace_record(stack, joint, tip))
     if "modulation" in groups:
         from tdesign.stack.modulation import stack_modulation

@@ -325,6 +325,18 @@ def tip_samples(samples: int, scrambles: int) -> int:
     return 1 << max(1, int(samples * scrambles).bit_length() - 1)
 
 
+def tip_cells_for(stack: Stack, joint_grid: int, tip_cells: int | None) -> int | None:
+    """Cells per axis of the tip map that goes with a joint grid [1].
+
+    ``tip_cells`` when given; for one module the joint grid itself (the single module's
+    Cartesian grid has as many cells as its torus grid, so a one-module stack's tip area is
+    the design's Cartesian area); else ``None`` (:func:`tip_workspace`'s default).
+    """
+    if tip_cells is None and stack.n_modules == 1:
+        return int(joint_grid)
+    return tip_cells
+
+
 def tip_workspace(stack: Stack, cells: int | None = None, grid: int = DEFAULT_TIP_GRID,
                   samples: int = DEFAULT_TIP_SAMPLES, seed: int = 20240611) -> TipWorkspace:
     """The tip's static workspace: area with its error, map, orientation spans, singularity flags.
