@@ -116,6 +116,14 @@ def table_cell(value: Any) -> str:
     return str(value)
 
 
+def table_lines(columns: Sequence[str], rows: Iterable[Mapping[Any, Any]]) -> list[str]:
+    """A terminal table: a header of ``columns`` and one line per row, right-aligned cells
+    (:func:`table_cell`) padded to each column's widest."""
+    cells = [[table_cell(row[c]) for c in columns] for row in rows]
+    widths = [max([len(c)] + [len(line[j]) for line in cells]) for j, c in enumerate(columns)]
+    return ["  ".join(v.rjust(w) for v, w in zip(line, widths, strict=True)) for line in [list(columns), *cells]]
+
+
 def check_modulation_options(
     ratio: float, delta: float, cable_min: float, f_min: float, k_floor: float = 0.0, load: float = 0.0
 ) -> None:

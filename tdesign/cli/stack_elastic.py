@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from tdesign.cli._common import Outputs, table_cell
+from tdesign.cli._common import Outputs, table_lines
 from tdesign.cli._progress import spinner
 from tdesign.design import BUILTIN_DESIGNS
 from tdesign.errors import InputError
@@ -83,11 +83,8 @@ def stiffness_of_stack(
     cols = ["case", "tip_x", "tip_y", "tip_theta", "k_tip_max", "k_tip_min", "stable", "stable_force_control",
             *(f"t_central_{k}" for k in range(1, stack.n_modules + 1))]
 
-    cells = [[table_cell(r[c]) for c in cols] for r in frame.to_dict("records")]
-    widths = [max([len(c)] + [len(row[j]) for row in cells]) for j, c in enumerate(cols)]
-    out.echo("  ".join(c.rjust(w) for c, w in zip(cols, widths, strict=True)))
-    for row in cells:
-        out.echo("  ".join(v.rjust(w) for v, w in zip(row, widths, strict=True)))
+    for line in table_lines(cols, frame.to_dict("records")):
+        out.echo(line)
     if csv_path is not None:
         out.echo(f"wrote {csv_path}")
 

@@ -21,7 +21,7 @@ from tdesign.cli._common import (
     cli_errors,
     command,
     resolve_design,
-    table_cell,
+    table_lines,
 )
 from tdesign.cli._progress import QuietOpt, spinner
 from tdesign.errors import InputError
@@ -109,12 +109,8 @@ def stiffness(
         out.echo(
             f"design {d.name}, {model}: {len(rows)} equilibria for {len(pairs)} force pair(s)"
         )
-        cols = STIFFNESS_COLUMNS
-        cells = [[table_cell(r[c]) for c in cols] for r in rows]
-        widths = [max([len(c)] + [len(row[j]) for row in cells]) for j, c in enumerate(cols)]
-        out.echo("  ".join(c.rjust(w) for c, w in zip(cols, widths, strict=True)))
-        for row in cells:
-            out.echo("  ".join(v.rjust(w) for v, w in zip(row, widths, strict=True)))
+        for line in table_lines(STIFFNESS_COLUMNS, rows):
+            out.echo(line)
         if csv_path is not None:
             out.echo(f"wrote {csv_path}")
 
