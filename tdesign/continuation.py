@@ -15,14 +15,14 @@ meets a condition, :func:`boundary` finds the level: the fold of the branch by b
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, Generic, Protocol, TypeVar
 
 import numpy as np
 
 from tdesign.kernels.continuation import STEP_DEPTH
 
-__all__ = ["FOLD_RTOL", "STEP_DEPTH", "XTOL", "Branch", "Continuation", "boundary", "python_root"]
+__all__ = ["FOLD_RTOL", "STEP_DEPTH", "XTOL", "Branch", "Continuation", "boundary", "python_root", "walk_down"]
 
 #: Brent's absolute tolerance on the level, relative to ``max(1, F)``.
 XTOL = 1e-12
@@ -162,3 +162,28 @@ def boundary(branch: Continuation[E], e_ok: E, f_bad: float, margins: Margins[E]
         return f_ok, e_ok, limit_if_none or "branch_end"
     # the root is the last level where the condition holds up to brentq's tolerance
     return best
+
+
+def walk_down(
+    branch: Continuation[E], track: Sequence[E | None], levels: np.ndarray[Any, np.dtype[np.float64]],
+    i_max: int, e_max: E, margins: Margins[E], lower: Callable[[dict[str, float]], Sequence[str]],
+) -> tuple[float, E, str]:
+    """The low end of a branch: from ``e_max`` down the tracked ``levels[:i_max + 1]``
+    while every margin holds, then :func:`boundary` to the level where one fails.
+
+    ``track[i]`` is the branch's equilibrium at ``levels[i]`` (None where it was not
+    reached); levels at or above ``e_max``'s are skipped. When every tracked level holds,
+    the lowest is the end, named by the smallest of the margins ``lower(margins)`` (the
+    conditions that bound a branch from below: ``f_min``, the lateral ``t_min``).
+    """
+    e_ok = e_max
+    for i in range(i_max, -1, -1):
+        f = float(levels[i])
+        if f >= branch.level_of(e_ok):
+            continue
+        e = track[i]
+        if e is None or min(margins(e).values()) < 0.0:
+            return boundary(branch, e_ok, f, margins)
+        e_ok = e
+    m = margins(e_ok)
+    return branch.level_of(e_ok), e_ok, min(lower(m), key=lambda k: m[k])

@@ -62,7 +62,7 @@ from typing import Any
 
 import numpy as np
 
-from tdesign.continuation import FOLD_RTOL, XTOL, boundary, python_root
+from tdesign.continuation import FOLD_RTOL, XTOL, boundary, python_root, walk_down
 from tdesign.design import Design
 from tdesign.display import Plotted
 from tdesign.geometry import FloatArray
@@ -564,18 +564,8 @@ def _analyse_branch(
     full = conditions.with_drift(p_max, delta)
 
     def downward(conds: _Margins) -> tuple[float, Equilibrium, str]:
-        # walk down the grid from F_max while the conditions hold, then root-find the edge
-        e_ok = e_max
-        for i in range(i_max, -1, -1):
-            f = float(levels[i])
-            if f >= e_ok.t_left:
-                continue
-            e = track[i]
-            if e is None or not _holds(conds(e)):
-                return boundary(branch, e_ok, f, conds)
-            e_ok = e
         # the lowest level is where f_min or a lateral t_min binds
-        return e_ok.t_left, e_ok, _binding(conds(e_ok), ("f_min", "t_left", "t_right"))
+        return walk_down(branch, track, levels, i_max, e_max, conds, lambda m: ("f_min", "t_left", "t_right"))
 
     f_lo, e_lo, f_lo_limit = downward(full)
     f_adm, _, _ = downward(_Margins(conditions))

@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from tdesign.continuation import FOLD_RTOL, Branch, boundary
+from tdesign.continuation import FOLD_RTOL, Branch, boundary, walk_down
 
 C = 10.0
 REACH = 1.0
@@ -68,3 +68,21 @@ def test_the_end_is_the_fold_and_the_first_failing_margin_sets_the_boundary() ->
     f, _, name = boundary(toy, (9.0, 1.0), 11.0, lambda p: {"c": 1.0})
     assert name == "branch_end"
     assert f == pytest.approx(C, rel=1e-8)
+
+
+def test_walking_down_stops_at_the_first_failing_margin_or_names_the_lowest_level() -> None:
+    toy = Toy()
+    levels = np.linspace(1.0, 9.0, 9)
+    e_max = (9.0, 1.0)
+    track = toy.track(e_max, 8, levels)
+    low = {"c": lambda e: {"c": e[0] - 3.25}}  # fails below 3.25 N
+    f, e, name = walk_down(toy, track, levels, 8, e_max, low["c"], lambda m: ["c"])
+    assert (name, e[0]) == ("c", f)
+    assert f == pytest.approx(3.25, abs=1e-9)
+    # every tracked level holds: the lowest is the end, named by the smallest of `lower`
+    both = lambda e: {"p": e[0], "q": 2.0 * e[0]}  # noqa: E731
+    assert walk_down(toy, track, levels, 8, e_max, both, lambda m: ["q", "p"]) == (1.0, (1.0, math.sqrt(9.0)), "p")
+    # a level the track did not reach is where the walk stops and the boundary is sought
+    gap = [*track[:4], None, *track[5:]]
+    f, _, name = walk_down(toy, gap, levels, 8, e_max, both, lambda m: ["p"])
+    assert (f, name) == (6.0, "branch_end")

@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from tdesign.continuation import Branch, boundary
+from tdesign.continuation import Branch, boundary, walk_down
 from tdesign.display import Shown
 from tdesign.geometry import FloatArray
 from tdesign.modulation import CABLE_MIN, F_MIN, check_options
@@ -360,19 +360,11 @@ def stack_modulation(
     tip_max = e_max.tip.copy()
     full = conditions.with_drift(tip_max, delta)
 
+    def lower(m: Margins) -> list[str]:
+        return ["f_min", *(k for k in m if k.startswith(("t_left.", "t_right.")))]
+
     def downward(conds: Callable[[StackEquilibrium], Margins]) -> tuple[float, StackEquilibrium, str]:
-        e_ok = e_max
-        for i in range(i_max, -1, -1):
-            f = float(levels[i])
-            if f >= float(e_ok.forces[0, 0]):
-                continue
-            e = track[i]
-            if e is None or not _holds(conds(e)):
-                return boundary(branch, e_ok, f, conds)
-            e_ok = e
-        m = conds(e_ok)
-        lower = ["f_min", *(k for k in m if k.startswith(("t_left.", "t_right.")))]
-        return float(e_ok.forces[0, 0]), e_ok, _binding(m, lower)
+        return walk_down(branch, track, levels, i_max, e_max, conds, lower)
 
     f_lo, e_lo, f_lo_limit = downward(full)
     f_adm, _, _ = downward(conditions.margins)
