@@ -24,7 +24,7 @@ from tdesign.design import BUILTIN_DESIGNS
 from tdesign.io import check_outputs, provenance, write_csv, write_figure
 from tdesign.plots.stack import plot_tip_workspace
 from tdesign.stack import BUILTIN_STACKS, Stack
-from tdesign.stack.tip import DEFAULT_TIP_GRID, tip_samples, tip_workspace
+from tdesign.stack.tip import DEFAULT_TIP_GRID, tip_cells_for, tip_samples, tip_workspace
 from tdesign.stack.workspace import DEFAULT_SAMPLES, DEFAULT_SCRAMBLES, SOBOL_SEED, joint_workspace
 
 #: Stacks of the table, in order: (name, stack).
@@ -60,8 +60,8 @@ def stack_row(name: str, stack: Stack, grid_one: int, grid_two: int, tip_grid: i
     n = stack.n_modules
     grid = grid_one if n == 1 else grid_two
     joint = joint_workspace(stack, grid, samples=samples)
-    cells = grid_one if n == 1 else None
-    tip = tip_workspace(stack, cells, grid=tip_grid, samples=tip_samples(samples, DEFAULT_SCRAMBLES))
+    tip = tip_workspace(stack, tip_cells_for(stack, grid, None), grid=tip_grid,
+                        samples=tip_samples(samples, DEFAULT_SCRAMBLES))
     band = joint.rounding_band
     row: dict[str, Any] = {
         "stack": name,
