@@ -488,6 +488,26 @@ def _check_forces(t_left: float, t_right: float) -> tuple[float, float]:
     return tl, tr
 
 
+def _elastic_from_rigid(
+    design: Design, starts: FloatArray, t_left: float, t_right: float, tol: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The elastic Newton from the rigid solutions ``starts`` (rows ``theta, phi, rho``).
+
+    The rigid multi-start lands on a few poses many times over (about 160 of 256 starts on
+    6 poses for fig5): the elastic Newton runs from the first start of every pose (within
+    1e-7 rad, the tolerance of the final de-duplication), the one whose solution the full
+    run would keep, and from all of them if any of those fails. Rows are independent in
+    the kernel, so the equilibria found are the full run's, bit for bit.
+    """
+    from tdesign.kernels import equilibrium as ke
+
+    first = ke.distinct(wrap_angle(starts[:, 0]), wrap_angle(starts[:, 1]), 1e-7)
+    z, res, t = _newton(design, starts[first], t_left, t_right, rigid=False)
+    if ((np.abs(res).max(axis=-1) <= tol) & (z[:, 2] > 0.0)).all():
+        return z, res, t
+    return _newton(design, starts, t_left, t_right, rigid=False)
+
+
 def equilibria(
     design: Design,
     t_left: float,
@@ -539,7 +559,9 @@ def equilibria(
             # a soft central cable: its equilibria may be far from the rigid ones
             grid_starts = np.concatenate([angles, np.full((n, 1), design.l0)], axis=-1)
             starts = np.concatenate([starts, grid_starts])
-        z, res, t = _newton(design, starts, tl, tr, rigid=False)
+            z, res, t = _newton(design, starts, tl, tr, rigid=False)
+        else:
+            z, res, t = _elastic_from_rigid(design, starts, tl, tr, tol)
         ok = (np.abs(res).max(axis=-1) <= tol) & (z[:, 2] > 0.0)
     z, res, t = z[ok], res[ok], t[ok]
     keep = ke.distinct(wrap_angle(z[:, 0]), wrap_angle(z[:, 1]), 1e-7)

@@ -130,10 +130,9 @@ def metric_names(metrics: Iterable[str]) -> tuple[str, ...]:
 
 def workspace_record(summary: WorkspaceSummary) -> dict[str, float | int]:
     """The ``workspace`` group of :func:`evaluate` from a workspace summary."""
-    data = summary.to_dict()
+    data = summary.figures()
     data["narrow_theta_span"] = data["narrow_theta_span_rad"]
     data["narrow_mean_width"] = data["narrow_mean_width_rad"]
-    data["n_indeterminate_poses"] = len(summary.regions.poses)
     out: dict[str, float | int] = {}
     for key in WORKSPACE_KEYS:
         value = data[key]

@@ -400,16 +400,17 @@ def design_regions(design: Design, n: int = REGION_GRID) -> tuple[GridClassifica
     return grid, grid_regions(design, grid)
 
 
-def projected_regions(design: Design, grid: GridClassification, resolved: Regions) -> Regions:
+def projected_regions(grid: GridClassification, resolved: Regions) -> Regions:
     """Regions of a coarse grid whose labels come from a resolving grid's.
 
     Each feasible cell of ``grid`` takes the region of its centre on ``resolved``
     (:meth:`~tdesign.regions.Regions.region_of`); the components are those of ``grid``'s
-    own cut (kept for their shape only: region figures come from ``resolved``).
+    own cut at ``resolved``'s indeterminate poses (kept for their shape only: region
+    figures come from ``resolved``).
     """
     import dataclasses
 
-    own = grid_regions(design, grid)
+    own = regions(grid.feasible, grid.theta, resolved.poses)
     i, j = np.nonzero(grid.feasible)  # only these need a look-up (the nearest-cell search is the cost)
     labels = np.zeros(grid.feasible.shape, dtype=np.int8)
     labels[i, j] = resolved.region_of(grid.theta[i], grid.phi[j], True)
@@ -546,23 +547,45 @@ def _branch_angles(
 class WorkspaceSummary(Plotted):
     """Figures of a static workspace (joint and Cartesian), see :func:`summarize`.
 
-    ``grid``, ``regions`` and ``cartesian`` are on the user's grid (``regions`` labelled
-    from the resolving grid when that is finer); ``components`` and every region figure of
-    :meth:`to_dict` come from the grid that resolves the narrow bands
+    ``grid``, :attr:`regions` and ``cartesian`` are on the user's grid (:attr:`regions`
+    labelled from the resolving grid when that is finer); ``components`` and every region
+    figure of :meth:`to_dict` come from the grid that resolves the narrow bands
     (:attr:`region_classification`, :attr:`resolved`, :attr:`region_cartesian`), which is
     the user's grid itself when it is at least :func:`region_grid` of the design.
     ``narrow_components`` are the narrow ones among ``components``.
+
+    ``grid_regions`` is ``None`` when the user's grid is coarser than the resolving one:
+    :attr:`regions` are then projected from :attr:`resolved` on first use. The
+    :attr:`components` too are measured on first use: :meth:`figures` (what an optimiser
+    records) needs neither, only the counts the regions keep.
     """
 
     grid: GridClassification
-    regions: Regions
-    components: list[Component]
+    grid_regions: Regions | None
     cartesian: CartesianWorkspace
     seconds: float
     extra: dict[str, Any] = field(default_factory=dict)
     resolved_grid: GridClassification | None = None
     resolved_regions: Regions | None = None
     resolved_cartesian: CartesianWorkspace | None = None
+
+    def __post_init__(self) -> None:
+        if self.grid_regions is None and self.resolved_regions is None:
+            raise ValueError("a summary needs the regions of its grid or of a resolving grid")
+
+    @functools.cached_property
+    def regions(self) -> Regions:
+        """The regions on the user's grid (:func:`projected_regions` of :attr:`resolved`
+        when that grid is coarser than the resolving one)."""
+        if self.grid_regions is not None:
+            return self.grid_regions
+        assert self.resolved_regions is not None
+        return projected_regions(self.grid, self.resolved_regions)
+
+    @functools.cached_property
+    def components(self) -> list[Component]:
+        """:func:`components` of :attr:`resolved` on :attr:`region_classification`."""
+        return components(self.region_classification, self.resolved)
 
     @property
     def region_classification(self) -> GridClassification:
@@ -584,11 +607,11 @@ class WorkspaceSummary(Plotted):
         """The components that make up the narrow region."""
         return [c for c in self.components if c.region == "narrow"]
 
-    def to_dict(self) -> dict[str, Any]:
-        """The JSON summary of ``tdesign workspace``.
+    def figures(self) -> dict[str, Any]:
+        """The numbers of :meth:`to_dict`, without its lists (components, poses).
 
         ``joint_*``, ``cartesian_area_m2`` and ``lp_poses`` are of the user's grid; the
-        narrow and suspended figures, the components and the cut radius of the
+        narrow and suspended figures, the component counts and the cut radius of the
         ``region_grid`` (``region_source`` says whether that is the user's grid or a
         finer one chosen from the design).
         """
@@ -602,7 +625,6 @@ class WorkspaceSummary(Plotted):
         narrow = reg.narrow
         n_narrow = int(narrow.sum())
         n_narrow_antag = sum(int(np.count_nonzero(narrow[b] & r.antagonistic[b])) for b in blocks)
-        narrow_comps = self.narrow_components
         span, width = narrow_extent(narrow)
         cart = self.region_cartesian
         return {
@@ -624,16 +646,29 @@ class WorkspaceSummary(Plotted):
             "narrow_cartesian_area_m2": cart.narrow_area,
             "suspended_cartesian_area_m2": cart.area - cart.narrow_area,
             "cut_radius_rad": reg.eps,
-            "indeterminate_poses": reg.summary_poses(),
-            "n_components": len(self.components),
-            "components": [c.to_dict() for c in self.components],
-            "n_narrow_components": len(narrow_comps),
-            "narrow_components": [c.to_dict() for c in narrow_comps],
+            "n_indeterminate_poses": len(reg.poses),
+            "n_components": reg.n_components,
+            "n_narrow_components": len(reg.narrow_components),
             "lp_poses": g.lp_poses,
             "classify_seconds": g.seconds,
             "seconds": self.seconds,
-            **self.extra,
         }
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON summary of ``tdesign workspace``: :meth:`figures` with the
+        indeterminate poses and the components (all, and the narrow ones) listed, and
+        :attr:`extra`."""
+        out: dict[str, Any] = {}
+        for key, value in self.figures().items():
+            if key == "n_indeterminate_poses":  # the list says it
+                out["indeterminate_poses"] = self.resolved.summary_poses()
+                continue
+            out[key] = value
+            if key == "n_components":
+                out["components"] = [c.to_dict() for c in self.components]
+            elif key == "n_narrow_components":
+                out["narrow_components"] = [c.to_dict() for c in self.narrow_components]
+        return {**out, **self.extra}
 
 
 def summarize(design: Design, n: int, method: Method | str = "auto") -> WorkspaceSummary:
@@ -659,15 +694,12 @@ def summarize(design: Design, n: int, method: Method | str = "auto") -> Workspac
     fine = region_grid(design)
     if n >= fine:
         reg = grid_regions(design, grid)
-        comps = components(grid, reg)
         cart = cartesian_workspace(design, n, method, region_grid=reg)
-        return WorkspaceSummary(grid, reg, comps, cart, time.perf_counter() - start)
+        return WorkspaceSummary(grid, reg, cart, time.perf_counter() - start)
     fine_grid, fine_reg = design_regions(design, fine)
-    comps = components(fine_grid, fine_reg)
     cart = cartesian_workspace(design, n, method, region_grid=fine_reg)
     fine_cart = _resolved_cartesian(design, fine)
-    reg = projected_regions(design, grid, fine_reg)
-    return WorkspaceSummary(grid, reg, comps, cart, time.perf_counter() - start,
+    return WorkspaceSummary(grid, None, cart, time.perf_counter() - start,
                             resolved_grid=fine_grid, resolved_regions=fine_reg, resolved_cartesian=fine_cart)
 
 

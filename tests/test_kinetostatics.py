@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from tdesign.design import Design
-from tdesign.geometry import is_antagonistic
+from tdesign.geometry import is_antagonistic, wrap_angle
 from tdesign.kinetostatics import (
     TENSION_TOL,
     Equilibrium,
@@ -496,3 +496,47 @@ def test_distinct_equilibria_sharing_an_angle_are_all_kept(fig5: Design, rigid: 
     assert (np.abs(np.abs(angles[:, 0]) - np.pi) < 1e-9).sum() >= 4
     gap = np.abs(np.angle(np.exp(1j * (angles[:, None, :] - angles[None, :, :])))).max(axis=-1)
     assert gap[~np.eye(10, dtype=bool)].min() > 1e-3
+
+
+@pytest.mark.parametrize(("forces", "mass"), [((20.0, 10.0), None), ((150.0, 40.0), None), ((10.0, 10.0), 0.0)])
+def test_the_elastic_newton_from_one_start_per_rigid_pose_finds_the_full_run_s_equilibria(
+    fig5: Design, forces: tuple[float, float], mass: float | None
+) -> None:
+    # the elastic Newton runs from the first rigid solution of each pose only: the same
+    # equilibria, bit for bit, as running it from every converged rigid start
+    from tdesign.kernels import design_params
+    from tdesign.kernels import equilibrium as ke
+    from tdesign.kinetostatics import _angle_starts, _elastic_from_rigid, _newton
+
+    d = fig5 if mass is None else fig5.replace(mass=mass)
+    tl, tr = forces
+    angles = _angle_starts(16)
+    tc0 = ke.rigid_tension_guesses(design_params(d), angles, tl, tr)
+    z, res, _ = _newton(d, np.concatenate([angles, tc0[:, None]], axis=-1), tl, tr, rigid=True)
+    rigid = z[np.abs(res).max(axis=-1) <= 1e-9]
+    starts = np.stack([rigid[:, 0], rigid[:, 1], d.l0 + rigid[:, 2] / d.k_central], axis=-1)
+    full_z, full_res, _ = _newton(d, starts, tl, tr, rigid=False)
+    ok = (np.abs(full_res).max(axis=-1) <= 1e-9) & (full_z[:, 2] > 0.0)
+    full = full_z[ok][ke.distinct(wrap_angle(full_z[ok, 0]), wrap_angle(full_z[ok, 1]), 1e-7)]
+    few_z, few_res, _ = _elastic_from_rigid(d, starts, tl, tr, 1e-9)
+    assert len(few_z) < len(starts) // 10  # about 160 starts on 5 to 10 poses
+    few_ok = (np.abs(few_res).max(axis=-1) <= 1e-9) & (few_z[:, 2] > 0.0)
+    few = few_z[few_ok][ke.distinct(wrap_angle(few_z[few_ok, 0]), wrap_angle(few_z[few_ok, 1]), 1e-7)]
+    assert np.array_equal(few, full)
+    eqs = equilibria(d, tl, tr)
+    expected = zip(wrap_angle(full[:, 0]), wrap_angle(full[:, 1]), strict=True)
+    assert sorted((e.theta, e.phi) for e in eqs) == sorted(expected)
+
+
+def test_the_elastic_newton_falls_back_to_every_start_when_a_representative_fails(fig5: Design) -> None:
+    # a start that the elastic Newton cannot converge (the far side of a stretch that the
+    # cable cannot take) sends the run back to every start
+    from tdesign.kinetostatics import _elastic_from_rigid, _newton
+
+    good = np.array([[0.1, 1.2, fig5.l0]])
+    bad = np.array([[0.1, 1.2, -5.0]])  # rho < 0: never a converged elastic pose
+    starts = np.concatenate([bad, good, bad + np.array([[1e-9, 0.0, 0.0]])])
+    z, _, _ = _elastic_from_rigid(fig5, starts, 20.0, 10.0, 1e-9)
+    full = _newton(fig5, starts, 20.0, 10.0, rigid=False)
+    assert len(z) == len(starts)
+    np.testing.assert_array_equal(z, full[0])

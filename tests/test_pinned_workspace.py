@@ -391,7 +391,7 @@ def test_summary_counts_over_more_than_one_block_of_rows() -> None:
     empty = np.zeros((2, 2), dtype=bool)
     cart = CartesianWorkspace(x=np.zeros(2), y=np.zeros(2), feasible=empty, narrow=empty, reachable=empty,
                               cell_area=1.0)
-    d = WorkspaceSummary(grid, reg, [], cart, 0.0).to_dict()
+    d = WorkspaceSummary(grid, reg, cart, 0.0).to_dict()
     narrow = reg.labels == NARROW
     assert narrow.sum() == 7 * n
     assert d["narrow_joint_fraction"] == 7 * n / n**2

@@ -179,6 +179,38 @@ def test_a_coarse_grid_keeps_its_own_joint_fraction_and_takes_the_regions_of_the
     assert data["cartesian_area_m2"] == coarse.cartesian.area
 
 
+def test_figures_are_the_numbers_of_the_summary_and_need_no_user_grid_regions(fig5: Design) -> None:
+    # what an optimiser records comes from the resolving grid: the user grid's own regions
+    # and the component list are built only when asked for, and then equal the eager ones
+    from tdesign.workspace import components, design_regions, grid_regions, region_grid, summarize
+
+    coarse = summarize(fig5, 120)
+    figures = coarse.figures()
+    assert "regions" not in coarse.__dict__
+    assert "components" not in coarse.__dict__
+    fine_grid, fine = design_regions(fig5, region_grid(fig5))
+    assert figures["n_components"] == fine.n_components == len(components(fine_grid, fine))
+    assert figures["n_narrow_components"] == len(fine.narrow_components) >= 1
+    assert figures["n_indeterminate_poses"] == len(fine.poses) == 8
+    data = coarse.to_dict()
+    assert data["indeterminate_poses"] == fine.summary_poses()
+    assert {k: v for k, v in figures.items() if k != "n_indeterminate_poses"} == {
+        k: v for k, v in data.items() if k in figures}
+    assert [c.to_dict() for c in coarse.components] == data["components"]
+    own = grid_regions(fig5, coarse.grid)  # the cut of the user's grid, at the design's Z
+    assert np.array_equal(coarse.regions.components, own.components)
+    assert coarse.regions.n_components == own.n_components
+    assert coarse.regions.eps == own.eps
+
+
+def test_a_summary_needs_some_regions(fig5: Design) -> None:
+    from tdesign.workspace import WorkspaceSummary, summarize
+
+    s = summarize(fig5, 60)
+    with pytest.raises(ValueError, match="regions"):
+        WorkspaceSummary(s.grid, None, s.cartesian, 0.0)
+
+
 def test_region_grid_refines_until_the_bands_span_enough_cells() -> None:
     from tdesign.regions import narrow_extent
     from tdesign.workspace import BAND_CELLS, MIN_REGION_GRID, design_regions, region_grid
