@@ -444,12 +444,12 @@ class CartesianWorkspace(Shown):
     @property
     def area(self) -> float:
         """Static workspace area [m^2]."""
-        return float(self.feasible.sum() * self.cell_area)
+        return float(np.count_nonzero(self.feasible) * self.cell_area)  # count_nonzero: 6x a bool sum
 
     @property
     def narrow_area(self) -> float:
         """Narrow-region area [m^2]."""
-        return float(self.narrow.sum() * self.cell_area)
+        return float(np.count_nonzero(self.narrow) * self.cell_area)
 
 
 def cartesian_workspace(
@@ -623,7 +623,8 @@ class WorkspaceSummary(Plotted):
         blocks = [slice(k, k + 1024) for k in range(0, r.n, 1024)]
         n_suspended = sum(int(np.count_nonzero(reg.labels[b] == SUSPENDED)) for b in blocks)
         narrow = reg.narrow
-        n_narrow = int(narrow.sum())
+        n_narrow = int(np.count_nonzero(narrow))
+        n_feasible = int(np.count_nonzero(g.feasible))
         n_narrow_antag = sum(int(np.count_nonzero(narrow[b] & r.antagonistic[b])) for b in blocks)
         span, width = narrow_extent(narrow)
         cart = self.region_cartesian
@@ -632,8 +633,8 @@ class WorkspaceSummary(Plotted):
             "method": g.method,
             "region_grid": r.n,
             "region_source": "grid" if self.resolved_grid is None else "resolving grid",
-            "joint_fraction": float(g.feasible.sum() / (g.n * g.n)),
-            "joint_area_rad2": float(g.feasible.sum() * g.cell_area),
+            "joint_fraction": float(n_feasible / (g.n * g.n)),
+            "joint_area_rad2": float(n_feasible * g.cell_area),
             "narrow_joint_fraction": float(n_narrow / total),
             "narrow_joint_area_rad2": float(n_narrow * r.cell_area),
             "suspended_joint_area_rad2": float(n_suspended * r.cell_area),
