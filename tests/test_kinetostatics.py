@@ -528,15 +528,98 @@ def test_the_elastic_newton_from_one_start_per_rigid_pose_finds_the_full_run_s_e
     assert sorted((e.theta, e.phi) for e in eqs) == sorted(expected)
 
 
-def test_the_elastic_newton_falls_back_to_every_start_when_a_representative_fails(fig5: Design) -> None:
-    # a start that the elastic Newton cannot converge (the far side of a stretch that the
-    # cable cannot take) sends the run back to every start
+@pytest.mark.parametrize("failing", [(0.1, 1.2, -5.0), (0.86055566, 2.99884538, None)])
+def test_the_elastic_newton_falls_back_to_every_start_when_a_representative_fails(
+    fig5: Design, failing: tuple[float, float, float | None]
+) -> None:
+    # a representative that does not converge (a negative central length; or a start far
+    # from any equilibrium whose Newton stalls with the residual at 26 N and rho > 0)
+    # sends the run back to every start
     from tdesign.kinetostatics import _elastic_from_rigid, _newton
 
-    good = np.array([[0.1, 1.2, fig5.l0]])
-    bad = np.array([[0.1, 1.2, -5.0]])  # rho < 0: never a converged elastic pose
+    theta, phi, rho = failing
+    bad = np.array([[theta, phi, fig5.l0 if rho is None else rho]])
+    good = np.array([[0.3, 1.5, fig5.l0]])
     starts = np.concatenate([bad, good, bad + np.array([[1e-9, 0.0, 0.0]])])
+    first = _newton(fig5, bad, 20.0, 10.0, rigid=False)
+    assert np.abs(first[1]).max() > 1e-9 or first[0][0, 2] <= 0.0  # it does fail
     z, _, _ = _elastic_from_rigid(fig5, starts, 20.0, 10.0, 1e-9)
     full = _newton(fig5, starts, 20.0, 10.0, rigid=False)
     assert len(z) == len(starts)
     np.testing.assert_array_equal(z, full[0])
+
+
+def test_a_stiff_central_cable_starts_the_elastic_newton_once_per_rigid_pose(
+    fig5: Design, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # the central cable stretches by t / k_central, far below 5 % of l0: no grid starts
+    import tdesign.kinetostatics as kin
+
+    sizes: list[tuple[int, bool]] = []
+    newton = kin._newton
+
+    def counting(design: Design, z0: np.ndarray, *args: object, **kwargs: object):  # type: ignore[no-untyped-def]
+        sizes.append((len(z0), bool(kwargs["rigid"])))
+        return newton(design, z0, *args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(kin, "_newton", counting)
+    eqs = kin.equilibria(fig5, 20.0, 10.0)
+    assert sizes[0] == (256, True)
+    assert [rigid for _, rigid in sizes[1:]] == [False]
+    assert sizes[1][0] == len(eqs) < 16
+
+
+def test_refine_returns_none_rather_than_a_pose_off_the_default_tolerance(fig5: Design) -> None:
+    # from the equilibrium at 5 N, Newton at 5/3 N stalls with a residual of 0.04: the
+    # default tolerance (1e-9) refuses it
+    start = next(e for e in equilibria(fig5, 5.0, 2.5) if abs(e.theta + 2.0705566) < 1e-6)
+    assert refine_equilibrium(fig5, 5.0 / 3.0, 5.0 / 6.0, start) is None
+    loose = refine_equilibrium(fig5, 5.0 / 3.0, 5.0 / 6.0, start, tol=1.0)
+    assert loose is not None
+    assert loose.residual > 1e-3
+
+
+@pytest.mark.parametrize("rigid", [False, True])
+def test_refining_an_equilibrium_at_its_own_forces_returns_it_bit_for_bit(fig5: Design, rigid: bool) -> None:
+    # the start is already converged: no Newton step, the same pose and central tension
+    # (the rigid model starts from the central tension, the elastic one from the length)
+    for e in equilibria(fig5, 20.0, 10.0, rigid=rigid):
+        again = refine_equilibrium(fig5, 20.0, 10.0, e, rigid=rigid)
+        assert again is not None
+        assert (again.theta, again.phi, again.t_central, again.central_length) == (
+            e.theta, e.phi, e.t_central, e.central_length)
+
+
+def test_the_stiffness_matrix_keeps_the_batch_shape(fig5: Design) -> None:
+    eqs = equilibria(fig5, 20.0, 10.0)[:2]
+    q = np.array([e.q for e in eqs])
+    t = np.array([[e.t_central, e.t_left, e.t_right] for e in eqs])
+    k = stiffness_matrix(fig5, q, t)
+    assert k.shape == (2, 3, 3)
+    for i in range(2):
+        np.testing.assert_array_equal(k[i], stiffness_matrix(fig5, q[i], t[i]))
+
+
+def test_one_converged_rigid_start_is_enough_to_skip_the_grid_starts(
+    fig5: Design, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # the grid of elastic starts is for a soft cable or no rigid solution at all: a rigid
+    # multi-start that converged from a single start still starts the elastic Newton there
+    import tdesign.kinetostatics as kin
+
+    sizes: list[int] = []
+    newton = kin._newton
+
+    def one_converged(design: Design, z0: np.ndarray, *args: object, **kwargs: object):  # type: ignore[no-untyped-def]
+        z, res, t = newton(design, z0, *args, **kwargs)  # type: ignore[arg-type]
+        if kwargs["rigid"]:
+            first = int(np.argmax(np.abs(res).max(axis=-1) <= 1e-9))
+            res = np.where(np.arange(len(res))[:, None] == first, res, 1.0)
+        else:
+            sizes.append(len(z0))
+        return z, res, t
+
+    monkeypatch.setattr(kin, "_newton", one_converged)
+    eqs = kin.equilibria(fig5, 20.0, 10.0)
+    assert sizes == [1]
+    assert len(eqs) == 1
