@@ -207,8 +207,21 @@ def test_a_summary_needs_some_regions(fig5: Design) -> None:
     from tdesign.workspace import WorkspaceSummary, summarize
 
     s = summarize(fig5, 60)
-    with pytest.raises(ValueError, match="regions"):
+    with pytest.raises(ValueError, match="^a summary needs the regions of its grid or of a resolving grid$"):
         WorkspaceSummary(s.grid, None, s.cartesian, 0.0)
+
+
+@pytest.mark.parametrize("n", [90, 600])
+def test_a_summary_reports_the_time_it_took(fig5: Design, n: int) -> None:
+    import time
+
+    from tdesign.workspace import summarize
+
+    start = time.perf_counter()
+    s = summarize(fig5, n)
+    elapsed = time.perf_counter() - start
+    assert 0.0 < s.seconds <= elapsed
+    assert s.to_dict()["seconds"] == s.seconds
 
 
 def test_region_grid_refines_until_the_bands_span_enough_cells() -> None:
