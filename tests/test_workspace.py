@@ -207,7 +207,7 @@ def test_a_summary_needs_some_regions(fig5: Design) -> None:
     from tdesign.workspace import WorkspaceSummary, summarize
 
     s = summarize(fig5, 60)
-    with pytest.raises(ValueError, match="^a summary needs the regions of its grid or of a resolving grid$"):
+    with pytest.raises(ValueError, match=r"^a summary needs the regions of its grid or of a resolving grid$"):
         WorkspaceSummary(s.grid, None, s.cartesian, 0.0)
 
 
