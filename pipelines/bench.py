@@ -87,6 +87,12 @@ def robustness_seconds(samples: int, grid: int, workers: int) -> float:
         return time.perf_counter() - start
 
 
+def _table(rows: list[dict[str, object]]) -> pd.DataFrame:
+    """The rows as one table; a figure a row does not measure is an empty cell, not NaN."""
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    return pd.DataFrame([{k: r.get(k, "") for k in keys} for r in rows], columns=keys)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("reports/bench.csv"))
@@ -109,7 +115,7 @@ def main() -> None:
     kernel_rows += stack_elastic_rows()
     kernel_rows += subprocess_rows([int(g) for g in args.memory_grids.split(",") if g], args.cli_repeat)
     if args.kernels_only:
-        write_csv(args.out, pd.DataFrame(kernel_rows), provenance(BUILTIN_DESIGNS["fig1a"], "bench"))
+        write_csv(args.out, _table(kernel_rows), provenance(BUILTIN_DESIGNS["fig1a"], "bench"))
         return
 
     design = BUILTIN_DESIGNS["fig1a"]
@@ -245,7 +251,7 @@ def main() -> None:
                              f"seconds); front {len(result.front)}; converged {result.converged}; "
                              f"target < 180 s"})
         print(f"optimise service spec: {result.seconds:.1f} s for {n_eval} evaluations")
-    frame = pd.DataFrame(rows + kernel_rows)
+    frame = _table(rows + kernel_rows)
     write_csv(args.out, frame, provenance(design, "bench", machine_cores=2))
     print(f"closed form / floor = {sec_cf / sec_floor:.2f}; "
           f"batched LP / Clarabel loop = {batched_rate / loop_rate:.1f}x")

@@ -545,6 +545,10 @@ def write_csv(
     if numeric.size and not np.isfinite(numeric.to_numpy(dtype=float)).all():
         bad = numeric.columns[~np.isfinite(numeric.to_numpy(dtype=float)).all(axis=0)]
         raise NonFiniteOutputError(f"non-finite values in column(s) {', '.join(map(str, bad))}")
+    mixed = [name for name in frame.select_dtypes(exclude=[np.number]).columns
+             if any(isinstance(v, float) and not math.isfinite(v) for v in frame[name])]
+    if mixed:  # a float NaN among text cells (a row without that key) would be written 'nan'
+        raise NonFiniteOutputError(f"non-finite values in column(s) {', '.join(map(str, mixed))}")
     side = {**provenance(), **dict(meta or {})}
     clean = _jsonable(side)
     _check_finite(clean)

@@ -110,6 +110,9 @@ def test_non_finite_output_is_refused_and_nothing_written(tmp_path: Path) -> Non
         write_json(tmp_path / "n.json", {"a": [1.0, float("nan")]})
     with pytest.raises(NonFiniteOutputError, match="column"):
         write_csv(tmp_path / "n.csv", pd.DataFrame({"column": [1.0, float("inf")]}))
+    # rows of dicts where one row lacks a key: a NaN among text cells, not written as 'nan'
+    with pytest.raises(NonFiniteOutputError, match="note"):
+        write_csv(tmp_path / "n.csv", pd.DataFrame([{"case": "a", "note": ""}, {"case": "b"}]))
     assert list(tmp_path.iterdir()) == []
 
 
