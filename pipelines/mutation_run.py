@@ -74,7 +74,13 @@ def module_path(module: str) -> Path:
 
 
 def mutant_prefix(module: str) -> str:
-    """mutmut's name prefix of the mutants of ``module`` (``__init__`` is left out)."""
+    """mutmut's name prefix of the mutants of ``module`` (``__init__`` is left out).
+
+    A package's own mutants only (``tdesign.kernels.x_...``), not those of its submodules
+    (``tdesign.kernels.grid.x_...``) that its group mutates too.
+    """
+    if module_path(module).name == "__init__.py":
+        return f"tdesign.{module}.x"
     return f"tdesign.{module}."
 
 
