@@ -86,6 +86,27 @@ def test_a_step_at_each_depth_is_the_python_recursion(name: str, f0: float, leve
                 assert fields(_from_row(row, False)) == fields(want), (level, depth)
 
 
+def test_a_step_from_zero_force_splits_at_the_arithmetic_mean() -> None:
+    # a level <= 0 on either side: the mean (the geometric one would be 0 itself)
+    name = "k_floor"
+    python = PythonBranch(DESIGNS[name], RATIO)
+    e0 = python.step(seed(name, 20.0), 0.0)
+    assert e0 is not None
+    assert e0.t_left == 0.0
+    p = design_params(DESIGNS[name])
+    split = 0
+    for level in (5.0, 300.0):  # 5 N needs two splits
+        for depth in range(4):
+            row = np.full(ke.N_FIELDS, np.nan)
+            ok = kc.step(p, z_of(e0), e0.t_left, level, RATIO, depth, row)  # type: ignore[attr-defined]
+            want = python.step(e0, level, depth)
+            assert ok == (want is not None), (level, depth)
+            if want is not None:
+                assert fields(_from_row(row, False)) == fields(want)
+                split += depth > 0 and python.step(e0, level, 0) is None
+    assert split > 0
+
+
 def test_the_steps_above_take_every_path() -> None:
     # guard: the cases above need 0, 1, 2, 3, 4 and 5 splits, and some level none reaches
     python = {name: PythonBranch(DESIGNS[name], RATIO) for name in DESIGNS}
@@ -116,6 +137,8 @@ TRACKS = [
     ("fig5", 20.0, 3, (-0.5, 1.0, 5.0, 20.0, 80.0, 300.0, 1200.0, 5000.0, 1e5, 2e5)),
     ("k_floor", 2.0, 2, (-0.19487678426697488, -0.1, 2.0, 40.0, 600.0, 3000.0, 8000.0)),
     ("fig5", 2.0, 0, (2.0, 50.0, 71356.36332335735)),
+    ("fig5", 20.0, 1, (1.0, 20.0, 5000.0, 1e5)),  # the first step up is split
+    ("k_floor", 20.0, 0, (20.0, 40.0, 2000.0)),  # the second step is split: from 40 N, not 20 N
 ]
 
 
@@ -144,6 +167,7 @@ def test_track_is_the_python_track(name: str, f0: float, index: int, levels: tup
     ("fig5", 20.0, (30.0, 300.0, 5000.0, 1e5, 300.0)),  # stops at 1e5
     ("fig5", 20.0, (10.0, 5.0, 1.0)),  # reaches every level
     ("k_floor", 2.0, (-0.19487678426697488,)),  # stops at once
+    ("k_floor", 20.0, (40.0, 2000.0)),  # the second step is split: from 40 N, not 20 N
 ])
 def test_follow_is_the_python_follow(name: str, f0: float, levels: tuple[float, ...]) -> None:
     e = seed(name, f0)
@@ -183,13 +207,33 @@ def test_branch_end_is_the_python_bisection(name: str, f0: float, f_bad: float, 
         assert np.isnan(again).all()
 
 
-def test_branch_end_within_the_tolerance_is_the_start() -> None:
+def test_branch_end_within_the_tolerance_is_the_start(monkeypatch: pytest.MonkeyPatch) -> None:
+    # a bracket of exactly rtol max(1, |F|) (dyadic numbers): done before any trial
     e = seed("fig5", 20.0)
+    assert e.t_left == 20.0
+    rtol = 2.0**-20
+    monkeypatch.setattr(tc, "FOLD_RTOL", rtol)
+    for f_bad in (20.0 + 20.0 * rtol, 20.0 - 20.0 * rtol):
+        row = np.full(ke.N_FIELDS, np.nan)
+        f_end, moved = kc.branch_end(design_params(DESIGNS["fig5"]), z_of(e), e.t_left, f_bad, RATIO, rtol, row)  # type: ignore[attr-defined]
+        assert (f_end, moved) == (e.t_left, False)
+        assert np.isnan(row).all()
+        assert PythonBranch(DESIGNS["fig5"], RATIO).end(e, f_bad) == (e.t_left, e)
+
+
+def test_branch_end_without_a_tolerance_halves_sixty_times(monkeypatch: pytest.MonkeyPatch) -> None:
+    # rtol = 0 on a bracket 2000 times the end's level: the sixty halvings all count (the
+    # bracket is still wider than a float's spacing at the end after them)
+    name = "k_floor"
+    e = seed(name, 20.0)
+    monkeypatch.setattr(tc, "FOLD_RTOL", 0.0)
+    f_want, e_want = PythonBranch(DESIGNS[name], RATIO).end(e, 1e7)
     row = np.full(ke.N_FIELDS, np.nan)
-    f_end, moved = kc.branch_end(design_params(DESIGNS["fig5"]), z_of(e), e.t_left, e.t_left + 1e-9, RATIO,  # type: ignore[attr-defined]
-                                 1e-9, row)
-    assert (f_end, moved) == (e.t_left, False)
-    assert np.isnan(row).all()
+    f_end, moved = kc.branch_end(design_params(DESIGNS[name]), z_of(e), e.t_left, 1e7, RATIO, 0.0, row)  # type: ignore[attr-defined]
+    assert moved
+    assert f_end == f_want
+    assert fields(_from_row(row, False)) == fields(e_want)
+    assert 3000.0 < f_end < 8000.0
 
 
 # ---- the margins ---------------------------------------------------------------------------
@@ -197,23 +241,24 @@ def test_branch_end_within_the_tolerance_is_the_start() -> None:
 N = 24  #: cells a side of the hand-made region grid
 
 
-def regions(narrow: list[tuple[int, int]], eps: float) -> Regions:
-    labels = np.zeros((N, N), dtype=np.int8)
+def regions(narrow: list[tuple[int, int]], eps: float, n: int = N) -> Regions:
+    labels = np.zeros((n, n), dtype=np.int8)
     for i, j in narrow:
         labels[i, j] = NARROW
-    axis = grid_axis(N)
-    return Regions(theta=axis, phi=axis, labels=labels, components=np.zeros((N, N), dtype=np.uint16),
+    axis = grid_axis(n)
+    return Regions(theta=axis, phi=axis, labels=labels, components=np.zeros((n, n), dtype=np.uint16),
                    n_components=0, narrow_components=(), poses=(), eps=eps)
 
 
-def cell_of(e: Equilibrium) -> tuple[int, int]:
-    step = 2.0 * np.pi / N
-    return int(np.floor((e.theta + np.pi) / step)) % N, int(np.floor((e.phi + np.pi) / step)) % N
+def cell_of(e: Equilibrium, n: int = N) -> tuple[int, int]:
+    step = 2.0 * np.pi / n
+    return int(np.floor((e.theta + np.pi) / step)) % n, int(np.floor((e.phi + np.pi) / step)) % n
 
 
-def conditions(design: Design, narrow: list[tuple[int, int]], eps: float = 0.4, **options: float) -> mod._Conditions:
+def conditions(design: Design, narrow: list[tuple[int, int]], eps: float = 0.4, n: int = N,
+               **options: float) -> mod._Conditions:
     values = {"cable_min": 0.01, "f_min": 1.0} | options
-    return mod._Conditions(design, regions(narrow, eps), **values)
+    return mod._Conditions(design, regions(narrow, eps, n), **values)
 
 
 def margin_cases() -> list[tuple[Equilibrium, mod._Margins]]:
@@ -226,7 +271,9 @@ def margin_cases() -> list[tuple[Equilibrium, mod._Margins]]:
         for narrow, eps in (([(i, j)], 0.4), ([((i + 3) % N, (j - 2) % N)], 0.2), ([((i + 1) % N, j)], 0.01),
                             ([], 0.3), ([((i + 9) % N, (j + 9) % N)], 0.5)):
             for side in (1.0, -1.0):  # the options that make each margin hold, then fail
-                c = conditions(DESIGNS[name], narrow, eps, cable_min=min(e.lateral_lengths) - side * 1e-3,
+                floor = max(0.0, min(e.t_central, e.t_left, e.t_right) - side * 0.25)  # t_min binds too
+                design = DESIGNS[name].replace(t_min=floor, t_max=max(floor + 1.0, 200.0))
+                c = conditions(design, narrow, eps, cable_min=min(e.lateral_lengths) - side * 1e-3,
                                f_min=level - side * 0.5, k_floor=max(e.k_perp - side * 3.0, 1.0))
                 out.append((e, mod._Margins(c)))
                 out.append((e, c.with_drift(np.array([e.x + 1e-3, e.y - 2e-3]), 2.2e-3 + side * 1e-3)))
@@ -267,6 +314,28 @@ def test_the_region_margin_wraps_the_angles_of_the_row() -> None:
     assert c.options()[9] == 2.0 * np.pi / N
 
 
+#: Row angles a few ulps from a cell's edge (of the 24-cell grid) where wrapping them another
+#: way (a turn added before or after the modulo) rounds them into the next cell.
+EDGE_ANGLES = (19.896753472735355, -4.4505895925855405, -5.235987755982989, -1.3089969389957472)
+
+
+def test_the_region_margin_of_angles_on_a_cell_edge_is_that_of_the_regions() -> None:
+    e = PythonBranch(DESIGNS["fig5"], RATIO).step(seed("fig5", 20.0), 30.0)
+    assert e is not None
+    row = np.full(ke.N_FIELDS, np.nan)
+    kc.step(design_params(DESIGNS["fig5"]), z_of(e), e.t_left, e.t_left, RATIO, 0, row)  # type: ignore[attr-defined]
+    for k, angle in enumerate(EDGE_ANGLES):
+        for axis in (2, 3):  # theta, then phi
+            edge = row.copy()
+            edge[axis] = angle
+            edge[5 - axis] = grid_axis(N)[(3 * k + axis) % N]  # the other angle on a cell centre
+            e_edge = _from_row(edge, False)
+            c = conditions(DESIGNS["fig5"], [cell_of(e_edge)], 0.2)
+            want = mod._Margins(c)(e_edge)["region"]
+            got = kc.margin(kc.CONDITIONS.index("region"), edge, c.options(), c.region.labels, c.reach())  # type: ignore[attr-defined]
+            assert got == want == 0.2, (angle, axis)
+
+
 # ---- the root of a margin ------------------------------------------------------------------
 
 # (design, seed level, start level, f_bad, condition, options of _Conditions, drift)
@@ -281,6 +350,9 @@ ROOTS = [
     ("stability", 20.0, 20.0, 200.0, "stability", {}, None),
     ("fig5", 20.0, 20.0, 1e5, "t_central", {"t_max": 1e7}, None),  # the root is past the branch end
     ("k_floor", 2.0, 2.0, -0.19487678426697488, "f_min", {"f_min": -1.0}, None),  # f_bad needs 5 splits
+    ("fig5", 20.0, 30.0, 20.0, "f_min", {"f_min": 30.0}, None),  # the margin is 0 at the start: the root
+    ("fig5", 20.0, 30.0, 20.0, "f_min", {"f_min": 20.0}, None),  # 0 at f_bad: no sign change
+    ("fig5", 2.0, 2.0, 1200.0, "region", {}, None),  # the branch leaves the narrow cell's disc
 ]
 
 
@@ -295,7 +367,14 @@ def _root_case(case: tuple) -> tuple[Equilibrium, float, str, mod._Margins, Desi
         far = PythonBranch(design, RATIO).step(e, f_bad)
         assert far is not None
         extra["cable_min"] = 0.5 * (min(e.lateral_lengths) + min(far.lateral_lengths))
-    c = conditions(design, [cell_of(e)], 3.0, **extra)
+    eps, n = 3.0, N
+    if condition == "region":  # a disc about the start's cell that the branch leaves before f_bad
+        far = PythonBranch(design, RATIO).step(e, f_bad)
+        assert far is not None
+        n = 2000  # cells of 3 mrad: the branch crosses a few
+        eps = 0.6 * float(regions([cell_of(e, n)], 1.0, n).distance_to_narrow(far.theta, far.phi))
+        assert 0.0 < eps < 0.5
+    c = conditions(design, [cell_of(e, n)], eps, n, **extra)
     margins = c.with_drift(np.array([e.x, e.y]), drift) if drift is not None else mod._Margins(c)
     return e, f_bad, condition, margins, design
 
