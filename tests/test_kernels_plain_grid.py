@@ -153,3 +153,51 @@ def test_each_tension_bound_is_closed() -> None:
     for weight_only in (True, False):  # each cable met each bound, under each load
         assert {a for w, a, _ in covered if w == weight_only} == {b for w, _, b in covered if w == weight_only} == {
             0, 1, 2}
+
+
+@pytest.mark.parametrize("kernel", [kg.grid_rows, kg.grid_rows_serial], ids=["parallel", "serial"])
+def test_grid_rows_fill_only_the_rows_asked_for(kernel: object) -> None:
+    p, n, first = design_params(FIG5), 8, 3
+    axis = np.linspace(-3.0, 3.0, n)
+    c, s = np.cos(axis), np.sin(axis)
+    for decide, scale in ((True, 1e30), (False, 1e30), (True, 0.0)):
+        state = np.full((n, n), 7, dtype=np.uint8)
+        antagonistic = np.zeros((n, n), dtype=bool)
+        counts = np.full(n, -1, dtype=np.int64)
+        kernel(p, scale, c, s, c, s, first, decide, False, state, antagonistic, counts)  # type: ignore[operator]
+        assert (state[:first] == 7).all()
+        assert (counts[:first] == -1).all()
+        if decide:  # closed form everywhere, even where it is ill conditioned
+            assert set(np.unique(state[first:])) == {kg.INFEASIBLE, kg.FEASIBLE}
+            assert (counts[first:] == 0).all()
+        else:
+            assert (state[first:] == kg.UNDECIDED).all()
+            assert (counts[first:] == n).all()
+
+
+def test_an_attachment_on_the_base_line_is_not_antagonistic() -> None:
+    # theta = pi/2 given by its exact cosine and sine, dyadic sizes: the lower lateral
+    # attachment lies on the base line (y = 0 bit for bit), which is not above it (y > 0,
+    # tdesign.geometry.is_antagonistic); a hair higher it is
+    design = FIG5.replace(h0=0.0625, l0=0.125, b1=0.25, h1=0.03125)
+    p = design_params(design)
+    for sp, want in ((0.5, False), (0.5 + 1e-15, True)):
+        cp = math.sqrt(1.0 - sp * sp)
+        state = np.empty((1, 1), dtype=np.uint8)
+        antagonistic = np.full((1, 1), not want)
+        counts = np.empty(1, dtype=np.int64)
+        kg.grid_rows_serial(p, 0.0, np.array([0.0]), np.array([1.0]), np.array([cp]), np.array([sp]), 0, True, False,
+                            state, antagonistic, counts)
+        assert antagonistic[0, 0] == want
+
+
+def test_a_singular_pose_is_never_well_conditioned() -> None:
+    # theta = 0, phi = pi/2 (exact cosines): all three cables vertical, det W = 0 bit for bit;
+    # even a zero threshold leaves it to the LP (|det| > 0 fails)
+    p = design_params(FIG5)
+    trig = (1.0, 0.0, 0.0, 1.0)
+    with np.errstate(divide="ignore", invalid="ignore"):  # 0 / 0 in plain Python (NUMBA_DISABLE_JIT)
+        assert kg.pose_columns(p, *trig)[12] == 0.0
+        assert kg.pose_state(p, 0.0, *trig, False) == kg.UNDECIDED
+        assert not kg.pose_tensions_wrench(p, 0.0, *trig, 0.1, -1.0, 0.01)[3]
+        assert kg.pose_state_wrench(p, 0.0, *trig, 0.1, -1.0, 0.01, False) == kg.UNDECIDED
