@@ -246,7 +246,7 @@ def test_the_interval_count_is_every_pose_evaluated_on_its_own(stack: Stack) -> 
 
 # ---- the tip map ---------------------------------------------------------------------------
 
-BINS = 64
+BINS = 8  #: orientation bins of the tip tests (few, so that every one is met)
 
 
 def _candidates(stack: Stack, n: int) -> dict[str, np.ndarray]:
@@ -266,7 +266,7 @@ def _candidates(stack: Stack, n: int) -> dict[str, np.ndarray]:
 
 
 def _tip_reference(stack: Stack, x: np.ndarray, y: np.ndarray, cand: dict[str, np.ndarray],
-                   flag_grid: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
+                   flag_grid: np.ndarray, scale: float) -> tuple[np.ndarray, np.ndarray, dict[str, int]]:
     """Mask and flags of each cell centre: module 2's inverse (geometry.inverse_trig) from
     every candidate whose moment interval admits the cell."""
     d2 = stack.modules[1]
@@ -274,13 +274,12 @@ def _tip_reference(stack: Stack, x: np.ndarray, y: np.ndarray, cand: dict[str, n
     nf = flag_grid.shape[0]
     mask = np.zeros((x.size, y.size), dtype=np.uint64)
     flags = np.zeros((x.size, y.size), dtype=np.uint8)
-    near_edge = 0
+    stats = {"near_edge": 0, "moment_excludes": 0, "ill_conditioned": 0, "shared": 0, "last_bin": 0}
     for a in range(x.size):
         for b in range(y.size):
-            bits, fl = 0, 3
+            bits, fl, configurations = 0, 3, 0
             for c in range(cand["c1"].size):
-                if not cand["low"][c] <= -w2 * (x[a] - cand["x1"][c]) <= cand["high"][c]:
-                    continue
+                admitted = cand["low"][c] <= -w2 * (x[a] - cand["x1"][c]) <= cand["high"][c]
                 dx, dy = x[a] - cand["x1"][c], y[b] - cand["y1"][c]
                 c1, s1 = cand["c1"][c], cand["s1"][c]
                 qx, qy = c1 * dx + s1 * dy, -s1 * dx + c1 * dy
@@ -288,42 +287,96 @@ def _tip_reference(stack: Stack, x: np.ndarray, y: np.ndarray, cand: dict[str, n
                 for br in range(2):
                     if not valid[br]:
                         continue
-                    v = kg.pose_state_wrench(design_params(d2), _scale(d2), ct[br], st[br], cp[br], sp[br],
+                    v = kg.pose_state_wrench(design_params(d2), scale, ct[br], st[br], cp[br], sp[br],
                                              -w2 * s1, -w2 * c1, 0.0, True)
                     if v != kg.FEASIBLE:
                         continue
+                    if not admitted:
+                        stats["moment_excludes"] += 1
+                        continue
+                    configurations += 1
+                    stats["ill_conditioned"] += kg.pose_state_wrench(
+                        design_params(d2), scale, ct[br], st[br], cp[br], sp[br], -w2 * s1, -w2 * c1, 0.0,
+                        False) == kg.UNDECIDED
                     theta2, phi2 = math.atan2(st[br], ct[br]), math.atan2(sp[br], cp[br])
                     o = (cand["theta1"][c] + theta2) % (2 * math.pi) * BINS / (2 * math.pi)
-                    near_edge += abs(o - round(o)) < 1e-9
+                    stats["near_edge"] += abs(o - round(o)) < 1e-9
+                    stats["last_bin"] += int(o) == BINS - 1
                     bits |= 1 << min(int(o), BINS - 1)
                     k = math.floor((theta2 + math.pi) * nf / (2 * math.pi)) % nf
                     m = math.floor((phi2 + math.pi) * nf / (2 * math.pi)) % nf
                     fl &= int(cand["flag"][c]) | int(flag_grid[k, m])
             mask[a, b] = bits
             flags[a, b] = fl if bits else 0
-    return mask, flags, near_edge
+            stats["shared"] += configurations >= 2
+    return mask, flags, stats
 
 
-@pytest.mark.parametrize("stack", STACKS, ids=lambda s: s.name)
+#: module 1 with a low tension ceiling under a heavy module 2: its moment intervals exclude
+#: some of module 2's feasible configurations
+TIGHT = Stack((FIG5.replace(mass=0.05, t_max=15.0), BUILTIN_DESIGNS["fig1a"].replace(mass=0.3)), name="tight")
+
+
+@pytest.mark.parametrize("stack", [STACKS[0], TIGHT], ids=lambda s: s.name)
 def test_the_tip_map_is_module_2s_inverse_from_each_candidate(stack: Stack) -> None:
     d2 = stack.modules[1]
-    cand = _candidates(stack, 6)
+    cand = _candidates(stack, 10)
     reach = stack.height
-    x = np.linspace(-reach, reach, 9)
-    y = np.linspace(-reach, reach, 10) + 0.013 * reach
-    flag_grid = np.random.default_rng(3).integers(0, 4, (16, 16)).astype(np.uint8)
+    x = np.linspace(-reach, reach, 12)
+    y = np.linspace(-reach, reach, 12) + 0.013 * reach
+    rng = np.random.default_rng(3)
+    flag_grid = rng.choice(np.array([0, 0, 1, 2, 3], dtype=np.uint8), (16, 16))
+    cand["flag"][::2] = 0  # half the candidates: module 2's flags alone decide
+    scale = 0.02  # coarse: some feasible configurations are ill conditioned (decided all the same)
     mask = np.full((x.size, y.size), 7, dtype=np.uint64)
     flags = np.full((x.size, y.size), 9, dtype=np.uint8)
-    ks.tip_map_two(design_params(d2), _scale(d2), x, y, cand["c1"], cand["s1"], cand["theta1"], cand["x1"],
+    ks.tip_map_two(design_params(d2), scale, x, y, cand["c1"], cand["s1"], cand["theta1"], cand["x1"],
                    cand["y1"], cand["low"], cand["high"], cand["flag"], d2.mass * d2.g, BINS, flag_grid, mask, flags)
-    want_mask, want_flags, near_edge = _tip_reference(stack, x, y, cand, flag_grid)
-    assert near_edge == 0  # no orientation on a bin's edge: the comparison is exact
+    want_mask, want_flags, stats = _tip_reference(stack, x, y, cand, flag_grid, scale)
+    assert stats["near_edge"] == 0  # no orientation on a bin's edge: the comparison is exact
     assert np.array_equal(mask, want_mask)
     assert np.array_equal(flags, want_flags)
     reached = mask != 0
     assert 0 < reached.sum() < mask.size
     assert (flags[~reached] == 0).all()
     assert flags[reached].any()
+    # guard: the paths the comparison is to see are met
+    assert min(stats["moment_excludes"], stats["ill_conditioned"], stats["shared"], stats["last_bin"]) > 0, stats
+
+
+def _one_cell(p2: np.ndarray, x: float, y: float, low: float = -np.inf, high: float = np.inf) -> int:
+    """Mask of one cell centre ``(x, y)`` from one candidate: module 1 upright (theta_1 = 0) with
+    its output point at the origin, module 2 under a unit weight."""
+    mask = np.zeros((1, 1), dtype=np.uint64)
+    flags = np.zeros((1, 1), dtype=np.uint8)
+    one = np.ones(1)
+    zero = np.zeros(1)
+    ks.tip_map_two(p2, 0.0, np.array([x]), np.array([y]), one, zero, zero, zero, zero, np.array([low]),
+                   np.array([high]), np.zeros(1, dtype=np.uint8), 1.0, BINS, np.zeros((4, 4), dtype=np.uint8),
+                   mask, flags)
+    return int(mask[0, 0])
+
+
+def test_the_tip_map_edges_of_the_annulus_and_of_the_moment_interval() -> None:
+    # dyadic sizes, and tension bounds of +-1e6 N on the parameter vector: every configuration
+    # that exists is feasible, so a cell is reached exactly where module 2 reaches it
+    d2 = FIG5.replace(b0=0.5, b1=0.25, h0=0.25, h1=0.5, l0=0.75)
+    p2 = design_params(d2).copy()
+    p2[6], p2[7] = -1e6, 1e6
+    h0, h1, l0 = d2.h0, d2.h1, d2.l0
+    # C0 = (0, h0): the annulus |l0 - h1| <= |X - C0| <= l0 + h1, both edges included
+    assert _one_cell(p2, l0 + h1, h0) != 0  # on the outer edge (stretched)
+    assert _one_cell(p2, float(np.nextafter(l0 + h1, 2.0)), h0) == 0  # just outside
+    assert _one_cell(p2, l0 - h1, h0) != 0  # on the inner edge (folded)
+    assert _one_cell(p2, float(np.nextafter(l0 - h1, 0.0)), h0) == 0  # just inside the hole
+    assert _one_cell(p2, 0.1, h0) == 0  # in the hole
+    assert _one_cell(p2, 0.0, h0) == 0  # on C0 itself
+    assert _one_cell(p2, 1.0, h0) != 0  # |X - C0| = 1 m exactly, inside the annulus
+    assert _one_cell(p2, 0.6, h0 + 0.6) != 0
+    # module 1's moment -w2 (x - x_1) = -0.6 N m: the interval is closed
+    for low, high, reached in ((-0.6, 1.0, True), (-1.0, -0.6, True), (float(np.nextafter(-0.6, 0.0)), 1.0, False),
+                               (-1.0, float(np.nextafter(-0.6, -1.0)), False)):
+        assert (_one_cell(p2, 0.6, h0 + 0.6, low, high) != 0) == reached, (low, high)
 
 
 # ---- orientation spans and binned tips ---------------------------------------------------------
@@ -360,11 +413,12 @@ def test_orientation_span_of_a_mask_is_the_smallest_covering_arc() -> None:
 def test_binned_tips_set_the_orientation_bit_and_and_the_flags() -> None:
     m, bins = 4, 8
     x0, inv = -1.0, 2.0  # cells of 0.5 from -1
-    x = np.array([-0.9, -0.8, 0.2, 0.99, -1.01, 1.0, 0.3, -0.4])
-    y = np.array([-0.9, -0.7, 0.7, 0.99, 0.0, 0.0, -1.2, -0.6])
+    x = np.array([-0.9, -0.8, 0.2, 0.99, -1.01, 1.0, 0.3, -0.4, 0.3, -0.1])
+    y = np.array([-0.9, -0.7, 0.7, 0.99, 0.0, 0.0, -1.2, -0.6, 1.0, 0.1])
     two_pi = 2 * np.pi
-    orientation = np.array([0.1, 7.5, -0.1, two_pi - 1e-12, 1.0, 1.0, 1.0, 3.5])
-    flag = np.array([3, 1, 2, 2, 3, 3, 3, 2], dtype=np.uint8)
+    # -1e-17 rad: a turn less a hair, which rounds to a full turn (bin 8, held in the last one)
+    orientation = np.array([0.1, 7.5, -0.1, two_pi - 1e-12, 1.0, 1.0, 1.0, 3.5, 1.0, -1e-17])
+    flag = np.array([1, 3, 2, 2, 3, 3, 3, 2, 3, 1], dtype=np.uint8)
     mask = np.zeros((m, m), dtype=np.uint64)
     flags = np.full((m, m), 9, dtype=np.uint8)
     ks.bin_tips(x, y, orientation, flag, x0, x0, inv, bins, mask, flags)
@@ -373,7 +427,7 @@ def test_binned_tips_set_the_orientation_bit_and_and_the_flags() -> None:
     for r in range(x.size):
         a, b = math.floor((x[r] - x0) * inv), math.floor((y[r] - x0) * inv)
         if not (0 <= a < m and 0 <= b < m):
-            continue  # outside the map (x = 1.0 is the far edge: outside)
+            continue  # outside the map (x or y = 1.0 is the far edge: outside)
         o = orientation[r] % two_pi
         bit = min(int(o * bins / two_pi), bins - 1)
         want_flags[a, b] = flag[r] if want_mask[a, b] == 0 else want_flags[a, b] & flag[r]
@@ -381,7 +435,8 @@ def test_binned_tips_set_the_orientation_bit_and_and_the_flags() -> None:
     assert np.array_equal(mask, want_mask)
     assert np.array_equal(flags, want_flags)
     assert mask[0, 0] == 0b11  # 7.5 rad is 1.217 after a turn: bin 1
-    assert flags[0, 0] == 1  # 3 & 1
+    assert flags[0, 0] == 1  # 1 & 3: every tip's flags
+    assert mask[1, 2] == 1 << (bins - 1)  # a full turn after rounding: the last bin
     assert mask[3, 3] == 1 << (bins - 1)  # just below a full turn: the last bin
     assert int(mask[2, 3]) == 1 << (bins - 1)  # -0.1 rad wraps to the last bin
     assert flags[0, 1] == 9  # no tip there: left as it was
