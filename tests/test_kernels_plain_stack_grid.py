@@ -97,7 +97,12 @@ def _interval_reference(d1: object, th: float, ph: float, force: float) -> tuple
     return (lo, hi) if lo <= hi else (np.inf, -np.inf)
 
 
-@pytest.mark.parametrize("stack", STACKS, ids=lambda s: s.name)
+#: module 1 forty times fig5's size: a moment of 1 N m loads its cables by less than 1 N
+BIG = Stack((FIG5.replace(b0=1.6, b1=1.6, h0=1.6, h1=0.8, l0=2.0, mass=0.5, t_max=30.0),
+             BUILTIN_DESIGNS["fig1a"].replace(mass=0.2)), name="big")
+
+
+@pytest.mark.parametrize("stack", [*STACKS, BIG], ids=lambda s: s.name)
 def test_moment_intervals_are_those_of_the_linear_solve(stack: Stack) -> None:
     d1, d2 = stack.modules
     n = 12
@@ -129,6 +134,10 @@ def test_moment_intervals_are_those_of_the_linear_solve(stack: Stack) -> None:
                 assert kg.pose_state_wrench(p1, scale, *trig, 0.0, -force, outside, True) == kg.INFEASIBLE
         assert np.array_equal(well[i], [abs(np.linalg.det(wrench_matrix(d1, axis[i], a))) > scale for a in axis])
     assert 0 < empty < n * n
+    if stack is BIG:  # guard: moments that load a cable by less than 1 N per N m are met
+        t_u = [abs(np.linalg.solve(wrench_matrix(d1, axis[i], axis[j]), [0.0, 0.0, 1.0])).min()
+               for i in range(n) for j in range(n)]
+        assert min(t_u) < 1.0
 
 
 def test_an_interval_without_a_pose_is_empty() -> None:
@@ -171,6 +180,21 @@ def test_a_cable_the_moment_does_not_load_bounds_by_its_weight_share_alone() -> 
             assert (low[0, 0], high[0, 0]) == pytest.approx((lo, hi), rel=1e-12)
         else:
             assert (low[0, 0], high[0, 0]) == (np.inf, -np.inf)
+    # the central tension (-10 N, then 10 N) on a bound bit for bit: the bounds are closed
+    for force, bound in ((-10.0 / t_w[0], "t_min"), (10.0 / t_w[0], "t_max")):
+        a0 = kg.pose_tensions_wrench(p1, 0.0, *trig, 0.0, -force, 0.0)[0]
+        p1[6], p1[7] = (a0, 20.0) if bound == "t_min" else (-20.0, a0)
+        low, high = np.empty((1, 1)), np.empty((1, 1))
+        well = np.empty((1, 1), dtype=np.bool_)
+        ks.moment_intervals(p1, 0.0, np.array([1.0]), np.array([0.0]), np.array([0.5]), np.array([trig[3]]), force,
+                            low, high, well)
+        assert low[0, 0] < high[0, 0], bound
+    # an interval of one moment (a ceiling found by search so that both lateral limits meet
+    # at -0.3125 N m bit for bit) is kept, not taken for empty
+    p1[6], p1[7] = -20.0, 14.74237822306802
+    ks.moment_intervals(p1, 0.0, np.array([1.0]), np.array([0.0]), np.array([0.5]), np.array([trig[3]]), -20.0,
+                        low, high, well)
+    assert low[0, 0] == high[0, 0] == -0.3125
 
 
 def test_count_joint_counts_the_moments_inside_each_closed_interval() -> None:
@@ -202,14 +226,15 @@ def test_count_joint_counts_the_moments_inside_each_closed_interval() -> None:
     assert in_all[0, 0] == 0
 
 
-def _brute(stack: Stack, n: int) -> tuple[np.ndarray, np.ndarray]:
+def _brute(stack: Stack, n: int, scale: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     d1, d2 = stack.modules
     axis = grid_axis(n)
     th2, ph2 = np.meshgrid(axis, axis, indexing="ij")
     p2l = forward(d2, th2, ph2)
     w2 = d2.mass * d2.g
     state = np.full((n, n, n, n), 9, dtype=np.uint8)
-    ks.brute_force_states(design_params(d1), _scale(d1), design_params(d2), _scale(d2), axis, axis, axis, axis,
+    s1, s2 = (_scale(d1), _scale(d2)) if scale is None else (scale, scale)
+    ks.brute_force_states(design_params(d1), s1, design_params(d2), s2, axis, axis, axis, axis,
                           np.ascontiguousarray(p2l[..., 0]), np.ascontiguousarray(p2l[..., 1]),
                           d1.mass * d1.g + w2, w2, state)
     return axis, state
@@ -217,20 +242,25 @@ def _brute(stack: Stack, n: int) -> tuple[np.ndarray, np.ndarray]:
 
 @pytest.mark.parametrize("stack", STACKS, ids=lambda s: s.name)
 def test_brute_force_states_are_both_modules_pose_by_pose(stack: Stack) -> None:
-    n = 4
+    # a coarse threshold: the closed form decides the ill-conditioned poses too (never UNDECIDED)
+    n, scale = 4, 0.02
     d1, d2 = stack.modules
-    axis, state = _brute(stack, n)
+    axis, state = _brute(stack, n, scale)
     w2 = d2.mass * d2.g
     force = d1.mass * d1.g + w2
+    ill = 0
     for i, j, k, m in np.ndindex(state.shape):
         c1, s1 = math.cos(axis[i]), math.sin(axis[i])
         q = forward(d2, axis[k], axis[m])
         mz = -w2 * (c1 * q[0] - s1 * q[1])
-        v1 = kg.pose_state_wrench(design_params(d1), _scale(d1), c1, s1, math.cos(axis[j]), math.sin(axis[j]),
+        v1 = kg.pose_state_wrench(design_params(d1), scale, c1, s1, math.cos(axis[j]), math.sin(axis[j]),
                                   0.0, -force, mz, True)
-        v2 = kg.pose_state_wrench(design_params(d2), _scale(d2), math.cos(axis[k]), math.sin(axis[k]),
+        v2 = kg.pose_state_wrench(design_params(d2), scale, math.cos(axis[k]), math.sin(axis[k]),
                                   math.cos(axis[m]), math.sin(axis[m]), -w2 * s1, -w2 * c1, 0.0, True)
         assert state[i, j, k, m] == 2 * v1 + v2
+        ill += kg.pose_state_wrench(design_params(d2), scale, math.cos(axis[k]), math.sin(axis[k]),
+                                    math.cos(axis[m]), math.sin(axis[m]), -w2 * s1, -w2 * c1, 0.0, False) == 2
+    assert ill > 0
 
 
 @pytest.mark.parametrize("stack", STACKS, ids=lambda s: s.name)
@@ -393,6 +423,7 @@ def test_orientation_span_of_a_mask_is_the_smallest_covering_arc() -> None:
     masks[2, 0] = (np.uint64(1) << np.uint64(63)) | np.uint64(1)  # across the seam: two adjacent bins
     masks[3, 0] = np.uint64(2**64 - 1)  # every bin: the whole turn less one bin
     masks[4, 0] = np.uint64(0b1011) << np.uint64(30)
+    masks[5, 0] = np.uint64(2**64 - 8)  # every bin but 0, 1, 2: the gap the first turn starts in
     out = np.full(masks.shape, -1.0)
     ks.orientation_spans(masks, bins, width, out)
     for r, c in np.ndindex(masks.shape):
@@ -408,6 +439,7 @@ def test_orientation_span_of_a_mask_is_the_smallest_covering_arc() -> None:
     assert out[2, 0] == width
     assert out[3, 0] == (bins - 1) * width
     assert out[4, 0] == 3 * width
+    assert out[5, 0] == (bins - 4) * width
 
 
 def test_binned_tips_set_the_orientation_bit_and_and_the_flags() -> None:
