@@ -86,25 +86,25 @@ def test_a_step_at_each_depth_is_the_python_recursion(name: str, f0: float, leve
                 assert fields(_from_row(row, False)) == fields(want), (level, depth)
 
 
-def test_a_step_from_zero_force_splits_at_the_arithmetic_mean() -> None:
-    # a level <= 0 on either side: the mean (the geometric one would be 0 itself)
+@pytest.mark.parametrize(("start", "level"), [(0.0, 5.0), (0.5, 2000.0), (0.25, 5.0)])
+def test_a_step_from_a_low_level_splits_at_the_right_mean(start: float, level: float) -> None:
+    # from 0 N the arithmetic mean (the geometric one would be 0 itself); from 0.5 N and 0.25 N
+    # (below 1 N) still the geometric one
     name = "k_floor"
     python = PythonBranch(DESIGNS[name], RATIO)
-    e0 = python.step(seed(name, 20.0), 0.0)
+    e0 = python.step(seed(name, 20.0), start)
     assert e0 is not None
-    assert e0.t_left == 0.0
+    assert e0.t_left == start
     p = design_params(DESIGNS[name])
-    split = 0
-    for level in (5.0, 300.0):  # 5 N needs two splits
-        for depth in range(4):
-            row = np.full(ke.N_FIELDS, np.nan)
-            ok = kc.step(p, z_of(e0), e0.t_left, level, RATIO, depth, row)  # type: ignore[attr-defined]
-            want = python.step(e0, level, depth)
-            assert ok == (want is not None), (level, depth)
-            if want is not None:
-                assert fields(_from_row(row, False)) == fields(want)
-                split += depth > 0 and python.step(e0, level, 0) is None
-    assert split > 0
+    for depth in range(4):
+        row = np.full(ke.N_FIELDS, np.nan)
+        ok = kc.step(p, z_of(e0), e0.t_left, level, RATIO, depth, row)  # type: ignore[attr-defined]
+        want = python.step(e0, level, depth)
+        assert ok == (want is not None), depth
+        if want is not None:
+            assert fields(_from_row(row, False)) == fields(want)
+    assert python.step(e0, level, 0) is None  # guard: the step is split
+    assert python.step(e0, level, 3) is not None
 
 
 def test_the_steps_above_take_every_path() -> None:
@@ -372,9 +372,13 @@ def _root_case(case: tuple) -> tuple[Equilibrium, float, str, mod._Margins, Desi
         far = PythonBranch(design, RATIO).step(e, f_bad)
         assert far is not None
         n = 2000  # cells of 3 mrad: the branch crosses a few
-        eps = 0.6 * float(regions([cell_of(e, n)], 1.0, n).distance_to_narrow(far.theta, far.phi))
-        assert 0.0 < eps < 0.5
-    c = conditions(design, [cell_of(e, n)], eps, n, **extra)
+        i, j = cell_of(e, n)
+        narrow = [((i + 1) % n, j)]  # next to the start's cell: its distance is searched too
+        eps = 0.6 * float(regions(narrow, 1.0, n).distance_to_narrow(far.theta, far.phi))
+        assert 2.0 * np.pi / n < eps < 0.5
+    else:
+        narrow = [cell_of(e, n)]
+    c = conditions(design, narrow, eps, n, **extra)
     margins = c.with_drift(np.array([e.x, e.y]), drift) if drift is not None else mod._Margins(c)
     return e, f_bad, condition, margins, design
 
