@@ -56,7 +56,8 @@ clean:
 # included), kernels.cartesian 354 in 7 min. A test file edited after a run resets (mutmut) every
 # result its tests covered: re-run the module in full, not only its survivors by name.
 MUTATE ?= statics geometry lp workspace kinetostatics modulation regions kernels kernels.grid \
-	kernels.cartesian kernels.labels kernels.indeterminate
+	kernels.cartesian kernels.labels kernels.indeterminate kernels.brent kernels.continuation \
+	kernels.stack_grid
 MUTATION_CHILDREN ?= 1
 mutation: $(VENV_STAMP)
 	for m in $(MUTATE); do nice -n 19 $(PY) pipelines/mutation_run.py $$m --max-children $(MUTATION_CHILDREN) || exit 1; done

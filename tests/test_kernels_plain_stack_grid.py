@@ -403,6 +403,10 @@ def test_the_tip_map_edges_of_the_annulus_and_of_the_moment_interval() -> None:
     assert _one_cell(p2, 0.0, h0) == 0  # on C0 itself
     assert _one_cell(p2, 1.0, h0) != 0  # |X - C0| = 1 m exactly, inside the annulus
     assert _one_cell(p2, 0.6, h0 + 0.6) != 0
+    # stretched upright (phi_2 = pi/2) with the platform a hair past upright: theta_2 is
+    # -1e-17 h1 / (l0 + h1) rad, a whole turn less a hair, which rounds to a full turn: the last bin
+    assert _one_cell(p2, 1e-17 * h1, h0 + l0 + h1) == 1 << (BINS - 1)
+    assert _one_cell(p2, -1e-17 * h1, h0 + l0 + h1) == 1  # a hair before upright: the first bin
     # module 1's moment -w2 (x - x_1) = -0.6 N m: the interval is closed
     for low, high, reached in ((-0.6, 1.0, True), (-1.0, -0.6, True), (float(np.nextafter(-0.6, 0.0)), 1.0, False),
                                (-1.0, float(np.nextafter(-0.6, -1.0)), False)):
