@@ -64,3 +64,21 @@ def test_scores_count_crashes_apart_recheck_equivalents_and_mark_staleness(tmp_p
     check = _run(tmp_path, "--check")
     assert check.returncode == 1
     assert "STALE" in check.stdout
+
+
+def test_a_package_run_asks_for_its_own_mutants_only() -> None:
+    # `kernels` (tdesign/kernels/__init__.py) shares its group's mutants folder with the kernel
+    # modules: its run must not run theirs
+    import fnmatch
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("mutation_run", ROOT / "pipelines" / "mutation_run.py")
+    assert spec is not None
+    assert spec.loader is not None
+    run = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(run)
+    own = run.mutant_prefix("kernels") + "*"
+    assert fnmatch.fnmatchcase("tdesign.kernels.x_design_params__mutmut_3", own)
+    assert not fnmatch.fnmatchcase("tdesign.kernels.grid.x_pose_state__mutmut_3", own)
+    assert run.mutant_prefix("kernels.grid") == "tdesign.kernels.grid."
+    assert run.mutant_prefix("statics") == "tdesign.statics."
