@@ -53,7 +53,9 @@ clean:
 # kinetostatics 8, modulation 13, workspace 10 (3476 mutants, 45-60 min in all). At nice 19 with
 # 2 children on a 2-core machine shared with 4 other sessions (load 8-18, Dec 2026): regions 630
 # mutants in 21 min, kernels.labels 551 in 22 min, statics 242 in 12 min (stats and clean run
-# included), kernels.cartesian 354 in 7 min. A test file edited after a run resets (mutmut) every
+# included), kernels.cartesian 354 in 7 min; kernels.brent 134 in 0.5 min, kernels 70 in 0.6,
+# kernels.grid 507 in 7, kernels.stack_grid 722 in 11, kernels.continuation 487 in 18 (load 9-15,
+# two runs side by side). A test file edited after a run resets (mutmut) every
 # result its tests covered: re-run the module in full, not only its survivors by name.
 MUTATE ?= statics geometry lp workspace kinetostatics modulation regions kernels kernels.grid \
 	kernels.cartesian kernels.labels kernels.indeterminate kernels.brent kernels.continuation \
