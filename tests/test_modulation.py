@@ -11,6 +11,7 @@ import pytest
 from tdesign.design import Design
 from tdesign.kinetostatics import Equilibrium, equilibria
 from tdesign.modulation import ModulationResult, modulation
+from tdesign.regions import Regions
 
 
 @pytest.fixture  # per test: mutmut maps each test to the code its own set-up runs
@@ -29,6 +30,7 @@ def test_fig5_has_a_modulation_range(fig5_result: ModulationResult) -> None:
     assert r.modulation_range_eig == pytest.approx(r.k2_max / r.k2_lo, rel=1e-12)
     assert r.f_lo_limit == "drift"
     assert r.drift == pytest.approx(1e-3, rel=1e-9, abs=0)
+    assert r.reason == ""  # a reason only explains a status without a range
 
 
 def test_fig5_f_max_puts_the_central_tension_at_its_bound(
@@ -351,6 +353,12 @@ def test_no_admissible_narrow_level_says_why(fig5: Design) -> None:
                         "stability, region, cable length)")
     assert (r.ratio, r.delta, r.cable_min, r.f_min) == (2.0, 2e-3, 6e-3, 1.5)
     assert math.isnan(r.f_max)
+    # the service conditions, when on (even below 1 N/m and 1 N), are named among them
+    served = modulation(short, ratio=2.0, delta=2e-3, cable_min=6e-3, f_min=1.5, k_floor=0.5, load=0.5)
+    assert served.status == "no_admissible_narrow_level"
+    assert served.reason == ("the narrow branch has no level where every condition holds (tensions, "
+                             "stability, region, cable length, k_floor, load)")
+    assert (served.k_floor, served.load) == (0.5, 0.5)
 
 
 def test_statuses_without_a_range_say_why_and_keep_the_options(fig1a: Design, fig5: Design) -> None:
@@ -371,18 +379,21 @@ def test_statuses_without_a_range_say_why_and_keep_the_options(fig1a: Design, fi
     ("option", "value", "message"),
     [("ratio", -1.0, "ratio"), ("ratio", float("inf"), "ratio"), ("delta", 0.0, "delta"),
      ("f_min", float("nan"), "f_min"), ("f_min", "1", "f_min"), ("cable_min", -1e-3, "cable_min"),
-     ("cable_min", float("inf"), "cable_min"), ("cable_min", "0", "cable_min")],
+     ("cable_min", float("inf"), "cable_min"), ("cable_min", "0", "cable_min"),
+     ("k_floor", -1.0, "k_floor"), ("k_floor", float("nan"), "k_floor"), ("load", -0.5, "load"),
+     ("load", float("inf"), "load")],
 )
 def test_every_option_is_checked_by_name(fig5: Design, option: str, value: object, message: str) -> None:
     from tdesign.errors import InputError
     from tdesign.modulation import check_options
 
-    options: dict[str, object] = {"ratio": 2.0, "delta": 1e-3, "cable_min": 5e-3, "f_min": 1.0}
+    options: dict[str, object] = {"ratio": 2.0, "delta": 1e-3, "cable_min": 5e-3, "f_min": 1.0,
+                                  "k_floor": 0.0, "load": 0.0}
     options[option] = value
     with pytest.raises(InputError, match=message) as info:
         check_options(**options)  # type: ignore[arg-type]
     assert info.value.field == option
-    kind = "non-negative" if option == "cable_min" else "positive"
+    kind = "non-negative" if option in ("cable_min", "k_floor", "load") else "positive"
     assert f"must be a {kind} finite number, got {value!r}" in str(info.value)
     check_options(2.0, 1e-3, 0.0, 1.0)  # cable_min may be zero
     check_options(1, 1, 0, 1)  # ints are numbers
@@ -397,6 +408,10 @@ def test_modulation_checks_every_option_itself(fig5: Design) -> None:
     with pytest.raises(InputError) as info:
         modulation(fig5, f_min=-1.0)
     assert info.value.field == "f_min"
+    for name in ("k_floor", "load"):
+        with pytest.raises(InputError) as info:
+            modulation(fig5, **{name: -1.0})
+        assert info.value.field == name
 
 
 def test_the_result_keeps_the_options_and_the_curve_of_k_perp(fig5: Design) -> None:
@@ -444,3 +459,170 @@ def test_margins_of_every_condition(fig5: Design) -> None:
     assert m["cable_length"] == min(e.lateral_lengths) - CABLE_MIN
     assert m["f_min"] == 20.0 - 1.5
     assert m["region"] == reg.eps - float(reg.distance_to_narrow(e.theta, e.phi))
+
+
+def test_margins_of_the_service_conditions_when_on(fig5: Design) -> None:
+    # a floor and a load below 1 (N/m, N) are on: every value > 0 is
+    from tdesign.kinetostatics import cable_kinematics
+    from tdesign.modulation import CABLE_MIN, _Conditions
+    from tdesign.workspace import resolving_regions
+    from tdesign.wrench.conic import capacity_margin
+
+    e = next(x for x in equilibria(fig5, 20.0, 10.0) if x.antagonistic and x.stable)
+    m = _Conditions(fig5, resolving_regions(fig5), CABLE_MIN, 1.0, k_floor=0.5, load=0.05).margins(e)
+    assert {"k_floor", "load"} <= set(m)
+    # k_perp from K and the central cable's direction, the capacity by the conic program
+    _, grad, _, unit = cable_kinematics(fig5, e.q)
+    n = np.array([-unit[0, 1], unit[0, 0]])
+    k_perp = 1.0 / float(n @ np.linalg.inv(e.stiffness)[:2, :2] @ n)
+    assert m["k_floor"] == pytest.approx(k_perp - 0.5, rel=1e-9)
+    capacity = float(capacity_margin(fig5, -grad.T[None]).value[0])
+    assert capacity > 0.05
+    assert m["load"] == pytest.approx(capacity - 0.05, rel=1e-6)
+
+
+def test_curve_poses_take_theta_wrapped_onto_the_torus() -> None:
+    from tdesign.geometry import wrap_angle
+    from tdesign.kernels import equilibrium as ke
+    from tdesign.modulation import _poses_of_rows
+
+    rows = np.zeros((6, ke.N_FIELDS))
+    rows[:, 0] = [0.01, 0.02, 0.03, 0.04, 0.05, 0.06]  # x
+    rows[:, 1] = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]  # y
+    rows[:, 2] = [-7.0, -3.5, -0.5, 0.5, 3.5, 9.0]  # theta, as continued (not wrapped)
+    rows[:, 3] = 1.25  # phi
+    q = _poses_of_rows(rows)
+    assert q.shape == (6, 3)
+    np.testing.assert_array_equal(q[:, 0], rows[:, 0])
+    np.testing.assert_array_equal(q[:, 1], rows[:, 1])
+    np.testing.assert_allclose(q[:, 2], wrap_angle(rows[:, 2]), rtol=0, atol=1e-15)
+    assert (q[:, 2] >= -np.pi).all()
+    assert (q[:, 2] < np.pi).all()
+
+
+def test_a_condition_holds_down_to_a_zero_margin() -> None:
+    # "each a margin that is >= 0 where it holds": t_left = t_max exactly still holds
+    from tdesign.modulation import _holds
+
+    assert _holds({"t_left": 0.0, "f_min": 3.0})
+    assert not _holds({"t_left": 0.0, "f_min": -1e-300})
+
+
+def test_a_branch_end_within_its_tolerance_is_the_given_equilibrium(fig5: Design) -> None:
+    from tdesign.modulation import _Branch
+
+    e = next(x for x in equilibria(fig5, 20.0, 10.0) if x.antagonistic and x.stable)
+    f_end, e_end = _Branch(fig5, 2.0).end(e, 20.0 * (1.0 + 1e-12))  # no bisection step to take
+    assert f_end == 20.0
+    assert e_end is e
+
+
+@pytest.mark.parametrize(("status", "error", "message"), [
+    (1, None, ""), (2, ValueError, "the margin t_central is NaN along the branch"),
+    (3, RuntimeError, "brentq failed to converge after 100 iterations")])
+def test_a_root_says_why_the_compiled_search_stopped(
+    fig5: Design, monkeypatch: pytest.MonkeyPatch, status: int, error: type[Exception] | None, message: str
+) -> None:
+    # the compiled Brent search's status codes: 1 no sign change (no root), 2 a NaN margin,
+    # 3 no convergence; both failures are said, with the margin's name
+    from tdesign.kernels import continuation as kc
+    from tdesign.modulation import CABLE_MIN, _Branch, _Conditions, _Margins
+    from tdesign.workspace import resolving_regions
+
+    e = next(x for x in equilibria(fig5, 20.0, 10.0) if x.antagonistic and x.stable)
+    margins = _Margins(_Conditions(fig5, resolving_regions(fig5), CABLE_MIN, 1.0))
+    monkeypatch.setattr(kc, "boundary_root", lambda *args: (status, math.nan))
+    branch = _Branch(fig5, 2.0)
+    if error is None:
+        assert branch.root(e, 300.0, "t_central", margins) is None
+    else:
+        with pytest.raises(error, match=message):
+            branch.root(e, 300.0, "t_central", margins)
+
+
+def test_seeds_are_the_narrow_stable_equilibria_at_the_top_middle_and_a_sixth_level(fig5: Design) -> None:
+    from tdesign.modulation import CABLE_MIN, F_MIN, _Conditions, _seeds
+    from tdesign.workspace import resolving_regions
+
+    conditions = _Conditions(fig5, resolving_regions(fig5), CABLE_MIN, F_MIN)
+    levels = np.geomspace(5.0, 150.0, 12)
+    seeds = _seeds(conditions, 2.0, levels)
+    assert [i for i, _ in seeds] == [11, 6, 2]
+    for i, e in seeds:
+        assert (e.t_left, e.t_right) == (levels[i], levels[i] / 2.0)
+        assert e.stable
+        assert e.t_central >= fig5.t_min
+        assert conditions.margins(e)["region"] >= 0.0
+    # soft lateral cables: the narrow equilibrium at the top level is unstable, so no seed there
+    soft = fig5.replace(k_lateral=500.0)
+    conditions = _Conditions(soft, resolving_regions(soft), CABLE_MIN, F_MIN)
+    levels = np.geomspace(1.0, 200.0, 48)
+    top = [e for e in equilibria(soft, 200.0, 100.0) if conditions.margins(e)["region"] >= 0.0]
+    assert top
+    assert not any(e.stable for e in top)
+    assert [i for i, _ in _seeds(conditions, 2.0, levels)] == [24, 8]
+
+
+# fig1a's masses and bounds with three narrow stable branches at ratio 0.5, each with a range
+THREE = Design(name="three", b0=0.05114599702430163, b1=0.13960081806044314, h0=0.04542182271316381,
+               h1=0.045169915983300446, l0=0.012186722456073521, mass=0.05, t_min=0.0, t_max=100.0,
+               k_central=1.26e6, k_lateral=1000.0)
+
+
+def test_a_design_with_several_narrow_branches_returns_the_widest_range() -> None:
+    from tdesign.modulation import CABLE_MIN, F_MIN, _analyse_branch, _Branch, _Conditions, _levels
+    from tdesign.workspace import resolving_regions
+
+    r = modulation(THREE, ratio=0.5)
+    assert r.ok
+    # three distinct narrow, stable, taut equilibria at the top level: three branches
+    conditions = _Conditions(THREE, resolving_regions(THREE), CABLE_MIN, F_MIN)
+    f_a, f_b = _levels(THREE, 0.5, F_MIN)
+    top = [e for e in equilibria(THREE, f_b, f_b / 0.5)
+           if e.stable and e.t_central >= THREE.t_min and conditions.margins(e)["region"] >= 0.0]
+    assert len(top) == 3
+    assert r.n_branches == 3
+    # each branch analysed on its own, from its top equilibrium: the result is the widest range
+    levels = np.geomspace(f_a, f_b, 48)
+    branch = _Branch(THREE, 0.5)
+    ranges = [_analyse_branch(branch, conditions, branch.track(e, 47, levels), levels, 0.5, 1e-3)
+              for e in top]
+    assert all(x.ok for x in ranges)
+    widest = max(ranges, key=lambda x: x.modulation_range)
+    assert r.modulation_range == widest.modulation_range
+    assert (r.f_lo, r.f_max, r.p_max) == (widest.f_lo, widest.f_max, widest.p_max)
+    assert sorted(x.modulation_range for x in ranges)[0] < 0.5 * r.modulation_range
+
+
+def _one_cell_regions(n: int, cells: list[tuple[int, int]]) -> Regions:
+    """Regions on an ``n`` grid whose narrow region is the given cells, cut radius of the grid."""
+    from tdesign.regions import NARROW, cut_radius
+
+    centres = -np.pi + (np.arange(n) + 0.5) * (2.0 * np.pi / n)
+    labels = np.zeros((n, n), dtype=np.int8)
+    for i, j in cells:
+        labels[i % n, j % n] = NARROW
+    return Regions(centres, centres.copy(), labels, np.zeros((n, n), dtype=np.uint16), 0, (), (), cut_radius(n))
+
+
+def test_a_seed_is_every_stable_taut_equilibrium_in_or_within_eps_of_the_narrow_region(fig5: Design) -> None:
+    from tdesign.modulation import CABLE_MIN, F_MIN, _Conditions, _seeds
+
+    levels = np.array([150.0])  # one level: the top, middle and sixth seed levels are all it
+    found = equilibria(fig5, 150.0, 75.0)
+    # exactly eps (3 cells of a 601 grid) from the only narrow cell: the margin is 0.0, it holds
+    first = found[0]
+    reg = _one_cell_regions(601, [])
+    i, j = (int(k) for k in reg.cell_index(first.theta, first.phi))
+    reg = _one_cell_regions(601, [(i + 3, j)])
+    assert reg.eps - float(reg.distance_to_narrow(first.theta, first.phi)) == 0.0
+    seeds = _seeds(_Conditions(fig5, reg, CABLE_MIN, F_MIN), 2.0, levels)
+    assert [(k, e.theta, e.phi) for k, e in seeds] == [(0, first.theta, first.phi)] * 3
+    # a stable, taut equilibrium that the multi-start lists after unstable ones is a seed too
+    later = [k for k, e in enumerate(found) if k > 0 and e.stable and e.t_central >= fig5.t_min]
+    assert later
+    assert any(not e.stable for e in found[: later[0]])
+    e = found[later[0]]
+    i, j = (int(k) for k in reg.cell_index(e.theta, e.phi))
+    seeds = _seeds(_Conditions(fig5, _one_cell_regions(601, [(i, j)]), CABLE_MIN, F_MIN), 2.0, levels)
+    assert [(k, s.theta, s.phi) for k, s in seeds] == [(0, e.theta, e.phi)] * 3

@@ -176,8 +176,8 @@ SOFT = BUILTIN_DESIGNS["fig1a"].replace(name="soft", k_lateral=100.0, k_central=
 
 
 @pytest.mark.parametrize(("design", "options"), [(FIG5, {}), (REFERENCE, {"k_floor": 500.0}),
-                                                 (SOFT, {}), (EDGE, {})],
-                         ids=["fig5", "k_floor", "soft", "region"])
+                                                 (SOFT, {}), (EDGE, {}), (FIG5.replace(k_lateral=2000.0), {})],
+                         ids=["fig5", "k_floor", "soft", "region", "falling"])
 def test_the_range_is_the_ratio_of_k_perp_at_the_independent_ends(
     design: Design, options: dict[str, float]
 ) -> None:
@@ -219,6 +219,10 @@ def test_a_stability_limited_end_is_never_an_ok_range() -> None:
     assert r.f_max_limit == "stability"
     assert r.status == "no_positive_range"
     assert "F_max (stability)" in r.reason
+    # the top curve sample is F_max's equilibrium, its lowest eigenvalue a hair below zero
+    top = _at(FIG5.replace(k_lateral=500.0), r.f_max, (r.curve_x[-1], r.curve_y[-1]))
+    assert bool(r.curve_stable[-1]) == bool(np.linalg.eigvalsh(top.stiffness)[0] > 0.0)
+    assert r.curve_stable[:-1].all()
     from tdesign.metrics import modulation_record
 
     record = modulation_record(r)
@@ -293,3 +297,75 @@ def test_the_service_figures_at_both_ends() -> None:
     d = r.to_dict()
     for key in ("kp_min_lo", "stiffness_ratio_max", "displacement_lo", "capacity_lo", "cable_margin"):
         assert d[key] == getattr(r, key)
+
+
+# a design (fig1a's masses and bounds) whose shortest lateral cable along the branch is at an
+# inner level, between two curve samples, at a drift allowance of 5 cm and f_min 0.1 N
+INNER = BUILTIN_DESIGNS["fig1a"].replace(name="inner", b0=0.0984, b1=0.0290, h0=0.0201, h1=0.0320,
+                                         l0=0.0439)
+
+
+def _at(design: Design, level: float, p: tuple[float, float]) -> Equilibrium:
+    """The equilibrium a multi-start finds at ``level`` (ratio 2) nearest the point ``p``."""
+    return min(equilibria(design, level, level / 2.0), key=lambda e: math.hypot(e.x - p[0], e.y - p[1]))
+
+
+def test_every_curve_sample_is_the_equilibrium_an_independent_solve_finds() -> None:
+    from tdesign.wrench.conic import capacity_margin
+
+    r = modulation(INNER, f_min=0.1, delta=0.05)
+    assert (r.status, r.f_lo_limit, r.f_max_limit) == ("ok", "f_min", "t_left")
+    n = len(r.curve_f)
+    for arr in (r.curve_x, r.curve_y, r.curve_t_central, r.curve_stable, r.curve_capacity,
+                r.curve_cable_length):
+        assert arr.shape == (n,)
+    for k in range(0, n, 3):
+        e = _at(INNER, float(r.curve_f[k]), (r.curve_x[k], r.curve_y[k]))
+        assert math.hypot(e.x - r.curve_x[k], e.y - r.curve_y[k]) < 1e-9
+        length, grad, _, _ = cable_kinematics(INNER, e.q)
+        assert r.curve_t_central[k] == pytest.approx(e.t_central, rel=1e-9)
+        assert r.curve_stable[k] == bool(np.linalg.eigvalsh(e.stiffness)[0] > 0.0)
+        assert r.curve_cable_length[k] == pytest.approx(float(min(length[1:])), abs=1e-12)
+        exact = float(capacity_margin(INNER, -grad.T[None]).value[0])
+        assert r.curve_capacity[k] == pytest.approx(exact, rel=1e-5, abs=1e-9)
+
+
+def test_the_shortest_lateral_cable_between_two_samples_is_found_between_them() -> None:
+    from scipy.optimize import minimize_scalar
+
+    r = modulation(INNER, f_min=0.1, delta=0.05)
+    i = int(np.argmin(r.curve_cable_length))
+    assert 0 < i < len(r.curve_f) - 1  # an inner sample is the shortest
+    # the refined minimum lies below every sample, by far more than the tolerance
+    assert r.cable_length_min < r.curve_cable_length[i] - 1e-5
+    assert r.cable_length_min < min(r.cable_length_lo, r.cable_length_max)
+    near = (r.curve_x[i], r.curve_y[i])
+
+    def shortest(level: float) -> float:
+        length, _, _, _ = cable_kinematics(INNER, _at(INNER, level, near).q)
+        return float(min(length[1:]))
+
+    found = minimize_scalar(shortest, bounds=(r.curve_f[i - 1], r.curve_f[i + 1]), method="bounded",
+                            options={"xatol": 1e-10})
+    assert r.cable_length_min == pytest.approx(float(found.fun), abs=1e-12)
+    assert r.cable_margin == pytest.approx(float(found.fun) - 5e-3, abs=1e-12)
+
+
+@pytest.mark.parametrize(("k_lateral", "sign"), [(300.0, 1.0), (500.0, -1.0)])
+def test_a_vanishing_k_perp_at_a_stability_limited_f_max_gives_no_range(k_lateral: float, sign: float) -> None:
+    # softer lateral cables: F_max where K turns singular, k_perp there a rounding error of
+    # either sign (a tiny positive M is no range either)
+    r = modulation(FIG5.replace(k_lateral=k_lateral))
+    assert (r.f_lo_limit, r.f_max_limit) == ("drift", "stability")
+    assert 0.0 < sign * r.k_perp_max < 1e-6 * r.k_perp_lo
+    assert r.status == "no_positive_range"
+    assert r.reason == (f"k_perp is {r.k_perp_lo:.6g} N/m at F_lo (drift) and {r.k_perp_max:.6g} N/m at "
+                        "F_max (stability): no positive, finite range (a stability-limited end has "
+                        "lost its stiffness)")
+
+
+def test_a_range_below_one_is_still_a_range() -> None:
+    # stiffer lateral cables (2000 N/m): k_perp falls as the force rises, M < 1 is a valid answer
+    r = modulation(FIG5.replace(k_lateral=2000.0))
+    assert (r.status, r.reason, r.f_lo_limit, r.f_max_limit) == ("ok", "", "drift", "t_central")
+    assert 0.0 < r.modulation_range < 1.0  # its value: test_the_range_is_the_ratio_of_k_perp_...
