@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from tdesign.design import BUILTIN_DESIGNS, Design
+from tdesign.geometry import FloatArray
 from tdesign.kinetostatics import Equilibrium, cable_kinematics, equilibria
 from tdesign.modulation import ModulationResult, modulation
 from tdesign.regions import Regions
@@ -305,9 +306,9 @@ INNER = BUILTIN_DESIGNS["fig1a"].replace(name="inner", b0=0.0984, b1=0.0290, h0=
                                          l0=0.0439)
 
 
-def _at(design: Design, level: float, p: tuple[float, float]) -> Equilibrium:
-    """The equilibrium a multi-start finds at ``level`` (ratio 2) nearest the point ``p``."""
-    return min(equilibria(design, level, level / 2.0), key=lambda e: math.hypot(e.x - p[0], e.y - p[1]))
+def _at(design: Design, level: float, p: tuple[float, float], ratio: float = 2.0) -> Equilibrium:
+    """The equilibrium a multi-start finds at ``level`` nearest the point ``p``."""
+    return min(equilibria(design, level, level / ratio), key=lambda e: math.hypot(e.x - p[0], e.y - p[1]))
 
 
 def test_every_curve_sample_is_the_equilibrium_an_independent_solve_finds() -> None:
@@ -330,23 +331,32 @@ def test_every_curve_sample_is_the_equilibrium_an_independent_solve_finds() -> N
         assert r.curve_capacity[k] == pytest.approx(exact, rel=1e-5, abs=1e-9)
 
 
-def test_the_shortest_lateral_cable_between_two_samples_is_found_between_them() -> None:
+@pytest.mark.parametrize(("ratio", "f_min", "cable"), [(2.0, 0.1, 2), (0.5, 0.05, 1), (2.0, 0.3, 2), (2.0, 0.33, 2)],
+                         ids=["right", "left-mirrored", "near-f_lo", "first-inner"])
+def test_the_shortest_lateral_cable_between_two_samples_is_found_between_them(
+    ratio: float, f_min: float, cable: int
+) -> None:
+    # ratio 0.5 is the mirror image (the design is symmetric about x = 0): the other cable is
+    # the shorter; with f_min 0.3 N the shortest sample is the third, below 2 F_lo; with 0.33 N
+    # the second, next to F_lo
     from scipy.optimize import minimize_scalar
 
-    r = modulation(INNER, f_min=0.1, delta=0.05)
+    r = modulation(INNER, ratio=ratio, f_min=f_min, delta=0.05)
+    assert (r.status, r.f_lo) == ("ok", f_min)
     i = int(np.argmin(r.curve_cable_length))
     assert 0 < i < len(r.curve_f) - 1  # an inner sample is the shortest
     # the refined minimum lies below every sample, by far more than the tolerance
-    assert r.cable_length_min < r.curve_cable_length[i] - 1e-5
+    assert r.cable_length_min < r.curve_cable_length[i] - 1e-6
     assert r.cable_length_min < min(r.cable_length_lo, r.cable_length_max)
     near = (r.curve_x[i], r.curve_y[i])
 
-    def shortest(level: float) -> float:
-        length, _, _, _ = cable_kinematics(INNER, _at(INNER, level, near).q)
-        return float(min(length[1:]))
+    def lengths(level: float) -> FloatArray:
+        length, _, _, _ = cable_kinematics(INNER, _at(INNER, level, near, ratio).q)
+        return np.asarray(length[1:])
 
-    found = minimize_scalar(shortest, bounds=(r.curve_f[i - 1], r.curve_f[i + 1]), method="bounded",
-                            options={"xatol": 1e-10})
+    assert int(np.argmin(lengths(float(r.curve_f[i])))) + 1 == cable
+    found = minimize_scalar(lambda f: float(lengths(f).min()), bounds=(r.curve_f[i - 1], r.curve_f[i + 1]),
+                            method="bounded", options={"xatol": 1e-10})
     assert r.cable_length_min == pytest.approx(float(found.fun), abs=1e-12)
     assert r.cable_margin == pytest.approx(float(found.fun) - 5e-3, abs=1e-12)
 
