@@ -536,7 +536,7 @@ def test_a_root_says_why_the_compiled_search_stopped(
     if error is None:
         assert branch.root(e, 300.0, "t_central", margins) is None
     else:
-        with pytest.raises(error, match=message):
+        with pytest.raises(error, match="^" + message):
             branch.root(e, 300.0, "t_central", margins)
 
 

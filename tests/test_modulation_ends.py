@@ -361,6 +361,27 @@ def test_the_shortest_lateral_cable_between_two_samples_is_found_between_them(
     assert r.cable_margin == pytest.approx(float(found.fun) - 5e-3, abs=1e-12)
 
 
+def test_the_shortest_lateral_cable_next_to_f_max_is_found_below_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    # the mirrored branch cut just above its shortest sample: the minimum is then between the
+    # last inner sample's neighbours, F_max one of them
+    from tdesign.modulation import _Branch, _shortest_lateral
+
+    r = modulation(INNER, ratio=0.5, f_min=0.05, delta=0.05)
+    i = int(np.argmin(r.curve_cable_length))
+    branch = _Branch(INNER, 0.5)
+    e_max = _at(INNER, float(r.curve_f[i + 1]), (r.curve_x[i + 1], r.curve_y[i + 1]), 0.5)
+    e_lo = _at(INNER, float(r.curve_f[0]), (r.curve_x[0], r.curve_y[0]), 0.5)
+    chain = branch.follow(e_max, r.curve_f[: i + 2][::-1])[::-1]  # by rising level
+    assert len(chain) == i + 2
+    assert r.curve_f[i] > 0.5 * e_max.t_left  # the shortest sample is in the upper half
+    shortest = _shortest_lateral(branch, e_lo, e_max, chain)
+    assert shortest == pytest.approx(r.cable_length_min, abs=1e-12)
+    assert shortest < r.curve_cable_length[i] - 1e-6
+    # a level the branch does not reach counts as no shorter cable: the search keeps the sample
+    monkeypatch.setattr(_Branch, "step", lambda self, e, level, depth=4: None)
+    assert _shortest_lateral(branch, e_lo, e_max, chain) == pytest.approx(r.curve_cable_length[i], abs=1e-12)
+
+
 @pytest.mark.parametrize(("k_lateral", "sign"), [(300.0, 1.0), (500.0, -1.0)])
 def test_a_vanishing_k_perp_at_a_stability_limited_f_max_gives_no_range(k_lateral: float, sign: float) -> None:
     # softer lateral cables: F_max where K turns singular, k_perp there a rounding error of
