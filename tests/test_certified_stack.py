@@ -14,11 +14,12 @@ from tdesign.certified.loads import enclose_functions, lower_ratios, lower_rows,
 from tdesign.certified.stack import (
     _edges,
     _level,
+    _part_offsets,
     certified_stack,
     grid_share_error,
     moment_bounds,
 )
-from tdesign.certified.stack_kernel import count_rows
+from tdesign.certified.stack_kernel import count_rows, pair_parts, status_rows
 from tdesign.certified.trig import cos_sin_pi_box
 from tdesign.cli import app
 from tdesign.design import BUILTIN_DESIGNS
@@ -98,27 +99,40 @@ def test_moment_bounds_nest_the_pointwise_intervals(n: int) -> None:
         assert (out_hi[held] >= p_hi[held] - 1e-12).all()
 
 
-def test_kernel_status_agrees_with_pointwise_feasibility() -> None:
-    """Module 2 proven feasible (infeasible) on T x B: feasible (infeasible) at sampled poses."""
+def _upper_level(n1: int, n2: int) -> tuple:
+    """Module 2's rows on every box of an ``n2^2`` level and every pair with ``n1`` rows."""
+    from tdesign.certified.stack import _enclose_upper
+
     d2 = S2.modules[1]
     w2 = weights((d2.mass,), d2.g)
-    n1, n2 = 16, 32
     t_lo, t_hi = _edges(n1)
     b_lo, b_hi = _edges(n2)
     g0, g1 = (a.ravel() for a in np.meshgrid(b_lo, b_lo, indexing="ij"))
     h0, h1 = (a.ravel() for a in np.meshgrid(b_hi, b_hi, indexing="ij"))
-    lo, hi = enclose_functions(lambda ct, st, cp, sp: upper_rows(ct, st, cp, sp, d2, w2), g0, h0, g1, h1)
-    upper = np.ascontiguousarray(np.stack([lo, hi]))
+    upper = _enclose_upper(d2, w2, g0, h0, g1, h1)
     c, s = cos_sin_pi_box(t_lo, t_hi)
     m = n2 * n2
+    row_ptr = np.arange(n1 + 1, dtype=np.int64) * m
+    pairs = np.tile(np.arange(m, dtype=np.int32), n1)
     status = np.zeros(n1 * m, dtype=np.uint8)
+    status_rows(s.lo, s.hi, c.lo, c.hi, upper, row_ptr, pairs, d2.t_min, d2.t_max, status)
+    return upper, c, s, row_ptr, pairs, status, (t_lo, g0, g1), w2
+
+
+def test_kernel_status_agrees_with_pointwise_feasibility() -> None:
+    """Module 2 proven feasible (infeasible) on T x B: feasible (infeasible) at sampled poses."""
+    d2 = S2.modules[1]
+    n1, n2 = 16, 32
+    upper, c, s, row_ptr, pairs, status, (t_lo, g0, g1), w2 = _upper_level(n1, n2)
+    m = n2 * n2
     wide = np.full((n1, 1), -np.inf), np.full((n1, 1), np.inf)
     edges = np.concatenate([[-np.inf], np.linspace(-1.0, 1.0, 65), [np.inf]])
     inner, outer = np.zeros(n1, dtype=np.int64), np.zeros(n1, dtype=np.int64)
-    row_ptr = np.arange(n1 + 1, dtype=np.int64) * m
-    pairs = np.tile(np.arange(m, dtype=np.int32), n1)
-    count_rows(s.lo, s.hi, c.lo, c.hi, upper, row_ptr, pairs, d2.t_min, d2.t_max, float(w2.lo), float(w2.hi), edges,
-               wide[0], wide[1], wide[0].copy(), wide[1].copy(), inner, outer, status)
+    plain = status.copy()
+    count_rows(s.lo, s.hi, c.lo, c.hi, upper, row_ptr, pairs, status, _part_offsets(n2, 0), 0, d2.t_min, d2.t_max,
+               float(w2.lo), float(w2.hi), edges, wide[0], wide[1], wide[0].copy(), wide[1].copy(), inner, outer)
+    assert ((status == plain) | (plain == 2)).all()  # the centred form only decides more
+    assert (status != plain).any()
     status = status.reshape(n1, m)
     assert (status == 1).any()
     assert (status == 0).any()
@@ -134,6 +148,38 @@ def test_kernel_status_agrees_with_pointwise_feasibility() -> None:
     ph2 = np.pi * (g1[q] + u[2] * 2.0 / n2)
     feas = module_feasibility(S2, np.stack([th1, th2], -1), np.stack([np.zeros_like(th1), ph2], -1))[:, 1]
     np.testing.assert_array_equal(feas, status[i, q] == 1)
+
+
+@pytest.mark.parametrize("depth", [1, 3])
+def test_parts_of_undecided_pairs_agree_with_pointwise_feasibility(depth: int) -> None:
+    """Parts of undecided pairs proven feasible (infeasible) by the centred forms: feasible
+    (infeasible) at sampled poses; their weights are those the count kernel adds."""
+    d2 = S2.modules[1]
+    n1, n2 = 16, 32
+    upper, c, s, _, _, status, (t_lo, g0, g1), _ = _upper_level(n1, n2)
+    offsets = _part_offsets(n2, depth)
+    r = 1 << depth
+    rng = np.random.default_rng(depth)
+    undecided = np.flatnonzero(status == 2)
+    decided = {0: 0, 1: 0, 2: 0}
+    for k in rng.choice(undecided, size=150, replace=False):
+        t, q = divmod(int(k), n2 * n2)
+        parts = np.full((r, r), 9, dtype=np.uint8)
+        w_in, w_no = pair_parts(s.lo[t], s.hi[t], c.lo[t], c.hi[t], upper, q, d2.t_min, d2.t_max, offsets, depth,
+                                parts)
+        assert (parts <= 2).all()  # every finest part written
+        assert w_in == (parts == 1).sum()
+        assert w_no == (parts != 0).sum()
+        for code in (0, 1, 2):
+            decided[code] += int((parts == code).sum())
+        ix, iy = np.nonzero(parts != 2)
+        u = rng.uniform(0.0, 1.0, (3, ix.size))
+        th1 = np.pi * (t_lo[t] + u[0] * 2.0 / n1)
+        th2 = np.pi * (g0[q] + (ix + u[1]) * 2.0 / (n2 * r))
+        ph2 = np.pi * (g1[q] + (iy + u[2]) * 2.0 / (n2 * r))
+        feas = module_feasibility(S2, np.stack([th1, th2], -1), np.stack([np.zeros_like(th1), ph2], -1))[:, 1]
+        np.testing.assert_array_equal(feas, parts[ix, iy] == 1)
+    assert min(decided.values()) > 0
 
 
 def test_pruned_levels_equal_fresh_levels() -> None:
@@ -208,7 +254,7 @@ def test_cli_certified_stack(tmp_path, monkeypatch) -> None:
     assert "stopped short of --precision 0.5" in result.output
     data = json.loads(out.read_text())
     assert data["certified_inner_fraction"] <= data["certified_outer_fraction"]
-    assert data["certified_resolution"] == [32, 32, 32]
+    assert data["certified_resolution"] == [32, 32, 32, 0]
     assert "certified: share of the 4-torus in [" in result.output
 
 

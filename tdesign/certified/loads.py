@@ -41,7 +41,8 @@ from tdesign.certified.interval import Dual, Interval, _down, _up, norm, square
 from tdesign.certified.trig import cos_sin_pi, cos_sin_pi_box, times_pi
 from tdesign.design import Design
 
-__all__ = ["cofactors", "enclose_functions", "lower_ratios", "lower_rows", "quotient", "upper_rows", "weights"]
+__all__ = ["cofactors", "enclose_functions", "enclose_slopes", "lower_ratios", "lower_rows", "quotient", "upper_rows",
+           "weights"]
 
 FloatArray = npt.NDArray[np.float64]
 Num = Any  # Interval or Dual
@@ -134,6 +135,13 @@ def lower_ratios(ct: Num, st: Num, cp: Num, sp: Num, design: Design, force: Inte
 
 def enclose_functions(rows: Callable[[Num, Num, Num, Num], list[Num]], theta_lo: FloatArray, theta_hi: FloatArray,
                       phi_lo: FloatArray, phi_hi: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """The enclosures ``lo, hi`` of :func:`enclose_slopes` alone."""
+    lo, hi, *_ = enclose_slopes(rows, theta_lo, theta_hi, phi_lo, phi_hi)
+    return lo, hi
+
+
+def enclose_slopes(rows: Callable[[Num, Num, Num, Num], list[Num]], theta_lo: FloatArray, theta_hi: FloatArray,
+                   phi_lo: FloatArray, phi_hi: FloatArray) -> tuple[FloatArray, ...]:
     """Enclose functions of ``(cos theta, sin theta, cos phi, sin phi)`` on boxes.
 
     Parameters
@@ -148,6 +156,13 @@ def enclose_functions(rows: Callable[[Num, Num, Num, Num], list[Num]], theta_lo:
     lo, hi : ndarray, shape (k, n)
         Ends of each function's enclosure over each box (mean-value form intersected with
         the natural extension).
+
+    :func:`enclose_slopes` also returns what the mean-value form is made of, for the
+    enclosures on parts of a box: ``centre_lo, centre_hi`` (shape (k, n)), the enclosures
+    of each function at the box centre, and ``grad_lo, grad_hi`` (shape (k, 2, n)), of its
+    derivatives along ``theta`` and ``phi`` [per rad] over the whole box: on any part of the
+    box, ``f`` lies in ``centre + grad_theta [d_theta] + grad_phi [d_phi]`` with ``[d]`` the
+    part's offsets from the centre [rad].
     """
     a_th, b_th = np.asarray(theta_lo, dtype=float), np.asarray(theta_hi, dtype=float)
     a_ph, b_ph = np.asarray(phi_lo, dtype=float), np.asarray(phi_hi, dtype=float)
@@ -162,15 +177,20 @@ def enclose_functions(rows: Callable[[Num, Num, Num, Num], list[Num]], theta_lo:
     offsets = [times_pi(Interval(a_th) - Interval(c_th), Interval(b_th) - Interval(c_th)),
                times_pi(Interval(a_ph) - Interval(c_ph), Interval(b_ph) - Interval(c_ph))]
     n = np.broadcast(a_th, a_ph).shape
-    lo, hi = np.empty((len(centre), *n)), np.empty((len(centre), *n))
+    k = len(centre)
+    lo, hi = np.empty((k, *n)), np.empty((k, *n))
+    c_lo, c_hi = np.empty((k, *n)), np.empty((k, *n))
+    g_lo, g_hi = np.zeros((k, 2, *n)), np.zeros((k, 2, *n))
     for r, (fc, fb) in enumerate(zip(centre, boxed, strict=True)):
         if isinstance(fb, Dual):
             value, mean = fb.val, fc
             for j, grad in enumerate(fb.grad):
                 if grad is not None:
                     mean = mean + grad * offsets[j]
+                    g_lo[r, j], g_hi[r, j] = np.broadcast_to(grad.lo, n), np.broadcast_to(grad.hi, n)
             enc = value.intersect(mean)
         else:
             enc = fb
         lo[r], hi[r] = np.broadcast_to(enc.lo, n), np.broadcast_to(enc.hi, n)
-    return lo, hi
+        c_lo[r], c_hi[r] = np.broadcast_to(fc.lo, n), np.broadcast_to(fc.hi, n)
+    return lo, hi, c_lo, c_hi, g_lo, g_hi

@@ -44,8 +44,8 @@ import numpy as np
 import numpy.typing as npt
 
 from tdesign.certified.interval import Interval
-from tdesign.certified.loads import enclose_functions, lower_ratios, upper_rows, weights
-from tdesign.certified.trig import PI, cos_sin_pi_box
+from tdesign.certified.loads import enclose_functions, enclose_slopes, lower_ratios, upper_rows, weights
+from tdesign.certified.trig import PI, cos_sin_pi_box, times_pi
 from tdesign.errors import InputError
 from tdesign.stack.model import Stack
 
@@ -55,14 +55,17 @@ FloatArray = npt.NDArray[np.float64]
 
 #: Bins of the moment axis per unit of the largest moment (the kernel's end rounding).
 MOMENT_BINS = 1 << 14
-#: Resolutions tried, ``(n_theta1, n_phi1, n_2)``: ``n_2^2`` boxes of ``(theta_2, phi_2)``.
-LEVELS: tuple[tuple[int, int, int], ...] = (
-    (32, 32, 32), (64, 64, 64), (128, 128, 128), (256, 256, 256), (512, 512, 512), (1024, 1024, 512),
-    (2048, 2048, 512), (4096, 4096, 512), (4096, 4096, 1024),
+#: Resolutions tried, ``(n_theta1, n_phi1, n_2, depth)``: ``n_2^2`` boxes of ``(theta_2, phi_2)``,
+#: and module 2's undecided pairs weighed by parts of ``B`` bisected up to ``depth`` times.
+LEVELS: tuple[tuple[int, int, int, int], ...] = (
+    (32, 32, 32, 0), (64, 64, 64, 0), (128, 128, 128, 0), (256, 256, 256, 0), (512, 512, 512, 0),
+    (1024, 1024, 512, 2), (2048, 2048, 512, 2), (4096, 4096, 512, 2), (4096, 4096, 1024, 2),
 )
 #: Cost of enclosing one box (module 1 or 2) in units of one pair of the compiled count
 #: (measured: about 4 us a box, 0.2 us a pair, on 2 cores).
 WORK_PER_BOX = 20.0
+#: Work of one undecided pair per bisection of its parts (about that many parts decided).
+PART_WORK = 8.0
 #: Default work budget: no level starts whose work would take the total past it (for s2
 #: the levels up to 2048 x 2048 x 512, 1.8e8). Counted, not timed, so the result is the
 #: same on every machine; the time is in the bench.
@@ -274,15 +277,19 @@ class _Level:
     seconds: tuple[float, float, float] = (0.0, 0.0, 0.0)
     sizes: tuple[int, int, int] = (0, 0, 0)
 
-    def next_work(self, n1: int, nf: int, n2: int) -> float:
+    def next_work(self, n1: int, nf: int, n2: int, depth: int = 0) -> float:
         """Work of the next level at this resolution (:data:`WORK_PER_BOX` per box enclosed,
-        1 per pair), known exactly before it runs: the children of what this level left open."""
+        1 per pair, :data:`PART_WORK` per undecided pair and bisection), known before it
+        runs: the children of what this level left open, exactly, and their undecided pairs
+        estimated as this level's times ``r_1 r_2`` (a boundary band, refined ``r`` times
+        along each axis)."""
         r1, rf, r2 = n1 // self.n1, nf // self.nf, n2 // self.n2
         keep = self.status != 0
         used = np.zeros(self.codes.size, dtype=bool)
         used[self.pairs[keep]] = True
         boxes = (int(used.sum()) * r2 * r2 if r2 > 1 else 0) + int(self.held.sum()) * r1 * rf
-        return float(WORK_PER_BOX * boxes + int(keep.sum()) * r1 * r2 * r2)
+        undecided = int((self.status == 2).sum()) * r1 * r2
+        return float(WORK_PER_BOX * boxes + int(keep.sum()) * r1 * r2 * r2 + PART_WORK * depth * undecided)
 
     @property
     def work(self) -> float:
@@ -327,10 +334,46 @@ def _enclose(rows: Any, th_lo: FloatArray, th_hi: FloatArray, ph_lo: FloatArray,
     return np.concatenate([p[0] for p in parts], axis=1), np.concatenate([p[1] for p in parts], axis=1)
 
 
-def _level(stack: Stack, n1: int, nf: int, n2: int, prev: _Level | None = None) -> tuple[int, int, int, _Level]:
+def _enclose_upper(design: Any, weight: Interval, th_lo: FloatArray, th_hi: FloatArray, ph_lo: FloatArray,
+                   ph_hi: FloatArray) -> FloatArray:
+    """Module 2's rows on boxes ``B`` as the kernel reads them: shape (2, ROWS, n), the box
+    enclosures of :func:`~tdesign.certified.loads.upper_rows`, then the centre enclosures and
+    slopes of its first seven (:data:`~tdesign.certified.stack_kernel.CENTRE`)."""
+    from tdesign.certified.stack_kernel import CENTRE, ROWS
+
+    out = np.empty((2, ROWS, th_lo.size))
+    for i in range(0, th_lo.size, CHUNK):
+        part = slice(i, i + CHUNK)
+        lo, hi, c_lo, c_hi, g_lo, g_hi = enclose_slopes(
+            lambda ct, st, cp, sp: upper_rows(ct, st, cp, sp, design, weight),
+            th_lo[part], th_hi[part], ph_lo[part], ph_hi[part])
+        for end, (box, centre, grad) in enumerate(((lo, c_lo, g_lo), (hi, c_hi, g_hi))):
+            out[end, :CENTRE, part] = box
+            out[end, CENTRE:CENTRE + 7, part] = centre[:7]
+            out[end, CENTRE + 7:, part] = grad[:7].reshape(14, -1)
+    return out
+
+
+def _part_offsets(n2: int, depth: int) -> FloatArray:
+    """``offsets[L, i]``: enclosure [rad] of part ``i`` of ``2^L`` of a side of a box ``B``
+    (side ``2 pi / n2``) as an offset from the side's centre (shape (depth + 1, 2^depth, 2))."""
+    out = np.zeros((depth + 1, 1 << depth, 2))
+    side = 2.0 / n2  # units of pi; every end below is exact (dyadic)
+    for lev in range(depth + 1):
+        k = 1 << lev
+        i = np.arange(k)
+        off = times_pi(-0.5 * side + i * (side / k), -0.5 * side + (i + 1) * (side / k))
+        out[lev, :k, 0], out[lev, :k, 1] = off.lo, off.hi
+    return out
+
+
+def _level(stack: Stack, n1: int, nf: int, n2: int, prev: _Level | None = None, depth: int = 0
+           ) -> tuple[int, int, int, _Level]:
     """Proven and possible counts of cells at one resolution, the cell count and what the
-    next level reuses (``prev``: the last level, each of its counts per axis dividing these)."""
-    from tdesign.certified.stack_kernel import count_rows
+    next level reuses (``prev``: the last level, each of its counts per axis dividing these;
+    ``depth``: module 2's undecided pairs are weighed by parts of ``B`` bisected up to
+    ``depth`` times, so a cell is ``4^-depth`` of a box)."""
+    from tdesign.certified.stack_kernel import count_rows, status_rows
 
     if prev is not None and (n1 % prev.n1 or nf % prev.nf or n2 % prev.n2):
         prev = None  # not nested in the last level's boxes: nothing to reuse
@@ -355,9 +398,7 @@ def _level(stack: Stack, n1: int, nf: int, n2: int, prev: _Level | None = None) 
     clock = time.perf_counter()
     if upper is None:
         ix, iy = codes // n2, codes % n2
-        up_lo, up_hi = _enclose(lambda ct, st, cp, sp: upper_rows(ct, st, cp, sp, d2, w2),
-                                b_lo[ix], b_hi[ix], b_lo[iy], b_hi[iy])
-        upper = np.ascontiguousarray(np.stack([up_lo, up_hi]))
+        upper = _enclose_upper(d2, w2, b_lo[ix], b_hi[ix], b_lo[iy], b_hi[iy])
     seconds["upper"] = time.perf_counter() - clock
     clock = time.perf_counter()
     # boxes T x F of module 1: those whose parent held some moment
@@ -374,18 +415,24 @@ def _level(stack: Stack, n1: int, nf: int, n2: int, prev: _Level | None = None) 
     seconds["lower"] = time.perf_counter() - clock
     clock = time.perf_counter()
     cos_t, sin_t = cos_sin_pi_box(t_lo, t_hi)
+    t_min, t_max = float(d2.t_min), float(d2.t_max)
+    status = np.zeros(pairs.size, dtype=np.uint8)
+    status_rows(sin_t.lo, sin_t.hi, cos_t.lo, cos_t.hi, upper, row_ptr, pairs, t_min, t_max, status)
+    undecided = int((status == 2).sum())
+    seconds["pairs"] += time.perf_counter() - clock
+    clock = time.perf_counter()
+    offsets = _part_offsets(n2, depth)
     m_max = 1.01 * float(w2.hi) * float(d2.l0 + d2.h1 + d2.h0)  # bins only: any increasing edges do
     edges = np.concatenate([[-np.inf], np.linspace(-m_max, m_max, MOMENT_BINS + 1), [np.inf]])
     inner = np.zeros(n1, dtype=np.int64)
     outer = np.zeros(n1, dtype=np.int64)
-    status = np.zeros(pairs.size, dtype=np.uint8)
-    count_rows(sin_t.lo, sin_t.hi, cos_t.lo, cos_t.hi, upper, row_ptr, pairs, float(d2.t_min), float(d2.t_max),
-               float(w2.lo), float(w2.hi), edges, in_lo, in_hi, out_lo, out_hi, inner, outer, status)
+    count_rows(sin_t.lo, sin_t.hi, cos_t.lo, cos_t.hi, upper, row_ptr, pairs, status, offsets, depth,
+               t_min, t_max, float(w2.lo), float(w2.hi), edges, in_lo, in_hi, out_lo, out_hi, inner, outer)
     seconds["pairs"] += time.perf_counter() - clock
     state = _Level(n1, nf, n2, codes, upper, row_ptr, pairs, status, out_lo <= out_hi,
-                   (seconds["upper"], seconds["lower"], seconds["pairs"]), (codes.size if upper_new else 0,
-                                                                            int(todo.sum()), pairs.size))
-    return int(inner.sum()), int(outer.sum()), n1 * nf * n2 * n2, state
+                   (seconds["upper"], seconds["lower"], seconds["pairs"]),
+                   (codes.size if upper_new else 0, int(todo.sum()), pairs.size + int(undecided * PART_WORK * depth)))
+    return int(inner.sum()), int(outer.sum()), n1 * nf * n2 * n2 * (1 << (2 * depth)), state
 
 
 def _share(count: int, cells: int, up: bool) -> float:
@@ -395,7 +442,7 @@ def _share(count: int, cells: int, up: bool) -> float:
 
 
 def certified_stack(stack: Stack, precision: float = 5e-2, work: float | None = None,
-                    levels: tuple[tuple[int, int, int], ...] = LEVELS) -> CertifiedStack:
+                    levels: tuple[tuple[int, ...], ...] = LEVELS) -> CertifiedStack:
     """Prove inner and outer bounds of a stack's feasible share of its 2N-torus.
 
     Parameters
@@ -408,8 +455,9 @@ def certified_stack(stack: Stack, precision: float = 5e-2, work: float | None = 
         No level is started whose work (boxes enclosed times :data:`WORK_PER_BOX` plus pairs
         counted, known before it runs) would take the total past it; default
         :data:`DEFAULT_WORK`. The first level always runs.
-    levels : tuple of (int, int, int)
-        Resolutions to try in turn, powers of two (default :data:`LEVELS`).
+    levels : tuple of (int, int, int) or (int, int, int, int)
+        Resolutions ``(n_theta1, n_phi1, n_2[, depth])`` to try in turn, powers of two
+        (default :data:`LEVELS`; ``depth`` 0 when left out).
 
     Returns
     -------
@@ -431,7 +479,7 @@ def certified_stack(stack: Stack, precision: float = 5e-2, work: float | None = 
         seconds = time.perf_counter() - start
         hist = ({"levels": w.levels, "inner_fraction": inner, "outer_fraction": outer, "seconds": seconds},)
         return CertifiedStack(stack, inner, outer, (), hist, float(precision), seconds)
-    _level(stack, 2, 2, 2)  # compiles the kernel (or loads it from the cache) outside the timed levels
+    _level(stack, 2, 2, 2, None, 1)  # compiles the kernel (or loads it from the cache) outside the timed levels
     history: list[dict[str, Any]] = []
     inner = 0.0
     outer = 1.0
@@ -439,17 +487,18 @@ def certified_stack(stack: Stack, precision: float = 5e-2, work: float | None = 
     last = 0.0
     done = 0.0
     prev: _Level | None = None
-    for n1, nf, n2 in levels:
-        if prev is not None and done + prev.next_work(n1, nf, n2) > budget:
+    for n1, nf, n2, *rest in levels:
+        depth = int(rest[0]) if rest else 0
+        if prev is not None and done + prev.next_work(n1, nf, n2, depth) > budget:
             break
         t0 = time.perf_counter()
-        c_in, c_out, cells, prev = _level(stack, n1, nf, n2, prev)
+        c_in, c_out, cells, prev = _level(stack, n1, nf, n2, prev, depth)
         last = time.perf_counter() - t0
         done += prev.work
         inner = max(inner, _share(c_in, cells, up=False))
         outer = min(outer, _share(c_out, cells, up=True))
-        resolution = (n1, nf, n2)
-        history.append({"resolution": [n1, nf, n2], "inner_fraction": inner, "outer_fraction": outer,
+        resolution = (n1, nf, n2, depth)
+        history.append({"resolution": [n1, nf, n2, depth], "inner_fraction": inner, "outer_fraction": outer,
                         "work": prev.work, "seconds": last})
         if inner > 0.0 and (outer - inner) <= precision * inner:
             break
