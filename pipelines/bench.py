@@ -196,7 +196,7 @@ def main() -> None:
     from tdesign.stack import BUILTIN_STACKS
 
     cert_s2 = certified_stack(BUILTIN_STACKS["s2"], 5e-2)
-    cells = int(np.prod(cert_s2.resolution[:2])) * cert_s2.resolution[2] ** 2
+    cells = int(np.prod(cert_s2.resolution[:2])) * cert_s2.resolution[2] ** 2  # boxes T x F x B
     curve = "; ".join(f"{'x'.join(map(str, h['resolution']))}: gap "
                       f"{(h['outer_fraction'] - h['inner_fraction']) / h['inner_fraction']:.3g} in {h['seconds']:.2f} s"
                       for h in cert_s2.history if h["inner_fraction"] > 0)
@@ -204,7 +204,10 @@ def main() -> None:
                  "poses_per_second": cells / cert_s2.seconds, "agreement_with_lp": "",
                  "note": f"4-D boxes of the last level; share in [{cert_s2.inner_fraction:.5f}, "
                          f"{cert_s2.outer_fraction:.5f}], gap {cert_s2.relative_gap:.3g} "
-                         "(target <= 5e-2 in < 60 s; default work budget); "
+                         "(target <= 5e-2 in < 60 s; default work budget; resolution "
+                         f"{'x'.join(map(str, cert_s2.resolution))}: module 2's undecided pairs bisected "
+                         f"{cert_s2.resolution[3]} times, module 1 on {cert_s2.resolution[4]} x "
+                         f"{cert_s2.resolution[5]} parts of each box); "
                          f"per level {curve}"})
     print(f"certified s2: {cert_s2.seconds:.2f} s, gap {cert_s2.relative_gap:.3g}")
 

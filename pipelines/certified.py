@@ -97,7 +97,9 @@ def main(argv: list[str] | None = None) -> int:
         "budget); grid rows: tdesign.stack.workspace.two_module_grid(s2, n), error = share of boundary "
         "cells; reference: the model guide's share (grids 32^4 and 40^4; error: the 32^4 grid's); work 0: "
         "not a certification; level rows: the bounds of each refinement level (resolution theta_1 x phi_1 x "
-        "(theta_2, phi_2) per axis) and its work (boxes enclosed x 20 + pairs counted)",
+        "(theta_2, phi_2) per axis x bisections of module 2's undecided pairs x module 1's parts per box "
+        "along theta_1 x along phi_1) and its work (boxes enclosed x 20 + pairs counted + parts x 8 per "
+        "bisection for module 2, x 2 for module 1)",
         precision=args.stack_precision))
 
     rows: list[dict[str, Any]] = []

@@ -19,7 +19,7 @@ from tdesign.certified.stack import (
     grid_share_error,
     moment_bounds,
 )
-from tdesign.certified.stack_kernel import count_rows, pair_parts, status_rows
+from tdesign.certified.stack_kernel import count_rows, pair_parts
 from tdesign.certified.trig import cos_sin_pi_box
 from tdesign.cli import app
 from tdesign.design import BUILTIN_DESIGNS
@@ -99,8 +99,8 @@ def test_moment_bounds_nest_the_pointwise_intervals(n: int) -> None:
         assert (out_hi[held] >= p_hi[held] - 1e-12).all()
 
 
-def _upper_level(n1: int, n2: int) -> tuple:
-    """Module 2's rows on every box of an ``n2^2`` level and every pair with ``n1`` rows."""
+def _upper_level(n1: int, n2: int, depth: int = 0) -> tuple:
+    """Module 2 on every pair of ``n1`` rows and ``n2^2`` boxes, module 1 holding every moment."""
     from tdesign.certified.stack import _enclose_upper
 
     d2 = S2.modules[1]
@@ -115,24 +115,30 @@ def _upper_level(n1: int, n2: int) -> tuple:
     row_ptr = np.arange(n1 + 1, dtype=np.int64) * m
     pairs = np.tile(np.arange(m, dtype=np.int32), n1)
     status = np.zeros(n1 * m, dtype=np.uint8)
-    status_rows(s.lo, s.hi, c.lo, c.hi, upper, row_ptr, pairs, d2.t_min, d2.t_max, status)
-    return upper, c, s, row_ptr, pairs, status, (t_lo, g0, g1), w2
+    wide = np.full(n1, -np.inf), np.full(n1, np.inf)
+    edges = np.concatenate([[-np.inf], np.linspace(-1.0, 1.0, 65), [np.inf]])
+    inner, outer = np.zeros(n1, dtype=np.int64), np.zeros(n1, dtype=np.int64)
+    count_rows(s.lo, s.hi, c.lo, c.hi, upper, row_ptr, pairs, status, _part_offsets(n2, depth), depth, d2.t_min,
+               d2.t_max, float(w2.lo), float(w2.hi), edges, np.arange(n1 + 1, dtype=np.int64), wide[0], wide[1],
+               wide[0].copy(), wide[1].copy(), inner, outer)
+    return upper, c, s, status, (t_lo, g0, g1), (inner, outer)
 
 
 def test_kernel_status_agrees_with_pointwise_feasibility() -> None:
-    """Module 2 proven feasible (infeasible) on T x B: feasible (infeasible) at sampled poses."""
+    """Module 2 proven feasible (infeasible) on T x B: feasible (infeasible) at sampled poses;
+    the centred form decides every pair the natural extension decides, the same way, and more."""
+    from tdesign.certified.stack_kernel import _status
+
     d2 = S2.modules[1]
     n1, n2 = 16, 32
-    upper, c, s, row_ptr, pairs, status, (t_lo, g0, g1), w2 = _upper_level(n1, n2)
+    upper, c, s, status, (t_lo, g0, g1), (inner, outer) = _upper_level(n1, n2)
     m = n2 * n2
-    wide = np.full((n1, 1), -np.inf), np.full((n1, 1), np.inf)
-    edges = np.concatenate([[-np.inf], np.linspace(-1.0, 1.0, 65), [np.inf]])
-    inner, outer = np.zeros(n1, dtype=np.int64), np.zeros(n1, dtype=np.int64)
-    plain = status.copy()
-    count_rows(s.lo, s.hi, c.lo, c.hi, upper, row_ptr, pairs, status, _part_offsets(n2, 0), 0, d2.t_min, d2.t_max,
-               float(w2.lo), float(w2.hi), edges, wide[0], wide[1], wide[0].copy(), wide[1].copy(), inner, outer)
-    assert ((status == plain) | (plain == 2)).all()  # the centred form only decides more
-    assert (status != plain).any()
+    rng = np.random.default_rng(4)
+    sample = rng.choice(status.size, size=3000, replace=False)
+    plain = np.array([_status(s.lo[k // m], s.hi[k // m], c.lo[k // m], c.hi[k // m], upper, k % m, d2.t_min,
+                              d2.t_max) for k in sample])
+    assert ((status[sample] == plain) | (plain == 2)).all()
+    assert (status[sample] != plain).any()
     status = status.reshape(n1, m)
     assert (status == 1).any()
     assert (status == 0).any()
@@ -140,7 +146,6 @@ def test_kernel_status_agrees_with_pointwise_feasibility() -> None:
     # with module 1 holding every moment the counts are module 2's proven and possible boxes
     np.testing.assert_array_equal(inner, (status == 1).sum(axis=1))
     np.testing.assert_array_equal(outer, (status != 0).sum(axis=1))
-    rng = np.random.default_rng(5)
     i, q = np.nonzero(status != 2)
     u = rng.uniform(0.0, 1.0, (3, i.size))
     th1 = np.pi * (t_lo[i] + u[0] * 2.0 / n1)
@@ -156,7 +161,8 @@ def test_parts_of_undecided_pairs_agree_with_pointwise_feasibility(depth: int) -
     (infeasible) at sampled poses; their weights are those the count kernel adds."""
     d2 = S2.modules[1]
     n1, n2 = 16, 32
-    upper, c, s, _, _, status, (t_lo, g0, g1), _ = _upper_level(n1, n2)
+    upper, c, s, status, (t_lo, g0, g1), _ = _upper_level(n1, n2)
+    parted = _upper_level(n1, n2, depth)
     offsets = _part_offsets(n2, depth)
     r = 1 << depth
     rng = np.random.default_rng(depth)
@@ -180,6 +186,20 @@ def test_parts_of_undecided_pairs_agree_with_pointwise_feasibility(depth: int) -
         feas = module_feasibility(S2, np.stack([th1, th2], -1), np.stack([np.zeros_like(th1), ph2], -1))[:, 1]
         np.testing.assert_array_equal(feas, parts[ix, iy] == 1)
     assert min(decided.values()) > 0
+    # the count kernel adds exactly these weights (module 1 holding every moment)
+    rr = r * r
+    want_in = (status == 1).reshape(n1, -1).sum(axis=1) * rr
+    want_no = want_in.copy()
+    scratch = np.empty((0, 0), dtype=np.uint8)
+    for k in undecided:
+        t, q = divmod(int(k), n2 * n2)
+        w_in, w_no = pair_parts(s.lo[t], s.hi[t], c.lo[t], c.hi[t], upper, q, d2.t_min, d2.t_max, offsets, depth,
+                                scratch)
+        want_in[t] += w_in
+        want_no[t] += w_no
+    np.testing.assert_array_equal(parted[-1][0], want_in)
+    np.testing.assert_array_equal(parted[-1][1], want_no)
+    assert (parted[-1][0] > (status == 1).reshape(n1, -1).sum(axis=1) * rr).any()
 
 
 def test_pruned_levels_equal_fresh_levels() -> None:
@@ -254,7 +274,7 @@ def test_cli_certified_stack(tmp_path, monkeypatch) -> None:
     assert "stopped short of --precision 0.5" in result.output
     data = json.loads(out.read_text())
     assert data["certified_inner_fraction"] <= data["certified_outer_fraction"]
-    assert data["certified_resolution"] == [32, 32, 32, 0]
+    assert data["certified_resolution"] == [32, 32, 32, 0, 1, 1]
     assert "certified: share of the 4-torus in [" in result.output
 
 
@@ -318,3 +338,19 @@ def test_counts_bound_the_boxes_decided_one_by_one() -> None:
         ph2 = np.pi * (g1[q] + u[3] * 2.0 / n2)
         feas = module_feasibility(S2, np.stack([th1, th2], -1), np.stack([ph1, ph2], -1)).all(axis=1)
         assert (feas == expect).all()
+
+
+def test_parts_tighten_the_bounds_of_a_level() -> None:
+    """Module 2's bisected parts and module 1's parts only add proven and remove possible weight:
+    the bounds of a level nest inside the plain ones at the same boxes, hold the grid shares
+    widened by their error, and close the gap by more than a third."""
+    plain = _level(S2, 128, 128, 128)
+    parted = _level(S2, 128, 128, 128, None, 2, (2, 4))
+    lo0, hi0 = plain[0] / plain[2], plain[1] / plain[2]
+    lo1, hi1 = parted[0] / parted[2], parted[1] / parted[2]
+    assert parted[2] == plain[2] * 16 * 8
+    assert lo0 < lo1 <= hi1 < hi0
+    assert (hi1 - lo1) < (2.0 / 3.0) * (hi0 - lo0)
+    for n in (32, 40):
+        share, err = grid_share_error(S2, n)
+        assert lo1 - err <= share <= hi1 + err

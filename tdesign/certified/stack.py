@@ -22,21 +22,40 @@ A box where a module is singular (its ``D`` of both signs) is never proven feasi
 numerator zero). The counts are integers of finest cells; the shares are their quotients by
 the number of cells, rounded outwards.
 
-Refinement: the resolution doubles level by level (:data:`LEVELS`) until the relative gap
-``(outer - inner) / inner`` is below the precision, or the next level's work (counted before
-it runs) would exceed the budget. A level decides only inside what the last one left open: the pairs ``T x B``
-whose module 2 was proven infeasible, the boxes ``T x F`` where module 1 holds no moment,
-and the boxes ``B`` infeasible at every ``theta_1`` have no children (a box inside a proven
-infeasible one is infeasible). Each level's bounds are proven on their own; the result
-keeps the best of each. The bounds close at first order in the box size (the gap about
-halves per level). For one module the single-module certification is used and its areas
-divided by ``(2 pi)^2`` (outward).
+Refinement: the resolution grows level by level (:data:`LEVELS`) until the relative gap
+``(outer - inner) / inner`` is below the precision, or the next level's work (estimated
+before it runs) would exceed the budget. A level decides only inside what the last one left
+open: the pairs ``T x B`` whose module 2 was proven infeasible, the boxes ``T x F`` where
+module 1 holds no moment, and the boxes ``B`` infeasible at every ``theta_1`` have no children
+(a box inside a proven infeasible one is infeasible). Each level's bounds are proven on their
+own; the result keeps the best of each. For one module the single-module certification is
+used and its areas divided by ``(2 pi)^2`` (outward).
+
+Where the gap lives, and what closes it (s2): boxes decided as a whole close the bounds at
+first order in the box size, and two bands carry nearly all of the gap, module 2's undecided
+pairs (its feasibility boundary in ``(theta_1, theta_2, phi_2)``, set mostly by the size of
+``B``) and module 1's boxes ``T x F`` (its inner and outer moment intervals differ by the
+variation of its limits over the box). Two steps work on them without more pairs:
+
+- module 2 on an undecided pair is decided again by the centred form of each constraint
+  ``sin(theta_1) P_i + cos(theta_1) Q_i - t D`` about ``B``'s centre (the slopes of ``P``,
+  ``Q``, ``D`` over ``B`` combined before they are bounded, so their cancellation is kept),
+  and the pair weighs the parts of ``B``, bisected up to ``depth`` times, that this form
+  proves (:func:`~tdesign.certified.stack_kernel.count_row`);
+- module 1 is decided on ``k_t x k_f`` parts of each box ``T x F`` from the box's mean-value
+  data (:mod:`~tdesign.certified.moment_kernel`): a part of ``T`` has the moments of
+  ``T x B`` and fewer poses, so each part counts against the pair's moment interval as a box
+  of its own.
+
+On s2 the gap of the level 2048 x 2048 x 512 falls from 0.154 (boxes as a whole) to 0.045
+(``depth`` 3, parts 2 x 4); the bench gives its time.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -44,7 +63,7 @@ import numpy as np
 import numpy.typing as npt
 
 from tdesign.certified.interval import Interval
-from tdesign.certified.loads import enclose_functions, enclose_slopes, lower_ratios, upper_rows, weights
+from tdesign.certified.loads import enclose_slopes, lower_ratios, upper_rows, weights
 from tdesign.certified.trig import PI, cos_sin_pi_box, times_pi
 from tdesign.errors import InputError
 from tdesign.stack.model import Stack
@@ -55,21 +74,24 @@ FloatArray = npt.NDArray[np.float64]
 
 #: Bins of the moment axis per unit of the largest moment (the kernel's end rounding).
 MOMENT_BINS = 1 << 14
-#: Resolutions tried, ``(n_theta1, n_phi1, n_2, depth)``: ``n_2^2`` boxes of ``(theta_2, phi_2)``,
-#: and module 2's undecided pairs weighed by parts of ``B`` bisected up to ``depth`` times.
-LEVELS: tuple[tuple[int, int, int, int], ...] = (
-    (32, 32, 32, 0), (64, 64, 64, 0), (128, 128, 128, 0), (256, 256, 256, 0), (512, 512, 512, 0),
-    (1024, 1024, 512, 2), (2048, 2048, 512, 2), (4096, 4096, 512, 2), (4096, 4096, 1024, 2),
+#: Resolutions tried, ``(n_theta1, n_phi1, n_2, depth, k_t, k_f)``: ``n_2^2`` boxes of
+#: ``(theta_2, phi_2)``; module 2's undecided pairs weighed by parts of ``B`` bisected up to
+#: ``depth`` times; module 1 decided on ``k_t x k_f`` parts of each box ``T x F``.
+LEVELS: tuple[tuple[int, int, int, int, int, int], ...] = (
+    (32, 32, 32, 0, 1, 1), (64, 64, 64, 0, 1, 1), (128, 128, 128, 0, 1, 1), (256, 256, 256, 0, 1, 1),
+    (512, 512, 512, 0, 1, 1), (2048, 2048, 512, 3, 2, 4), (4096, 4096, 512, 3, 2, 4), (4096, 4096, 1024, 3, 2, 4),
 )
 #: Cost of enclosing one box (module 1 or 2) in units of one pair of the compiled count
 #: (measured: about 4 us a box, 0.2 us a pair, on 2 cores).
 WORK_PER_BOX = 20.0
 #: Work of one undecided pair per bisection of its parts (about that many parts decided).
 PART_WORK = 8.0
-#: Default work budget: no level starts whose work would take the total past it (for s2
-#: the levels up to 2048 x 2048 x 512, 1.8e8). Counted, not timed, so the result is the
-#: same on every machine; the time is in the bench.
-DEFAULT_WORK = 3.0e8
+#: Work of one part of module 1's boxes (about a tenth of a box enclosed afresh).
+PART_WORK_1 = 2.0
+#: Default work budget: no level starts whose work (estimated before it runs) would take the
+#: total past it (for s2 the levels up to 2048 x 2048 x 512, about 3e8 done). Counted, not timed,
+#: so the result is the same on every machine; the time is in the bench.
+DEFAULT_WORK = 4.0e8
 
 
 @dataclass(frozen=True)
@@ -82,7 +104,9 @@ class CertifiedStack:
     inner_fraction, outer_fraction : float
         Shares of the 2N-torus proven feasible and not proven infeasible [1].
     resolution : tuple of int
-        Boxes per axis of the last level ``(theta_1, phi_1, theta_2 = phi_2)``.
+        The last level: boxes per axis ``(theta_1, phi_1, theta_2 = phi_2)``, the bisections
+        of module 2's undecided pairs, module 1's parts per box along ``theta_1`` and ``phi_1``
+        (:data:`LEVELS`).
     history : tuple of dict
         Per level: resolution, bounds and wall time.
     precision : float
@@ -277,9 +301,10 @@ class _Level:
     seconds: tuple[float, float, float] = (0.0, 0.0, 0.0)
     sizes: tuple[int, int, int] = (0, 0, 0)
 
-    def next_work(self, n1: int, nf: int, n2: int, depth: int = 0) -> float:
+    def next_work(self, n1: int, nf: int, n2: int, depth: int = 0, parts: tuple[int, int] = (1, 1)) -> float:
         """Work of the next level at this resolution (:data:`WORK_PER_BOX` per box enclosed,
-        1 per pair, :data:`PART_WORK` per undecided pair and bisection), known before it
+        1 per pair, :data:`PART_WORK` per undecided pair and bisection, :data:`PART_WORK_1`
+        per part of module 1's boxes), known before it
         runs: the children of what this level left open, exactly, and their undecided pairs
         estimated as this level's times ``r_1 r_2`` (a boundary band, refined ``r`` times
         along each axis)."""
@@ -289,7 +314,8 @@ class _Level:
         used[self.pairs[keep]] = True
         boxes = (int(used.sum()) * r2 * r2 if r2 > 1 else 0) + int(self.held.sum()) * r1 * rf
         undecided = int((self.status == 2).sum()) * r1 * r2
-        return float(WORK_PER_BOX * boxes + int(keep.sum()) * r1 * r2 * r2 + PART_WORK * depth * undecided)
+        part_work = PART_WORK * depth * undecided + PART_WORK_1 * parts[0] * parts[1] * int(self.held.sum()) * r1 * rf
+        return float(WORK_PER_BOX * boxes + int(keep.sum()) * r1 * r2 * r2 + part_work)
 
     @property
     def work(self) -> float:
@@ -326,14 +352,6 @@ def _children(prev: _Level, n1: int, n2: int) -> tuple[npt.NDArray[np.int64], np
 CHUNK = 1 << 16
 
 
-def _enclose(rows: Any, th_lo: FloatArray, th_hi: FloatArray, ph_lo: FloatArray, ph_hi: FloatArray
-             ) -> tuple[FloatArray, FloatArray]:
-    """:func:`~tdesign.certified.loads.enclose_functions` in chunks of :data:`CHUNK` boxes."""
-    parts = [enclose_functions(rows, th_lo[i:i + CHUNK], th_hi[i:i + CHUNK], ph_lo[i:i + CHUNK], ph_hi[i:i + CHUNK])
-             for i in range(0, th_lo.size, CHUNK)]
-    return np.concatenate([p[0] for p in parts], axis=1), np.concatenate([p[1] for p in parts], axis=1)
-
-
 def _enclose_upper(design: Any, weight: Interval, th_lo: FloatArray, th_hi: FloatArray, ph_lo: FloatArray,
                    ph_hi: FloatArray) -> FloatArray:
     """Module 2's rows on boxes ``B`` as the kernel reads them: shape (2, ROWS, n), the box
@@ -342,8 +360,8 @@ def _enclose_upper(design: Any, weight: Interval, th_lo: FloatArray, th_hi: Floa
     from tdesign.certified.stack_kernel import CENTRE, ROWS
 
     out = np.empty((2, ROWS, th_lo.size))
-    for i in range(0, th_lo.size, CHUNK):
-        part = slice(i, i + CHUNK)
+
+    def work(part: slice) -> None:
         lo, hi, c_lo, c_hi, g_lo, g_hi = enclose_slopes(
             lambda ct, st, cp, sp: upper_rows(ct, st, cp, sp, design, weight),
             th_lo[part], th_hi[part], ph_lo[part], ph_hi[part])
@@ -351,7 +369,26 @@ def _enclose_upper(design: Any, weight: Interval, th_lo: FloatArray, th_hi: Floa
             out[end, :CENTRE, part] = box
             out[end, CENTRE:CENTRE + 7, part] = centre[:7]
             out[end, CENTRE + 7:, part] = grad[:7].reshape(14, -1)
+
+    _chunked(work, th_lo.size)
     return out
+
+
+def _chunked(work: Callable[[slice], None], n: int) -> None:
+    """``work`` on every chunk of :data:`CHUNK` of ``n`` items, on the kernels' threads (numpy
+    and the compiled kernels release the GIL; each chunk writes its own slice)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from tdesign.kernels import kernel_threads
+
+    parts = [slice(i, min(n, i + CHUNK)) for i in range(0, n, CHUNK)]
+    threads = min(kernel_threads(), len(parts))
+    if threads <= 1:
+        for part in parts:
+            work(part)
+        return
+    with ThreadPoolExecutor(threads) as pool:
+        list(pool.map(work, parts))
 
 
 def _part_offsets(n2: int, depth: int) -> FloatArray:
@@ -367,13 +404,41 @@ def _part_offsets(n2: int, depth: int) -> FloatArray:
     return out
 
 
-def _level(stack: Stack, n1: int, nf: int, n2: int, prev: _Level | None = None, depth: int = 0
-           ) -> tuple[int, int, int, _Level]:
+def _module1(design: Any, force: Interval, n1: int, nf: int, todo: npt.NDArray[np.bool_], parts: tuple[int, int]
+             ) -> tuple[npt.NDArray[np.int64], tuple[FloatArray, FloatArray, FloatArray, FloatArray]]:
+    """Module 1's inner and outer moment intervals on the ``kt x kf`` parts of the boxes
+    ``T x F`` marked ``todo`` (``n1 nf``, ``T`` major), row by row: row ``t``'s are
+    ``[f_ptr[t]:f_ptr[t + 1]]`` of the four arrays (:func:`~tdesign.certified.moment_kernel.part_moment_bounds`)."""
+    from tdesign.certified.moment_kernel import part_moment_bounds
+
+    kt, kf = parts
+    t_lo, t_hi = _edges(n1)
+    f_lo, f_hi = _edges(nf)
+    idx = np.flatnonzero(todo)
+    tt, ff = idx // nf, idx % nf
+    f_ptr = np.zeros(n1 + 1, dtype=np.int64)
+    f_ptr[1:] = np.cumsum(np.bincount(tt, minlength=n1)) * (kt * kf)
+    off_t = _part_offsets(n1, kt.bit_length() - 1)[-1, :kt]
+    off_f = _part_offsets(nf, kf.bit_length() - 1)[-1, :kf]
+    out = tuple(np.empty((idx.size, kt * kf)) for _ in range(4))
+
+    def work(part: slice) -> None:
+        rows = enclose_slopes(lambda ct, st, cp, sp: lower_ratios(ct, st, cp, sp, design, force),
+                              t_lo[tt[part]], t_hi[tt[part]], f_lo[ff[part]], f_hi[ff[part]])
+        part_moment_bounds(*rows, off_t, off_f, *(o[part] for o in out))
+
+    _chunked(work, idx.size)
+    return f_ptr, tuple(o.ravel() for o in out)  # type: ignore[return-value]
+
+
+def _level(stack: Stack, n1: int, nf: int, n2: int, prev: _Level | None = None, depth: int = 0,
+           parts: tuple[int, int] = (1, 1)) -> tuple[int, int, int, _Level]:
     """Proven and possible counts of cells at one resolution, the cell count and what the
     next level reuses (``prev``: the last level, each of its counts per axis dividing these;
     ``depth``: module 2's undecided pairs are weighed by parts of ``B`` bisected up to
-    ``depth`` times, so a cell is ``4^-depth`` of a box)."""
-    from tdesign.certified.stack_kernel import count_rows, status_rows
+    ``depth`` times; ``parts``: module 1 is decided on ``kt x kf`` equal parts of each box
+    ``T x F``, powers of two; a cell is ``1 / (4^depth kt kf)`` of a box)."""
+    from tdesign.certified.stack_kernel import count_rows
 
     if prev is not None and (n1 % prev.n1 or nf % prev.nf or n2 % prev.n2):
         prev = None  # not nested in the last level's boxes: nothing to reuse
@@ -381,7 +446,6 @@ def _level(stack: Stack, n1: int, nf: int, n2: int, prev: _Level | None = None, 
     w2 = weights((d2.mass,), d2.g)
     force = weights((d1.mass, d2.mass), d1.g)
     t_lo, t_hi = _edges(n1)
-    f_lo, f_hi = _edges(nf)
     b_lo, b_hi = _edges(n2)
     clock = time.perf_counter()
     seconds = {"upper": 0.0, "lower": 0.0, "pairs": 0.0}
@@ -401,24 +465,18 @@ def _level(stack: Stack, n1: int, nf: int, n2: int, prev: _Level | None = None, 
         upper = _enclose_upper(d2, w2, b_lo[ix], b_hi[ix], b_lo[iy], b_hi[iy])
     seconds["upper"] = time.perf_counter() - clock
     clock = time.perf_counter()
-    # boxes T x F of module 1: those whose parent held some moment
+    # boxes T x F of module 1: those whose parent held some moment, each in kt x kf parts
     tt, ff = (a.ravel() for a in np.meshgrid(np.arange(n1), np.arange(nf), indexing="ij"))
     todo = np.ones(n1 * nf, dtype=bool) if prev is None else \
         prev.held[tt // (n1 // prev.n1), ff // (nf // prev.nf)]
-    in_lo, in_hi = np.full(n1 * nf, np.inf), np.full(n1 * nf, -np.inf)
-    out_lo, out_hi = in_lo.copy(), in_hi.copy()
-    if todo.any():
-        low_lo, low_hi = _enclose(lambda ct, st, cp, sp: lower_ratios(ct, st, cp, sp, d1, force),
-                                  t_lo[tt[todo]], t_hi[tt[todo]], f_lo[ff[todo]], f_hi[ff[todo]])
-        in_lo[todo], in_hi[todo], out_lo[todo], out_hi[todo] = moment_bounds(low_lo, low_hi)
-    in_lo, in_hi, out_lo, out_hi = (np.ascontiguousarray(v.reshape(n1, nf)) for v in (in_lo, in_hi, out_lo, out_hi))
+    f_ptr, m1 = _module1(d1, force, n1, nf, todo, parts)
+    held = np.zeros(n1 * nf, dtype=bool)
+    held[todo] = (m1[2] <= m1[3]).reshape(-1, parts[0] * parts[1]).any(axis=1)
     seconds["lower"] = time.perf_counter() - clock
     clock = time.perf_counter()
     cos_t, sin_t = cos_sin_pi_box(t_lo, t_hi)
     t_min, t_max = float(d2.t_min), float(d2.t_max)
     status = np.zeros(pairs.size, dtype=np.uint8)
-    status_rows(sin_t.lo, sin_t.hi, cos_t.lo, cos_t.hi, upper, row_ptr, pairs, t_min, t_max, status)
-    undecided = int((status == 2).sum())
     seconds["pairs"] += time.perf_counter() - clock
     clock = time.perf_counter()
     offsets = _part_offsets(n2, depth)
@@ -427,12 +485,15 @@ def _level(stack: Stack, n1: int, nf: int, n2: int, prev: _Level | None = None, 
     inner = np.zeros(n1, dtype=np.int64)
     outer = np.zeros(n1, dtype=np.int64)
     count_rows(sin_t.lo, sin_t.hi, cos_t.lo, cos_t.hi, upper, row_ptr, pairs, status, offsets, depth,
-               t_min, t_max, float(w2.lo), float(w2.hi), edges, in_lo, in_hi, out_lo, out_hi, inner, outer)
+               t_min, t_max, float(w2.lo), float(w2.hi), edges, f_ptr, *m1, inner, outer)
     seconds["pairs"] += time.perf_counter() - clock
-    state = _Level(n1, nf, n2, codes, upper, row_ptr, pairs, status, out_lo <= out_hi,
+    n_parts = parts[0] * parts[1]
+    undecided = int((status == 2).sum())  # those left undecided by their parts too
+    state = _Level(n1, nf, n2, codes, upper, row_ptr, pairs, status, held.reshape(n1, nf),
                    (seconds["upper"], seconds["lower"], seconds["pairs"]),
-                   (codes.size if upper_new else 0, int(todo.sum()), pairs.size + int(undecided * PART_WORK * depth)))
-    return int(inner.sum()), int(outer.sum()), n1 * nf * n2 * n2 * (1 << (2 * depth)), state
+                   (codes.size if upper_new else 0, int(todo.sum()),
+                    pairs.size + int(undecided * PART_WORK * depth + todo.sum() * n_parts * PART_WORK_1)))
+    return int(inner.sum()), int(outer.sum()), n1 * nf * n_parts * n2 * n2 * (1 << (2 * depth)), state
 
 
 def _share(count: int, cells: int, up: bool) -> float:
@@ -489,16 +550,17 @@ def certified_stack(stack: Stack, precision: float = 5e-2, work: float | None = 
     prev: _Level | None = None
     for n1, nf, n2, *rest in levels:
         depth = int(rest[0]) if rest else 0
-        if prev is not None and done + prev.next_work(n1, nf, n2, depth) > budget:
+        parts = (int(rest[1]), int(rest[2])) if len(rest) > 1 else (1, 1)
+        if prev is not None and done + prev.next_work(n1, nf, n2, depth, parts) > budget:
             break
         t0 = time.perf_counter()
-        c_in, c_out, cells, prev = _level(stack, n1, nf, n2, prev, depth)
+        c_in, c_out, cells, prev = _level(stack, n1, nf, n2, prev, depth, parts)
         last = time.perf_counter() - t0
         done += prev.work
         inner = max(inner, _share(c_in, cells, up=False))
         outer = min(outer, _share(c_out, cells, up=True))
-        resolution = (n1, nf, n2, depth)
-        history.append({"resolution": [n1, nf, n2, depth], "inner_fraction": inner, "outer_fraction": outer,
+        resolution = (n1, nf, n2, depth, *parts)
+        history.append({"resolution": list(resolution), "inner_fraction": inner, "outer_fraction": outer,
                         "work": prev.work, "seconds": last})
         if inner > 0.0 and (outer - inner) <= precision * inner:
             break

@@ -30,7 +30,7 @@ from numba import prange
 
 from tdesign.kernels._jit import kernel
 
-__all__ = ["CENTRE", "ROWS", "count_row", "count_rows", "pair_parts", "status_rows"]
+__all__ = ["CENTRE", "ROWS", "count_row", "count_rows", "pair_parts"]
 
 _EPS = 2.0**-52
 _TINY = 5e-324
@@ -127,15 +127,6 @@ def _status(s_lo, s_hi, c_lo, c_hi, upper, b, t_min, t_max):  # type: ignore[no-
     if (no_pos or d_neg) and (no_neg or d_pos):
         return 0
     return 1 if inside else 2
-
-
-@kernel(parallel=True)
-def status_rows(s_lo, s_hi, c_lo, c_hi, upper, row_ptr, pairs, t_min, t_max, status):  # type: ignore[no-untyped-def]
-    """Module 2 on every pair ``T x B`` (:func:`_status`): row ``t``'s pairs are
-    ``pairs[row_ptr[t]:row_ptr[t + 1]]``, their status (out) the same slice of ``status``."""
-    for t in prange(s_lo.size):
-        for q in range(row_ptr[t], row_ptr[t + 1]):
-            status[q] = _status(s_lo[t], s_hi[t], c_lo[t], c_hi[t], upper, pairs[q], t_min, t_max)
 
 
 #: Rows of ``upper`` (:func:`count_row`): the box enclosures of ``D, P_0..2, Q_0..2, x, y``,
@@ -301,8 +292,8 @@ def count_row(s_lo, s_hi, c_lo, c_hi, upper, pairs, status, offsets, depth, t_mi
         already proven infeasible for module 2 on ``T x B``. Every box ``B``, ``F`` and ``T``
         has the volume of one cell of the level.
     status : ndarray of uint8, shape (k,)
-        Module 2 on ``T x B`` per pair (:func:`status_rows`); an undecided pair whose parts
-        are all proven infeasible (feasible) is set to 0 (1).
+        Out: module 2 on ``T x B`` per pair (:func:`_status`, then 0 (1) for an undecided
+        pair whose parts are all proven infeasible (feasible)).
     offsets, depth :
         The parts of ``B`` an undecided pair is weighed by (:func:`_sub_weights`): a box
         ``T x F x B`` weighs ``4^depth`` units.
@@ -343,10 +334,11 @@ def count_row(s_lo, s_hi, c_lo, c_hi, upper, pairs, status, offsets, depth, t_mi
     total_in = 0
     total_no = 0
     for k_b in range(nb):
-        st = status[k_b]
+        b = pairs[k_b]
+        st = _status(s_lo, s_hi, c_lo, c_hi, upper, b, t_min, t_max)
+        status[k_b] = st
         if st == 0:
             continue
-        b = pairs[k_b]
         w_in = rr
         w_no = rr
         if st == 2:
@@ -397,15 +389,19 @@ def count_row(s_lo, s_hi, c_lo, c_hi, upper, pairs, status, offsets, depth, t_mi
 
 @kernel(parallel=True)
 def count_rows(s_lo, s_hi, c_lo, c_hi, upper, row_ptr, pairs, status, offsets, depth,  # type: ignore[no-untyped-def]
-               t_min, t_max, w2_lo, w2_hi, edges, in_lo, in_hi, out_lo, out_hi, inner, outer):
+               t_min, t_max, w2_lo, w2_hi, edges, f_ptr, in_lo, in_hi, out_lo, out_hi, inner, outer):
     """:func:`count_row` for every ``T``: row ``t``'s pairs are ``pairs[row_ptr[t]:row_ptr[t + 1]]``
-    (their status the same slice of ``status``), its intervals row ``t`` of ``in_lo`` etc."""
+    (their status the same slice of ``status``), its module 1 intervals (one per box ``F``, or
+    per part of a box ``T x F``: a part of ``T`` has the moments of ``T`` and fewer poses)
+    ``in_lo[f_ptr[t]:f_ptr[t + 1]]`` etc."""
     for t in prange(s_lo.size):
         a = row_ptr[t]
         b = row_ptr[t + 1]
+        f0 = f_ptr[t]
+        f1 = f_ptr[t + 1]
         inner[t], outer[t] = count_row(s_lo[t], s_hi[t], c_lo[t], c_hi[t], upper, pairs[a:b], status[a:b],
                                        offsets, depth, t_min, t_max, w2_lo, w2_hi, edges,
-                                       in_lo[t], in_hi[t], out_lo[t], out_hi[t])
+                                       in_lo[f0:f1], in_hi[f0:f1], out_lo[f0:f1], out_hi[f0:f1])
 
 
 @kernel()
