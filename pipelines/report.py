@@ -474,14 +474,18 @@ def _certified_section(reports: Path) -> list[str]:
                 "(theta_1, theta_2, phi_2), module 1 gives on boxes of (theta_1, phi_1) a proven inner "
                 "interval of moments (every moment in it is held at every pose of the box) and an outer "
                 "one (no moment outside it is held anywhere there), and a 4-D box is proven feasible when "
-                "module 2 is and its moment lies in the inner interval. inner_fraction is the share of the "
+                "module 2 is and its moment lies in the inner interval. Where module 2 is undecided on a "
+                "box, the centred form of each of its constraints about the box's centre decides it again "
+                "on parts of the box, bisected up to the resolution's fourth number of times; module 1 is "
+                "decided on parts of its boxes (its last two numbers, along theta_1 and phi_1), each part "
+                "against the moment of the whole box. inner_fraction is the share of the "
                 "4-torus proven feasible, outer_fraction the share not proven infeasible; the reference "
                 "and the grid shares must lie within them, a grid's widened by its boundary cells' share "
                 f"(error). Target gap {target:g}: "
-                + ("met." if met else "not met within the work budget; the level rows show the gap "
-                   "and the work (boxes enclosed x 20 + pairs counted) of each refinement level: the gap "
-                   "about halves per level while the work grows two- to eightfold (wall times in "
-                   "`bench.csv`).")
+                + ("met (the time target, under 60 s on 2 cores, is checked in `bench.csv`)." if met else
+                   "not met within the work budget; the level "
+                   "rows show the gap and the work (boxes enclosed x 20 + pairs counted + parts) of each "
+                   "refinement level (wall times in `bench.csv`).")
                 + f" ({s_meta.get('method', '')}; `tdesign workspace s2 --certified --precision P`).", "",
                 _table(st, ["stack", "case", "grid", "resolution", "share", "error", "inner_fraction",
                             "outer_fraction", "relative_gap", "within_widened_bounds", "work"]), ""]
