@@ -103,6 +103,8 @@ def main() -> None:
                         help="turns of the new-design optimiser evaluation against the old code (0: none)")
     parser.add_argument("--kernels-only", action="store_true", help="only the compiled-kernel rows")
     parser.add_argument("--no-optimise", action="store_true", help="skip the optimisation row")
+    parser.add_argument("--stack-work", type=float, default=None,
+                        help="work budget of the certified s2 row (default: the certifier's own)")
     args = parser.parse_args()
     kernel_rows = in_process_rows(args.grid, args.eval_turns)
     kernel_rows += stack_rows(args.grid)
@@ -195,7 +197,7 @@ def main() -> None:
     from tdesign.certified.stack import certified_stack
     from tdesign.stack import BUILTIN_STACKS
 
-    cert_s2 = certified_stack(BUILTIN_STACKS["s2"], 5e-2)
+    cert_s2 = certified_stack(BUILTIN_STACKS["s2"], 5e-2, work=args.stack_work)
     cells = int(np.prod(cert_s2.resolution[:2])) * cert_s2.resolution[2] ** 2  # boxes T x F x B
     curve = "; ".join(f"{'x'.join(map(str, h['resolution']))}: gap "
                       f"{(h['outer_fraction'] - h['inner_fraction']) / h['inner_fraction']:.3g} in {h['seconds']:.2f} s"
@@ -204,7 +206,7 @@ def main() -> None:
                  "poses_per_second": cells / cert_s2.seconds, "agreement_with_lp": "",
                  "note": f"4-D boxes of the last level; share in [{cert_s2.inner_fraction:.5f}, "
                          f"{cert_s2.outer_fraction:.5f}], gap {cert_s2.relative_gap:.3g} "
-                         "(target <= 5e-2 in < 60 s; default work budget; resolution "
+                         f"(target <= 5e-2 in < 60 s; work budget {args.stack_work or 'default'}; resolution "
                          f"{'x'.join(map(str, cert_s2.resolution))}: module 2's undecided pairs bisected "
                          f"{cert_s2.resolution[3]} times, module 1 on {cert_s2.resolution[4]} x "
                          f"{cert_s2.resolution[5]} parts of each box); "

@@ -150,7 +150,7 @@ PIPELINES = {
                   "--out-dir", "{d}"], "t.csv", {"metric", "fig5", "optimum"}),
     "bench": (["--poses", "20", "--fast-poses", "2000", "--grid", "40", "--capacity-grid", "60",
                "--robustness-samples", "0", "--memory-grids", "200", "--no-optimise", "--cli-repeat", "1",
-               "--eval-turns", "0", "--out", "{d}/t.csv"],
+               "--eval-turns", "0", "--stack-work", "3e7", "--out", "{d}/t.csv"],
               "t.csv",
               {"case", "poses", "seconds", "poses_per_second", "note"}),
 }
