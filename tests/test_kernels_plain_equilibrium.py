@@ -227,6 +227,19 @@ def test_least_squares_is_the_pseudo_inverse_at_every_rank() -> None:
         x = np.full(3, np.nan)
         ke.lstsq3(a, b, x)
         np.testing.assert_allclose(x, np.linalg.pinv(a) @ b, rtol=1e-7, atol=1e-9)
+    # singular values at or below 1e-6 of the largest are dropped, at every scale of a
+    for scale in (1e-3, 1.0, 1e3):
+        for a in [scale * (rng.normal(size=(3, 2)) @ rng.normal(size=(2, 3))) for _ in range(3)] + [
+                scale * np.diag([1.0, 1.0, 3e-4]), scale * np.diag([1.0, 2e-6, 0.0])]:
+            b = rng.normal(size=3)
+            x = np.full(3, np.nan)
+            ke.lstsq3(a, b, x)
+            ref = np.linalg.pinv(a, rcond=1e-6) @ b
+            np.testing.assert_allclose(x, ref, rtol=1e-6, atol=1e-9 * np.abs(ref).max())
+    # exactly at the cut (a^T a = diag(1, 1e-12, 0), bit for bit): dropped
+    x = np.full(3, np.nan)
+    ke.lstsq3(np.diag([1.0, 1e-6, 0.0]), np.array([2.0, 3.0, 4.0]), x)
+    assert x.tolist() == [2.0, 0.0, 0.0]
 
 
 def _eigh3(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -272,6 +285,18 @@ def test_jacobi_reaches_rounding_on_stiffness_like_spreads() -> None:
             np.testing.assert_allclose(a @ v, v * w, rtol=0, atol=1e-13 * np.abs(a).max())
 
 
+def test_jacobi_leaves_a_matrix_diagonal_to_rounding_as_it_is() -> None:
+    # off-diagonal part 1e-15 against a diagonal up to 1e6: below rounding of |a|, so no
+    # rotation is made, whichever diagonal entry is the large one
+    for big in range(3):
+        diag = np.array([1e-3, 2e-3, 3e-3])
+        diag[big] = 1e6
+        a = np.diag(diag) + 1e-15 * (np.ones((3, 3)) - np.eye(3))
+        w, v = _eigh3(a)
+        assert np.array_equal(w, np.sort(diag))
+        assert np.array_equal(v, np.eye(3)[:, np.argsort(diag)])
+
+
 # ---- modes, stiffness at P ----
 
 
@@ -297,6 +322,23 @@ def test_modes_are_those_of_the_numpy_eigh(design: Design) -> None:
     np.testing.assert_allclose(values / scale, old.values / scale, rtol=0, atol=1e-12)
     np.testing.assert_allclose(vectors, old.vectors, rtol=0, atol=1e-8)
     assert np.array_equal(kind, old.kind)
+
+
+def test_modes_of_any_pose_and_tensions_are_those_of_the_numpy_eigh() -> None:
+    # off the equilibria too: the central cable then points anywhere, away from the lateral ones
+    for design in DESIGNS:
+        q = _poses(11, 8)
+        t = np.random.default_rng(12).uniform(-20.0, 80.0, (len(q), 3))
+        n = len(q)
+        kmat, values, vectors = np.full((n, 3, 3), np.nan), np.full((n, 3), np.nan), np.full((n, 3, 3), np.nan)
+        kind = np.full((n, 3), -1, dtype=np.int64)
+        ke.modes_batch(design_params(design), q, t, kmat, values, vectors, kind)
+        _, grad, hess, unit = cable_kinematics_numpy(design, q)
+        old = _modes(_stiffness(design, grad, hess, t), unit[:, 0, :])
+        np.testing.assert_allclose(vectors, old.vectors, rtol=0, atol=1e-8)
+        assert np.array_equal(kind, old.kind)
+        # the central cable far from the lateral ones in some of these poses
+        assert (np.abs(np.einsum("nj,nj->n", unit[:, 0], unit[:, 1])) < 0.5).any()
 
 
 def test_modes_assign_each_direction_once_by_the_largest_squares() -> None:
@@ -335,6 +377,30 @@ def test_modes_assign_each_direction_once_by_the_largest_squares() -> None:
         assert np.array_equal(kind, old.kind[0])
 
 
+def test_modes_break_ties_as_numpy_argmax_the_first() -> None:
+    # an eigenvector with two components of one magnitude (the 45 degree Jacobi turn: c = s
+    # bit for bit): the first of them is made positive
+    k = np.array([[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 5.0]])
+    values, vectors, kind = np.full(3, np.nan), np.full((3, 3), np.nan), np.full(3, -1, dtype=np.int64)
+    ke.modes(k, np.array([0.0, 1.0]), values, vectors, kind)
+    np.testing.assert_allclose(values, [5.0, 3.0, -1.0], rtol=1e-15)
+    for j in (1, 2):
+        assert abs(vectors[0, j]) == abs(vectors[1, j])
+        assert vectors[0, j] > 0.0
+    # two assignments scoring the same (the central cable at 45 degrees between the x and y
+    # modes): the first permutation of the list, as numpy's argmax
+    u = np.array([np.sqrt(0.5), np.sqrt(0.5)])
+    for diag in ([9.0, 4.0, 1.0], [4.0, 9.0, 1.0], [1.0, 9.0, 4.0]):
+        ke.modes(np.diag(diag), u, values, vectors, kind)
+        old = _modes(np.diag(diag)[None], u[None])
+        assert np.array_equal(kind, old.kind[0])
+    # NaN in: NaN modes, no error, and the first assignment (none scores)
+    ke.modes(np.full((3, 3), np.nan), np.array([0.0, 1.0]), values, vectors, kind)
+    assert np.isnan(values).all()
+    assert np.isnan(vectors).all()
+    assert kind.tolist() == [0, 1, 2]
+
+
 @pytest.mark.parametrize("design", DESIGNS, ids=lambda d: d.name)
 def test_stiffness_at_p_is_the_schur_complement(design: Design) -> None:
     eqs = _equilibria(design)
@@ -369,10 +435,8 @@ def _newton_kernel(design: Design, z0: np.ndarray, forces: tuple[float, float], 
 
 def _starts(design: Design, rigid: bool, forces: tuple[float, float]) -> np.ndarray:
     angles = np.array([[0.3, 1.2], [-0.5, -1.7], [2.0, 1.3], [-2.2, 0.4], [1.0, -2.8], [-3.0, 3.0]])
-    if rigid:
-        third = _rigid_tc_guess(design, angles, *forces)
-    else:
-        third = np.array([1.0, 0.6, 1.3, 1.6, 0.3, 1.0]) * design.l0
+    rho = np.array([1.0, 0.6, 1.3, 1.6, 0.3, 1.0]) * design.l0
+    third = _rigid_tc_guess(design, angles, *forces) if rigid else rho
     return np.column_stack([angles, third])
 
 
@@ -392,16 +456,79 @@ def test_newton_takes_the_steps_of_the_numpy_newton(design: Design, rigid: bool,
         assert norm == np.abs(res).max()
         np.testing.assert_allclose(norm, np.abs(res_old[k]).max(), rtol=1e-3, atol=1e-12)
         # res and t are those at the returned z
-        n_z, res_z, _, t_z = _evaluate(design, z, *forces, rigid)
+        _, res_z, _, t_z = _evaluate(design, z, *forces, rigid)
         assert np.array_equal(res, res_z)
         assert np.array_equal(t, t_z)
+
+
+#: Starts (index into a 16-point grid of [-3.1, 3.1] for theta and phi) whose Newton ends by
+#: the stall rule at iteration 10, by it later (13-17), or converges after more than 10
+#: iterations: fig1a, elastic and rigid, under (20, 10) N.
+_GRID16 = np.linspace(-3.1, 3.1, 16)
+_LONG_STARTS = {False: [(0, 4), (14, 11), (3, 9), (10, 0)], True: [(0, 3), (13, 13), (4, 14), (6, 6)]}
+
+
+@pytest.mark.parametrize("rigid", [False, True])
+def test_newton_stall_rule_and_long_runs_are_those_of_the_numpy_newton(rigid: bool) -> None:
+    forces = (20.0, 10.0)
+    p = design_params(FIG1A)
+    starts = []
+    for i, j in _LONG_STARTS[rigid]:
+        th, ph = _GRID16[i], _GRID16[j]
+        starts.append([th, ph, ke.rigid_tension_guess(p, th, ph, *forces) if rigid else FIG1A.l0])
+    z0 = np.array(starts)
+    n = len(z0)
+    z_old, res_old, _ = _newton(FIG1A, z0, np.full(n, forces[0]), np.full(n, forces[1]), rigid, 60)
+    stalled = 0
+    for k in range(n):
+        z, _, _, norm = _newton_kernel(FIG1A, z0[k], forces, rigid, 60)
+        np.testing.assert_allclose(z, z_old[k], rtol=0, atol=1e-9 * max(1.0, abs(z_old[k, 2])))
+        np.testing.assert_allclose(norm, np.abs(res_old[k]).max(), rtol=1e-3, atol=1e-12)
+        # it took more than 10 iterations: 10 give another z
+        z10 = _newton_kernel(FIG1A, z0[k], forces, rigid, 10)[0]
+        assert np.abs(z10 - z).max() > 1e-9 or norm > 1e-3
+        stalled += norm > 1e-3
+    assert stalled == 3
+
+
+def test_newton_falls_back_to_least_squares_on_a_singular_jacobian() -> None:
+    # rigid, no lateral force and no central tension: every t_i H_i is zero, so the angle
+    # columns of the Jacobian vanish; the step is the least-squares one in t_central alone
+    z0 = np.array([0.3, 1.2, 0.0])
+    n0, r0, jac0, _ = _evaluate(FIG1A, z0, 0.0, 0.0, True)
+    assert not ke.solve3(jac0, r0, np.empty(3))
+    z, _, _, norm = _newton_kernel(FIG1A, z0, (0.0, 0.0), True, 1)
+    step = -np.linalg.pinv(jac0) @ r0
+    assert step[0] == step[1] == 0.0
+    np.testing.assert_allclose(z, z0 + step, rtol=1e-12, atol=1e-15)
+    assert norm < n0
+    z_old, _, _ = _newton(FIG1A, z0[None], np.zeros(1), np.zeros(1), True, 3)
+    np.testing.assert_allclose(_newton_kernel(FIG1A, z0, (0.0, 0.0), True, 3)[0], z_old[0], rtol=1e-12, atol=1e-12)
+
+
+def test_newton_drops_the_overflowing_components_of_a_step() -> None:
+    # subnormal tensions: the angle columns of the Jacobian are subnormal but not zero, so
+    # elimination overflows in the angles; those components are dropped, the step in the
+    # central tension taken
+    tiny = 1e-310
+    z0 = np.array([0.3, 1.2, tiny])
+    with np.errstate(all="ignore"):  # plain Python warns where the compiled kernel does not
+        n0, r0, jac0, _ = _evaluate(FIG1A, z0, tiny, tiny, True)
+        step = np.empty(3)
+        assert ke.solve3(jac0, r0, step)
+        assert not np.isfinite(step[:2]).all()
+        assert np.isfinite(step[2])
+        z, _, _, norm = _newton_kernel(FIG1A, z0, (tiny, tiny), True, 1)
+    assert np.array_equal(z[:2], z0[:2])
+    assert z[2] != z0[2]
+    assert norm < n0
 
 
 def test_newton_from_an_equilibrium_stops_at_once_and_one_step_is_capped() -> None:
     forces = (20.0, 10.0)
     e = _equilibria(FIG1A)[0]
     z0 = np.array([e.theta, e.phi, e.central_length])
-    z, res, t, norm = _newton_kernel(FIG1A, z0, forces, False, 60)
+    z, _, _, norm = _newton_kernel(FIG1A, z0, forces, False, 60)
     assert norm <= ke.RES_TOL or np.array_equal(z, z0) or np.abs(z - z0).max() < 1e-12
     # a start far off: the first step moves an angle by MAX_ANGLE_STEP at most, rho by 0.25 max(l0, h1, b1)
     for rigid in (False, True):
@@ -411,6 +538,17 @@ def test_newton_from_an_equilibrium_stops_at_once_and_one_step_is_capped() -> No
         if not rigid:
             assert abs(z[2] - start[2]) <= 0.25 * max(FIG1A.l0, FIG1A.h1, FIG1A.b1) * (1 + 1e-12)
         assert not np.array_equal(z, start)
+
+
+def test_newton_caps_the_central_length_step_by_the_largest_of_l0_h1_b1() -> None:
+    # h1 the largest of the three: a start with the central cable far too long moves rho by
+    # exactly 0.25 h1 in its first step (the angles move little)
+    tall = Design(name="tall", b0=0.05, b1=0.03, h0=0.04, h1=0.06, l0=0.01, mass=0.05, t_min=0.0, t_max=100.0)
+    for rho in (0.03, 0.05):
+        z0 = np.array([0.1, 1.4, rho])
+        z, _, _, _ = _newton_kernel(tall, z0, (20.0, 10.0), False, 1)
+        assert z[2] - z0[2] == pytest.approx(-0.25 * tall.h1, rel=1e-13)
+        assert np.abs(z[:2] - z0[:2]).max() < 1e-3
 
 
 @pytest.mark.parametrize("rigid", [False, True])
@@ -424,7 +562,7 @@ def test_converged_newton_roots_solve_the_model_equations(rigid: bool) -> None:
 
     found = 0
     for z0 in _starts(design, rigid, forces):
-        z, res, t, norm = _newton_kernel(design, z0, forces, rigid, 60)
+        z, _, t, norm = _newton_kernel(design, z0, forces, rigid, 60)
         if not norm <= 1e-9:
             continue
         found += 1
@@ -445,8 +583,9 @@ def test_newton_stalls_where_no_step_lowers_the_residual() -> None:
     n0, r0, _, t0 = _evaluate(FIG1A, z0, 20.0, 10.0, False)
     assert norm == n0
     assert np.array_equal(res, r0)
+    assert np.array_equal(t, t0)
     # a NaN start: nothing improves on NaN, z is kept
-    z, res, t, norm = _newton_kernel(FIG1A, np.array([np.nan, 1.0, FIG1A.l0]), (20.0, 10.0), False, 60)
+    z, _, _, norm = _newton_kernel(FIG1A, np.array([np.nan, 1.0, FIG1A.l0]), (20.0, 10.0), False, 60)
     assert math.isnan(norm)
     assert math.isnan(z[0])
 
@@ -530,6 +669,65 @@ def test_finish_is_describe_without_the_flags() -> None:
         np.testing.assert_allclose(unit, cable_kinematics_numpy(ODD, q)[3][:, 0], rtol=1e-14, atol=1e-16)
 
 
+def test_force_control_flag_drops_only_the_lateral_springs() -> None:
+    # lateral springs almost without stiffness: stable with them held is then stable under
+    # force control too, and the central spring's k_c is what holds it; the flag as numpy's
+    design = ODD.replace(name="soft_lateral", k_lateral=1e-3)
+    forces = (20.0, 10.0)
+    z0 = _starts(design, False, forces)
+    n = len(z0)
+    z, res, t = _newton(design, z0, np.full(n, forces[0]), np.full(n, forces[1]), False, 60)
+    rows = np.full((n, ke.N_FIELDS), np.nan)
+    ke.describe(design_params(design), z, t, res, False, rows)
+    old = _finish(design, z, res, t, False)
+    assert rows[:, 37].tolist() == [float(e.stable_force_control) for e in old]
+    assert rows[:, 9].tolist() == [float(e.stable) for e in old]
+    assert 1.0 in rows[:, 37]
+
+
+def test_stability_flags_need_a_positive_definite_stiffness() -> None:
+    # no springs and no tensions: K = 0, stable neither way (positive definite, not semidefinite)
+    p = design_params(FIG5).copy()
+    p[[8, 9]] = 0.0
+    out = np.full(ke.N_FIELDS, np.nan)
+    with np.errstate(invalid="ignore", divide="ignore"):  # the stiffness at P of K = 0 is NaN
+        ke.describe(p, np.array([[0.3, 1.2, 0.02]]), np.zeros((1, 3)), np.zeros((1, 3)), False, out[None])
+    assert out[11:20].tolist() == [0.0] * 9
+    assert out[20:23].tolist() == [0.0] * 3
+    assert (out[9], out[37]) == (0.0, 0.0)
+
+
+def _level_attachment(sign: float) -> np.ndarray:
+    """``z = (theta, -pi/2, rho)``, ``theta`` of the given sign, with the lower lateral attachment
+    at y = 0 bit for bit (a scan over a few ulps of rho around the root of
+    ``h0 - rho + h1 cos(theta) - b1/2 |sin(theta)|``, at a few theta)."""
+    p = design_params(FIG5)
+    half = FIG5.b1 / 2.0
+    out = np.full(ke.N_FIELDS, np.nan)
+    for theta in sign * np.linspace(0.3, 0.6, 16):
+        st = np.sin(theta)
+        rho = FIG5.h0 + FIG5.h1 * np.cos(theta) - half * abs(st)
+        for k in range(-16, 17):
+            z = np.array([theta, -np.pi / 2, rho + k * np.spacing(rho)])
+            ke.describe(p, z[None], np.array([[10.0, 5.0, 5.0]]), np.zeros((1, 3)), False, out[None])
+            if out[1] - half * abs(st) == 0.0:
+                return z
+    raise AssertionError("no pose with an attachment at y = 0 found")
+
+
+def test_an_attachment_on_the_base_line_is_not_antagonistic() -> None:
+    p = design_params(FIG5)
+    half = FIG5.b1 / 2.0
+    out = np.full(ke.N_FIELDS, np.nan)
+    for sign in (1.0, -1.0):
+        z = _level_attachment(sign)
+        theta = z[0]
+        ke.describe(p, z[None], np.array([[10.0, 5.0, 5.0]]), np.zeros((1, 3)), False, out[None])
+        low, high = sorted([out[1] - half * np.sin(theta), out[1] + half * np.sin(theta)])
+        assert (low, high > 0.0) == (0.0, True)
+        assert out[8] == 0.0
+
+
 def test_antagonistic_flag_is_both_lateral_attachments_above_the_base() -> None:
     # y -/+ b1/2 sin(theta) against 0, around the flag's edge (rho long enough to go below)
     p = design_params(FIG5)
@@ -581,11 +779,11 @@ def test_refine_fails_on_residual_length_and_jump() -> None:
     assert np.isfinite(out).all()
     # the same branch a full turn away: not a jump
     for turn in (2 * math.pi, -2 * math.pi):
-        ok, out2 = _refine(FIG1A, z_eq + [turn, -turn, 0.0], forces)
+        ok, out2 = _refine(FIG1A, z_eq + np.array([turn, -turn, 0.0]), forces)
         assert ok
         np.testing.assert_allclose(out2[[0, 1, 4]], out[[0, 1, 4]], rtol=1e-9)
     # too few iterations from a far start: residual above tol
-    far = z_eq + [0.4, -0.4, 0.0]
+    far = z_eq + np.array([0.4, -0.4, 0.0])
     assert not _refine(FIG1A, far, forces, max_iter=1)[0]
     assert _refine(FIG1A, far, forces, max_iter=60, max_jump=4.0)[0]
     # it converges, but an angle moved by more than max_jump
@@ -596,11 +794,30 @@ def test_refine_fails_on_residual_length_and_jump() -> None:
     # the tolerance is an upper bound on the final residual
     assert not _refine(FIG1A, far, forces, max_iter=60, max_jump=4.0, tol=0.5 * out3[10])[0]
     assert _refine(FIG1A, far, forces, max_iter=60, max_jump=4.0, tol=out3[10])[0]
-    # the mirrored coordinates (rho < 0, phi + pi) solve the equations too, but are refused
-    mirror = np.array([e.theta, e.phi + math.pi, -e.central_length])
-    ok, _ = _refine(FIG1A, mirror, forces, max_iter=60, max_jump=4.0)
-    assert not ok
-    assert _refine(FIG1A, mirror, forces, rigid=True, max_iter=60, max_jump=4.0)[0] in (True, False)
+    # a central length that is not positive fails (elastic), whatever the tolerance; the third
+    # unknown of the rigid model is the central tension, of either sign
+    huge = 1e12
+    for rho in (-0.01, 0.0, -0.0):
+        assert not _refine(FIG1A, np.array([0.3, 1.2, rho]), forces, max_iter=0, tol=huge)[0]
+    assert _refine(FIG1A, np.array([0.3, 1.2, 5e-324]), forces, max_iter=0, tol=huge)[0]
+    for tc in (-30.0, 0.0, 30.0):
+        assert _refine(FIG1A, np.array([0.3, 1.2, tc]), forces, rigid=True, max_iter=0, tol=huge)[0]
+
+
+def test_refine_measures_the_jump_on_the_torus() -> None:
+    # fig5's rigid Newton from (0.3, 0.7) travels more than pi in an angle: the jump is the
+    # distance on the torus, 2 pi less
+    p = design_params(FIG5)
+    z0 = np.array([0.3, 0.7, ke.rigid_tension_guess(p, 0.3, 0.7, 20.0, 10.0)])
+    ok, out = _refine(FIG5, z0, (20.0, 10.0), rigid=True, max_iter=60, max_jump=10.0)
+    assert ok
+    d = out[[2, 3]] - z0[:2]
+    assert np.abs(d).max() > math.pi + 0.01
+    moved = float(np.abs(d - 2 * np.pi * np.round(d / (2 * np.pi))).max())
+    assert moved < math.pi - 0.01
+    assert _refine(FIG5, z0, (20.0, 10.0), rigid=True, max_iter=60, max_jump=moved)[0]  # at most max_jump
+    assert not _refine(FIG5, z0, (20.0, 10.0), rigid=True, max_iter=60, max_jump=np.nextafter(moved, 0.0))[0]
+    assert _refine(FIG5, z0, (20.0, 10.0), rigid=True, max_iter=60, max_jump=0.5 * (moved + math.pi))[0]
 
 
 def test_distinct_keeps_the_first_of_every_group_on_the_torus() -> None:
