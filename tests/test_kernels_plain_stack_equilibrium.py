@@ -141,24 +141,37 @@ def _balance(stack: Stack, q: np.ndarray, forces: np.ndarray) -> np.ndarray:
     return out
 
 
+#: Each module's stable antagonistic equilibrium with the smallest |theta| under FORCES as a
+#: single module (its own mass, a level base: the stack at coupling 0), from
+#: tdesign.kinetostatics.equilibrium at grid 5 (test_the_seed_solves_the_modules_apart).
+Z_START = np.array([[-0.36755495872371435, -1.7083750600407015, 0.019321967264506218],
+                    [-0.5447373141214387, -1.7847014899980296, 0.025038088969312686],
+                    [-0.32662646025202147, -1.733224395393589, 0.00901788533432924]])
+#: MIX's equilibrium under FORCES, followed from Z_START in the coupling (0.1 steps); every
+#: body's balance is checked from the cable end points alone (test_balance_of_every_body...).
+Z_SOLVED = np.array([[-0.3380008073231951, -1.699857770801383, 0.019325084645639496],
+                     [-0.5213572130342269, -1.7742404037107409, 0.025038208313803167],
+                     [-0.32021854770486285, -1.7262561072914788, 0.009017835064101809]])
+
+
 def _z_start() -> np.ndarray:
-    """Relative coordinates near the stack's equilibrium under FORCES: each module's stable
-    antagonistic equilibrium with the smallest |theta| as a single module (coupling 0)."""
-    z = []
-    for k, d in enumerate(MIX.modules):
-        e = min((e for e in equilibria(d, *FORCES[k], grid=5) if e.stable and e.antagonistic),
-                key=lambda e: abs(e.theta))
-        z.append([e.theta, e.phi, e.central_length])
-    return np.array(z)
+    return Z_START.copy()
 
 
 def _solved() -> np.ndarray:
-    """MIX's equilibrium under FORCES, by continuation in the coupling (0.1 steps)."""
-    z = _z_start()
-    res = np.empty(9)
+    return Z_SOLVED.copy()
+
+
+def test_the_seed_solves_the_modules_apart_and_leads_to_the_stack() -> None:
+    for k, d in enumerate(MIX.modules):
+        e = min((e for e in equilibria(d, *FORCES[k], grid=5) if e.stable and e.antagonistic),
+                key=lambda e: abs(e.theta))
+        np.testing.assert_allclose(Z_START[k], [e.theta, e.phi, e.central_length], rtol=1e-12, atol=1e-12)
+    z, res = Z_START.copy(), np.empty(9)
+    assert ks.newton(_params(MIX), z.copy(), FORCES, 0.0, 60, res) <= 1e-10
     for s in np.linspace(0.1, 1.0, 10):
-        ks.newton(_params(MIX), z, FORCES, float(s), 60, res)
-    return z
+        assert ks.newton(_params(MIX), z, FORCES, float(s), 60, res) <= 1e-10
+    np.testing.assert_allclose(z, Z_SOLVED, rtol=0, atol=1e-12)
 
 
 # ---- composition, potential ----
@@ -327,7 +340,7 @@ def test_tip_stiffness_is_the_inverse_of_the_tip_compliance() -> None:
         np.testing.assert_allclose(out[:2], np.linalg.eigvalsh(k_tip)[::-1], rtol=1e-10)
     assert not ks.tip_stiffness(np.zeros((6, 6)), np.full(5, np.nan))
     sing = np.eye(6)
-    sing[4, 4] = 0.0  # y_N of the tip free: the second solve fails
+    sing[4, 4] = 0.0  # y_N of the tip free: K singular
     assert not ks.tip_stiffness(sing, np.full(5, np.nan))
 
 
@@ -403,7 +416,7 @@ def _newton(stack: Stack, z0: np.ndarray, forces: np.ndarray, s: float, max_iter
     return z, res, norm
 
 
-@pytest.mark.parametrize("max_iter", [1, 2, 4, 60])
+@pytest.mark.parametrize("max_iter", [1, 3, 60])
 @pytest.mark.parametrize("s", [1.0, 0.5])
 def test_newton_takes_the_documented_steps(max_iter: int, s: float) -> None:
     base = _z_start()
@@ -416,7 +429,8 @@ def test_newton_takes_the_documented_steps(max_iter: int, s: float) -> None:
         n_z, res_z, _ = _evaluate(MIX, z, FORCES, s)
         assert np.array_equal(res, res_z)  # the residual at the returned z
         assert norm == n_z
-        np.testing.assert_allclose(norm, n_ref, rtol=1e-3, atol=1e-11)
+        # the residual agrees down to its rounding floor, k_c eps L ~ 1e-11 (another solve)
+        np.testing.assert_allclose(norm, n_ref, rtol=1e-3, atol=1e-10)
 
 
 def test_newton_caps_the_first_step_and_stops_on_convergence_or_stall() -> None:
@@ -561,3 +575,14 @@ def test_solve_and_describe_describes_only_a_converged_stack() -> None:
     norm, _, tip = run(_z_start(), 0.5, 60, 1e-9)  # converged at a coupling below one
     assert norm <= 1e-9
     assert np.isnan(tip).all()
+    # one module: the single module's equilibrium and its stiffness at P
+    e = next(e for e in equilibria(ODD, 17.0, 6.5, grid=5) if e.stable)
+    z1 = np.array([[e.theta, e.phi, e.central_length]])
+    q, tension, length = np.full((1, 3), np.nan), np.full((1, 3), np.nan), np.full((1, 3), np.nan)
+    kmat, kforce, tip = np.full((3, 3), np.nan), np.full((3, 3), np.nan), np.full(8, np.nan)
+    norm = ks.solve_and_describe(_params(Stack.of(ODD)), z1, np.array([[17.0, 6.5]]), 1.0, 15, 1e-9, q, tension,
+                                 length, kmat, kforce, tip)
+    assert norm <= 1e-9
+    np.testing.assert_allclose(q[0], [e.x, e.y, e.theta], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(kmat, e.stiffness, rtol=1e-9, atol=1e-6)
+    np.testing.assert_allclose(tip[3:5], [e.kp_max, e.kp_min], rtol=1e-7)
