@@ -488,6 +488,29 @@ def _flat() -> np.ndarray:
     return p
 
 
+@pytest.mark.parametrize("largest", ["h1", "l0", "b1"])
+def test_newton_caps_a_central_length_step_by_the_largest_of_l0_h1_b1(largest: str) -> None:
+    # one module whose central cable starts far too long: the first step shortens it by
+    # exactly 0.25 max(l0, h1, b1), whichever of the three is the largest
+    sizes = {"h1": dict(h1=0.06, l0=0.01, b1=0.03), "l0": dict(h1=0.02, l0=0.08, b1=0.03),
+             "b1": dict(h1=0.02, l0=0.01, b1=0.08)}[largest]
+    design = Design(name=largest, b0=0.09, h0=0.04, mass=0.05, t_min=0.0, t_max=100.0, **sizes)
+    cap = 0.25 * max(sizes.values())
+    for rho in (design.l0 + 3 * cap, design.l0 + 5 * cap):
+        z0 = np.array([[0.1, 1.4, rho]])
+        z, _, _ = _newton(Stack.of(design), z0, np.array([[20.0, 10.0]]), 1.0, 1)
+        assert z[0, 2] - rho == pytest.approx(-cap, rel=1e-13)
+        assert np.abs(z[0, :2] - z0[0, :2]).max() < 1e-3
+
+
+def test_newton_refuses_a_central_length_that_is_not_positive_at_any_iteration_count() -> None:
+    for rho, ok in ((0.0, False), (-0.0, False), (-1e-3, False), (5e-324, True)):
+        z0 = _solved()
+        z0[2, 2] = rho
+        _, _, norm = _newton(MIX, z0, FORCES, 1.0, 0)
+        assert math.isfinite(norm) == ok
+
+
 # ---- description ----
 
 
