@@ -488,6 +488,26 @@ def _flat() -> np.ndarray:
     return p
 
 
+def test_one_module_newton_stalls_and_runs_long_as_the_single_module_newton() -> None:
+    # fig1a from starts (on a 16-point grid of [-3.1, 3.1]) whose Newton ends by the stall rule
+    # at iteration 10, by it at 15-17, or converges after more than 10 iterations: the stack's
+    # Newton of one module takes the single module's steps (tdesign.kernels.equilibrium)
+    grid = np.linspace(-3.1, 3.1, 16)
+    p = design_params(FIG1A)
+    stalled = 0
+    for i, j in ((0, 4), (14, 11), (3, 9), (10, 0)):
+        z0 = np.array([grid[i], grid[j], FIG1A.l0])
+        z1, res1, t1 = z0.copy(), np.empty(3), np.empty(3)
+        n1 = ke.newton(p, z1, 20.0, 10.0, False, 60, res1, t1)
+        z, _, norm = _newton(Stack.of(FIG1A), z0[None], np.array([[20.0, 10.0]]), 1.0, 60)
+        np.testing.assert_allclose(z[0], z1, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(norm, n1, rtol=1e-6, atol=1e-10)
+        z10, _, _ = _newton(Stack.of(FIG1A), z0[None], np.array([[20.0, 10.0]]), 1.0, 10)
+        assert np.abs(z10 - z).max() > 1e-9 or norm > 1e-3  # more than 10 iterations
+        stalled += norm > 1e-3
+    assert stalled == 3
+
+
 @pytest.mark.parametrize("largest", ["h1", "l0", "b1"])
 def test_newton_caps_a_central_length_step_by_the_largest_of_l0_h1_b1(largest: str) -> None:
     # one module whose central cable starts far too long: the first step shortens it by
