@@ -92,6 +92,33 @@ def _ceil_edge(edges, first, inv_step, x):  # type: ignore[no-untyped-def]
 
 
 @kernel(inline=True)
+def _natural(s_lo, s_hi, c_lo, c_hi, upper, b, i, t, d_lo, d_hi):  # type: ignore[no-untyped-def]
+    """Natural extension of ``sin(theta_1) P_i + cos(theta_1) Q_i - t D`` on ``T x B``
+    (``D`` enclosed by ``[d_lo, d_hi]``), outward rounded."""
+    p_lo, p_hi = _mul(s_lo, s_hi, upper[0, 1 + i, b], upper[1, 1 + i, b])
+    q_lo, q_hi = _mul(c_lo, c_hi, upper[0, 4 + i, b], upper[1, 4 + i, b])
+    m_lo, m_hi = _scale(t, d_lo, d_hi)
+    return _dn(_dn(p_lo + q_lo) - m_hi), _upr(_upr(p_hi + q_hi) - m_lo)
+
+
+@kernel(inline=True)
+def _cable_signs(a_lo, a_hi, b_lo, b_hi, d_pos, d_neg):  # type: ignore[no-untyped-def]
+    """What one cable's constraints at ``t_min`` (``a``) and ``t_max`` (``b``) prove:
+    ``(keeps, no_pos, no_neg)``: its tension in the bounds everywhere (for the sign of
+    ``D`` that holds), no pose with ``D > 0`` feasible, no pose with ``D < 0`` feasible."""
+    keeps = not ((d_pos and not (a_lo >= 0.0 and b_hi <= 0.0)) or (d_neg and not (a_hi <= 0.0 and b_lo >= 0.0)))
+    return keeps, a_hi < 0.0 or b_lo > 0.0, a_lo > 0.0 or b_hi < 0.0
+
+
+@kernel(inline=True)
+def _code(inside, no_pos, no_neg, d_pos, d_neg):  # type: ignore[no-untyped-def]
+    """1 proven feasible, 0 proven infeasible, 2 undecided."""
+    if (no_pos or d_neg) and (no_neg or d_pos):
+        return 0
+    return 1 if inside else 2
+
+
+@kernel(inline=True)
 def _status(s_lo, s_hi, c_lo, c_hi, upper, b, t_min, t_max):  # type: ignore[no-untyped-def]
     """Module 2 on ``T x B``: 1 proven feasible, 0 proven infeasible, 2 undecided.
 
@@ -106,27 +133,13 @@ def _status(s_lo, s_hi, c_lo, c_hi, upper, b, t_min, t_max):  # type: ignore[no-
     no_pos = False
     no_neg = False
     for i in range(3):
-        p_lo, p_hi = _mul(s_lo, s_hi, upper[0, 1 + i, b], upper[1, 1 + i, b])
-        q_lo, q_hi = _mul(c_lo, c_hi, upper[0, 4 + i, b], upper[1, 4 + i, b])
-        td_lo = _dn(p_lo + q_lo)
-        td_hi = _upr(p_hi + q_hi)
-        m_lo, m_hi = _scale(t_min, d_lo, d_hi)
-        x_lo, x_hi = _scale(t_max, d_lo, d_hi)
-        a_lo = _dn(td_lo - m_hi)
-        a_hi = _upr(td_hi - m_lo)
-        b_lo = _dn(td_lo - x_hi)
-        b_hi = _upr(td_hi - x_lo)
-        if d_pos and not (a_lo >= 0.0 and b_hi <= 0.0):
-            inside = False
-        if d_neg and not (a_hi <= 0.0 and b_lo >= 0.0):
-            inside = False
-        if a_hi < 0.0 or b_lo > 0.0:
-            no_pos = True
-        if a_lo > 0.0 or b_hi < 0.0:
-            no_neg = True
-    if (no_pos or d_neg) and (no_neg or d_pos):
-        return 0
-    return 1 if inside else 2
+        a_lo, a_hi = _natural(s_lo, s_hi, c_lo, c_hi, upper, b, i, t_min, d_lo, d_hi)
+        b_lo, b_hi = _natural(s_lo, s_hi, c_lo, c_hi, upper, b, i, t_max, d_lo, d_hi)
+        keeps, none_pos, none_neg = _cable_signs(a_lo, a_hi, b_lo, b_hi, d_pos, d_neg)
+        inside = inside and keeps
+        no_pos = no_pos or none_pos
+        no_neg = no_neg or none_neg
+    return _code(inside, no_pos, no_neg, d_pos, d_neg)
 
 
 #: Rows of ``upper`` (:func:`count_row`): the box enclosures of ``D, P_0..2, Q_0..2, x, y``,
@@ -192,15 +205,9 @@ def _sub_weights(s_lo, s_hi, c_lo, c_hi, upper, b, t_min, t_max, offsets, depth,
     nat[6, 0] = upper[0, 0, b]
     nat[6, 1] = upper[1, 0, b]
     for i in range(3):
-        p_lo, p_hi = _mul(s_lo, s_hi, upper[0, 1 + i, b], upper[1, 1 + i, b])
-        q_lo, q_hi = _mul(c_lo, c_hi, upper[0, 4 + i, b], upper[1, 4 + i, b])
-        td_lo = _dn(p_lo + q_lo)
-        td_hi = _upr(p_hi + q_hi)
         for k in range(2):
-            tb = t_min if k == 0 else t_max
-            m_lo, m_hi = _scale(tb, nat[6, 0], nat[6, 1])
-            nat[2 * i + k, 0] = _dn(td_lo - m_hi)
-            nat[2 * i + k, 1] = _upr(td_hi - m_lo)
+            nat[2 * i + k, 0], nat[2 * i + k, 1] = _natural(s_lo, s_hi, c_lo, c_hi, upper, b, i,
+                                                            t_min if k == 0 else t_max, nat[6, 0], nat[6, 1])
     w_in = 0
     w_no = 0
     n = 1
@@ -235,15 +242,11 @@ def _sub_weights(s_lo, s_hi, c_lo, c_hi, upper, b, t_min, t_max, offsets, depth,
             a_hi = min(a_hi, nat[2 * i, 1])
             b_lo = max(b_lo, nat[2 * i + 1, 0])
             b_hi = min(b_hi, nat[2 * i + 1, 1])
-            if d_pos and not (a_lo >= 0.0 and b_hi <= 0.0):
-                inside = False
-            if d_neg and not (a_hi <= 0.0 and b_lo >= 0.0):
-                inside = False
-            if a_hi < 0.0 or b_lo > 0.0:
-                no_pos = True
-            if a_lo > 0.0 or b_hi < 0.0:
-                no_neg = True
-        code = 0 if (no_pos or d_neg) and (no_neg or d_pos) else (1 if inside else 2)
+            keeps, none_pos, none_neg = _cable_signs(a_lo, a_hi, b_lo, b_hi, d_pos, d_neg)
+            inside = inside and keeps
+            no_pos = no_pos or none_pos
+            no_neg = no_neg or none_neg
+        code = _code(inside, no_pos, no_neg, d_pos, d_neg)
         if parts.shape[0] > 0 and (code != 2 or lev == depth):
             span = 1 << (depth - lev)
             parts[ix * span:(ix + 1) * span, iy * span:(iy + 1) * span] = code
